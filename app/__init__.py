@@ -1,0 +1,1 @@
+"""The semantic-maps application: command line now, FastAPI server in a later issue."""

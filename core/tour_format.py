@@ -1,0 +1,210 @@
+"""The narrated-tour log format, version 1: JSON Lines, optionally gzip.
+
+A tour file is one header line followed by time-ordered messages, one JSON object a line,
+each tagged by ``type``. Every line is a pydantic model below; ``docs/tour_format.md``
+explains the format and ``docs/tour_format.schema.json`` is generated from these models.
+
+Conventions (REP-103): x forward, y left, angles counter-clockwise in radians, lengths in
+metres, time in seconds. A scan range that has no return (nothing within ``range_max``, or
+a reading the sensor flagged invalid) is written as ``null``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal, Union
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, field_validator
+
+FORMAT_NAME = "semantic-maps-tour"
+FORMAT_VERSION = 1
+
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+
+
+class _Value(BaseModel):
+    """Immutable, strict base: unknown fields and NaN/inf are rejected."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+
+class Pose2(_Value):
+    """A planar pose: position in metres, heading in radians (counter-clockwise)."""
+
+    x: float
+    y: float
+    theta: float
+
+
+class LaserGeometry(_Value):
+    """Where the 2D LIDAR sits on the robot and how its beams are laid out.
+
+    Beam k points at ``angle_min + k * angle_increment`` in the laser frame; ``mount`` is
+    T_base_laser, the laser's pose in the robot's base frame.
+    """
+
+    mount: Pose2 = Pose2(x=0.0, y=0.0, theta=0.0)
+    angle_min: float
+    angle_increment: float
+    beam_count: int = Field(gt=0)
+    range_min: float = Field(default=0.0, ge=0.0)
+    range_max: float = Field(gt=0.0)
+
+    def beam_angles_rad(self) -> np.ndarray:
+        """Beam angles in the laser frame, shape (beam_count,)."""
+        return self.angle_min + self.angle_increment * np.arange(self.beam_count)
+
+
+class FrameConventions(_Value):
+    """The conventions every number in the file follows (fixed for version 1)."""
+
+    standard: Literal["REP-103"] = "REP-103"
+    x_axis: Literal["forward"] = "forward"
+    y_axis: Literal["left"] = "left"
+    angles: Literal["radians, counter-clockwise"] = "radians, counter-clockwise"
+    lengths: Literal["metres"] = "metres"
+    time: Literal["seconds"] = "seconds"
+
+
+class Provenance(_Value):
+    """Where the tour came from, so a file explains itself."""
+
+    source: str = Field(description="e.g. 'simulated' or 'converted from CARMEN log'")
+    source_files: list[str] = []
+    generator: str = Field(description="program and version that wrote the file")
+    attribution: str | None = None
+    notes: str | None = None
+
+
+class Region(_Value):
+    """A named region of the ground-truth region map, polygon in world metres."""
+
+    id: str
+    label: str = Field(description="what people call it, e.g. \"Carrie's office\"")
+    type: str = Field(description="its kind, e.g. 'office'")
+    polygon: list[tuple[float, float]] = Field(min_length=3)
+    outdoor: bool = False
+
+
+class UtteranceMeaning(_Value):
+    """Ground truth for an utterance: what the guide meant by it."""
+
+    kind: Literal["egocentric", "allocentric"]
+    figure_region: str
+    relation: str | None = None
+    landmark_region: str | None = None
+    anticipatory: bool = False
+
+
+class TourHeader(_Value):
+    """First line of a tour file."""
+
+    type: Literal["header"] = "header"
+    format: Literal["semantic-maps-tour"] = FORMAT_NAME
+    version: Literal[1] = FORMAT_VERSION
+    name: str = Field(min_length=1)
+    description: str = ""
+    laser: LaserGeometry
+    frames: FrameConventions = FrameConventions()
+    provenance: Provenance
+    license: str
+    node_spacing_m: float | None = Field(default=None, gt=0.0)
+    regions: list[Region] = []
+
+    def region(self, region_id: str) -> Region:
+        """The region with this id (KeyError if absent)."""
+        for region in self.regions:
+            if region.id == region_id:
+                return region
+        raise KeyError(region_id)
+
+
+class _Message(_Value):
+    t: FiniteFloat = Field(description="time in seconds")
+
+
+class OdometryMessage(_Message):
+    """Cumulative pose of the robot base in the odometry frame, as robots publish it."""
+
+    type: Literal["odometry"] = "odometry"
+    x: float
+    y: float
+    theta: float
+
+
+class ScanMessage(_Message):
+    """One 2D LIDAR sweep; ``null`` ranges are missing returns.
+
+    ``odom`` is the odometry pose at the scan's time when the log records one with the scan
+    (CARMEN FLASER, MRPT); otherwise take it from the odometry messages.
+    """
+
+    type: Literal["scan"] = "scan"
+    ranges: list[FiniteFloat | None]
+    odom: Pose2 | None = None
+
+    @field_validator("ranges")
+    @classmethod
+    def _non_negative(cls, ranges: list[float | None]) -> list[float | None]:
+        if any(r is not None and r < 0.0 for r in ranges):
+            raise ValueError("ranges must be >= 0 (write a missing return as null)")
+        return ranges
+
+    def ranges_m(self, range_max: float = math.inf) -> np.ndarray:
+        """Ranges as float64, missing returns and readings >= range_max as NaN."""
+        ranges = np.array([np.nan if r is None else r for r in self.ranges], dtype=float)
+        ranges[ranges >= range_max] = np.nan
+        return ranges
+
+
+class UtteranceMessage(_Message):
+    """Something the guide said (``speech``, transcribed) or typed."""
+
+    type: Literal["utterance"] = "utterance"
+    text: str
+    source: Literal["typed", "speech"] = "typed"
+    meaning: UtteranceMeaning | None = None
+
+
+class TruePoseMessage(_Message):
+    """Ground-truth pose of the robot base in the world frame (simulated tours)."""
+
+    type: Literal["true_pose"] = "true_pose"
+    x: float
+    y: float
+    theta: float
+
+
+class TrueRelationMessage(_Message):
+    """Ground-truth relative pose from the robot at ``t1`` to the robot at ``t2``.
+
+    Freiburg slamevaluation relations; written at ``t = max(t1, t2)``, so it follows both scans.
+    """
+
+    type: Literal["true_relation"] = "true_relation"
+    t1: FiniteFloat
+    t2: FiniteFloat
+    dx: float
+    dy: float
+    dtheta: float
+
+
+Message = Annotated[
+    Union[OdometryMessage, ScanMessage, UtteranceMessage, TruePoseMessage, TrueRelationMessage],
+    Field(discriminator="type"),
+]
+MESSAGE_ADAPTER: TypeAdapter[Message] = TypeAdapter(Message)
+MESSAGE_TYPES: tuple[str, ...] = ("odometry", "scan", "utterance", "true_pose", "true_relation")
+
+
+def tour_json_schema() -> dict:
+    """JSON Schema of one tour line: the header or any message."""
+    line = TypeAdapter(Annotated[Union[TourHeader, Message], Field(discriminator="type")])
+    schema = line.json_schema()
+    schema["title"] = f"{FORMAT_NAME} v{FORMAT_VERSION} line"
+    schema["description"] = (
+        "One line of a tour file. The first line is a header; every later line is a "
+        "message. Missing scan returns are null."
+    )
+    return schema
