@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Literal, Union
+from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
 from core.errors import ConfigError
 from core.tour_format import UtteranceMeaning
@@ -164,10 +164,8 @@ class ConvertedRecipe(_Spec):
 Recipe = Annotated[Union[SimulatedRecipe, ConvertedRecipe], Field(discriminator="kind")]
 
 
-def load_spec(path: str | Path, model: type[_Spec] | object) -> object:
+def load_spec(path: str | Path, model: Any) -> Any:
     """Read a JSON spec file into ``model`` (a pydantic class or TypeAdapter-able type)."""
-    from pydantic import TypeAdapter
-
     path = Path(path)
     try:
         data = json.loads(path.read_text(encoding="utf-8"))

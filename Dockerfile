@@ -1,0 +1,21 @@
+# Demo image: installs the project with its sample tours and runs the main job.
+FROM python:3.11-slim
+
+ENV PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1
+WORKDIR /srv/semantic-maps
+
+# opencv-python-headless needs libglib at import time on slim images
+RUN apt-get update && apt-get install -y --no-install-recommends libglib2.0-0 \
+    && rm -rf /var/lib/apt/lists/*
+
+COPY pyproject.toml README.md ./
+COPY core ./core
+COPY app ./app
+COPY frontend ./frontend
+COPY sample_tours ./sample_tours
+COPY docs ./docs
+RUN pip install -e .
+
+ENV SEMANTIC_MAPS_TOURS=/srv/semantic-maps/sample_tours
+# The main job (the README's first command, without the venv).
+CMD ["semantic-maps", "tour", "info", "stata_floor1"]

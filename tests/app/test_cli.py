@@ -1,0 +1,40 @@
+"""The command line: output of `tour info`, and one clear line for every error."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from app.cli import main
+
+
+def test_tour_info_prints_counts(square_tour: Path, capsys: pytest.CaptureFixture) -> None:
+    assert main(["tour", "info", str(square_tour)]) == 0
+    out = capsys.readouterr().out
+    assert "scans: 41" in out and "utterances: 2" in out and "ground truth: yes" in out
+
+
+def test_unknown_tour_is_one_line_and_exit_2(capsys: pytest.CaptureFixture) -> None:
+    assert main(["tour", "info", "no_such_tour"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err.startswith("semantic-maps: error: no tour file or sample tour named 'no_such_tour'")
+
+
+def test_malformed_tour_error_names_the_line(tmp_path: Path, square_tour: Path,
+                                             capsys: pytest.CaptureFixture) -> None:
+    import gzip
+    lines = gzip.open(square_tour, "rt").read().splitlines()
+    index = [i for i, line in enumerate(lines) if '"type":"odometry"' in line][2]
+    lines[index] = lines[index].replace('"x":', '"x":"oops","_":')
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text("\n".join(lines) + "\n")
+    assert main(["tour", "info", str(bad)]) == 2
+    assert f"{bad}:{index + 1}: odometry: x: Input should be a valid number" in capsys.readouterr().err
+
+
+def test_schema_to_stdout(capsys: pytest.CaptureFixture) -> None:
+    assert main(["schema", "--out", "-"]) == 0
+    assert json.loads(capsys.readouterr().out)["title"] == "semantic-maps-tour v1 line"
