@@ -26,6 +26,16 @@ def _tour_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _tour_drift(args: argparse.Namespace) -> int:
+    from core.revisits import find_revisits, format_revisits, read_trajectory
+    from core.sample_tours import resolve_tour
+
+    trajectory = read_trajectory(resolve_tour(args.tour))
+    revisits = find_revisits(trajectory, radius_m=args.radius, min_separation_m=args.separation)
+    print(format_revisits(revisits))
+    return 0
+
+
 def _tour_list(args: argparse.Namespace) -> int:
     from core.sample_tours import list_sample_tours, recipe_paths, sample_tours_dir
 
@@ -83,6 +93,13 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("tour", nargs="?", help="path or sample tour name (default: stata_floor1)")
     info.set_defaults(run=_tour_info)
     tour.add_parser("list", help="list the sample tours").set_defaults(run=_tour_list)
+    drift = tour.add_parser("drift", help="dead-reckoning error where the true path revisits "
+                            "a place (tours with ground truth)")
+    drift.add_argument("tour", help="path or sample tour name")
+    drift.add_argument("--radius", type=float, default=2.0, help="revisit radius, m")
+    drift.add_argument("--separation", type=float, default=30.0,
+                       help="least travel between the two visits, m")
+    drift.set_defaults(run=_tour_drift)
 
     convert = commands.add_parser("convert", help="convert a real log (CARMEN .clf/.log, "
                                   "MRPT .rawlog) to the tour format")
