@@ -60,13 +60,15 @@ def _convert(args: argparse.Namespace) -> int:
 def _make_tours(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from core.sample_tours import make_tour, recipe_paths
+    from core.sample_tours import make_tour, recipe_paths, update_catalog
 
     names = args.names or list(recipe_paths())
     for name in tqdm(names, desc="make-tours", unit="tour", disable=not sys.stderr.isatty()):
         made = make_tour(name, Path(args.out) if args.out else None)
         print(f"{made.name}: {made.path} ({made.path.stat().st_size / 1e6:.2f} MB) "
               f"{made.details}")
+    if not args.out:
+        print(f"updated the catalog in {update_catalog()}")
     return 0
 
 
