@@ -1,0 +1,118 @@
+"""One particle's Gaussian over node poses: GTSAM iSAM2 behind a numpy interface.
+
+This is the only module of ``core`` that imports gtsam (house rule 5). Poses are
+``(x, y, theta)`` arrays: ``T_world_node`` for node poses, ``T_i_j`` for the pose of node j
+in node i's frame; covariances are 3x3 in (x, y, theta) of the tangent space, which is
+GTSAM's Pose2 convention.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import gtsam
+import numpy as np
+
+PRIOR_SIGMAS = np.array([1e-3, 1e-3, 1e-4])
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """A relative-pose measurement between two nodes: T_i_j with its 3x3 covariance."""
+
+    i: int
+    j: int
+    T_i_j: np.ndarray
+    covariance: np.ndarray
+
+
+def _pose(T: Sequence[float] | np.ndarray) -> gtsam.Pose2:
+    return gtsam.Pose2(float(T[0]), float(T[1]), float(T[2]))
+
+
+def _array(pose: gtsam.Pose2) -> np.ndarray:
+    return np.array([pose.x(), pose.y(), pose.theta()])
+
+
+class PoseGraph:
+    """Node poses as a Gaussian in canonical form, updated incrementally (iSAM2).
+
+    Node ids are consecutive integers from 0; node 0 is anchored by a tight prior.
+    ``copy()`` gives an independent graph (GTSAM's ISAM2 copy constructor).
+    """
+
+    def __init__(self, T_world_first: Sequence[float] | np.ndarray | None = None) -> None:
+        self._isam = gtsam.ISAM2()
+        self._poses = np.zeros((0, 3))
+        if T_world_first is not None:
+            graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
+            graph.add(gtsam.PriorFactorPose2(0, _pose(T_world_first),
+                                              gtsam.noiseModel.Diagonal.Sigmas(PRIOR_SIGMAS)))
+            values.insert(0, _pose(T_world_first))
+            self._update(graph, values)
+
+    @property
+    def node_count(self) -> int:
+        return len(self._poses)
+
+    def add_node(self, temporal: Constraint, extra: Sequence[Constraint] = ()) -> None:
+        """Add node ``temporal.j`` (= node_count) from its temporal edge, plus loop closures."""
+        if temporal.j != self.node_count or temporal.i >= temporal.j:
+            raise ValueError(f"new node must be {self.node_count}, got edge "
+                             f"{temporal.i}->{temporal.j}")
+        values = gtsam.Values()
+        guess = _pose(self._poses[temporal.i]).compose(_pose(temporal.T_i_j))
+        values.insert(temporal.j, guess)
+        self._update(self._factors([temporal, *extra]), values)
+
+    def add_constraints(self, constraints: Sequence[Constraint]) -> None:
+        """Add edges between existing nodes (loop closures) and re-solve."""
+        if constraints:
+            self._update(self._factors(constraints), gtsam.Values())
+
+    def _factors(self, constraints: Sequence[Constraint]) -> gtsam.NonlinearFactorGraph:
+        graph = gtsam.NonlinearFactorGraph()
+        for c in constraints:
+            noise = gtsam.noiseModel.Gaussian.Covariance(np.asarray(c.covariance, dtype=float))
+            graph.add(gtsam.BetweenFactorPose2(c.i, c.j, _pose(c.T_i_j), noise))
+        return graph
+
+    def _update(self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values) -> None:
+        self._isam.update(graph, values)
+        estimate = self._isam.calculateEstimate()
+        count = self.node_count + values.size()
+        self._poses = np.array([_array(estimate.atPose2(k)) for k in range(count)])
+
+    def poses(self) -> np.ndarray:
+        """Mean node poses T_world_node, shape (n, 3). A copy: callers cannot mutate us."""
+        return self._poses.copy()
+
+    def pose(self, node: int) -> np.ndarray:
+        return self._poses[node].copy()
+
+    def marginal_covariance(self, node: int) -> np.ndarray:
+        """3x3 covariance of one node's pose, in that node's tangent space."""
+        return np.asarray(self._isam.marginalCovariance(node))
+
+    def joint_covariance(self, i: int, j: int) -> np.ndarray:
+        """6x6 joint covariance of nodes i and j (i's block first)."""
+        keys = gtsam.KeyVector([i, j])
+        return np.asarray(self._isam.jointMarginalCovariance(keys).fullMatrix())
+
+    def relative(self, i: int, j: int) -> tuple[np.ndarray, np.ndarray]:
+        """Mean and 3x3 covariance of T_i_j, linearized: the prior for matching i and j."""
+        pose_i, pose_j = _pose(self._poses[i]), _pose(self._poses[j])
+        T_i_j = pose_i.between(pose_j)
+        # d(T_i_j) = -Ad(T_j_i) d(T_i) + d(T_j), both in the nodes' own tangent spaces
+        H_i = -np.asarray(T_i_j.inverse().AdjointMap())
+        jacobian = np.hstack([H_i, np.eye(3)])
+        covariance = jacobian @ self.joint_covariance(i, j) @ jacobian.T
+        return _array(T_i_j), 0.5 * (covariance + covariance.T)
+
+    def copy(self) -> PoseGraph:
+        """An independent deep copy: updating one never changes the other."""
+        twin = PoseGraph.__new__(PoseGraph)
+        twin._isam = gtsam.ISAM2(self._isam)
+        twin._poses = self._poses.copy()
+        return twin
