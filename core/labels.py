@@ -1,0 +1,113 @@
+"""The semantic layer: a Dirichlet over the label vocabulary for every node (eq. 13, 20).
+
+Each node's parameters are ``alpha0 + counts[node]``: the prior ``alpha0`` (0.2 in the
+paper) for every label, plus what language added (Δα). The vocabulary grows as new labels
+are heard; it is shared by all particles (it only ever grows), the counts are not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ALPHA0 = 0.2
+PROPAGATED_DELTA = 0.5
+
+
+class Vocabulary:
+    """Labels heard so far, in order of first mention; append-only."""
+
+    def __init__(self) -> None:
+        self._labels: list[str] = []
+        self._index: dict[str, int] = {}
+
+    def index(self, label: str) -> int:
+        """The label's column, adding it if new."""
+        if label not in self._index:
+            self._index[label] = len(self._labels)
+            self._labels.append(label)
+        return self._index[label]
+
+    def find(self, label: str) -> int | None:
+        return self._index.get(label)
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        return tuple(self._labels)
+
+    def __len__(self) -> int:
+        return len(self._labels)
+
+
+class NodeLabels:
+    """Per-node Dirichlet counts of one particle, with which labels each node heard directly."""
+
+    def __init__(self, alpha0: float = ALPHA0) -> None:
+        self.alpha0 = alpha0
+        self._counts = np.zeros((0, 0))
+        self._direct: list[frozenset[int]] = []
+
+    @property
+    def node_count(self) -> int:
+        return len(self._direct)
+
+    def add_node(self) -> int:
+        """Append a node with the uniform prior; returns its id."""
+        self._counts = np.vstack([self._counts, np.zeros((1, self._counts.shape[1]))])
+        self._direct.append(frozenset())
+        return self.node_count - 1
+
+    def _ensure_columns(self, size: int) -> None:
+        missing = size - self._counts.shape[1]
+        if missing > 0:
+            self._counts = np.hstack([self._counts, np.zeros((self.node_count, missing))])
+
+    def observe(self, node: int, label: int, delta: float, direct: bool = True) -> None:
+        """Add Δα to one label of one node (eq. 20); ``direct`` marks a language observation."""
+        self._ensure_columns(label + 1)
+        self._counts[node, label] += delta
+        if direct:
+            self._direct[node] = self._direct[node] | {label}
+
+    def observe_many(self, label: int, deltas: np.ndarray) -> None:
+        """Add Δα[node] to ``label`` for every node at once (allocentric groundings)."""
+        self._ensure_columns(label + 1)
+        self._counts[: len(deltas), label] += deltas
+
+    def propagate(self, i: int, j: int, delta: float = PROPAGATED_DELTA) -> None:
+        """A new edge i–j: labels heard directly at one end flow to the other with Δα."""
+        for source, target in ((i, j), (j, i)):
+            for label in self._direct[source]:
+                self.observe(target, label, delta, direct=False)
+
+    def alphas(self, vocabulary_size: int) -> np.ndarray:
+        """Dirichlet parameters, shape (nodes, vocabulary_size)."""
+        self._ensure_columns(vocabulary_size)
+        return self.alpha0 + self._counts[:, :vocabulary_size]
+
+    def distributions(self, vocabulary_size: int) -> np.ndarray:
+        """Expected label distribution of every node (the Dirichlet mean), rows sum to 1."""
+        if vocabulary_size == 0:
+            return np.zeros((self.node_count, 0))
+        alphas = self.alphas(vocabulary_size)
+        return alphas / alphas.sum(axis=1, keepdims=True)
+
+    def informative(self) -> np.ndarray:
+        """Boolean mask of nodes whose distribution is not uniform, shape (nodes,)."""
+        if self._counts.shape[1] == 0:
+            return np.zeros(self.node_count, dtype=bool)
+        return self._counts.max(axis=1) > 0.0
+
+    def directly_observed(self, node: int) -> frozenset[int]:
+        return self._direct[node]
+
+    def copy(self) -> NodeLabels:
+        twin = NodeLabels(self.alpha0)
+        twin._counts = self._counts.copy()
+        twin._direct = list(self._direct)
+        return twin
+
+
+def cosine_similarity(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Cosine similarity of distribution p (K,) with each row of q (n, K), shape (n,)."""
+    norms = np.linalg.norm(q, axis=1) * np.linalg.norm(p)
+    return np.divide(q @ p, norms, out=np.zeros(len(q)), where=norms > 0)
