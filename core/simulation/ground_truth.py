@@ -62,7 +62,10 @@ def _inverse(p: np.ndarray) -> np.ndarray:
 
 
 def dead_reckoning_error(messages: list[Message], at_times_s: Iterable[float]) -> list[DriftSample]:
-    """Drift of the odometry against the true pose at each time (seconds)."""
+    """Drift of the odometry against the true pose at each time (seconds).
+
+    Both tracks are interpolated linearly; times outside a track take its end pose.
+    """
     odom_t, odom = _pose_track(messages, "odometry")
     true_t, true = _pose_track(messages, "true_pose")
     t0 = max(odom_t[0], true_t[0])
