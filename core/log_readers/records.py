@@ -67,8 +67,12 @@ class MessageStream(Iterator[Message]):
 
     def __init__(self, reader: LogSource) -> None:
         self.reader = reader
-        self.stats = reader.stats
         self._records = reader.records()
+
+    @property
+    def stats(self) -> ReadStats:
+        """The reader's counts so far (complete once the stream is exhausted)."""
+        return self.reader.stats
 
     def __iter__(self) -> MessageStream:
         return self
