@@ -96,7 +96,9 @@ def _parse_gridmap(data: bytes, offset: int, size: int, path: Path) -> CarmenGri
                           offset=offset + _GRID_HEAD.size)
     occupancy = cells.reshape(size_x, size_y).astype(np.float32)
     occupancy.setflags(write=False)
-    return CarmenGridMap(occupancy=occupancy, resolution_m=float(f"{resolution:.7g}"), path=str(path))
+    # float32 0.1 is 0.10000000149: keep the decimal the map's author wrote
+    resolution_m = float(f"{resolution:.7g}")
+    return CarmenGridMap(occupancy=occupancy, resolution_m=resolution_m, path=str(path))
 
 
 def read_carmen_map(path: str | Path) -> CarmenGridMap:
@@ -133,7 +135,7 @@ def _parse_tag_line(line: str, resolution_m: float, where: str) -> CarmenTag:
         cells = [tuple(float(v) for v in pair.split(",")) for pair in rest.split(":") if pair]
     except ValueError:
         raise ConfigError(f"{where}: tag {name!r}: coordinates must be 'x,y' numbers")
-    if any(len(c) != 2 for c in cells) or not cells:
+    if not cells or any(len(c) != 2 for c in cells):
         raise ConfigError(f"{where}: tag {name!r}: coordinates must be 'x,y' pairs")
     points_m = tuple((x * resolution_m, y * resolution_m) for x, y in cells)
     return CarmenTag(name=name, kind=kind, points_m=points_m)

@@ -35,6 +35,30 @@ def _dda_setup(origin: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, .
     return cell, step, t_max, t_delta
 
 
+def _march(codes: np.ndarray, live: np.ndarray, rays: dict[str, np.ndarray],
+           limit_cells: float) -> tuple[np.ndarray, np.ndarray]:
+    """Step the live rays cell by cell; returns (ray index, distance in cells) of hits.
+
+    ``rays`` holds per-ray arrays: ``flat`` cell index, ``tx``/``ty`` distance to the next
+    x/y boundary, ``dx``/``dy`` distance per cell, ``sx``/``sy`` flat index step.
+    """
+    hit_rays, hit_cells = [], []
+    while live.size:
+        along_x = rays["tx"] < rays["ty"]
+        t = np.where(along_x, rays["tx"], rays["ty"])
+        rays["flat"] = rays["flat"] + np.where(along_x, rays["sx"], rays["sy"])
+        rays["tx"] = np.where(along_x, rays["tx"] + rays["dx"], rays["tx"])
+        rays["ty"] = np.where(along_x, rays["ty"], rays["ty"] + rays["dy"])
+        code = codes[rays["flat"]]
+        hit = (code == _WALL) & (t <= limit_cells)
+        hit_rays.append(live[hit])
+        hit_cells.append(t[hit])
+        keep = (code == _FREE) & (t <= limit_cells)
+        live = live[keep]
+        rays = {name: values[keep] for name, values in rays.items()}
+    return np.concatenate(hit_rays or [[]]).astype(int), np.concatenate(hit_cells or [[]])
+
+
 def cast_rays(world: World, origins_m: np.ndarray, angles_rad: np.ndarray,
               range_max_m: float) -> np.ndarray:
     """Range (m) from each origin (N, 2, world frame) along each world angle (N,).
@@ -43,33 +67,22 @@ def cast_rays(world: World, origins_m: np.ndarray, angles_rad: np.ndarray,
     ray that starts inside a wall.
     """
     res = world.resolution_m
-    stride = world.occupied.shape[1] + 2
+    size_x, size_y = world.occupied.shape
     codes = _coded_grid(world)
     start = (origins_m - np.asarray(world.origin_m)) / res + 1.0  # +1: the border cell
     direction = np.stack([np.cos(angles_rad), np.sin(angles_rad)], axis=1)
     (cx, sx, tx, dx), (cy, sy, ty, dy) = (_dda_setup(start[:, k], direction[:, k])
                                           for k in (0, 1))
-    size_x, size_y = world.occupied.shape
     inside = (cx >= 1) & (cy >= 1) & (cx <= size_x) & (cy <= size_y)
-    flat = np.where(inside, cx * stride + cy, 0)
+    flat = np.where(inside, cx * (size_y + 2) + cy, 0)
     ranges = np.full(len(angles_rad), np.nan)
     ranges[inside & (codes[flat] == _WALL)] = 0.0
     live = np.flatnonzero(inside & (codes[flat] == _FREE))
-    flat, tx, ty, dx, dy = flat[live], tx[live], ty[live], dx[live], dy[live]
-    sx, sy = sx[live] * stride, sy[live]
-    limit_cells = range_max_m / res
-    while live.size:
-        along_x = tx < ty
-        t = np.where(along_x, tx, ty)
-        flat = flat + np.where(along_x, sx, sy)
-        tx = np.where(along_x, tx + dx, tx)
-        ty = np.where(along_x, ty, ty + dy)
-        code = codes[flat]
-        hit = (code == _WALL) & (t <= limit_cells)
-        ranges[live[hit]] = t[hit] * res
-        keep = (code == _FREE) & (t <= limit_cells)
-        live, flat, tx, ty = live[keep], flat[keep], tx[keep], ty[keep]
-        dx, dy, sx, sy = dx[keep], dy[keep], sx[keep], sy[keep]
+    rays = {"flat": flat, "tx": tx, "ty": ty, "dx": dx, "dy": dy, "sx": sx * (size_y + 2),
+            "sy": sy}
+    hit_rays, hit_cells = _march(codes, live, {k: v[live] for k, v in rays.items()},
+                                 range_max_m / res)
+    ranges[hit_rays] = hit_cells * res
     return ranges
 
 

@@ -33,7 +33,8 @@ from core.simulation.ray_casting import simulate_scans
 from core.simulation.route import Trajectory, follow_route, interpolate_poses
 from core.simulation.world import world_from_spec
 from core.tour_format import (LaserGeometry, Message, OdometryMessage, Pose2, Provenance,
-                              ScanMessage, TourHeader, TruePoseMessage, UtteranceMessage)
+                              Region, ScanMessage, TourHeader, TruePoseMessage,
+                              UtteranceMessage)
 
 _ORDER = {"odometry": 0, "true_pose": 1, "scan": 2, "utterance": 3}
 
@@ -131,11 +132,15 @@ def simulate(recipe: SimulatedRecipe, recipe_dir: Path) -> tuple[TourHeader, lis
     messages += _scan_messages(scan_t, ranges, odom_at_scan)
     messages += _utterances(narration, trajectory, scan_t, str(recipe_dir / recipe.narration))
     messages.sort(key=lambda m: (m.t, _ORDER[m.type]))
-    header = TourHeader(name=recipe.name, description=recipe.description, laser=laser,
-                        provenance=_provenance(recipe, recipe_dir, world_spec),
-                        license=recipe.license, node_spacing_m=recipe.node_spacing_m,
-                        regions=list(world.regions))
-    return header, messages
+    return _header(recipe, recipe_dir, world_spec, laser, world.regions), messages
+
+
+def _header(recipe: SimulatedRecipe, recipe_dir: Path, world_spec: object,
+            laser: LaserGeometry, regions: tuple[Region, ...]) -> TourHeader:
+    return TourHeader(name=recipe.name, description=recipe.description, laser=laser,
+                      provenance=_provenance(recipe, recipe_dir, world_spec),
+                      license=recipe.license, node_spacing_m=recipe.node_spacing_m,
+                      regions=list(regions))
 
 
 def simulate_recipe_file(recipe_path: str | Path) -> tuple[TourHeader, list[Message]]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -23,7 +24,7 @@ def _cells() -> np.ndarray:
 
 @pytest.mark.parametrize("header", [True, False])
 def test_reads_grid_x_major_with_or_without_text_header(tmp_path: Path, header: bool,
-                                                           sim) -> None:
+                                                           sim: SimpleNamespace) -> None:
     path = tmp_path / "tiny.cmf"
     path.write_bytes(sim.cmf_bytes(_cells(), 0.1, header=header))
     gridmap = read_carmen_map(path)
@@ -33,7 +34,7 @@ def test_reads_grid_x_major_with_or_without_text_header(tmp_path: Path, header: 
     assert gridmap.occupancy[3, 2] == pytest.approx(0.9)
 
 
-def test_truncated_grid_names_file_and_sizes(tmp_path: Path, sim) -> None:
+def test_truncated_grid_names_file_and_sizes(tmp_path: Path, sim: SimpleNamespace) -> None:
     path = tmp_path / "cut.cmf"
     path.write_bytes(sim.cmf_bytes(_cells(), 0.1)[:-8])
     with pytest.raises(ConfigError, match=r"cut\.cmf: byte \d+: chunk type 0x01 claims"):
@@ -51,7 +52,7 @@ def test_wrong_magic_and_missing_gridmap_are_clear_errors(tmp_path: Path) -> Non
         read_carmen_map(empty)
 
 
-def test_bad_grid_header_is_rejected(tmp_path: Path, sim) -> None:
+def test_bad_grid_header_is_rejected(tmp_path: Path, sim: SimpleNamespace) -> None:
     data = bytearray(sim.cmf_bytes(_cells(), 0.1, header=False))
     grid_at = data.index(b"GRIDMAP   ") + 10
     data[grid_at:grid_at + 4] = (-4).to_bytes(4, "little", signed=True)

@@ -68,7 +68,8 @@ def test_heading_drift_mean_is_bias_times_distance(truth: np.ndarray, distance_m
     heading = _end_errors(truth, spec, range(200))[:, 1]
     turned = 2 * math.pi if distance_m == 100.0 else 0.0
     expected_std = math.sqrt(0.01 ** 2 * distance_m + 0.02 ** 2 * turned)
-    assert heading.mean() == pytest.approx(0.003 * distance_m, abs=3 * expected_std / math.sqrt(200))
+    standard_error = expected_std / math.sqrt(200)
+    assert heading.mean() == pytest.approx(0.003 * distance_m, abs=3 * standard_error)
     assert heading.std() == pytest.approx(expected_std, rel=0.15)
 
 
