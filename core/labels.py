@@ -45,6 +45,7 @@ class NodeLabels:
         self.alpha0 = alpha0
         self._counts = np.zeros((0, 0))
         self._direct: list[frozenset[int]] = []
+        self._changed: set[int] = set()
 
     @property
     def node_count(self) -> int:
@@ -65,6 +66,7 @@ class NodeLabels:
         """Add Δα to one label of one node (eq. 20); ``direct`` marks a language observation."""
         self._ensure_columns(label + 1)
         self._counts[node, label] += delta
+        self._changed.add(node)
         if direct:
             self._direct[node] = self._direct[node] | {label}
 
@@ -72,6 +74,7 @@ class NodeLabels:
         """Add Δα[node] to ``label`` for every node at once (allocentric groundings)."""
         self._ensure_columns(label + 1)
         self._counts[: len(deltas), label] += deltas
+        self._changed.update(int(k) for k in np.flatnonzero(deltas))
 
     def propagate(self, i: int, j: int, delta: float = PROPAGATED_DELTA) -> None:
         """A new edge i–j: labels heard directly at one end flow to the other with Δα."""
@@ -91,11 +94,21 @@ class NodeLabels:
         alphas = self.alphas(vocabulary_size)
         return alphas / alphas.sum(axis=1, keepdims=True)
 
+    def evidence(self, vocabulary_size: int) -> np.ndarray:
+        """What language added above the prior, shape (nodes, vocabulary_size); a copy."""
+        self._ensure_columns(vocabulary_size)
+        return self._counts[:, :vocabulary_size].copy()
+
     def informative(self) -> np.ndarray:
         """Boolean mask of nodes whose distribution is not uniform, shape (nodes,)."""
         if self._counts.shape[1] == 0:
             return np.zeros(self.node_count, dtype=bool)
         return self._counts.max(axis=1) > 0.0
+
+    def take_changed(self) -> set[int]:
+        """Nodes whose counts changed since the last call (semantic proposals start there)."""
+        changed, self._changed = self._changed, set()
+        return changed
 
     def directly_observed(self, node: int) -> frozenset[int]:
         return self._direct[node]
@@ -104,6 +117,7 @@ class NodeLabels:
         twin = NodeLabels(self.alpha0)
         twin._counts = self._counts.copy()
         twin._direct = list(self._direct)
+        twin._changed = set(self._changed)
         return twin
 
 

@@ -45,6 +45,7 @@ class PoseGraph:
     def __init__(self, T_world_first: Sequence[float] | np.ndarray | None = None) -> None:
         self._isam = gtsam.ISAM2()
         self._poses = np.zeros((0, 3))
+        self._marginals = np.zeros((0, 3, 3))
         if T_world_first is not None:
             graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
             graph.add(gtsam.PriorFactorPose2(0, _pose(T_world_first),
@@ -65,11 +66,14 @@ class PoseGraph:
         guess = _pose(self._poses[temporal.i]).compose(_pose(temporal.T_i_j))
         values.insert(temporal.j, guess)
         self._update(self._factors([temporal, *extra]), values)
+        if extra:
+            self._marginals = self._marginals[:0]
 
     def add_constraints(self, constraints: Sequence[Constraint]) -> None:
         """Add edges between existing nodes (loop closures) and re-solve."""
         if constraints:
             self._update(self._factors(constraints), gtsam.Values())
+            self._marginals = self._marginals[:0]
 
     def _factors(self, constraints: Sequence[Constraint]) -> gtsam.NonlinearFactorGraph:
         graph = gtsam.NonlinearFactorGraph()
@@ -95,6 +99,18 @@ class PoseGraph:
         """3x3 covariance of one node's pose, in that node's tangent space."""
         return np.asarray(self._isam.marginalCovariance(node))
 
+    def marginal_covariances(self) -> np.ndarray:
+        """Every node's 3x3 marginal, shape (n, 3, 3); cached.
+
+        Appending a node by one edge leaves the older marginals unchanged, so only a loop
+        closure makes the cache recompute them all.
+        """
+        known = len(self._marginals)
+        if known < self.node_count:
+            fresh = [self.marginal_covariance(k) for k in range(known, self.node_count)]
+            self._marginals = np.concatenate([self._marginals, np.array(fresh)])
+        return self._marginals.copy()
+
     def joint_covariance(self, i: int, j: int) -> np.ndarray:
         """6x6 joint covariance of nodes i and j (i's block first)."""
         keys = gtsam.KeyVector([i, j])
@@ -115,4 +131,5 @@ class PoseGraph:
         twin = PoseGraph.__new__(PoseGraph)
         twin._isam = gtsam.ISAM2(self._isam)
         twin._poses = self._poses.copy()
+        twin._marginals = self._marginals.copy()
         return twin

@@ -62,3 +62,13 @@ def test_copies_share_nothing() -> None:
 def test_new_node_must_be_next() -> None:
     with pytest.raises(ValueError, match="new node must be 2"):
         chain(2).add_node(Constraint(0, 3, np.zeros(3), STEP_COV))
+
+
+def test_cached_marginals_match_fresh_ones_after_loop_closure() -> None:
+    graph = chain(6)
+    cached = graph.marginal_covariances()
+    np.testing.assert_allclose(cached[5], graph.marginal_covariance(5))
+    graph.add_constraints([Constraint(0, 5, np.array([1.0, 0.0, math.pi / 2]), STEP_COV)])
+    graph.add_node(Constraint(5, 6, np.array([1.0, 0.0, 0.0]), STEP_COV))
+    fresh = np.array([graph.marginal_covariance(k) for k in range(7)])
+    np.testing.assert_allclose(graph.marginal_covariances(), fresh, atol=1e-12)

@@ -1,0 +1,80 @@
+"""The engine's configuration: one typed tree with the paper's defaults.
+
+Read at the edges (CLI, server) and handed down; every component can also be built in a
+test from its own small part. Every run records the effective config (``model_dump()``).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class MatcherSettings(_Section):
+    """Correlative scan matching of two nodes' local maps."""
+
+    resolution_m: float = 0.05
+    sigma_m: float = 0.10
+    temporal_window_m: float = 0.6
+    temporal_window_rad: float = 0.25
+    loop_window_sigmas: float = 3.0
+    loop_window_min_m: float = 1.0
+    loop_window_max_m: float = 12.0
+    loop_window_min_rad: float = 0.3
+    min_score: float = Field(default=0.45, description="accept a loop closure above this")
+    min_temporal_score: float = Field(default=0.3, description="else use odometry alone")
+
+
+class OdometryModel(_Section):
+    """Covariance of a dead-reckoned node-to-node step, per metre and per radian."""
+
+    trans_var_per_m: float = 0.02**2 * 4
+    rot_var_per_m: float = 0.01**2 * 4
+    rot_var_per_rad: float = 0.02**2 * 4
+    floor_var: float = 1e-4
+
+
+class ProposalSettings(_Section):
+    """Loop-closure proposals (paper 4.1)."""
+
+    gamma: float = Field(default=0.2, description="distance bias of eq. 7")
+    distance_samples: int = Field(default=2, description="distance-based draws per node")
+    semantic_samples: int = Field(default=2, description="semantic draws per node")
+    min_node_gap: int = Field(default=8, description="skip the last k nodes (odometry chain)")
+    mahalanobis_gate: float = Field(default=16.27, description="chi2, 3 dof, p = 0.001")
+    frequent_label_penalty: float = Field(
+        default=1.0, description="divide a label's similarity by 1 + penalty * share of "
+        "nodes carrying it, so hallways propose less than gyms")
+    semantic: bool = True
+
+
+class LabelSettings(_Section):
+    alpha0: float = 0.2
+    propagated_delta: float = 0.5
+    anticipatory_threshold: float = 0.2
+
+
+class EngineConfig(_Section):
+    """Everything the engine needs; defaults follow the paper where it gives a number."""
+
+    mode: Literal["semantic", "baseline"] = "semantic"
+    particles: int = Field(default=10, ge=1)
+    seed: int = 0
+    node_spacing_m: float | None = Field(default=None, gt=0, description=(
+        "None: the tour's own spacing, else 2 m (the paper used 5 m)"))
+    resample_threshold: float = Field(default=0.5, description="resample when N_eff < this*N")
+    local_map_max_range_m: float = 12.0
+    matcher: MatcherSettings = MatcherSettings()
+    odometry: OdometryModel = OdometryModel()
+    proposals: ProposalSettings = ProposalSettings()
+    labels: LabelSettings = LabelSettings()
+
+    def for_baseline(self) -> EngineConfig:
+        """The paper's baseline (5.1.1): no semantic proposals, labels only decorate."""
+        proposals = self.proposals.model_copy(update={"semantic": False})
+        return self.model_copy(update={"mode": "baseline", "proposals": proposals})

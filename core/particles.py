@@ -1,0 +1,85 @@
+"""One hypothesis of the semantic graph (eq. 4), and resampling (eq. 23).
+
+A particle owns its topology (edges), its Gaussian over poses (a ``PoseGraph``), its
+Dirichlet counts (``NodeLabels``), its queue of anticipatory descriptions and its log
+weight. ``copy()`` is deep: after resampling, siblings share nothing mutable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from core.labels import NodeLabels
+from core.pose_graph import PoseGraph
+
+EdgeKind = Literal["temporal", "metric", "semantic"]
+
+
+@dataclass(frozen=True)
+class Edge:
+    """An undirected edge i < j of the topology, with why it was added."""
+
+    i: int
+    j: int
+    kind: EdgeKind
+
+    @staticmethod
+    def between(a: int, b: int, kind: EdgeKind) -> Edge:
+        return Edge(min(a, b), max(a, b), kind)
+
+
+class Particle:
+    """Topology + pose Gaussian + label Dirichlets + anticipatory queue + weight."""
+
+    def __init__(self, pose_graph: PoseGraph, labels: NodeLabels) -> None:
+        self.pose_graph = pose_graph
+        self.labels = labels
+        self.edges: list[Edge] = []
+        self._pairs: set[tuple[int, int]] = set()
+        self.queue: list = []
+        self.log_weight = 0.0
+
+    def has_edge(self, a: int, b: int) -> bool:
+        return (min(a, b), max(a, b)) in self._pairs
+
+    def add_edge(self, edge: Edge) -> None:
+        self.edges.append(edge)
+        self._pairs.add((edge.i, edge.j))
+
+    def topology_key(self) -> frozenset[tuple[int, int]]:
+        """The edge set, for grouping particles with identical topologies."""
+        return frozenset(self._pairs)
+
+    def neighbours(self, node: int) -> list[int]:
+        return [e.j if e.i == node else e.i for e in self.edges if node in (e.i, e.j)]
+
+    def copy(self) -> Particle:
+        twin = Particle(self.pose_graph.copy(), self.labels.copy())
+        twin.edges = list(self.edges)
+        twin._pairs = set(self._pairs)
+        twin.queue = list(self.queue)
+        twin.log_weight = self.log_weight
+        return twin
+
+
+def normalized_weights(log_weights: np.ndarray) -> np.ndarray:
+    """Weights that sum to one from log weights, computed stably."""
+    shifted = np.exp(log_weights - np.max(log_weights))
+    return shifted / shifted.sum()
+
+
+def effective_sample_size(weights: np.ndarray) -> float:
+    """N_eff = 1 / sum(w^2) of normalized weights (eq. 23)."""
+    return float(1.0 / np.sum(np.square(weights)))
+
+
+def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Indices of the particles to keep: one uniform draw, N evenly spaced pointers."""
+    count = len(weights)
+    positions = (rng.random() + np.arange(count)) / count
+    cumulative = np.cumsum(weights)
+    cumulative[-1] = 1.0
+    return np.searchsorted(cumulative, positions, side="right")

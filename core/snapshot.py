@@ -1,0 +1,109 @@
+"""An immutable picture of the whole particle set: what viewers, exports and metrics read.
+
+Per particle: normalized weight, nodes (id, time, mean pose, 3x3 covariance in the node's
+frame, label distribution), edges (i, j, kind) and queued descriptions; plus the top
+particle and the topology groups (particles with identical edge sets, with summed weight).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from core.particles import Particle, normalized_weights
+
+
+@dataclass(frozen=True)
+class NodeSnapshot:
+    id: int
+    t: float
+    pose: tuple[float, float, float]
+    covariance: tuple[tuple[float, ...], ...]
+    labels: dict[str, float]
+
+
+@dataclass(frozen=True)
+class EdgeSnapshot:
+    i: int
+    j: int
+    kind: str
+
+
+@dataclass(frozen=True)
+class ParticleSnapshot:
+    index: int
+    weight: float
+    nodes: tuple[NodeSnapshot, ...]
+    edges: tuple[EdgeSnapshot, ...]
+    queued: tuple[str, ...] = ()
+
+    def poses(self) -> np.ndarray:
+        """Mean node poses, shape (n, 3)."""
+        return np.array([node.pose for node in self.nodes]).reshape(-1, 3)
+
+    def most_likely_labels(self) -> list[str | None]:
+        """Per node the likeliest label, or None while its distribution is uniform."""
+        result: list[str | None] = []
+        for node in self.nodes:
+            values = list(node.labels.values())
+            uniform = not values or max(values) - min(values) < 1e-12
+            result.append(None if uniform else max(node.labels, key=node.labels.get))
+        return result
+
+
+@dataclass(frozen=True)
+class TopologyGroup:
+    particles: tuple[int, ...]
+    mass: float
+    edge_count: int
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    node_count: int
+    vocabulary: tuple[str, ...]
+    particles: tuple[ParticleSnapshot, ...]
+    top_particle: int
+    topology_groups: tuple[TopologyGroup, ...]
+
+    @property
+    def top(self) -> ParticleSnapshot:
+        return self.particles[self.top_particle]
+
+    def to_dict(self) -> dict:
+        """Plain JSON-ready data (tuples become lists)."""
+        return asdict(self)
+
+
+def _node_snapshots(particle: Particle, times: list[float], vocabulary: tuple[str, ...],
+                    with_covariance: bool) -> tuple[NodeSnapshot, ...]:
+    poses = particle.pose_graph.poses()
+    distributions = particle.labels.distributions(len(vocabulary))
+    nodes = []
+    for k, pose in enumerate(poses):
+        covariance = (particle.pose_graph.marginal_covariance(k) if with_covariance
+                      else np.full((3, 3), np.nan))
+        nodes.append(NodeSnapshot(
+            id=k, t=times[k], pose=tuple(float(v) for v in pose),
+            covariance=tuple(tuple(float(v) for v in row) for row in covariance),
+            labels={label: float(p) for label, p in zip(vocabulary, distributions[k])}))
+    return tuple(nodes)
+
+
+def take_snapshot(particles: list[Particle], times: list[float], vocabulary: tuple[str, ...],
+                  with_covariance: bool = True) -> Snapshot:
+    """Freeze the particle set; covariances cost one marginal per node and particle."""
+    weights = normalized_weights(np.array([p.log_weight for p in particles]))
+    snapshots = tuple(ParticleSnapshot(
+        index=i, weight=float(weights[i]),
+        nodes=_node_snapshots(p, times, vocabulary, with_covariance),
+        edges=tuple(EdgeSnapshot(e.i, e.j, e.kind) for e in p.edges),
+        queued=tuple(str(item) for item in p.queue)) for i, p in enumerate(particles))
+    groups: dict[frozenset, list[int]] = {}
+    for i, particle in enumerate(particles):
+        groups.setdefault(particle.topology_key(), []).append(i)
+    topology = sorted((TopologyGroup(tuple(members), float(weights[members].sum()), len(key))
+                       for key, members in groups.items()), key=lambda g: -g.mass)
+    return Snapshot(node_count=len(times), vocabulary=vocabulary, particles=snapshots,
+                    top_particle=int(np.argmax(weights)), topology_groups=tuple(topology))
