@@ -156,6 +156,8 @@ class ConvertedRecipe(_Spec):
     relations: str | None = None
     narration: str | None = None
     decimate: int = Field(default=1, ge=1, description="keep every k-th scan")
+    range_max_m: float | None = Field(default=None, gt=0, description=(
+        "readings at or above are no return (e.g. 49.99 for ACES, which logs 50.00)"))
     node_spacing_m: float = 2.0
     license: str
     attribution: str

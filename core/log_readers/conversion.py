@@ -181,4 +181,5 @@ def convert_recipe(recipe: ConvertedRecipe, base_dir: str | Path,
                        relations=base_dir / recipe.relations if recipe.relations else None,
                        auto_relations=False, decimate=recipe.decimate, narration=narration,
                        name=recipe.name, description=recipe.description, license=recipe.license,
-                       attribution=recipe.attribution, node_spacing_m=recipe.node_spacing_m)
+                       attribution=recipe.attribution, node_spacing_m=recipe.node_spacing_m,
+                       **({"range_max_m": recipe.range_max_m} if recipe.range_max_m else {}))

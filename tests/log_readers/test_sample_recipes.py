@@ -1,7 +1,10 @@
+"""The two real-log recipes convert from the checked-in sources."""
+
 from pathlib import Path
 
 from core.log_readers import convert_recipe
 from core.recipes import ConvertedRecipe, NarrationSpec, load_spec
+from core.tour_io import TourReader
 
 RECIPES = Path(__file__).resolve().parents[2] / "sample_tours" / "recipes"
 
@@ -18,5 +21,9 @@ def test_killian_recipe_converts_with_its_narration(tmp_path):
 def test_aces_recipe_converts_with_all_relations_matched(tmp_path):
     recipe = load_spec(RECIPES / "aces.json", ConvertedRecipe)
     report = convert_recipe(recipe, RECIPES, tmp_path / "aces.jsonl.gz")
-    assert (report.scans_in_log, report.scans, report.odometry) == (7374, 3687, 7375)
+    assert (report.scans_in_log, report.scans, report.odometry) == (7374, 7374, 7375)
     assert (report.relations_matched, report.relations_unmatched) == (1279, 0)
+    with TourReader(tmp_path / "aces.jsonl.gz") as reader:
+        assert reader.header.laser.range_max == 49.99
+        nulls = sum(scan.ranges.count(None) for scan in reader if scan.type == "scan")
+    assert nulls == 11139  # readings >= 49.99 m in aces.clf (awk count): the logger's "no return"
