@@ -31,7 +31,8 @@ def _tour_drift(args: argparse.Namespace) -> int:
     from core.sample_tours import resolve_tour
 
     trajectory = read_trajectory(resolve_tour(args.tour))
-    revisits = find_revisits(trajectory, radius_m=args.radius, min_separation_m=args.separation)
+    revisits = find_revisits(trajectory, radius_m=args.radius, min_separation_m=args.separation,
+                             every_m=args.every)
     print(format_revisits(revisits))
     return 0
 
@@ -101,6 +102,8 @@ def build_parser() -> argparse.ArgumentParser:
     drift.add_argument("--radius", type=float, default=2.0, help="revisit radius, m")
     drift.add_argument("--separation", type=float, default=30.0,
                        help="least travel between the two visits, m")
+    drift.add_argument("--every", type=float, default=25.0,
+                       help="along a long revisit, report one point every so many metres")
     drift.set_defaults(run=_tour_drift)
 
     convert = commands.add_parser("convert", help="convert a real log (CARMEN .clf/.log, "

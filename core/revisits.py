@@ -89,11 +89,13 @@ def _align_odometry(trajectory: Trajectory) -> np.ndarray:
 
 
 def find_revisits(trajectory: Trajectory, radius_m: float = 2.0,
-                  min_separation_m: float = 30.0) -> list[Revisit]:
-    """Each return to an earlier place, at its closest approach, in time order.
+                  min_separation_m: float = 30.0, every_m: float = 25.0) -> list[Revisit]:
+    """Returns to earlier places, in time order.
 
-    Consecutive scans that revisit the same stretch form one revisit; it ends when the
-    robot has moved ``radius_m`` of travel without being near an earlier place.
+    Consecutive scans that revisit earlier places form a run (it ends when the robot has
+    moved ``radius_m`` of travel without being near an earlier place). A run is reported
+    where it starts (the loop closes there), then every ``every_m`` of travel along it (a
+    path walked back the way it came keeps revisiting), and where it ends.
     """
     travelled = trajectory.travelled_m
     xy = trajectory.true_poses[:, :2]
@@ -107,18 +109,29 @@ def find_revisits(trajectory: Trajectory, radius_m: float = 2.0,
             if gaps[k] < radius_m:
                 best[i] = (float(gaps[k]), int(earlier[k]))
     return [_revisit(trajectory, aligned, i, *best[i][::-1])
-            for i in _closest_in_each_run(best, travelled, radius_m)]
+            for run in _runs(sorted(best), travelled, radius_m)
+            for i in _spaced(run, travelled, every_m)]
 
 
-def _closest_in_each_run(best: dict[int, tuple[float, int]], travelled: np.ndarray,
-                         gap_m: float) -> list[int]:
+def _runs(indices: list[int], travelled: np.ndarray, gap_m: float) -> list[list[int]]:
     runs: list[list[int]] = []
-    for i in sorted(best):
+    for i in indices:
         if runs and travelled[i] - travelled[runs[-1][-1]] <= gap_m:
             runs[-1].append(i)
         else:
             runs.append([i])
-    return [min(run, key=lambda i: best[i][0]) for run in runs]
+    return runs
+
+
+def _spaced(run: list[int], travelled: np.ndarray, every_m: float) -> list[int]:
+    """The run's first scan, then one every ``every_m`` of travel, and its last scan."""
+    chosen = [run[0]]
+    for i in run[1:]:
+        if travelled[i] - travelled[chosen[-1]] >= every_m:
+            chosen.append(i)
+    if run[-1] != chosen[-1] and travelled[run[-1]] - travelled[chosen[-1]] >= every_m / 5:
+        chosen.append(run[-1])
+    return chosen
 
 
 def _revisit(trajectory: Trajectory, aligned: np.ndarray, i: int, j: int,

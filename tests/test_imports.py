@@ -8,7 +8,8 @@ import sys
 import pytest
 
 CORE_MODULES = ["core", "core.tour_format", "core.tour_io", "core.tour_summary", "core.recipes",
-                "core.sample_tours", "core.errors"]
+                "core.sample_tours", "core.errors", "core.revisits", "core.log_readers",
+                "core.simulation.simulator", "core.pose_graph", "core.labels"]
 
 
 @pytest.mark.parametrize("module", CORE_MODULES)

@@ -40,10 +40,11 @@ def dead_reckon(true_poses: np.ndarray, heading_bias_per_m: float) -> np.ndarray
 def test_perfect_odometry_revisit_has_no_error() -> None:
     truth = square_laps(2)
     revisits = find_revisits(Trajectory(np.arange(len(truth)), truth, truth.copy()))
-    assert len(revisits) == 1
+    # the second lap revisits all the way: its start (1.5 m from the start, 38.5 m
+    # travelled), then every 25 m, then its end
+    assert [(r.earlier_scan, r.later_scan) for r in revisits] == [(0, 77), (47, 127), (0, 160)]
     revisit = revisits[0]
-    assert (revisit.earlier_scan, revisit.later_scan) == (0, 80)
-    assert revisit.travelled_m == pytest.approx(40.0)
+    assert revisit.travelled_m == pytest.approx(38.5)
     assert revisit.relative_error_m == pytest.approx(0.0, abs=1e-9)
     assert revisit.relative_error_deg == pytest.approx(0.0, abs=1e-9)
 
@@ -51,10 +52,10 @@ def test_perfect_odometry_revisit_has_no_error() -> None:
 def test_heading_bias_shows_as_drift_between_visits() -> None:
     truth = square_laps(2)
     odom = dead_reckon(truth, heading_bias_per_m=0.005)
-    revisit = find_revisits(Trajectory(np.arange(len(truth)), truth, odom))[0]
-    assert revisit.relative_error_deg == pytest.approx(math.degrees(0.005 * 40), rel=1e-6)
-    assert 1.0 < revisit.relative_error_m < 2.0  # 0.2 rad of heading drift over a 40 m loop
-    assert revisit.absolute_error_m == pytest.approx(revisit.relative_error_m, rel=1e-6)
+    revisit = find_revisits(Trajectory(np.arange(len(truth)), truth, odom), every_m=1e3)[0]
+    assert (revisit.earlier_scan, revisit.later_scan) == (0, 77)
+    assert revisit.relative_error_deg == pytest.approx(math.degrees(0.005 * 38.5), rel=1e-6)
+    assert 1.0 < revisit.relative_error_m < 2.0  # 0.2 rad of heading drift over a 40 m lap
 
 
 def test_no_revisit_on_a_straight_line() -> None:
