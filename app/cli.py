@@ -7,6 +7,7 @@ imported until a subcommand needs it.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from collections.abc import Callable, Sequence
@@ -54,7 +55,9 @@ def _convert(args: argparse.Namespace) -> int:
                          decimate=args.decimate, name=args.name,
                          skip_malformed=args.skip_malformed)
     print(f"wrote {args.output}")
-    print(report)
+    for name, value in dataclasses.asdict(report).items():
+        if name not in ("source", "output"):
+            print(f"{name.replace('_', ' ')}: {value}")
     return 0
 
 

@@ -38,3 +38,24 @@ def test_malformed_tour_error_names_the_line(tmp_path: Path, square_tour: Path,
 def test_schema_to_stdout(capsys: pytest.CaptureFixture) -> None:
     assert main(["schema", "--out", "-"]) == 0
     assert json.loads(capsys.readouterr().out)["title"] == "semantic-maps-tour v1 line"
+
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+
+
+def test_convert_reports_counts(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    excerpt = next(DATA.glob("aces*.clf"))
+    out = tmp_path / "aces.jsonl.gz"
+    assert main(["convert", str(excerpt), str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "scans: 173" in printed and f"wrote {out}" in printed
+    assert main(["tour", "info", str(out)]) == 0
+    assert "scans: 173" in capsys.readouterr().out
+
+
+def test_convert_bad_log_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    bad = tmp_path / "bad.clf"
+    bad.write_text("FLASER 3 1 2\n")
+    assert main(["convert", str(bad), str(tmp_path / "out.jsonl")]) == 2
+    assert capsys.readouterr().err == (f"semantic-maps: error: {bad}:1: FLASER: 4 tokens, "
+                                       "expected 14 for 3 ranges\n")
