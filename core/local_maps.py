@@ -1,0 +1,138 @@
+"""Local maps: the laser points seen while a node was current, in that node's frame.
+
+A node's local map is what the scan matcher aligns when it validates an edge (paper 4.1):
+every scan taken while the node was current is projected into the node's frame with the
+robot's pose relative to the node (from odometry), then voxel-downsampled so a map built
+from many scans stays a few thousand points. The map is a value: read-only arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.errors import SemanticMapsError
+from core.se2 import PoseLike, transform_points
+
+DEFAULT_VOXEL_M = 0.05
+
+
+class LocalMapError(SemanticMapsError):
+    """A local map cannot be built from the scans given (shapes, values, parameters)."""
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array = np.array(array, dtype=np.float64)
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True)
+class LocalMap:
+    """Points (n, 2) in metres in the node's own frame; n may be 0 (nothing in range)."""
+
+    points_node: np.ndarray
+
+    def __post_init__(self) -> None:
+        points = np.asarray(self.points_node, dtype=np.float64)
+        if points.size == 0:
+            points = points.reshape(0, 2)
+        if points.ndim != 2 or points.shape[1] != 2:
+            raise LocalMapError(f"local map points must have shape (n, 2), got {points.shape}")
+        if not np.all(np.isfinite(points)):
+            raise LocalMapError("local map points must be finite")
+        object.__setattr__(self, "points_node", _frozen(points))
+
+    def __len__(self) -> int:
+        return int(self.points_node.shape[0])
+
+    @property
+    def max_range_m(self) -> float:
+        """Distance from the node's origin to its farthest point (0 when empty)."""
+        if len(self) == 0:
+            return 0.0
+        return float(np.max(np.linalg.norm(self.points_node, axis=1)))
+
+    def transformed(self, T_other_node: PoseLike) -> np.ndarray:
+        """The points in another frame, shape (n, 2), given the node's pose in it."""
+        return transform_points(self.points_node, T_other_node)
+
+    def occupied_grid(self, resolution_m: float,
+                      margin_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Rasterize: (grid uint8 (rows=y, cols=x), 1 = a point fell in the cell; origin_xy).
+
+        ``origin_xy`` (2,) is the node-frame position of the corner of cell [0, 0].
+        """
+        return rasterize_points(self.points_node, resolution_m, margin_m)
+
+
+def rasterize_points(points_xy: np.ndarray, resolution_m: float,
+                     margin_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Grid uint8 (rows=y, cols=x) marking the cells hit by points (n, 2), plus origin_xy.
+
+    The grid spans the points' bounding box grown by ``margin_m`` on every side; an empty
+    point set gives a single empty cell at the origin.
+    """
+    if resolution_m <= 0.0:
+        raise LocalMapError(f"grid resolution must be positive, got {resolution_m}")
+    points = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
+    if len(points) == 0:
+        return np.zeros((1, 1), dtype=np.uint8), np.zeros(2)
+    origin_xy = points.min(axis=0) - margin_m
+    cells = np.floor((points - origin_xy) / resolution_m).astype(np.int64)
+    extent = np.floor((points.max(axis=0) + margin_m - origin_xy) / resolution_m)
+    cols, rows = (extent.astype(np.int64) + 1)
+    grid = np.zeros((rows, cols), dtype=np.uint8)
+    grid[cells[:, 1], cells[:, 0]] = 1
+    return grid, origin_xy
+
+
+def voxel_downsample(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:
+    """One point per occupied voxel (the centroid of its points), sorted by voxel, (m, 2)."""
+    if voxel_m <= 0.0:
+        raise LocalMapError(f"voxel size must be positive, got {voxel_m}")
+    points = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
+    if len(points) == 0:
+        return points
+    keys = np.floor(points / voxel_m).astype(np.int64)
+    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    sums = np.stack([np.bincount(inverse, weights=points[:, k]) for k in range(2)], axis=1)
+    return sums / counts[:, None]
+
+
+def scan_points_base(ranges_m: np.ndarray, beam_angles_rad: np.ndarray,
+                     T_base_laser: PoseLike, max_range_m: float) -> np.ndarray:
+    """The returns of one scan in the robot base frame, shape (k, 2).
+
+    Beams with no return (NaN), non-positive ranges and ranges beyond ``max_range_m``
+    are dropped: a reading at the sensor's maximum usually means "nothing there".
+    """
+    ranges = np.asarray(ranges_m, dtype=np.float64).reshape(-1)
+    angles = np.asarray(beam_angles_rad, dtype=np.float64).reshape(-1)
+    if ranges.shape != angles.shape:
+        raise LocalMapError(f"scan has {ranges.size} ranges but {angles.size} beam angles")
+    with np.errstate(invalid="ignore"):
+        valid = np.isfinite(ranges) & (ranges > 0.0) & (ranges < max_range_m)
+    r, a = ranges[valid], angles[valid]
+    points_laser = np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+    return transform_points(points_laser, T_base_laser)
+
+
+def build_local_map(scans: Sequence[tuple[np.ndarray, PoseLike]],
+                    beam_angles_rad: np.ndarray, T_base_laser: PoseLike,
+                    max_range_m: float, voxel_m: float = DEFAULT_VOXEL_M) -> LocalMap:
+    """A node's local map from (ranges_m (beams,), T_node_base (x, y, theta)) pairs.
+
+    Every return is mapped into the node frame through T_node_base * T_base_laser and the
+    union is voxel-downsampled at ``voxel_m`` (5 cm by default) to bound its size.
+    """
+    if max_range_m <= 0.0:
+        raise LocalMapError(f"max_range_m must be positive, got {max_range_m}")
+    chunks = [np.zeros((0, 2))]
+    for ranges_m, T_node_base in scans:
+        points_base = scan_points_base(ranges_m, beam_angles_rad, T_base_laser, max_range_m)
+        chunks.append(transform_points(points_base, T_node_base))
+    return LocalMap(voxel_downsample(np.concatenate(chunks), voxel_m))
