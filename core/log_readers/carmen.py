@@ -39,7 +39,7 @@ from core.log_readers.carmen_lines import (FLASER_RANGE_MAX_M, LASER_PARSERS, SK
                                            LaserLine, MalformedLine, carmen_beam_increment,
                                            number, parse_odom)
 from core.log_readers.records import LogRecord, ReadStats
-from core.log_readers.reorder_buffer import DEFAULT_WINDOW_S, ReorderBuffer
+from core.log_readers.reorder_buffer import DEFAULT_WINDOW_S, ordered_records
 from core.log_readers.source_files import open_text
 from core.tour_format import LaserGeometry, Pose2, ScanMessage
 
@@ -154,11 +154,7 @@ class CarmenLog:
     def records(self) -> Iterator[LogRecord]:
         """Every record in time order (see the module docstring for clamping)."""
         self.stats = ReadStats()
-        buffer: ReorderBuffer[LogRecord] = ReorderBuffer(self.reorder_window_s)
-        for t_s, record in buffer.ordered(self._unordered()):
-            self.stats.messages[record.message.type] += 1
-            yield record.retimed(t_s)
-        self.stats.clamped, self.stats.max_clamp_s = buffer.clamped, buffer.max_clamp_s
+        yield from ordered_records(self._unordered(), self.reorder_window_s, self.stats)
 
     def scan_times(self, wanted: set[float]) -> tuple[dict[float, float], set[float]]:
         """Tour times of the laser lines named by ``wanted`` times, in one pass.

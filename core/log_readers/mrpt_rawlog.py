@@ -35,7 +35,7 @@ from core.errors import TourFormatError
 from core.log_readers.binary_cursor import ByteCursor
 from core.log_readers.carmen_lines import carmen_beam_increment
 from core.log_readers.records import LogRecord, ReadStats
-from core.log_readers.reorder_buffer import DEFAULT_WINDOW_S, ReorderBuffer
+from core.log_readers.reorder_buffer import DEFAULT_WINDOW_S, ordered_records
 from core.log_readers.source_files import open_binary
 from core.tour_format import LaserGeometry, OdometryMessage, Pose2, ScanMessage
 
@@ -160,11 +160,7 @@ class MrptRawlog:
     def records(self) -> Iterator[LogRecord]:
         """Every record in time order; refills ``stats``."""
         self.stats = ReadStats()
-        buffer: ReorderBuffer[LogRecord] = ReorderBuffer(self.reorder_window_s)
-        for t_s, record in buffer.ordered(self._unordered()):
-            self.stats.messages[record.message.type] += 1
-            yield record.retimed(t_s)
-        self.stats.clamped, self.stats.max_clamp_s = buffer.clamped, buffer.max_clamp_s
+        yield from ordered_records(self._unordered(), self.reorder_window_s, self.stats)
 
     def scan_times(self, wanted: set[float]) -> tuple[dict[float, float], set[float]]:
         """Like ``CarmenLog.scan_times``; a rawlog has no ipc times, so only tour times match."""

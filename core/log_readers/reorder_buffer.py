@@ -17,6 +17,8 @@ import heapq
 from collections.abc import Iterable, Iterator
 from typing import Generic, TypeVar
 
+from core.log_readers.records import LogRecord, ReadStats
+
 T = TypeVar("T")
 
 DEFAULT_WINDOW_S = 2.0
@@ -64,3 +66,13 @@ class ReorderBuffer(Generic[T]):
         for t_s, item in pairs:
             yield from self.push(t_s, item)
         yield from self.flush()
+
+
+def ordered_records(unordered: Iterable[tuple[float, LogRecord]], window_s: float,
+                    stats: ReadStats) -> Iterator[LogRecord]:
+    """A reader's (time, record) pairs in time order, counted into ``stats``."""
+    buffer: ReorderBuffer[LogRecord] = ReorderBuffer(window_s)
+    for t_s, record in buffer.ordered(unordered):
+        stats.messages[record.message.type] += 1
+        yield record.retimed(t_s)
+    stats.clamped, stats.max_clamp_s = buffer.clamped, buffer.max_clamp_s
