@@ -254,6 +254,19 @@ def _best(sums: np.ndarray, keys: np.ndarray) -> int:
     return int(tied[np.argmin(keys[tied])])
 
 
+def _beats(sums: np.ndarray, keys: np.ndarray, best_sum: int, best_key: int) -> np.ndarray:
+    """Which (sum, key) pairs would win over the incumbent under the tie rule."""
+    return (sums > best_sum) | ((sums == best_sum) & (keys < best_key))
+
+
+def _roots(n_angles: int, shape: tuple[int, int], top: int) -> np.ndarray:
+    """Nodes (k, 3) tiling every angle's window with top-level 2^top x 2^top squares."""
+    size = 1 << top
+    grid = np.meshgrid(np.arange(n_angles), np.arange(0, shape[0], size),
+                       np.arange(0, shape[1], size), indexing="ij")
+    return np.stack([g.ravel() for g in grid], axis=1)
+
+
 def _branch_and_bound(field: LikelihoodField, rows: np.ndarray, cols: np.ndarray,
                       half_rc: tuple[int, int], max_level: int) -> tuple[int, ...]:
     """(angle, row, col, sum, evaluated) of the exhaustive search's optimum.
@@ -266,25 +279,20 @@ def _branch_and_bound(field: LikelihoodField, rows: np.ndarray, cols: np.ndarray
     top = min(max_level, max(0, math.ceil(math.log2(max(shape)))))
     pyramid = pooled_pyramid(field, half_rc, top)
     search = _Search(pyramid, flat_bases(pyramid, rows, cols), shape)
-    size = 1 << top
-    grid = np.meshgrid(np.arange(rows.shape[0]), np.arange(0, shape[0], size),
-                       np.arange(0, shape[1], size), indexing="ij")
-    nodes = np.stack([g.ravel() for g in grid], axis=1)
+    nodes = _roots(rows.shape[0], shape, top)
     best_sum, best_key, best_leaf = -1, -1, nodes[0]
     sums, keys = search.bound(top, nodes)
     for level in range(top, -1, -1):
-        alive = (sums > best_sum) | ((sums == best_sum) & (keys < best_key))
+        alive = _beats(sums, keys, best_sum, best_key)
         nodes, sums, keys = nodes[alive], sums[alive], keys[alive]
         if len(nodes) == 0:
             break
-        i = _best(sums, keys)
-        dive_sum, dive_key, dive_leaf = search.descend(level, nodes[i])
-        if dive_sum > best_sum or (dive_sum == best_sum and dive_key < best_key):
+        dive_sum, dive_key, dive_leaf = search.descend(level, nodes[_best(sums, keys)])
+        if _beats(np.array([dive_sum]), np.array([dive_key]), best_sum, best_key)[0]:
             best_sum, best_key, best_leaf = dive_sum, dive_key, dive_leaf
         if level == 0:
             break
-        alive = (sums > best_sum) | ((sums == best_sum) & (keys < best_key))
-        nodes = search.children(level, nodes[alive])
+        nodes = search.children(level, nodes[_beats(sums, keys, best_sum, best_key)])
         sums, keys = search.bound(level - 1, nodes)
     return (int(best_leaf[0]), int(best_leaf[1]), int(best_leaf[2]), best_sum,
             search.evaluated)
