@@ -96,9 +96,10 @@ def voxel_downsample(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:
     points = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
     if len(points) == 0:
         return points
-    keys = np.floor(points / voxel_m).astype(np.int64)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
+    cells = np.floor(points / voxel_m).astype(np.int64)
+    cells -= cells.min(axis=0)
+    keys = cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1]  # x-major, like axis=0
+    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
     sums = np.stack([np.bincount(inverse, weights=points[:, k]) for k in range(2)], axis=1)
     return sums / counts[:, None]
 

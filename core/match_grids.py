@@ -41,8 +41,8 @@ def likelihood_field(points_ref: np.ndarray, resolution_m: float,
                                            margin_m=_MARGIN_SIGMAS * sigma_m)
     free = np.where(occupied > 0, 0, 255).astype(np.uint8)
     distance_m = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-    distance_m = distance_m.astype(np.float64) * resolution_m
-    likelihood = np.exp(-0.5 * (distance_m / sigma_m) ** 2)
+    distance_m *= np.float32(resolution_m)  # float32 keeps exp() cheap on big grids
+    likelihood = np.exp(np.float32(-0.5 / sigma_m**2) * distance_m**2)
     likelihood[distance_m > _MARGIN_SIGMAS * sigma_m] = 0.0
     values = np.rint(likelihood * FIELD_SCALE).astype(np.uint8)
     values.flags.writeable = False
