@@ -86,6 +86,9 @@ class LoopClosureVerifier:
     def verify(self, candidate: Candidate, graph: PoseGraph, nodes: list[Node]
                ) -> Measurement | None:
         """The measurement for a candidate edge, or None when matching or gating rejects it."""
+        if not self.matcher.can_match(nodes[candidate.old].local_map,
+                                      nodes[candidate.new].local_map):
+            return None
         mean, covariance = graph.relative(candidate.old, candidate.new)
         predicted_ref = to_reference(covariance, float(mean[2]))
         result = self._match(nodes[candidate.old], nodes[candidate.new], mean,
@@ -122,6 +125,8 @@ def temporal_measurement(previous: Node, node: Node, matcher: ScanMatcher,
     odometry_cov = odometry_covariance(T_odom, odometry)
     window = (settings.temporal_window_m, settings.temporal_window_m,
               settings.temporal_window_rad)
+    if not matcher.can_match(previous.local_map, node.local_map):
+        return Constraint(previous.id, node.id, T_odom, odometry_cov)
     result = matcher.match(previous.local_map, node.local_map, T_odom, window)
     if result.score < settings.min_temporal_score:
         return Constraint(previous.id, node.id, T_odom, odometry_cov)

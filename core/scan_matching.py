@@ -103,6 +103,11 @@ class ScanMatcher:
         found = _branch_and_bound(field, rows, cols, search.half_rc, self.config.levels - 1)
         return _result(field, points, search, found, self.config)
 
+    def can_match(self, reference: LocalMap, query: LocalMap) -> bool:
+        """Whether both maps have enough points to match (outdoors they may have none)."""
+        needed = self.config.min_points
+        return len(reference) >= needed and len(query) >= needed and query.max_range_m > 0
+
     def exhaustive_match(self, reference: LocalMap, query: LocalMap, prior: PoseLike,
                          window: tuple[float, float, float]) -> MatchResult:
         """The same search as ``match``, scoring every pose (slow; the reference)."""
