@@ -24,8 +24,14 @@ class MatcherSettings(_Section):
     temporal_window_rad: float = 0.25
     loop_window_sigmas: float = 3.0
     loop_window_min_m: float = 1.0
-    loop_window_max_m: float = 12.0
+    loop_window_max_m: float = Field(default=6.0, description=(
+        "distance-based candidates: a local search, as a metric SLAM front end does"))
+    semantic_window_max_m: float = Field(default=30.0, description=(
+        "semantic candidates: exhaustive up to the two local maps' reach (paper 5.7)"))
     loop_window_min_rad: float = 0.3
+    coarse_resolution_m: float = Field(default=0.15, description=(
+        "windows wider than coarse_above_m are searched on this grid first, then refined"))
+    coarse_above_m: float = 3.0
     min_score: float = Field(default=0.45, description="accept a loop closure above this")
     min_temporal_score: float = Field(default=0.3, description="else use odometry alone")
 

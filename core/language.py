@@ -13,8 +13,8 @@ from typing import Protocol
 
 _EGOCENTRIC = re.compile(
     r"^(?:(?:okay|ok|so|um|uh|and|now|alright|well)[\s,]+)*"
-    r"(?:this\s+is|this's|here\s+is|here's|we\s+are\s+(?:in|at)|we're\s+(?:in|at)|"
-    r"welcome\s+to|you\s+are\s+(?:in|at)|you're\s+(?:in|at))\s+"
+    r"(?:this\s+is|this's|here\s+is|here's|we\s+are\s+(?:back\s+)?(?:in|at)|we're\s+(?:in|at)|"
+    r"welcome\s+(?:back\s+)?to|you\s+are\s+(?:in|at)|you're\s+(?:in|at))\s+"
     r"(?:the\s+|a\s+|an\s+|our\s+)?(?P<label>[a-z0-9' -]+?)(?:\s+again)?$")
 
 

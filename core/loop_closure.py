@@ -14,7 +14,7 @@ matcher covariances and gating use the old node's frame; ``to_reference`` conver
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -68,17 +68,20 @@ class LoopClosureVerifier:
 
     def __init__(self, matcher: ScanMatcher, settings: MatcherSettings, gate: float) -> None:
         self.matcher = matcher
+        self.coarse = ScanMatcher(replace(matcher.config, resolution_m=settings.coarse_resolution_m,
+                                          sigma_m=2 * settings.coarse_resolution_m,
+                                          max_query_points=300))
         self.settings = settings
         self.gate = gate
         self._cache: dict[tuple, MatchResult] = {}
         self.matches_run = 0
 
-    def window(self, covariance_ref: np.ndarray) -> tuple[float, float, float]:
+    def window(self, covariance_ref: np.ndarray, limit_m: float) -> tuple[float, float, float]:
         """Half-widths (x m, y m, theta rad): ``loop_window_sigmas`` sigmas, clamped."""
         s = self.settings
         k = s.loop_window_sigmas
         half = np.clip(k * np.sqrt(np.diag(covariance_ref)[:2]), s.loop_window_min_m,
-                       s.loop_window_max_m)
+                       max(limit_m, s.loop_window_min_m))
         half_theta = min(max(k * math.sqrt(covariance_ref[2, 2]), s.loop_window_min_rad),
                          math.pi)
         return float(half[0]), float(half[1]), half_theta
@@ -89,10 +92,11 @@ class LoopClosureVerifier:
         if not self.matcher.can_match(nodes[candidate.old].local_map,
                                       nodes[candidate.new].local_map):
             return None
+        old, new = nodes[candidate.old], nodes[candidate.new]
         mean, covariance = graph.relative(candidate.old, candidate.new)
         predicted_ref = to_reference(covariance, float(mean[2]))
-        result = self._match(nodes[candidate.old], nodes[candidate.new], mean,
-                             self.window(predicted_ref))
+        result = self._match(old, new, mean, self.window(predicted_ref, self._limit(candidate,
+                                                                                   old, new)))
         if result.score < self.settings.min_score:
             return None
         innovation = np.asarray(result.pose, dtype=float) - mean
@@ -104,14 +108,32 @@ class LoopClosureVerifier:
         return Measurement(candidate, np.asarray(result.pose, dtype=float), result.covariance,
                            result.score, distance2)
 
+    def _limit(self, candidate: Candidate, old: Node, new: Node) -> float:
+        """How far the search may reach: local for metric candidates; for semantic ones as far
+        as the two local maps can overlap (their drift may be large)."""
+        if candidate.kind == "metric":
+            return self.settings.loop_window_max_m
+        reach = old.local_map.max_range_m + new.local_map.max_range_m
+        return min(reach, self.settings.semantic_window_max_m)
+
     def _match(self, old: Node, new: Node, prior: np.ndarray,
                window: tuple[float, float, float]) -> MatchResult:
         key = (old.id, new.id, *np.round(prior / [0.05, 0.05, 0.01]).astype(int),
                *np.round(np.array(window) / [0.1, 0.1, 0.02]).astype(int))
         if key not in self._cache:
-            self._cache[key] = self.matcher.match(old.local_map, new.local_map, prior, window)
+            self._cache[key] = self._search(old, new, prior, window)
             self.matches_run += 1
         return self._cache[key]
+
+    def _search(self, old: Node, new: Node, prior: np.ndarray,
+                window: tuple[float, float, float]) -> MatchResult:
+        """Wide windows: a coarse grid first, then the fine grid around its best pose."""
+        if max(window[:2]) <= self.settings.coarse_above_m:
+            return self.matcher.match(old.local_map, new.local_map, prior, window)
+        coarse = self.coarse.match(old.local_map, new.local_map, prior, window)
+        step = 2 * self.settings.coarse_resolution_m
+        return self.matcher.match(old.local_map, new.local_map, coarse.pose,
+                                  (step, step, max(2 * coarse.angular_step_rad, 0.02)))
 
 
 def temporal_measurement(previous: Node, node: Node, matcher: ScanMatcher,

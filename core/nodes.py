@@ -37,6 +37,8 @@ class Node:
     local_map: LocalMap
     utterances: tuple[UtteranceMessage, ...] = ()
     travelled_m: float = 0.0
+    scan_t: tuple[float, ...] = ()
+    T_node_scans: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
 
 @dataclass
@@ -45,6 +47,7 @@ class _OpenNode:
     T_odom_node: np.ndarray
     travelled_m: float
     scans: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    scan_t: list[float] = field(default_factory=list)
     utterances: list[UtteranceMessage] = field(default_factory=list)
 
 
@@ -90,6 +93,7 @@ class NodeBuilder:
             self._pending = []
         self._open.scans.append((scan.ranges_m(self.laser.range_max), between(
             self._open.T_odom_node, odom)))
+        self._open.scan_t.append(scan.t)
 
     def _close(self, t_due: float) -> Node | None:
         if self._open is None:
@@ -98,7 +102,9 @@ class NodeBuilder:
             id=self._next_id, t=self._open.t, t_due=t_due, T_odom_node=self._open.T_odom_node,
             local_map=build_local_map(self._open.scans, self._angles, self._mount,
                                       self.max_range_m),
-            utterances=tuple(self._open.utterances), travelled_m=self._open.travelled_m)
+            utterances=tuple(self._open.utterances), travelled_m=self._open.travelled_m,
+            scan_t=tuple(self._open.scan_t),
+            T_node_scans=np.array([T for _, T in self._open.scans]).reshape(-1, 3))
         self._next_id += 1
         self._open = None
         return node

@@ -31,6 +31,12 @@ def _open_text(path: Path) -> IO[str]:
     return io.TextIOWrapper(path.open("rb"), encoding="utf-8")
 
 
+def count_messages(path: str | Path) -> int:
+    """Message lines in a tour file, counted without parsing them (progress totals)."""
+    with _open_text(Path(path)) as file:
+        return max(sum(1 for line in file if line.strip()) - 1, 0)
+
+
 def describe_validation_error(error: ValidationError, type_name: str | None = None) -> str:
     """One line naming each wrong field: ``scan: ranges.3: Input should be a valid number``."""
     parts = []

@@ -1,0 +1,83 @@
+"""Ground truth of a tour, lined up with the engine's nodes, for the metrics.
+
+Reads a tour's ``true_pose`` and ``true_relation`` messages and its region map, and gives
+per node: its true position (at the node's time), whether its local map can be matched
+(outdoors it may be empty), and the region it lies in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from core.language import normalize
+from core.nodes import Node
+from core.tour_format import Region, TourHeader, TruePoseMessage, TrueRelationMessage
+from core.tour_io import TourReader
+
+MATCHABLE_POINTS = 10
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    header: TourHeader
+    node_poses: np.ndarray
+    matchable: np.ndarray
+    node_regions: tuple[Region | None, ...]
+    relations: tuple[tuple[float, float, np.ndarray], ...]
+    true_path_xy: np.ndarray
+    reach_m: float
+
+    @property
+    def node_xy(self) -> np.ndarray:
+        """True node positions, shape (n, 2)."""
+        return self.node_poses[:, :2]
+
+    @property
+    def has_poses(self) -> bool:
+        return len(self.true_path_xy) > 0
+
+    @staticmethod
+    def canonical_label(region: Region) -> str:
+        """The label as the language reader writes it (lower case, no punctuation)."""
+        return normalize(region.label)
+
+
+def read_ground_truth(path: str | Path, nodes: list[Node], reach_m: float) -> GroundTruth:
+    """Ground truth of the tour at ``path`` for these nodes (true poses may be absent).
+
+    ``reach_m``: how far apart two nodes may be and still see common structure (twice the
+    local maps' range); an edge between nodes farther apart is false.
+    """
+    times, poses, relations = [], [], []
+    with TourReader(path) as reader:
+        header = reader.header
+        for message in reader:
+            if isinstance(message, TruePoseMessage):
+                times.append(message.t)
+                poses.append((message.x, message.y, message.theta))
+            elif isinstance(message, TrueRelationMessage):
+                relations.append((message.t1, message.t2,
+                                  np.array([message.dx, message.dy, message.dtheta])))
+    path = np.array(poses).reshape(-1, 3)
+    node_poses = np.zeros((len(nodes), 3))
+    if len(times):
+        index = np.clip(np.searchsorted(times, [n.t for n in nodes]), 0, len(times) - 1)
+        node_poses = path[index]
+    regions = tuple(region_at(header.regions, pose[:2]) if len(times) else None
+                    for pose in node_poses)
+    matchable = np.array([len(n.local_map) >= MATCHABLE_POINTS for n in nodes], dtype=bool)
+    return GroundTruth(header, node_poses, matchable, regions, tuple(relations), path[:, :2],
+                       reach_m)
+
+
+def region_at(regions: list[Region], xy: np.ndarray) -> Region | None:
+    """The first region whose polygon contains the point, or None."""
+    for region in regions:
+        contour = np.asarray(region.polygon, dtype=np.float32).reshape(-1, 1, 2)
+        if cv2.pointPolygonTest(contour, (float(xy[0]), float(xy[1])), False) >= 0:
+            return region
+    return None

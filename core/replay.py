@@ -1,0 +1,105 @@
+"""Replaying a tour file through the engine, and what a replay reports.
+
+``replay`` streams the tour into an ``Engine`` (optionally reporting progress), then
+freezes the snapshot and computes the metrics the tour's ground truth allows. The result
+serializes to the ``replay --out`` JSON: tour, mode, config, snapshot, timing, metrics.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from core.config import EngineConfig
+from core.engine import Engine
+from core.ground_truth import GroundTruth, read_ground_truth
+from core.metrics import (ate_rmse, mean_path_lengths, relation_error, semantic_accuracy,
+                          topology_mass)
+from core.se2 import compose
+from core.snapshot import Snapshot
+from core.tour_io import TourReader, count_messages
+
+Progress = Callable[[float], None]
+
+
+@dataclass(frozen=True)
+class ReplayResult:
+    tour: str
+    config: EngineConfig
+    engine: Engine
+    snapshot: Snapshot
+    truth: GroundTruth
+    metrics: dict
+
+    def latency_ms(self) -> dict[str, float]:
+        """Per-node processing time: mean and percentiles (ms)."""
+        values = np.array([t.latency_ms for t in self.engine.timings])
+        if not len(values):
+            return {}
+        return {"mean": float(values.mean()), "std": float(values.std()),
+                "p50": float(np.percentile(values, 50)), "p95": float(np.percentile(values, 95)),
+                "p99": float(np.percentile(values, 99)), "max": float(values.max())}
+
+    def to_dict(self) -> dict:
+        return {"tour": self.tour, "mode": self.config.mode, "config": self.config.model_dump(),
+                "snapshot": self.snapshot.to_dict(),
+                "timing": {"node_latency_ms": self.latency_ms(),
+                           "nodes": len(self.engine.nodes),
+                           "scan_matches": self.engine.verifier.matches_run},
+                "metrics": self.metrics,
+                "utterances": [vars(u) for u in self.engine.utterances]}
+
+
+def replay(path: str | Path, config: EngineConfig, progress: Progress | None = None,
+           name: str | None = None) -> ReplayResult:
+    """Run a whole tour through a fresh engine; ``progress`` gets the fraction of time done."""
+    with TourReader(path) as reader:
+        engine = Engine(reader.header, config)
+        for message in _with_progress(reader, path, progress):
+            engine.feed(message)
+        engine.finish()
+    snapshot = engine.snapshot()
+    truth = read_ground_truth(path, engine.nodes, reach_m=2 * config.local_map_max_range_m)
+    metrics = evaluate(engine, snapshot, truth)
+    return ReplayResult(name or Path(path).name, config, engine, snapshot, truth, metrics)
+
+
+def _with_progress(reader: TourReader, path: str | Path, progress: Progress | None):
+    if progress is None:
+        yield from reader
+        return
+    total = max(count_messages(path), 1)
+    for k, message in enumerate(reader):
+        if k % 500 == 0:
+            progress(k / total)
+        yield message
+    progress(1.0)
+
+
+def evaluate(engine: Engine, snapshot: Snapshot, truth: GroundTruth) -> dict:
+    """The metrics of DESIGN.md that this tour's ground truth supports."""
+    top = snapshot.top
+    gap = engine.config.proposals.min_node_gap
+    metrics: dict = {}
+    if truth.has_poses and len(top.nodes) > 2:
+        path_length, true_length = mean_path_lengths(top, truth, gap)
+        metrics |= {"topology_mass": topology_mass(snapshot, truth, gap),
+                    "ate_rmse_m": ate_rmse(top.poses()[:, :2], truth.node_xy),
+                    "semantic_accuracy": semantic_accuracy(top, truth, snapshot.vocabulary),
+                    "mean_path_length_m": path_length, "true_mean_path_length_m": true_length}
+    if truth.relations:
+        metrics["relation_error"] = relation_error(robot_poses(engine, top.poses()),
+                                                   list(truth.relations))
+    return metrics
+
+
+def robot_poses(engine: Engine, T_world_nodes: np.ndarray) -> dict[float, np.ndarray]:
+    """The robot's pose at every scan time, from its node's estimated pose."""
+    poses: dict[float, np.ndarray] = {}
+    for node, T_world_node in zip(engine.nodes, T_world_nodes):
+        for t, T_node_scan in zip(node.scan_t, node.T_node_scans):
+            poses[t] = compose(T_world_node, T_node_scan)
+    return poses
