@@ -31,8 +31,16 @@ class MatcherSettings(_Section):
     loop_window_min_rad: float = 0.3
     coarse_resolution_m: float = Field(default=0.15, description=(
         "windows wider than coarse_above_m are searched on this grid first, then refined"))
-    coarse_above_m: float = 3.0
+    coarse_above_m: float = 0.8
+    coarse_reject_score: float = Field(default=0.3, description=(
+        "a coarse best below this is a miss: the fine search is skipped"))
     min_score: float = Field(default=0.45, description="accept a loop closure above this")
+    max_free_space_violations: float = Field(default=0.05, description=(
+        "reject a match putting more than this share of points in space the other map saw "
+        "empty (repeated structure can score well at a wrong pose)"))
+    free_space_clearance_m: float = 0.3
+    max_loop_length_m: float = Field(default=10.0, description=(
+        "loop closures join places, not far ends of a hall: longer matches are dropped"))
     min_temporal_score: float = Field(default=0.3, description="else use odometry alone")
 
 

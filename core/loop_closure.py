@@ -19,6 +19,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from core.config import MatcherSettings, OdometryModel
+from core.map_consistency import SeenSpace, seen_space, violation_share
 from core.nodes import Node
 from core.pose_graph import Constraint, PoseGraph
 from core.proposals import Candidate
@@ -74,6 +75,7 @@ class LoopClosureVerifier:
         self.settings = settings
         self.gate = gate
         self._cache: dict[tuple, MatchResult] = {}
+        self._seen: dict[int, SeenSpace] = {}
         self.matches_run = 0
 
     def window(self, covariance_ref: np.ndarray, limit_m: float) -> tuple[float, float, float]:
@@ -97,7 +99,9 @@ class LoopClosureVerifier:
         predicted_ref = to_reference(covariance, float(mean[2]))
         result = self._match(old, new, mean, self.window(predicted_ref, self._limit(candidate,
                                                                                    old, new)))
-        if result.score < self.settings.min_score:
+        if (result.score < self.settings.min_score
+                or np.hypot(*result.pose[:2]) > self.settings.max_loop_length_m
+                or self.violations(old, new, result.pose) > self.settings.max_free_space_violations):
             return None
         innovation = np.asarray(result.pose, dtype=float) - mean
         innovation[2] = wrap_angle(innovation[2])
@@ -107,6 +111,14 @@ class LoopClosureVerifier:
             return None
         return Measurement(candidate, np.asarray(result.pose, dtype=float), result.covariance,
                            result.score, distance2)
+
+    def violations(self, old: Node, new: Node, T_old_new: np.ndarray) -> float:
+        """Share of either map's points in space the other saw empty (``map_consistency``)."""
+        for node in (old, new):
+            if node.id not in self._seen:
+                self._seen[node.id] = seen_space(node.local_map)
+        return violation_share(self._seen[old.id], self._seen[new.id], old.local_map,
+                               new.local_map, T_old_new, self.settings.free_space_clearance_m)
 
     def _limit(self, candidate: Candidate, old: Node, new: Node) -> float:
         """How far the search may reach: local for metric candidates; for semantic ones as far
@@ -118,8 +130,9 @@ class LoopClosureVerifier:
 
     def _match(self, old: Node, new: Node, prior: np.ndarray,
                window: tuple[float, float, float]) -> MatchResult:
-        key = (old.id, new.id, *np.round(prior / [0.05, 0.05, 0.01]).astype(int),
-               *np.round(np.array(window) / [0.1, 0.1, 0.02]).astype(int))
+        # coarse keys: particles whose priors differ by centimetres search the same poses
+        key = (old.id, new.id, *np.round(prior / [0.25, 0.25, 0.05]).astype(int),
+               *np.round(np.array(window) / [0.5, 0.5, 0.1]).astype(int))
         if key not in self._cache:
             self._cache[key] = self._search(old, new, prior, window)
             self.matches_run += 1
@@ -127,10 +140,13 @@ class LoopClosureVerifier:
 
     def _search(self, old: Node, new: Node, prior: np.ndarray,
                 window: tuple[float, float, float]) -> MatchResult:
-        """Wide windows: a coarse grid first, then the fine grid around its best pose."""
+        """Wide windows: a coarse grid first (a clear miss stops there), then the fine grid
+        around its best pose."""
         if max(window[:2]) <= self.settings.coarse_above_m:
             return self.matcher.match(old.local_map, new.local_map, prior, window)
         coarse = self.coarse.match(old.local_map, new.local_map, prior, window)
+        if coarse.score < self.settings.coarse_reject_score:
+            return coarse
         step = 2 * self.settings.coarse_resolution_m
         return self.matcher.match(old.local_map, new.local_map, coarse.pose,
                                   (step, step, max(2 * coarse.angular_step_rad, 0.02)))

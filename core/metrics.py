@@ -37,8 +37,12 @@ class RevisitEvent:
 
 
 def true_revisits(true_xy: np.ndarray, matchable: np.ndarray, min_gap: int,
-                  radius_m: float = REVISIT_RADIUS_M) -> list[RevisitEvent]:
-    """Revisits among nodes whose local maps can be matched, grouped into events."""
+                  radius_m: float = REVISIT_RADIUS_M, merge_gap: int = 5) -> list[RevisitEvent]:
+    """Revisits among nodes whose local maps can be matched, grouped into events.
+
+    A node revisits when it is within ``radius_m`` of a node at least ``min_gap`` nodes
+    older. Revisiting nodes at most ``merge_gap`` nodes apart are one event: one return.
+    """
     distances = np.linalg.norm(true_xy[:, None] - true_xy[None, :], axis=2)
     events: list[RevisitEvent] = []
     for b in range(len(true_xy)):
@@ -46,7 +50,7 @@ def true_revisits(true_xy: np.ndarray, matchable: np.ndarray, min_gap: int,
                               & matchable[: max(b - min_gap, 0)])
         if not matchable[b] or near.size == 0:
             continue
-        if events and events[-1].later[-1] == b - 1:
+        if events and events[-1].later[-1] >= b - merge_gap:
             last = events[-1]
             events[-1] = RevisitEvent(last.later + (b,), last.earlier | set(near.tolist()))
         else:
@@ -110,7 +114,7 @@ def semantic_accuracy(particle: ParticleSnapshot, truth: GroundTruth,
     scores: dict[str, list[float]] = {}
     for node, region in zip(particle.nodes, truth.node_regions):
         probabilities = np.array([node.labels.get(label, 0.0) for label in vocabulary])
-        if region is None or not len(vocabulary) or np.ptp(probabilities) < 1e-9:
+        if region is None or not node.informative:
             continue
         true_label = truth.canonical_label(region)
         value = probabilities[vocabulary.index(true_label)] if true_label in vocabulary else 0.0

@@ -21,6 +21,12 @@ class NodeSnapshot:
     pose: tuple[float, float, float]
     covariance: tuple[tuple[float, ...], ...]
     labels: dict[str, float]
+    label_counts: dict[str, float]
+
+    @property
+    def informative(self) -> bool:
+        """Language contributed to this node (its distribution is not the prior)."""
+        return any(count > 0 for count in self.label_counts.values())
 
 
 @dataclass(frozen=True)
@@ -44,12 +50,8 @@ class ParticleSnapshot:
 
     def most_likely_labels(self) -> list[str | None]:
         """Per node the likeliest label, or None while its distribution is uniform."""
-        result: list[str | None] = []
-        for node in self.nodes:
-            values = list(node.labels.values())
-            uniform = not values or max(values) - min(values) < 1e-12
-            result.append(None if uniform else max(node.labels, key=node.labels.get))
-        return result
+        return [max(node.labels, key=node.labels.get) if node.informative else None
+                for node in self.nodes]
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,7 @@ class Snapshot:
     node_count: int
     vocabulary: tuple[str, ...]
     particles: tuple[ParticleSnapshot, ...]
-    top_particle: int
+    top_particle: int  # the heaviest particle of the heaviest topology group
     topology_groups: tuple[TopologyGroup, ...]
 
     @property
@@ -80,6 +82,7 @@ def _node_snapshots(particle: Particle, times: list[float], vocabulary: tuple[st
                     with_covariance: bool) -> tuple[NodeSnapshot, ...]:
     poses = particle.pose_graph.poses()
     distributions = particle.labels.distributions(len(vocabulary))
+    evidence = particle.labels.evidence(len(vocabulary))
     nodes = []
     for k, pose in enumerate(poses):
         covariance = (particle.pose_graph.marginal_covariance(k) if with_covariance
@@ -87,7 +90,8 @@ def _node_snapshots(particle: Particle, times: list[float], vocabulary: tuple[st
         nodes.append(NodeSnapshot(
             id=k, t=times[k], pose=tuple(float(v) for v in pose),
             covariance=tuple(tuple(float(v) for v in row) for row in covariance),
-            labels={label: float(p) for label, p in zip(vocabulary, distributions[k])}))
+            labels={label: float(p) for label, p in zip(vocabulary, distributions[k])},
+            label_counts={label: float(c) for label, c in zip(vocabulary, evidence[k]) if c}))
     return tuple(nodes)
 
 
@@ -105,5 +109,7 @@ def take_snapshot(particles: list[Particle], times: list[float], vocabulary: tup
         groups.setdefault(particle.topology_key(), []).append(i)
     topology = sorted((TopologyGroup(tuple(members), float(weights[members].sum()), len(key))
                        for key, members in groups.items()), key=lambda g: -g.mass)
+    heaviest = topology[0].particles if topology else (0,)
+    top = max(heaviest, key=lambda i: (weights[i], -i))
     return Snapshot(node_count=len(times), vocabulary=vocabulary, particles=snapshots,
-                    top_particle=int(np.argmax(weights)), topology_groups=tuple(topology))
+                    top_particle=int(top), topology_groups=tuple(topology))
