@@ -76,6 +76,52 @@ def _make_tours(args: argparse.Namespace) -> int:
     return 0
 
 
+def _replay(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from core.config import EngineConfig
+    from core.replay import replay
+    from core.sample_tours import resolve_tour
+
+    path = resolve_tour(args.tour)
+    config = EngineConfig(particles=args.particles, seed=args.seed)
+    config = config.for_baseline() if args.baseline else config
+    with tqdm(total=100, desc=f"replay {args.tour}", unit="%", bar_format=(
+            "{l_bar}{bar}| {n:.0f}% [{elapsed}<{remaining}]")) as bar:
+        result = replay(path, config, progress=lambda f: bar.update(100 * f - bar.n),
+                        name=args.tour)
+    print(format_replay(result))
+    if args.out:
+        Path(args.out).write_text(json.dumps(result.to_dict(), indent=1) + "\n")
+        print(f"wrote {args.out}")
+    if args.plot:
+        from app.plots import plot_map
+
+        print(f"wrote {plot_map(result, Path(args.plot))}")
+    return 0
+
+
+def format_replay(result) -> str:
+    """The summary a replay prints: map size, loop closures, timing, metrics."""
+    top = result.snapshot.top
+    kinds = {kind: sum(e.kind == kind for e in top.edges) for kind in ("metric", "semantic")}
+    latency = result.latency_ms()
+    lines = [f"{result.tour} ({result.config.mode}, {result.config.particles} particles, "
+             f"seed {result.config.seed}): {len(top.nodes)} nodes, top particle "
+             f"{top.index} (weight {top.weight:.2f}), loop closures: {kinds['metric']} metric, "
+             f"{kinds['semantic']} semantic",
+             f"topologies: {len(result.snapshot.topology_groups)}, heaviest holds "
+             f"{result.snapshot.topology_groups[0].mass:.2f}" if top.nodes else "no nodes",
+             "node latency ms: " + ", ".join(f"{k} {v:.1f}" for k, v in latency.items())]
+    for name, value in result.metrics.items():
+        if isinstance(value, dict):
+            value = ", ".join(f"{k} {v:.3g}" for k, v in value.items()) or "none"
+        else:
+            value = f"{value:.3f}"
+        lines.append(f"{name}: {value}")
+    return "\n".join(lines)
+
+
 def _schema(args: argparse.Namespace) -> int:
     from core.tour_format import tour_json_schema
 
@@ -125,6 +171,16 @@ def build_parser() -> argparse.ArgumentParser:
     make.add_argument("names", nargs="*", help="tours to make (default: all)")
     make.add_argument("--out", help="output folder (default: the sample tours folder)")
     make.set_defaults(run=_make_tours)
+
+    run = commands.add_parser("replay", help="map a tour with the particle filter")
+    run.add_argument("tour", help="path or sample tour name")
+    run.add_argument("--particles", type=int, default=10)
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--baseline", action="store_true",
+                     help="the paper's baseline: no semantic loop closures")
+    run.add_argument("--out", help="write the result JSON here")
+    run.add_argument("--plot", help="draw the top particle (PNG) here")
+    run.set_defaults(run=_replay)
 
     schema = commands.add_parser("schema", help="write the tour format's JSON Schema")
     schema.add_argument("--out", default=str(SCHEMA_PATH), help="file, or - for stdout")
