@@ -26,8 +26,9 @@ class MatcherSettings(_Section):
     loop_window_min_m: float = 1.0
     loop_window_max_m: float = Field(default=6.0, description=(
         "distance-based candidates: a local search, as a metric SLAM front end does"))
-    semantic_window_max_m: float = Field(default=30.0, description=(
-        "semantic candidates: exhaustive up to the two local maps' reach (paper 5.7)"))
+    semantic_window_max_m: float = Field(default=60.0, description=(
+        "semantic candidates: searched exhaustively wherever the drift may have put them "
+        "(paper 5.7), within max_loop_length_m of each other"))
     loop_window_min_rad: float = 0.3
     coarse_resolution_m: float = Field(default=0.15, description=(
         "windows wider than coarse_above_m are searched on this grid first, then refined"))

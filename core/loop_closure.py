@@ -97,8 +97,10 @@ class LoopClosureVerifier:
         old, new = nodes[candidate.old], nodes[candidate.new]
         mean, covariance = graph.relative(candidate.old, candidate.new)
         predicted_ref = to_reference(covariance, float(mean[2]))
-        result = self._match(old, new, mean, self.window(predicted_ref, self._limit(candidate,
-                                                                                   old, new)))
+        region = self.search_region(mean, self.window(predicted_ref, self._limit(candidate)))
+        if region is None:
+            return None
+        result = self._match(old, new, *region)
         if (result.score < self.settings.min_score
                 or np.hypot(*result.pose[:2]) > self.settings.max_loop_length_m
                 or self.violations(old, new, result.pose) > self.settings.max_free_space_violations):
@@ -120,13 +122,26 @@ class LoopClosureVerifier:
         return violation_share(self._seen[old.id], self._seen[new.id], old.local_map,
                                new.local_map, T_old_new, self.settings.free_space_clearance_m)
 
-    def _limit(self, candidate: Candidate, old: Node, new: Node) -> float:
-        """How far the search may reach: local for metric candidates; for semantic ones as far
-        as the two local maps can overlap (their drift may be large)."""
+    def _limit(self, candidate: Candidate) -> float:
+        """How far from the prior the search may go: a few metres for metric candidates; for
+        semantic ones as far as the drift may be (the search region bounds it anyway)."""
         if candidate.kind == "metric":
             return self.settings.loop_window_max_m
-        reach = old.local_map.max_range_m + new.local_map.max_range_m
-        return min(reach, self.settings.semantic_window_max_m)
+        return self.settings.semantic_window_max_m
+
+    def search_region(self, prior: np.ndarray, window: tuple[float, float, float]
+                      ) -> tuple[np.ndarray, tuple[float, float, float]] | None:
+        """(centre, half-widths) of the box prior ± window cut to |x|, |y| <= the longest
+        loop closure accepted: the two places must be near each other, wherever the drifted
+        prior puts them. None when the two boxes do not meet."""
+        reach = self.settings.max_loop_length_m
+        low = np.maximum(prior[:2] - window[:2], -reach)
+        high = np.minimum(prior[:2] + window[:2], reach)
+        if np.any(low > high):
+            return None
+        centre = np.array([*(low + high) / 2, prior[2]])
+        half = (high - low) / 2
+        return centre, (float(half[0]), float(half[1]), window[2])
 
     def _match(self, old: Node, new: Node, prior: np.ndarray,
                window: tuple[float, float, float]) -> MatchResult:

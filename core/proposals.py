@@ -16,9 +16,11 @@ from typing import Literal
 
 import numpy as np
 
-# Gauss-Hermite nodes for E[f(d)], d ~ N(mu, sigma²); f is even, so folding changes nothing
-_HERMITE_X, _HERMITE_W = np.polynomial.hermite_e.hermegauss(24)
-_HERMITE_W = _HERMITE_W / _HERMITE_W.sum()
+# Quadrature for E[f(d)], d ~ N(mu, sigma²), on a fine grid of standard-normal points (f is
+# peaked at 0, which Gauss-Hermite rules fit poorly); f is even, so folding changes nothing
+_NORMAL_X = np.linspace(-6.0, 6.0, 241)
+_NORMAL_W = np.exp(-0.5 * _NORMAL_X**2)
+_NORMAL_W = _NORMAL_W / _NORMAL_W.sum()
 
 
 @dataclass(frozen=True)
@@ -52,8 +54,8 @@ def distance_probabilities(xy_new: np.ndarray, cov_new: np.ndarray, xy_old: np.n
                           where=mu[:, None] > 1e-9)
     combined = cov_old + cov_new
     sigma = np.sqrt(np.einsum("ni,nij,nj->n", direction, combined, direction))
-    d = mu[:, None] + sigma[:, None] * _HERMITE_X[None, :]
-    return (1.0 / (1.0 + gamma * d**2)) @ _HERMITE_W
+    d = mu[:, None] + sigma[:, None] * _NORMAL_X[None, :]
+    return (1.0 / (1.0 + gamma * d**2)) @ _NORMAL_W
 
 
 def label_weights(evidence: np.ndarray, penalty: float) -> np.ndarray:
