@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from core.metrics import rigid_alignment
 from core.occupancy import OCCUPIED, UNKNOWN, occupancy_grid
 
 if TYPE_CHECKING:
@@ -45,19 +46,6 @@ def label_colours(labels: Iterable[str]) -> dict[str, str]:
     """One palette colour per label, in sorted order, so every plot of a tour agrees."""
     return {label: LABEL_PALETTE[k % len(LABEL_PALETTE)]
             for k, label in enumerate(sorted(set(labels)))}
-
-
-def rigid_alignment(source_xy: np.ndarray, target_xy: np.ndarray) -> tuple[np.ndarray,
-                                                                             np.ndarray]:
-    """Rotation (2, 2) and translation (2,) minimizing |R source + t - target| (Umeyama,
-    no scale), for matched point sets of shape (n, 2); identity for fewer than 2 points."""
-    if len(source_xy) < 2:
-        return np.eye(2), np.zeros(2)
-    mu_s, mu_t = source_xy.mean(axis=0), target_xy.mean(axis=0)
-    u, _, vt = np.linalg.svd((target_xy - mu_t).T @ (source_xy - mu_s))
-    d = np.sign(np.linalg.det(u @ vt)) or 1.0
-    rotation = u @ np.diag([1.0, d]) @ vt
-    return rotation, mu_t - rotation @ mu_s
 
 
 def true_path_in_estimate(result: ReplayResult) -> np.ndarray:

@@ -98,13 +98,23 @@ def topology_mass(snapshot: Snapshot, truth: GroundTruth, min_gap: int) -> float
                      if consistent(p, truth, events, min_gap)))
 
 
+def rigid_alignment(source_xy: np.ndarray, target_xy: np.ndarray) -> tuple[np.ndarray,
+                                                                             np.ndarray]:
+    """Rotation (2, 2) and translation (2,) minimizing |R source + t - target| (Umeyama,
+    no scale), for matched point sets of shape (n, 2); identity for fewer than 2 points."""
+    if len(source_xy) < 2:
+        return np.eye(2), np.zeros(2)
+    mu_s, mu_t = source_xy.mean(axis=0), target_xy.mean(axis=0)
+    u, _, vt = np.linalg.svd((target_xy - mu_t).T @ (source_xy - mu_s))
+    d = np.sign(np.linalg.det(u @ vt)) or 1.0
+    rotation = u @ np.diag([1.0, d]) @ vt
+    return rotation, mu_t - rotation @ mu_s
+
+
 def ate_rmse(estimated_xy: np.ndarray, true_xy: np.ndarray) -> float:
     """RMSE after the rigid 2D alignment minimizing it (Umeyama without scale)."""
-    mu_e, mu_t = estimated_xy.mean(axis=0), true_xy.mean(axis=0)
-    u, _, vt = np.linalg.svd((true_xy - mu_t).T @ (estimated_xy - mu_e))
-    d = np.sign(np.linalg.det(u @ vt))
-    rotation = u @ np.diag([1.0, d]) @ vt
-    aligned = (estimated_xy - mu_e) @ rotation.T + mu_t
+    rotation, translation = rigid_alignment(estimated_xy, true_xy)
+    aligned = estimated_xy @ rotation.T + translation
     return float(np.sqrt(np.mean(np.sum((aligned - true_xy) ** 2, axis=1))))
 
 
