@@ -136,7 +136,7 @@ def draw_map(ax: Axes, result: ReplayResult, title: str | None = None,
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(title if title is not None else default_title(result), fontsize=10)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=3, fontsize=8,
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3, fontsize=8,
               frameon=False)
 
 
