@@ -122,6 +122,30 @@ def format_replay(result) -> str:
     return "\n".join(lines)
 
 
+def _parse(args: argparse.Namespace) -> int:
+    from core.parser import main_parse
+
+    code, text = main_parse(" ".join(args.text), args.json)
+    print(text)
+    return code
+
+
+def _eval_parser(args: argparse.Namespace) -> int:
+    from core.directions_corpus import main_eval
+
+    code, text = main_eval(Path(args.corpus) if args.corpus else None)
+    print(text)
+    return code
+
+
+def _train_grounding(args: argparse.Namespace) -> int:
+    from core.grounding_corpus import main_train
+
+    code, text = main_train(Path(args.out), seed=args.seed)
+    print(text)
+    return code
+
+
 def _schema(args: argparse.Namespace) -> int:
     from core.tour_format import tour_json_schema
 
@@ -181,6 +205,24 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="write the result JSON here")
     run.add_argument("--plot", help="draw the top particle (PNG) here")
     run.set_defaults(run=_replay)
+
+    words = commands.add_parser("parse", help="parse an utterance into spatial description "
+                                "clauses")
+    words.add_argument("text", nargs="+", help="the utterance")
+    words.add_argument("--json", action="store_true", help="print JSON")
+    words.set_defaults(run=_parse)
+
+    evaluate = commands.add_parser("eval-parser", help="score the parser on the Stata "
+                                   "route-direction corpus (annotated SDC spans)")
+    evaluate.add_argument("--corpus", help="corpus folder (default: the shipped copy)")
+    evaluate.set_defaults(run=_eval_parser)
+
+    train = commands.add_parser("train-grounding", help="generate the grounding corpus, "
+                                "train the G3 model, print held-out accuracy")
+    train.add_argument("--out", default="core/grounding_weights.json",
+                       help="weights file to write")
+    train.add_argument("--seed", type=int, default=0)
+    train.set_defaults(run=_train_grounding)
 
     schema = commands.add_parser("schema", help="write the tour format's JSON Schema")
     schema.add_argument("--out", default=str(SCHEMA_PATH), help="file, or - for stdout")

@@ -16,7 +16,9 @@ import numpy as np
 
 from core.config import EngineConfig
 from core.labels import NodeLabels, Vocabulary
-from core.language import Description, LabelGrounder, NoAllocentricGrounding, read_egocentric
+from core.allocentric import AllocentricGrounder, NoAllocentricGrounding
+from core.grounding import load_default
+from core.language import Heard, LanguageEvent, hear
 from core.loop_closure import (LoopClosureVerifier, Measurement, log_likelihood,
                                temporal_measurement)
 from core.nodes import Node, NodeBuilder
@@ -40,20 +42,10 @@ class NodeTiming:
     resampled: bool
 
 
-@dataclass(frozen=True)
-class UtteranceOutcome:
-    node: int
-    text: str
-    understood: bool
-    label: str | None
-    reason: str | None
-
-
 class Engine:
     """A Rao-Blackwellized particle filter over semantic graphs (one tour session)."""
 
-    def __init__(self, header: TourHeader, config: EngineConfig,
-                 grounder: LabelGrounder | None = None) -> None:
+    def __init__(self, header: TourHeader, config: EngineConfig) -> None:
         self.config = config
         self.spacing_m = config.node_spacing_m or header.node_spacing_m or DEFAULT_SPACING_M
         self.builder = NodeBuilder(header.laser, self.spacing_m, config.local_map_max_range_m)
@@ -61,13 +53,15 @@ class Engine:
                                                  sigma_m=config.matcher.sigma_m))
         self.verifier = LoopClosureVerifier(self.matcher, config.matcher,
                                             config.proposals.mahalanobis_gate)
-        self.grounder = grounder or NoAllocentricGrounding()
         self.rng = np.random.default_rng(config.seed)
         self.vocabulary = Vocabulary()
+        self.grounder = (AllocentricGrounder(load_default(), self.vocabulary,
+                                             config.labels.anticipatory_threshold)
+                         if config.proposals.semantic else NoAllocentricGrounding())
         self.nodes: list[Node] = []
         self.particles: list[Particle] = []
         self.timings: list[NodeTiming] = []
-        self.utterances: list[UtteranceOutcome] = []
+        self.language: list[LanguageEvent] = []
 
     def feed(self, message: Message) -> list[Node]:
         """Take one message; returns the nodes it completed (already in the map)."""
@@ -91,9 +85,10 @@ class Engine:
         """Algorithm 1 for one new node, over all particles."""
         started = time.perf_counter()
         self.nodes.append(node)
-        descriptions = self._read(node)
+        heard = hear(node, self.vocabulary)
+        self.language.extend(heard.events)
         if node.id == 0:
-            self._start(node, descriptions)
+            self._start(node, heard)
             self._record(node, started, 0, False)
             return
         temporal = temporal_measurement(self.nodes[-2], node, self.matcher,
@@ -101,7 +96,7 @@ class Engine:
         proposed = []
         for particle in self.particles:
             # 1. Propose: the new node with its temporal edge and its words, then loop closures
-            self._extend(particle, node, temporal, descriptions)
+            self._extend(particle, node, temporal, heard)
             proposed.append(self._propose(particle, node))
         measurements = _distinct(proposed)
         for particle, own in zip(self.particles, proposed):
@@ -111,42 +106,31 @@ class Engine:
             # 2. Update the metric map with the accepted edges
             particle.pose_graph.add_constraints([m.constraint() for m in own])
             # 3. Update the labels: propagation along new edges, then allocentric language
-            self._update_labels(particle, node, own, descriptions)
+            self._update_labels(particle, node, own)
+        self._log_groundings(node)
         resampled = self._normalize_and_resample()
         self._record(node, started, len(measurements), resampled)
 
-    def _read(self, node: Node) -> list[Description]:
-        descriptions = []
-        for utterance in node.utterances:
-            description = read_egocentric(utterance.text)
-            if description.egocentric:
-                self.vocabulary.index(description.label)
-            descriptions.append(description)
-            self.utterances.append(UtteranceOutcome(node.id, utterance.text,
-                                                    description.egocentric,
-                                                    description.label, description.reason))
-        return descriptions
-
-    def _start(self, node: Node, descriptions: list[Description]) -> None:
+    def _start(self, node: Node, heard: Heard) -> None:
         for _ in range(self.config.particles):
             particle = Particle(PoseGraph(np.zeros(3)), NodeLabels(self.config.labels.alpha0))
             particle.labels.add_node()
-            self._hear(particle, node, descriptions)
+            self._hear(particle, node, heard)
             self.particles.append(particle)
 
     def _extend(self, particle: Particle, node: Node, temporal: Constraint,
-                descriptions: list[Description]) -> None:
+                heard: Heard) -> None:
         particle.pose_graph.add_node(temporal)
         particle.add_edge(Edge.between(temporal.i, temporal.j, "temporal"))
         particle.labels.add_node()
         particle.labels.propagate(temporal.i, temporal.j, self.config.labels.propagated_delta)
-        self._hear(particle, node, descriptions)
+        self._hear(particle, node, heard)
 
-    def _hear(self, particle: Particle, node: Node, descriptions: list[Description]) -> None:
-        """Egocentric language: Δα = 1 for the current node."""
-        for description in descriptions:
-            if description.egocentric:
-                particle.labels.observe(node.id, self.vocabulary.index(description.label), 1.0)
+    def _hear(self, particle: Particle, node: Node, heard: Heard) -> None:
+        """Egocentric language: Δα = 1 for the current node; descriptions join the queue."""
+        for label in heard.labels:
+            particle.labels.observe(node.id, self.vocabulary.index(label), 1.0)
+        particle.queue.extend(heard.descriptions)
 
     def _propose(self, particle: Particle, node: Node) -> list[Measurement]:
         candidates = self._distance_candidates(particle, node)
@@ -188,16 +172,24 @@ class Engine:
                 candidates.append(Candidate(new, old, "semantic", float(p[j])))
         return candidates
 
-    def _update_labels(self, particle: Particle, node: Node, own: list[Measurement],
-                       descriptions: list[Description]) -> None:
+    def _update_labels(self, particle: Particle, node: Node, own: list[Measurement]) -> None:
         for measurement in own:
             c = measurement.candidate
             particle.add_edge(Edge.between(c.new, c.old, c.kind))
             particle.labels.propagate(c.new, c.old, self.config.labels.propagated_delta)
-        for description in descriptions:
-            if not description.egocentric and description.label is not None:
-                if not self.grounder.ground(particle, description, node.id):
-                    particle.queue.append(description)
+        particle.groundings.extend(self.grounder.retry(particle, node.id))
+
+    def _log_groundings(self, node: Node) -> None:
+        """One event per description that grounded at this node, in however many particles."""
+        applied: dict[object, list[int]] = {}
+        for particle in self.particles:
+            for grounding in particle.groundings:
+                if grounding.applied_at_node == node.id:
+                    applied.setdefault(grounding.description, []).append(grounding.best_node)
+        for description, best in applied.items():
+            self.language.append(LanguageEvent(
+                node.id, description.text, "grounded", (), f"in {len(best)} of "
+                f"{len(self.particles)} particles; likeliest figure node {max(set(best), key=best.count)}"))
 
     def _normalize_and_resample(self) -> bool:
         weights = normalized_weights(np.array([p.log_weight for p in self.particles]))

@@ -13,7 +13,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from core.language import normalize
+from core.lexicon import canonical_label
 from core.nodes import Node
 from core.tour_format import Region, TourHeader, TruePoseMessage, TrueRelationMessage
 from core.tour_io import TourReader
@@ -42,8 +42,8 @@ class GroundTruth:
 
     @staticmethod
     def canonical_label(region: Region) -> str:
-        """The label as the language reader writes it (lower case, no punctuation)."""
-        return normalize(region.label)
+        """The label as the parser writes it (canonical: lower case, synonyms merged)."""
+        return canonical_label(region.label)
 
 
 def read_ground_truth(path: str | Path, nodes: list[Node], reach_m: float) -> GroundTruth:

@@ -1,58 +1,60 @@
-"""Reading egocentric descriptions: "this is the gym", "we are in the elevator lobby".
+"""What the guide said, read at the node where it was heard.
 
-The full parser (spatial description clauses, allocentric relations) comes with the
-grounding model; this module gives the engine the egocentric forms of paper 4.3 and the
-seam where allocentric grounding plugs in (``LabelGrounder``).
+Every utterance is parsed into spatial description clauses (``core.parser``). Egocentric
+clauses label the current node (Δα = 1, paper 4.3); allocentric ones become queued
+descriptions that the grounder applies when the map can ground them. Each utterance leaves
+an event saying what became of it: not understood (why), labelled, or queued.
 """
 
 from __future__ import annotations
 
-import re
-from dataclasses import dataclass
-from typing import Protocol
+from dataclasses import dataclass, field
+from typing import Literal
 
-_EGOCENTRIC = re.compile(
-    r"^(?:(?:okay|ok|so|um|uh|and|now|alright|well)[\s,]+)*"
-    r"(?:this\s+is|this's|here\s+is|here's|we\s+are\s+(?:back\s+)?(?:in|at)|we're\s+(?:in|at)|"
-    r"welcome\s+(?:back\s+)?to|you\s+are\s+(?:in|at)|you're\s+(?:in|at))\s+"
-    r"(?:the\s+|a\s+|an\s+|our\s+)?(?P<label>[a-z0-9' -]+?)(?:\s+again)?$")
+from core.allocentric import QueuedDescription
+from core.labels import Vocabulary
+from core.nodes import Node
+from core.parser import parse
+
+LanguageStatus = Literal["not_understood", "labelled", "queued", "grounded"]
 
 
 @dataclass(frozen=True)
-class Description:
-    """What an utterance says: a figure label, egocentric (here) or not understood."""
+class LanguageEvent:
+    """What became of one utterance (or of a queued description, when it grounds)."""
 
+    node: int
     text: str
-    label: str | None
-    egocentric: bool
-    reason: str | None = None
+    status: LanguageStatus
+    clauses: tuple[dict, ...] = ()
+    detail: str = ""
 
 
-def normalize(text: str) -> str:
-    """Lower case, straight quotes, punctuation dropped, spaces collapsed."""
-    text = text.lower().replace("\u2019", "'")
-    text = re.sub(r"[^a-z0-9' -]+", " ", text)
-    return re.sub(r"\s+", " ", text).strip()
+@dataclass(frozen=True)
+class Heard:
+    """The language of one node: labels for the node itself, descriptions to ground."""
+
+    labels: tuple[str, ...] = ()
+    descriptions: tuple[QueuedDescription, ...] = ()
+    events: tuple[LanguageEvent, ...] = field(default=())
 
 
-def read_egocentric(text: str) -> Description:
-    """The label of an egocentric description, or not understood with a reason."""
-    match = _EGOCENTRIC.match(normalize(text))
-    if match is None:
-        return Description(text, None, False, "not an egocentric description "
-                           "(\"this is the X\", \"we are in the X\", \"welcome to the X\")")
-    return Description(text, match.group("label").strip(), True)
-
-
-class LabelGrounder(Protocol):
-    """Turns a non-egocentric description into label likelihoods on a particle's nodes."""
-
-    def ground(self, particle: object, description: Description, robot_node: int) -> bool:
-        """Apply it to the particle now; False when it cannot be grounded yet."""
-
-
-class NoAllocentricGrounding:
-    """Null grounder: allocentric language is not used (egocentric only, and the baseline)."""
-
-    def ground(self, particle: object, description: Description, robot_node: int) -> bool:
-        return False
+def hear(node: Node, vocabulary: Vocabulary) -> Heard:
+    """Parse the node's utterances; egocentric labels join the vocabulary at once."""
+    labels, descriptions, events = [], [], []
+    for utterance in node.utterances:
+        result = parse(utterance.text)
+        clauses = tuple(result.to_json()["clauses"])
+        if not result.understood:
+            events.append(LanguageEvent(node.id, utterance.text, "not_understood",
+                                        clauses, result.reason or ""))
+            continue
+        for clause in result.clauses:
+            if clause.kind == "egocentric":
+                vocabulary.index(clause.figure)
+                labels.append(clause.figure)
+            else:
+                descriptions.append(QueuedDescription(clause, utterance.text, node.id))
+        status = "queued" if any(c.kind == "allocentric" for c in result.clauses) else "labelled"
+        events.append(LanguageEvent(node.id, utterance.text, status, clauses))
+    return Heard(tuple(labels), tuple(descriptions), tuple(events))

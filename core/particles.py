@@ -40,6 +40,7 @@ class Particle:
         self.edges: list[Edge] = []
         self._pairs: set[tuple[int, int]] = set()
         self.queue: list = []
+        self.groundings: list = []  # descriptions applied so far, when and where
         self.log_weight = 0.0
 
     def has_edge(self, a: int, b: int) -> bool:
@@ -61,6 +62,7 @@ class Particle:
         twin.edges = list(self.edges)
         twin._pairs = set(self._pairs)
         twin.queue = list(self.queue)
+        twin.groundings = list(self.groundings)
         twin.log_weight = self.log_weight
         return twin
 

@@ -50,7 +50,7 @@ class ReplayResult:
                            "nodes": len(self.engine.nodes),
                            "scan_matches": self.engine.verifier.matches_run},
                 "metrics": self.metrics,
-                "utterances": [vars(u) for u in self.engine.utterances]}
+                "language": [vars(event) for event in self.engine.language]}
 
 
 def replay(path: str | Path, config: EngineConfig, progress: Progress | None = None,

@@ -44,8 +44,8 @@ def test_every_particle_has_the_temporal_chain(engine: Engine) -> None:
 
 
 def test_egocentric_words_label_the_node_and_spread_half(engine: Engine) -> None:
-    lobby = next(u for u in engine.utterances if u.label == "elevator lobby")
-    assert (lobby.node, lobby.understood) == (0, True)
+    lobby = next(e for e in engine.language if e.text == "This is the elevator lobby")
+    assert (lobby.node, lobby.status) == (0, "labelled")
     for particle in engine.snapshot().particles:
         counts = [node.label_counts.get("elevator lobby", 0.0) for node in particle.nodes[:3]]
         assert counts[0] == pytest.approx(1.0) and counts[1] == pytest.approx(0.5)

@@ -62,5 +62,6 @@ def test_short_replay_of_every_sample_tour(name: str, tmp_path: Path) -> None:
     if result.truth.relations:
         error = result.metrics["relation_error"]
         assert error["relations_used"] > 10 and error["trans_mean_m"] < 0.5
-    heard = {u.label for u in result.engine.utterances if u.understood}
+    heard = {clause["figure"] for event in result.engine.language
+             for clause in event.clauses if clause["kind"] == "egocentric"}
     assert heard <= set(result.snapshot.vocabulary)
