@@ -39,7 +39,10 @@ _CONTRACTIONS = {"this's": ["this", "is"], "here's": ["here", "is"], "there's": 
                  "that's": ["that", "is"], "it's": ["it", "is"], "we're": ["we", "are"],
                  "you're": ["you", "are"], "they're": ["they", "are"]}
 _DISFLUENCIES = frozenset({"um", "uh", "uhm", "er", "erm"})
-_SEGMENT_BREAK = re.compile(r"[.!?;,:()\"]+|\n")
+_SEGMENT_BREAK = re.compile(r"[.!?;,:()\"]+|\n|--+|\s-\s")
+_RELATIVE = frozenset({"where", "which", "that", "who", "whose", "when", "while", "until",
+                       "because"})
+_SIDE = re.compile(r"\s+(?:on|to)\s+(?:the\s+|your\s+)?(?:left|right)(?:\s+hand)?(?:\s+side)?$")
 _FORMS = ("expected 'this is the X', 'we are in the X', 'the X is <relation> the Y', "
           "'<relation> the Y is the X' or 'there is a X <relation> the Y'")
 
@@ -124,9 +127,10 @@ def read_segment(words: list[str], previous: Clause | None = None) -> Clause | s
         return _located_in(right)
     if left == ["there"]:
         return _existential(right)
-    inverted = match_relation(left, 0)
+    skip = next((i for i, word in enumerate(left) if word not in RELATION_MODIFIERS), 0)
+    inverted = match_relation(left, skip)
     if inverted:
-        landmark, existential = left[inverted[1]:], left[-1:] == ["there"]
+        landmark, existential = left[skip + inverted[1]:], left[-1:] == ["there"]
         return _clause(right, inverted[0], landmark[:-1] if existential else landmark,
                        hint=existential)
     if left[0] in IMPERATIVES:
@@ -187,14 +191,21 @@ def _located_in(words: list[str]) -> Clause | str:
 
 
 def _noun_phrase(words: list[str], role: str) -> str:
-    """The canonical label, or '!' + a reason when the words do not name a place."""
-    label = canonical_label(" ".join(words))
+    """The canonical label, or '!' + a reason when the words do not name a place.
+
+    A relative clause ("the hall where you ...") and a trailing side ("on the left") are
+    not part of the place's name and are cut off.
+    """
+    cut = next((i for i, word in enumerate(words) if word in _RELATIVE and i > 0), len(words))
+    label = canonical_label(_SIDE.sub("", " ".join(words[:cut])))
     if not label:
         return f"!no {role}"
     if label in PRONOUNS:
         return f"!the {role} '{label}' is a pronoun, not a place name"
     if any(word in COPULAS for word in label.split()):
         return f"!the {role} '{label}' is not a noun phrase"
+    if _starts_relation(label.split(), 0):
+        return f"!the {role} '{label}' starts with a relation, not a place name"
     return label
 
 
