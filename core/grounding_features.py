@@ -1,0 +1,255 @@
+"""Features of a grounding path for the G³ model (paper 4.3.1, eqs. 17-18).
+
+A relation such as "the gym is down the hall" is grounded on the path that starts at the
+robot's node (when the words were said), passes through a landmark node and ends at a figure
+node, each leg a shortest path through the particle's topology. ``astar_path`` finds one leg
+(A*, Euclidean heuristic, as in the paper) and ``path_features`` turns explicit legs into the
+feature vector: it is the reference implementation.
+
+``batch_features`` gives the same numbers for every figure at once: one Dijkstra tree from
+the landmark yields every landmark→figure leg and (the graph being undirected) the
+robot→landmark leg, one tree from the robot gives robot→figure distances. On graphs whose
+shortest paths are unique, both agree (a test checks it); with ties either shortest path
+may be picked.
+
+All positions are world metres, headings radians (REP-103). Features are scaled to order 1
+(lengths in units of 10 m, turns in units of π) and clipped so far-away nodes cannot
+dominate a logistic model.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+FEATURE_NAMES: tuple[str, ...] = (
+    "bias",
+    "path_before_landmark_10m",   # robot → landmark path length
+    "path_after_landmark_10m",    # landmark → figure path length
+    "path_after_landmark_log",    # log(1 + length / 2 m): lets a model peak at a distance
+    "figure_landmark_dist_10m",   # straight line
+    "figure_landmark_near",       # exp(-(d / 4 m)^2)
+    "robot_landmark_dist_10m",    # straight line
+    "turn_before_landmark_pi",    # Σ|turn| from the robot's heading up to the landmark
+    "turn_after_landmark_pi",     # Σ|turn| at and after the landmark, up to the figure
+    "continue_cos",               # cos(direction into landmark, direction landmark → figure)
+    "straightness_after",         # straight line / path length, landmark → figure
+    "heading_to_figure_cos",      # cos(robot heading, direction robot → figure)
+    "heading_to_landmark_cos",    # cos(robot heading, direction robot → landmark)
+    "beyond_landmark_10m",        # projection of landmark → figure on robot → landmark
+    "lateral_offset_10m",         # |perpendicular| part of that
+    "detour_10m",                 # d(r,l) + d(l,f) - d(r,f): 0 when the landmark is on the way
+    "away_gain_10m",              # d(l,f) - d(l,r): figure farther from the landmark than robot
+    "figure_is_landmark",
+    "figure_is_robot",
+)
+N_FEATURES = len(FEATURE_NAMES)
+_LENGTH_M = 10.0
+_MAX_SCALED = 6.0
+
+
+@dataclass(frozen=True)
+class GroundingGraph:
+    """A particle's topology for grounding: node positions ``xy_m (n, 2)``, undirected edges.
+
+    ``neighbours[i]`` holds ``(j, length_m, direction_rad)`` for every edge at node i, built
+    once in ``__post_init__``; optional ``heading_rad (n,)`` are the nodes' poses' headings.
+    """
+
+    xy_m: np.ndarray
+    edges: tuple[tuple[int, int], ...]
+    heading_rad: np.ndarray | None = None
+    neighbours: tuple[tuple[tuple[int, float, float], ...], ...] = field(
+        init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        xy = np.array(self.xy_m, dtype=float).reshape(-1, 2)
+        xy.setflags(write=False)
+        object.__setattr__(self, "xy_m", xy)
+        object.__setattr__(self, "edges", tuple((int(i), int(j)) for i, j in self.edges))
+        lists: list[list[tuple[int, float, float]]] = [[] for _ in range(len(xy))]
+        for i, j in self.edges:
+            dx, dy = xy[j] - xy[i]
+            length, angle = math.hypot(dx, dy), math.atan2(dy, dx)
+            lists[i].append((j, length, angle))
+            lists[j].append((i, length, math.atan2(-dy, -dx)))
+        object.__setattr__(self, "neighbours", tuple(tuple(n) for n in lists))
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.xy_m)
+
+
+@dataclass(frozen=True)
+class ShortestPathTree:
+    """Dijkstra from ``source``: ``dist_m (n,)`` (inf if unreachable), ``prev (n,)`` (-1 at
+    the source and unreachable nodes), ``first (n,)`` the node after the source on the path,
+    ``turn_rad (n,)`` Σ|turn| at the interior nodes of the path source → node."""
+
+    source: int
+    dist_m: np.ndarray
+    prev: np.ndarray
+    first: np.ndarray
+    turn_rad: np.ndarray
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def shortest_path_tree(graph: GroundingGraph, source: int) -> ShortestPathTree:
+    """Dijkstra's shortest paths from ``source`` to every node."""
+    n = graph.n_nodes
+    dist, prev, first = [math.inf] * n, [-1] * n, [-1] * n
+    turn, arrive = [0.0] * n, [0.0] * n  # arrive: direction of the last edge into the node
+    done = [False] * n
+    dist[source] = 0.0
+    heap = [(0.0, source)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if done[u]:
+            continue
+        done[u] = True
+        for v, length, angle in graph.neighbours[u]:
+            if done[v] or d + length >= dist[v]:
+                continue
+            dist[v], prev[v], arrive[v] = d + length, u, angle
+            first[v] = v if u == source else first[u]
+            turn[v] = 0.0 if u == source else turn[u] + abs(_wrap(angle - arrive[u]))
+            heapq.heappush(heap, (dist[v], v))
+    return ShortestPathTree(source, np.array(dist), np.array(prev), np.array(first),
+                            np.array(turn))
+
+
+def astar_path(graph: GroundingGraph, start: int, goal: int) -> list[int] | None:
+    """Shortest path ``[start, ..., goal]`` by A* with the Euclidean heuristic (None if none)."""
+    xy = graph.xy_m
+    goal_xy = (float(xy[goal, 0]), float(xy[goal, 1]))
+
+    def h(i: int) -> float:
+        return math.hypot(xy[i, 0] - goal_xy[0], xy[i, 1] - goal_xy[1])
+
+    cost, came = {start: 0.0}, {start: -1}
+    heap, closed = [(h(start), start)], set()
+    while heap:
+        _, u = heapq.heappop(heap)
+        if u == goal:
+            path = [u]
+            while came[path[-1]] != -1:
+                path.append(came[path[-1]])
+            return path[::-1]
+        if u in closed:
+            continue
+        closed.add(u)
+        for v, length, _ in graph.neighbours[u]:
+            g = cost[u] + length
+            if v not in closed and g < cost.get(v, math.inf):
+                cost[v], came[v] = g, u
+                heapq.heappush(heap, (g + h(v), v))
+    return None
+
+
+def _leg(xy: np.ndarray, path: list[int]) -> tuple[float, float, float | None, float | None]:
+    """Length, Σ|turn| at interior nodes, first and last edge directions of a node path."""
+    steps = np.diff(xy[path], axis=0)
+    if len(steps) == 0:
+        return 0.0, 0.0, None, None
+    angles = np.arctan2(steps[:, 1], steps[:, 0])
+    turns = np.abs((np.diff(angles) + np.pi) % (2 * np.pi) - np.pi)
+    return float(np.hypot(steps[:, 0], steps[:, 1]).sum()), float(turns.sum()), \
+        float(angles[0]), float(angles[-1])
+
+
+def path_features(graph: GroundingGraph, robot_heading_rad: float, path_rl: list[int],
+                  path_lf: list[int], dist_rf_m: float) -> np.ndarray:
+    """Features (N_FEATURES,) of explicit legs robot→landmark and landmark→figure (reference)."""
+    xy = graph.xy_m
+    r, l, f = path_rl[0], path_rl[-1], path_lf[-1]
+    d_rl, turn_rl, first_rl, last_rl = _leg(xy, path_rl)
+    d_lf, turn_lf, first_lf, _ = _leg(xy, path_lf)
+    into_l = robot_heading_rad if last_rl is None else last_rl
+    turn_before = turn_rl + (0.0 if first_rl is None else abs(_wrap(first_rl - robot_heading_rad)))
+    turn_after = turn_lf + (0.0 if first_lf is None else abs(_wrap(first_lf - into_l)))
+    columns = _assemble(
+        xy[r], robot_heading_rad, xy[l], into_l, xy[[f]], np.array([d_rl]), np.array([d_lf]),
+        np.array([dist_rf_m]), np.array([turn_before]), np.array([turn_after]),
+        np.array([f == l]), np.array([f == r]))
+    return columns[0]
+
+
+def batch_features(graph: GroundingGraph, robot_node: int, robot_heading_rad: float,
+                   landmark_tree: ShortestPathTree, robot_dist_m: np.ndarray) -> np.ndarray:
+    """Features (n, N_FEATURES) for every node as the figure, for one landmark.
+
+    ``landmark_tree`` is ``shortest_path_tree(graph, landmark)``; ``robot_dist_m (n,)`` the
+    robot tree's distances. Rows of unreachable figures are finite but meaningless.
+    """
+    xy, tree, r, l = graph.xy_m, landmark_tree, robot_node, landmark_tree.source
+    d_rl = float(tree.dist_m[r])
+    if r == l:
+        into_l, turn_before = robot_heading_rad, 0.0
+    else:
+        # the robot→landmark leg is the landmark tree's path to the robot, walked backwards
+        step_r = xy[tree.prev[r]] - xy[r]
+        last = xy[l] - xy[tree.first[r]]
+        into_l = math.atan2(last[1], last[0])
+        turn_before = float(tree.turn_rad[r]) + abs(
+            _wrap(math.atan2(step_r[1], step_r[0]) - robot_heading_rad))
+    first = np.where(tree.first >= 0, tree.first, l)
+    out = xy[first] - xy[l]
+    turn_at_l = np.abs((np.arctan2(out[:, 1], out[:, 0]) - into_l + np.pi) % (2 * np.pi) - np.pi)
+    turn_after = np.where(tree.first >= 0, tree.turn_rad + turn_at_l, 0.0)
+    nodes = np.arange(graph.n_nodes)
+    return _assemble(xy[r], robot_heading_rad, xy[l], into_l, xy, np.full(len(xy), d_rl),
+                     tree.dist_m, robot_dist_m, np.full(len(xy), turn_before), turn_after,
+                     nodes == l, nodes == r)
+
+
+def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors of rows of v (m, 2) and their norms; zero rows stay zero."""
+    norm = np.hypot(v[:, 0], v[:, 1])
+    return v / np.maximum(norm, 1e-9)[:, None], norm
+
+
+def _assemble(xy_r: np.ndarray, heading_r: float, xy_l: np.ndarray, into_l: float,
+              xy_f: np.ndarray, d_rl: np.ndarray, d_lf: np.ndarray, d_rf: np.ndarray,
+              turn_before: np.ndarray, turn_after: np.ndarray, f_is_l: np.ndarray,
+              f_is_r: np.ndarray) -> np.ndarray:
+    """The feature matrix (m, N_FEATURES) from per-figure path quantities (metres, radians)."""
+    def length(v: np.ndarray, low: float = 0.0) -> np.ndarray:
+        return np.clip(np.nan_to_num(v / _LENGTH_M, posinf=_MAX_SCALED), low, _MAX_SCALED)
+
+    heading = np.array([math.cos(heading_r), math.sin(heading_r)])
+    rl = xy_l - xy_r
+    u_rl = rl / np.hypot(*rl) if np.hypot(*rl) > 1e-9 else heading
+    lf_unit, lf_norm = _unit(xy_f - xy_l)
+    rf_unit, _ = _unit(xy_f - xy_r)
+    into = np.array([math.cos(into_l), math.sin(into_l)])
+    along = (xy_f - xy_l) @ u_rl
+    across = np.abs((xy_f - xy_l) @ np.array([-u_rl[1], u_rl[0]]))
+    d_lf_finite = np.where(np.isfinite(d_lf), d_lf, 1e3)
+    columns = [
+        np.ones(len(xy_f)),
+        length(d_rl),
+        length(d_lf),
+        np.log1p(np.minimum(d_lf_finite, 1e3) / 2.0),
+        length(lf_norm),
+        np.exp(-(lf_norm / 4.0) ** 2),
+        length(np.full(len(xy_f), np.hypot(*rl))),
+        np.clip(turn_before / math.pi, 0.0, 4.0),
+        np.clip(turn_after / math.pi, 0.0, 4.0),
+        lf_unit @ into,
+        np.where(d_lf_finite > 1e-9, lf_norm / np.maximum(d_lf_finite, 1e-9), 1.0),
+        rf_unit @ heading,
+        np.full(len(xy_f), float(u_rl @ heading) if np.hypot(*rl) > 1e-9 else 0.0),
+        np.clip(along / _LENGTH_M, -3.0, 3.0),
+        np.clip(across / _LENGTH_M, 0.0, 3.0),
+        length(d_rl + d_lf_finite - np.nan_to_num(d_rf, posinf=1e3)),
+        length(d_lf_finite - d_rl, low=-_MAX_SCALED),
+        f_is_l.astype(float),
+        f_is_r.astype(float),
+    ]
+    return np.stack(columns, axis=1)
