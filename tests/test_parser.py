@@ -71,6 +71,11 @@ def allo(figure: str, relation: str, landmark: str, hint: bool = False,
      [ego("kitchen"), allo("gym", "down", "hallway")]),
     ("The lab is across the lobby and down the hall",
      [allo("lab", "across", "lobby"), allo("lab", "down", "hallway")]),
+    ("Right next to the kitchen is the lounge", [allo("lounge", "next to", "kitchen")]),
+    ("The gym is down the hallway where you can see the pool", [allo("gym", "down", "hallway")]),
+    ("Opposite the whiteboard on the right is the lab", [allo("lab", "across", "whiteboard")]),
+    ("This is the lobby -- the lab is across the lobby",
+     [ego("lobby"), allo("lab", "across", "lobby")]),
     ("The blorp room is down the zorg wing",
      [Clause("allocentric", "blorp room", "room", "down", "zorg wing", "zorg wing")]),
 ])
@@ -98,6 +103,8 @@ def test_forms(text: str, expected: list[Clause]) -> None:
     ("this is next to the kitchen", "says where this place is"),
     ("we are near the kitchen", "'in' or 'at'"),
     ("This is the kitchen and turn left", "cannot read 'turn left'"),
+    ("Just past it on the left is the lab", "the landmark 'it' is a pronoun"),
+    ("past the elevators bathrooms are just past the fountains", "starts with a relation"),
 ])
 def test_not_understood_with_reason(text: str, reason: str) -> None:
     result = parse(text)
