@@ -137,13 +137,15 @@ def route_graph(world: World, waypoints_m: list[tuple[float, float]]
     return GroundingGraph(xy, tuple(edges), heading), waypoint_node
 
 
-def load_tour_worlds(sources: Path | None = None) -> list[tuple[TourWorld, list]]:
-    """Every simulated sample tour world with its allocentric narration entries."""
+def load_tour_worlds(sources: Path | None = None, only: set[str] | None = None
+                     ) -> list[tuple[TourWorld, list]]:
+    """Every simulated sample tour world (or those named in ``only``) with its allocentric
+    narration entries."""
     sources = sources or sample_tours_dir() / "sources"
     result = []
     for world_path in sorted(sources.glob("*/world.json")):
         folder = world_path.parent
-        if not (folder / "route.json").exists():
+        if not (folder / "route.json").exists() or (only and folder.name not in only):
             continue
         world = world_from_spec(load_spec(world_path, WorldSpec), folder)
         route = load_spec(folder / "route.json", RouteSpec)
@@ -361,11 +363,12 @@ def _as_examples(rows: list[tuple]) -> Examples:
 
 
 def build_corpus(seed: int = 0, held_out_world: str = HELD_OUT_WORLD,
-                 sources: Path | None = None) -> Corpus:
-    """Seeded corpus over the sample tour worlds; ``held_out_world`` is kept for testing."""
+                 sources: Path | None = None, only: set[str] | None = None) -> Corpus:
+    """Seeded corpus over the sample tour worlds (or ``only`` those); ``held_out_world`` is
+    kept for testing."""
     rng = np.random.default_rng(seed)
     rows = []
-    for tw, entries in load_tour_worlds(sources):
+    for tw, entries in load_tour_worlds(sources, only):
         rows += geometric_examples(tw, rng) + human_examples(tw, entries, rng)
     examples = _as_examples(rows)
     held = examples.world == held_out_world
