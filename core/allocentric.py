@@ -97,11 +97,14 @@ class AllocentricGrounder:
         p_landmark = np.where(evidence > 0, distributions, 0.0)
         p_landmark = p_landmark / p_landmark.sum()
         poses = particle.pose_graph.poses()
-        graph = GroundingGraph.from_edges(poses[:, :2], [(e.i, e.j) for e in particle.edges])
-        return self.model.figure_likelihoods(description.clause.relation, graph,
-                                             description.robot_node,
-                                             float(poses[description.robot_node, 2]),
-                                             p_landmark)
+        graph = GroundingGraph(poses[:, :2], tuple((e.i, e.j) for e in particle.edges),
+                               poses[:, 2])
+        likelihoods = self.model.figure_likelihoods(description.clause.relation, graph,
+                                                    description.robot_node,
+                                                    float(poses[description.robot_node, 2]),
+                                                    p_landmark)
+        # the figure is not the landmark: nodes surely the landmark cannot be the figure
+        return likelihoods * (1.0 - p_landmark / p_landmark.max())
 
 
 class NoAllocentricGrounding:

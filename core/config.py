@@ -48,8 +48,8 @@ class MatcherSettings(_Section):
 class OdometryModel(_Section):
     """Covariance of a dead-reckoned node-to-node step, per metre and per radian."""
 
-    trans_var_per_m: float = 0.02**2 * 4
-    rot_var_per_m: float = 0.01**2 * 4
+    trans_var_per_m: float = 0.05**2
+    rot_var_per_m: float = 0.032**2
     rot_var_per_rad: float = 0.02**2 * 4
     floor_var: float = 1e-4
 

@@ -70,16 +70,20 @@ def label_weights(evidence: np.ndarray, penalty: float) -> np.ndarray:
 
 
 def semantic_probabilities(evidence: np.ndarray, node: int, weights: np.ndarray) -> np.ndarray:
-    """Eq. 9c with uniform saliency: weighted cosine similarity of label evidence.
+    """Eq. 9c with uniform saliency: weighted cosine similarity of label evidence, times
+    how much evidence each of the two nodes has (up to one full observation).
 
     ``evidence`` is the Dirichlet counts above the prior, shape (nodes, labels); a node
-    without evidence (uniform distribution) scores 0 and is never proposed.
+    without evidence (uniform distribution) scores 0 and is never proposed. The strength
+    factor keeps the thin label smear of an allocentric grounding (Δα of a few hundredths
+    on many nodes) from proposing as strongly as a label heard there.
     """
     a = evidence[node] * np.sqrt(weights)
     b = evidence * np.sqrt(weights)[None, :]
-    norms = np.linalg.norm(b, axis=1) * np.linalg.norm(evidence[node])
+    norms = np.linalg.norm(b, axis=1) * np.linalg.norm(a)
     scores = np.divide(b @ a, norms, out=np.zeros(len(evidence)), where=norms > 0)
-    return np.clip(scores, 0.0, 1.0)
+    strength = np.minimum(evidence.sum(axis=1), 1.0)
+    return np.clip(scores * strength * strength[node], 0.0, 1.0)
 
 
 def sample_edges(probabilities: np.ndarray, eligible: np.ndarray, limit: int,

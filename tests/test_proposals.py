@@ -37,7 +37,8 @@ def test_semantic_similarity_and_the_frequent_label_penalty() -> None:
     evidence = np.array([[1.0, 0, 0], [0.5, 0, 0], [0, 1.0, 0], [0, 0, 0], [0, 1.0, 0],
                          [0, 1.0, 0], [0, 1.0, 0]])  # label 1 (hallway) on four nodes
     flat = np.ones(3)
-    np.testing.assert_allclose(semantic_probabilities(evidence, 0, flat)[:4], [1, 1, 0, 0])
+    # same label: cosine 1, times the evidence strength of each node (node 1 heard half)
+    np.testing.assert_allclose(semantic_probabilities(evidence, 0, flat)[:4], [1, 0.5, 0, 0])
     weights = label_weights(evidence, penalty=1.0)
     np.testing.assert_allclose(weights, [1 / (1 + 2 / 6), 1 / (1 + 4 / 6), 1.0])
     mixed = np.array([[1.0, 1.0, 0], [1.0, 0, 0], [0, 1.0, 0]])
