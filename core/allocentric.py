@@ -79,9 +79,11 @@ class AllocentricGrounder:
 
     def _likelihoods(self, particle: Particle, description: QueuedDescription
                      ) -> np.ndarray | None:
-        key = (description, particle.pose_graph.poses().round(4).tobytes(),
-               particle.labels.evidence(len(self.vocabulary)).tobytes(),
-               frozenset(particle.topology_key()))
+        landmark = self.vocabulary.find(description.clause.landmark or "")
+        column = (particle.labels.evidence(len(self.vocabulary))[:, landmark].tobytes()
+                  if landmark is not None else b"")
+        key = (description, particle.pose_graph.poses().round(4).tobytes(), column,
+               particle.topology_key())
         if key not in self._cache:
             self._cache[key] = self._ground(particle, description)
         return self._cache[key]

@@ -50,7 +50,8 @@ class ReplayResult:
                            "nodes": len(self.engine.nodes),
                            "scan_matches": self.engine.verifier.matches_run},
                 "metrics": self.metrics,
-                "language": [vars(event) for event in self.engine.language]}
+                "language": [vars(event) for event in self.engine.language],
+                "groundings": grounding_report(self.engine, self.snapshot, self.truth)}
 
 
 def replay(path: str | Path, config: EngineConfig, progress: Progress | None = None,
@@ -103,3 +104,21 @@ def robot_poses(engine: Engine, T_world_nodes: np.ndarray) -> dict[float, np.nda
         for t, T_node_scan in zip(node.scan_t, node.T_node_scans):
             poses[t] = compose(T_world_node, T_node_scan)
     return poses
+
+
+def grounding_report(engine: Engine, snapshot: Snapshot, truth: GroundTruth) -> list[dict]:
+    """Where the top particle applied each allocentric description: when said, when applied,
+    its likeliest figure node and (with ground truth) that node's true region."""
+    particle = engine.particles[snapshot.top_particle]
+    report = []
+    for grounding in particle.groundings:
+        best = grounding.best_node
+        region = truth.node_regions[best] if truth.has_poses else None
+        report.append({"text": grounding.description.text,
+                       "said_at_node": grounding.description.robot_node,
+                       "applied_at_node": grounding.applied_at_node,
+                       "likeliest_figure_node": best,
+                       "likelihood": float(grounding.figure_likelihoods[best]),
+                       "figure_region": None if region is None else region.id,
+                       "figure_region_label": None if region is None else region.label})
+    return report
