@@ -283,4 +283,8 @@ def main_eval(folder: Path | None) -> tuple[int, str]:
     folder = DEFAULT_CORPUS if folder is None else Path(folder)
     if not folder.is_dir():
         raise CorpusError(f"{folder}: no such corpus folder")
-    return 0, f"corpus: {folder}\n" + format_scores(evaluate_parser(read_corpus(folder)))
+    from core.corpus_phrases import evaluate_phrases
+
+    sdcs = read_corpus(folder)
+    return 0, (f"corpus: {folder}\nsentence level:\n" + format_scores(evaluate_parser(sdcs))
+               + "\n" + evaluate_phrases(sdcs).format())
