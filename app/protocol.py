@@ -1,0 +1,277 @@
+"""The server's wire protocol, typed once: websocket input, events, and the REST bodies.
+
+Every websocket message is one JSON object tagged by ``type``. Input (``/ws/sessions/{id}/
+input``) is a sensor message of the tour format (odometry, scan, utterance: the models of
+``core.tour_format``) or a control message; events (``/ws/sessions/{id}/events``) report
+what the session did. ``docs/protocol.md`` explains them; ``docs/protocol.schema.json`` is
+generated from these models (``python -m app.protocol``) and a test keeps it current.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+
+from core.errors import SemanticMapsError
+from core.tour_format import OdometryMessage, ScanMessage, TourHeader, UtteranceMessage
+from core.tour_io import describe_validation_error
+
+SCHEMA_PATH = Path(__file__).resolve().parent.parent / "docs" / "protocol.schema.json"
+Speed = Annotated[float, Field(ge=0.0, allow_inf_nan=False)] | Literal["max"]
+SessionState = Literal["paused", "playing", "finished", "live", "failed", "closed"]
+
+
+class ProtocolError(SemanticMapsError):
+    """A websocket message that cannot be taken: the reason goes back in an ``error`` event."""
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+
+# --- input: control messages (sensor messages are the tour format's own models) ---
+
+class PlayControl(_Model):
+    """Replay sessions: play the tour at the session's speed."""
+
+    type: Literal["play"] = "play"
+
+
+class PauseControl(_Model):
+    type: Literal["pause"] = "pause"
+
+
+class StepControl(_Model):
+    """Replay sessions: pause, then feed messages until ``nodes`` more nodes are in the map."""
+
+    type: Literal["step"] = "step"
+    nodes: int = Field(default=1, ge=1, le=100_000)
+
+
+class SeekControl(_Model):
+    """Replay sessions: go to a node index or a tour time (re-run from the start if behind)."""
+
+    type: Literal["seek"] = "seek"
+    node: int | None = Field(default=None, ge=0)
+    t: float | None = None
+
+    @model_validator(mode="after")
+    def _one_target(self) -> SeekControl:
+        if (self.node is None) == (self.t is None):
+            raise ValueError("give exactly one of node and t")
+        return self
+
+
+class SpeedControl(_Model):
+    """Replay pacing: message time x factor; 0 or "max" plays as fast as possible."""
+
+    type: Literal["speed"] = "speed"
+    factor: Speed
+
+
+class FinishControl(_Model):
+    """Live sessions: the tour is over; close the node still open."""
+
+    type: Literal["finish"] = "finish"
+
+
+Control = Union[PlayControl, PauseControl, StepControl, SeekControl, SpeedControl,
+                FinishControl]
+InputMessage = Annotated[Union[OdometryMessage, ScanMessage, UtteranceMessage, PlayControl,
+                               PauseControl, StepControl, SeekControl, SpeedControl,
+                               FinishControl], Field(discriminator="type")]
+INPUT_ADAPTER: TypeAdapter[InputMessage] = TypeAdapter(InputMessage)
+INPUT_TYPES = ("odometry", "scan", "utterance", "play", "pause", "step", "seek", "speed",
+               "finish")
+
+
+# --- events ---
+
+class SessionInfo(_Model):
+    """Where a session is: also the body of REST session responses."""
+
+    id: str
+    kind: Literal["sample", "upload", "live"]
+    tour: str
+    state: SessionState
+    speed: Speed
+    particles: int
+    nodes: int = Field(description="nodes in the semantic engine's map")
+    baseline_nodes: int | None = Field(description="nodes in the baseline's map (None: off)")
+    t: float | None = Field(description="time of the last message fed (s)")
+    message_index: int = Field(description="messages fed so far")
+    messages_total: int | None = Field(description="messages in the tour file (None: live)")
+    t_span: tuple[float, float] | None = Field(description="first and last message times of "
+                                               "the tour file (s)")
+    error: str | None = None
+
+
+class _Event(_Model):
+    session: str
+    seq: int = Field(description="per-session event counter, increasing")
+
+
+class EdgeInfo(_Model):
+    i: int
+    j: int
+    kind: Literal["temporal", "metric", "semantic"]
+    particles: int = Field(description="how many particles hold this edge")
+
+
+class NodeLabel(_Model):
+    node: int
+    label: str | None = Field(description="likeliest label; None: the distribution is the prior")
+    probability: float
+
+
+class NodeAddedEvent(_Event):
+    type: Literal["node_added"] = "node_added"
+    node: int
+    t: float
+    T_odom_node: tuple[float, float, float] = Field(description="odometry pose (x, y, theta)")
+    points: int = Field(description="points in the node's local map")
+    latency_ms: float
+    loop_closures: int
+    resampled: bool
+
+
+class EdgesAddedEvent(_Event):
+    """Edges that no particle held before this node, over all particles."""
+
+    type: Literal["edges_added"] = "edges_added"
+    node: int
+    edges: list[EdgeInfo]
+
+
+class LabelsChangedEvent(_Event):
+    """Nodes whose likeliest label changed in the heaviest particle."""
+
+    type: Literal["labels_changed"] = "labels_changed"
+    node: int
+    vocabulary: list[str]
+    labels: list[NodeLabel]
+
+
+class ResampledEvent(_Event):
+    type: Literal["resampled"] = "resampled"
+    node: int
+    particles: int
+
+
+class UtteranceEvent(_Event):
+    """What became of an utterance: received now, then parsed when its node is finished."""
+
+    type: Literal["utterance"] = "utterance"
+    node: int | None
+    t: float | None
+    text: str
+    status: Literal["received", "not_understood", "labelled", "queued", "grounded"]
+    clauses: list[dict[str, Any]] = []
+    detail: str = ""
+
+
+class ErrorEvent(_Event):
+    type: Literal["error"] = "error"
+    reason: str
+    message_type: str | None = Field(default=None, description="type of the offending input")
+
+
+class SessionStateEvent(_Event):
+    """Sent on subscribing and whenever the state changes; ``reset``: a seek re-ran the tour."""
+
+    type: Literal["session_state"] = "session_state"
+    status: SessionInfo
+    reset: bool = False
+
+
+Event = Annotated[Union[NodeAddedEvent, EdgesAddedEvent, LabelsChangedEvent, ResampledEvent,
+                        UtteranceEvent, ErrorEvent, SessionStateEvent],
+                  Field(discriminator="type")]
+EVENT_ADAPTER: TypeAdapter[Event] = TypeAdapter(Event)
+
+
+# --- REST bodies ---
+
+class CreateSession(_Model):
+    """A session replays a sample tour (``tour``) or maps live input (``header``)."""
+
+    tour: str | None = Field(default=None, description="a sample tour name, e.g. stata_floor1")
+    header: TourHeader | None = Field(default=None, description="live input: the laser etc.")
+    particles: int | None = Field(default=None, ge=1, le=1000)
+    seed: int | None = None
+    speed: Speed = 1.0
+    play: bool = Field(default=False, description="start playing at once (replay sessions)")
+    baseline: bool = Field(default=True, description="run the baseline engine alongside")
+
+    @model_validator(mode="after")
+    def _one_source(self) -> CreateSession:
+        if (self.tour is None) == (self.header is None):
+            raise ValueError("give exactly one of tour (a sample tour name) and header (live)")
+        return self
+
+
+# --- parsing ---
+
+def _finite(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ProtocolError(f"number {text} is out of range (numbers must be finite)")
+    return value
+
+
+def _no_constants(name: str) -> float:
+    raise ProtocolError(f"{name} is not a valid number (numbers must be finite)")
+
+
+def decode_json(raw: str | bytes, max_bytes: int) -> dict:
+    """One JSON object of at most ``max_bytes``; NaN and infinities are refused."""
+    size = len(raw.encode() if isinstance(raw, str) else raw)
+    if size > max_bytes:
+        raise ProtocolError(f"message of {size} bytes exceeds the limit of {max_bytes} bytes")
+    try:
+        data = json.loads(raw, parse_constant=_no_constants, parse_float=_finite)
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise ProtocolError(f"not valid JSON ({getattr(error, 'msg', error)})") from None
+    if not isinstance(data, dict):
+        raise ProtocolError("a message must be a JSON object with a 'type'")
+    return data
+
+
+def parse_input(raw: str | bytes, max_bytes: int, default_t: float | None = None
+                ) -> InputMessage:
+    """Decode and validate one input message; ProtocolError says what is wrong.
+
+    An utterance without ``t`` (a guide typing) is stamped with ``default_t``: the time of
+    the last message the session took.
+    """
+    data = decode_json(raw, max_bytes)
+    kind = data.get("type")
+    if kind not in INPUT_TYPES:
+        raise ProtocolError(f"unknown message type {kind!r} (expected one of "
+                            f"{', '.join(INPUT_TYPES)})")
+    if kind == "utterance" and "t" not in data:
+        data["t"] = default_t if default_t is not None else 0.0
+    try:
+        return INPUT_ADAPTER.validate_python(data)
+    except ValidationError as error:
+        raise ProtocolError(describe_validation_error(error, kind)) from None
+
+
+def protocol_json_schema() -> dict:
+    """JSON Schema of the websocket input and of the events."""
+    return {"title": "semantic-maps websocket protocol",
+            "input": INPUT_ADAPTER.json_schema(), "event": EVENT_ADAPTER.json_schema()}
+
+
+def write_schema(path: Path = SCHEMA_PATH) -> Path:
+    path.write_text(json.dumps(protocol_json_schema(), indent=1) + "\n", encoding="utf-8")
+    return path
+
+
+if __name__ == "__main__":
+    print(f"wrote {write_schema(Path(sys.argv[1]) if len(sys.argv) > 1 else SCHEMA_PATH)}")

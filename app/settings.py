@@ -1,0 +1,84 @@
+"""The server's settings: one typed object read from ``SEMANTIC_MAPS_*`` environment variables.
+
+Read once at the edge (``create_app``, ``main_serve``) and handed down. With no tokens set
+the server is the local demo: everyone may send input and control. When either token is
+set, every request needs one (``?token=`` or ``Authorization: Bearer``): the guide token
+may send input and control, the reviewer token only reads.
+"""
+
+from __future__ import annotations
+
+import hmac
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+Role = Literal["guide", "reviewer"]
+
+
+class Settings(BaseSettings):
+    """Server settings; every field can be set as ``SEMANTIC_MAPS_<NAME>``."""
+
+    model_config = SettingsConfigDict(env_prefix="SEMANTIC_MAPS_", extra="ignore",
+                                      frozen=True)
+
+    host: str = "127.0.0.1"
+    port: int = Field(default=8000, ge=0, le=65535)
+    viser_port: int = Field(default=8080, ge=0, le=65535)
+    guide_token: str | None = None
+    reviewer_token: str | None = None
+    tours: Path | None = Field(default=None, description=(
+        "the sample tours folder (same variable as core.sample_tours); None: the checkout's"))
+    sessions_dir: Path | None = Field(default=None, description=(
+        "where uploaded tours are kept while their session lives; None: a temporary folder"))
+    max_upload_bytes: int = Field(default=256 * 2**20, gt=0)
+    max_message_bytes: int = Field(default=2**20, gt=0, description=(
+        "largest websocket input message; a 360-beam scan is about 8 kB"))
+    queue_size: int = Field(default=1024, gt=0, description="commands waiting per session")
+    max_sessions: int = Field(default=16, gt=0)
+    particles: int = Field(default=10, ge=1)
+    seed: int = 0
+    snapshot_interval_s: float = Field(default=1.0, ge=0.0, description=(
+        "while playing, publish a fresh snapshot at most this often (always when idle)"))
+    command_timeout_s: float = Field(default=120.0, gt=0.0)
+
+    @property
+    def auth_enabled(self) -> bool:
+        return self.guide_token is not None or self.reviewer_token is not None
+
+    def role_of(self, token: str | None) -> Role | None:
+        """The role a token grants; every caller is a guide when no token is configured."""
+        if not self.auth_enabled:
+            return "guide"
+        for role, expected in (("guide", self.guide_token), ("reviewer", self.reviewer_token)):
+            if token is not None and expected is not None and hmac.compare_digest(
+                    token.encode(), expected.encode()):
+                return role
+        return None
+
+    def denial(self, token: str | None, need: Role) -> tuple[int, str] | None:
+        """None when the token may do what ``need`` allows, else (HTTP status, reason)."""
+        role = self.role_of(token)
+        if role is None:
+            return 401, ("a token is required: ?token= or Authorization: Bearer"
+                         if token is None else "the token is not valid")
+        if need == "guide" and role != "guide":
+            return 403, "the reviewer token may only read; this needs the guide token"
+        return None
+
+    @staticmethod
+    def token_from(headers: Mapping[str, str], query: Mapping[str, str]) -> str | None:
+        """The bearer token of a request: ``Authorization: Bearer`` first, else ``?token=``."""
+        header = headers.get("authorization", "")
+        if header.lower().startswith("bearer "):
+            return header[7:].strip()
+        return query.get("token")
+
+    def tours_dir(self) -> Path:
+        """The sample tours folder this server may open tours from."""
+        from core.sample_tours import sample_tours_dir
+
+        return (self.tours or sample_tours_dir()).resolve()

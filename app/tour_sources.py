@@ -1,0 +1,118 @@
+"""Where a session's messages come from: a sample tour, an uploaded tour file, or live input.
+
+The server opens no path outside its tour folders: a sample tour is a bare name resolved
+inside the sample tours folder (no separators, no ``..``); an upload is written by the
+server itself into its sessions folder and read through completely, every line validated,
+before any session starts from it.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import AsyncIterator, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+from core.errors import SemanticMapsError, TourFormatError, UnknownTourError
+from core.sample_tours import TOUR_SUFFIX
+from core.tour_format import Message, TourHeader
+from core.tour_io import TourReader
+
+SAMPLE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,127}")
+UPLOAD_NAME = re.compile(r"[A-Za-z0-9._-]{1,128}")
+SourceKind = Literal["sample", "upload", "live"]
+
+
+class UploadError(SemanticMapsError):
+    """An uploaded tour file is refused (too large, badly named)."""
+
+
+class UploadTooLarge(UploadError):
+    pass
+
+
+@dataclass(frozen=True)
+class TourSource:
+    """A tour to map: its header and, unless live, the validated file holding its messages."""
+
+    kind: SourceKind
+    name: str
+    header: TourHeader
+    path: Path | None = None
+    messages_total: int | None = None
+    t_span: tuple[float, float] | None = None  # first and last message times (s)
+
+    def messages(self) -> Iterator[Message]:
+        """The tour's messages from the start (nothing for live sessions)."""
+        if self.path is None:
+            return
+        with TourReader(self.path) as reader:
+            yield from reader
+
+
+def sample_tour_path(name: str, tours_dir: Path) -> Path:
+    """The file of a sample tour, resolved only inside ``tours_dir``; UnknownTourError if none."""
+    known = sorted(p.name[: -len(TOUR_SUFFIX)] for p in tours_dir.glob(f"*{TOUR_SUFFIX}"))
+    if not SAMPLE_NAME.fullmatch(name):
+        raise UnknownTourError(f"{name!r} is not a sample tour name (letters, digits, _ and -; "
+                               f"sample tours: {', '.join(known) or 'none'})")
+    path = (tours_dir / f"{name}{TOUR_SUFFIX}").resolve()
+    if path.parent != tours_dir.resolve() or not path.is_file():
+        raise UnknownTourError(f"no sample tour named {name!r} (sample tours: "
+                               f"{', '.join(known) or 'none'})")
+    return path
+
+
+def _check(path: Path) -> tuple[TourHeader, int, tuple[float, float] | None]:
+    """Read every line (JSON, fields, time order, beam counts): header, count, time span."""
+    count, first, last = 0, None, None
+    with TourReader(path) as reader:
+        for message in reader:
+            count, last = count + 1, message.t
+            first = message.t if first is None else first
+    return reader.header, count, (first, last) if count else None
+
+
+def sample_source(name: str, tours_dir: Path) -> TourSource:
+    path = sample_tour_path(name, tours_dir)
+    header, count, span = _check(path)
+    return TourSource("sample", name, header, path, count, span)
+
+
+def upload_name(filename: str | None) -> str:
+    """The name an upload is shown by: a plain file name, never a path."""
+    name = filename or "upload.jsonl"
+    if not UPLOAD_NAME.fullmatch(name) or name.startswith("."):
+        raise UploadError(f"upload name {name!r} must be a plain file name (letters, digits, "
+                          "'.', '_' and '-')")
+    return name
+
+
+async def save_upload(chunks: AsyncIterator[bytes], path: Path, max_bytes: int) -> Path:
+    """Write an upload's bytes to ``path`` (in the sessions folder), at most ``max_bytes``."""
+    size = 0
+    with path.open("wb") as file:
+        async for chunk in chunks:
+            size += len(chunk)
+            if size > max_bytes:
+                break
+            file.write(chunk)
+    if size > max_bytes or size == 0:
+        path.unlink(missing_ok=True)
+        raise (UploadTooLarge(f"upload exceeds the limit of {max_bytes} bytes") if size else
+               UploadError("the upload is empty: send the tour file as the request body"))
+    return path
+
+
+def upload_source(path: Path, name: str) -> TourSource:
+    """Validate a whole uploaded file; TourFormatError names the upload and the line."""
+    try:
+        header, count, span = _check(path)
+    except TourFormatError as error:
+        raise TourFormatError(name, error.location, error.reason) from None
+    return TourSource("upload", name, header, path, count, span)
+
+
+def live_source(header: TourHeader) -> TourSource:
+    return TourSource("live", header.name, header)
