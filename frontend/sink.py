@@ -1,0 +1,199 @@
+"""ViewerSink: the scene sink a server publishes snapshots to, and the viewer's GUI.
+
+``publish`` only stores the newest state of a session and wakes the render thread, so
+the engine's worker never waits for the browser; the render thread draws at most
+``max_rate_hz`` times a second, always the newest state. GUI choices (run, particle,
+route, clicked node, session) are viewer state under the same lock.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from threading import Condition, Thread
+
+import numpy as np
+import viser
+
+from core.local_maps import LocalMap
+from core.snapshot import ParticleSnapshot, Snapshot
+from frontend.callbacks import ViewerCallbacks
+from frontend.panels import GuidePanel, Legend, ReplayPanel, SessionPicker, event_fields
+from frontend.review_panel import ReviewPanel
+from frontend.routes import route_to_label
+from frontend.scene import MapScene
+
+
+@dataclass
+class SessionView:
+    """The newest of everything published for one session."""
+
+    snapshot: Snapshot
+    baseline: Snapshot | None = None
+    events: list[dict] = field(default_factory=list)
+    local_maps: Sequence[LocalMap] | None = None
+    baseline_local_maps: Sequence[LocalMap] | None = None
+    true_path_xy: np.ndarray | None = None
+    robot_pose: tuple[float, float, float] | None = None
+
+    def add_events(self, events: Iterable[object]) -> None:
+        """Append events not seen yet: publishers may send the whole history or new ones."""
+        seen = {_event_key(e) for e in self.events}
+        for event in map(event_fields, events):
+            if _event_key(event) not in seen:
+                self.events.append(event)
+                seen.add(_event_key(event))
+
+
+def _event_key(event: dict) -> tuple:
+    return tuple(str(event.get(k)) for k in ("node", "text", "status", "detail"))
+
+
+class ViewerSink:
+    """Publish target (``SceneSink``) that renders into a viser server's scene and GUI."""
+
+    def __init__(self, server: viser.ViserServer, callbacks: ViewerCallbacks | None = None,
+                 max_rate_hz: float = 5.0) -> None:
+        self.server, self.callbacks = server, callbacks or ViewerCallbacks()
+        self.min_interval_s = 1.0 / max_rate_hz
+        self.scene = MapScene(server)
+        self.sessions: dict[str, SessionView] = {}
+        self.current: str | None = None
+        self.run, self.particle_index, self.route_label = "semantic", None, ""
+        self.renders = 0
+        self._wake = Condition()
+        self._dirty, self._closed, self._last_render = False, False, -np.inf
+        self._build_gui()
+        self.scene.node_click_listeners.append(self._inspect)
+        self._thread = Thread(target=self._loop, name="viewer-render", daemon=True)
+        self._thread.start()
+
+    def publish(self, session_id: str, snapshot: Snapshot, baseline_snapshot: Snapshot | None,
+                events: Iterable[object], *, local_maps: Sequence[LocalMap] | None = None,
+                baseline_local_maps: Sequence[LocalMap] | None = None,
+                true_path_xy: np.ndarray | None = None,
+                robot_pose: tuple[float, float, float] | None = None) -> None:
+        """Take a session's newest state (any thread; returns at once)."""
+        with self._wake:
+            view = self.sessions.get(session_id)
+            if view is None:
+                view = self.sessions[session_id] = SessionView(snapshot)
+            view.snapshot, view.baseline = snapshot, baseline_snapshot
+            view.add_events(events)
+            view.local_maps = local_maps if local_maps is not None else view.local_maps
+            view.baseline_local_maps = (baseline_local_maps if baseline_local_maps is not None
+                                        else view.baseline_local_maps)
+            view.true_path_xy = true_path_xy if true_path_xy is not None else view.true_path_xy
+            view.robot_pose = robot_pose
+            self.current = self.current or session_id
+            self._mark_dirty()
+
+    def show_replay(self, fraction: float, playing: bool | None = None) -> None:
+        """Move the replay position slider (owner's progress report; never seeks)."""
+        self.replay.show_progress(fraction, playing)
+
+    def show_session(self, session_id: str) -> None:
+        with self._wake:
+            self.current = session_id
+            self._mark_dirty()
+
+    def render_now(self) -> None:
+        """Draw the current state at once, in this thread (tests, scripts)."""
+        with self._wake:
+            self._dirty = False
+            self._render()
+
+    def close(self) -> None:
+        with self._wake:
+            self._closed = True
+            self._wake.notify_all()
+        self._thread.join(timeout=2.0)
+
+    def _build_gui(self) -> None:
+        gui, cb = self.server.gui, self.callbacks
+        self.legend = Legend(gui)
+        self.picker = SessionPicker(gui, self._picked_session)
+        tabs = gui.add_tab_group()
+        with tabs.add_tab("Guide"):
+            self.guide = GuidePanel(gui, cb.on_utterance)
+        with tabs.add_tab("Review"):
+            self.review = ReviewPanel(gui, self._set_run, self._set_particle, self._set_route)
+        with tabs.add_tab("Replay"):
+            self.replay = ReplayPanel(gui, cb.on_play, cb.on_pause, cb.on_step, cb.on_seek,
+                                      cb.on_speed)
+
+    def _mark_dirty(self) -> None:
+        self._dirty = True
+        self._wake.notify_all()
+
+    def _loop(self) -> None:
+        with self._wake:
+            while not self._closed:
+                if not self._dirty:
+                    self._wake.wait(timeout=1.0)
+                    if not self._dirty and not self._closed:
+                        self.scene.flush()  # a quiet second: draw a grid left stale
+                    continue
+                wait_s = self._last_render + self.min_interval_s - time.monotonic()
+                if wait_s > 0:
+                    self._wake.wait(timeout=wait_s)
+                    continue
+                self._dirty = False
+                try:
+                    self._render()
+                except Exception as error:  # a bad frame must not stop the viewer
+                    print(f"viewer: render failed: {error!r}")
+
+    def _render(self) -> None:
+        self._last_render = time.monotonic()
+        self.picker.show(self.sessions, self.current)
+        view = self.sessions.get(self.current) if self.current else None
+        if view is None:
+            return
+        baseline = self.run == "baseline" and view.baseline is not None
+        snapshot = view.baseline if baseline else view.snapshot
+        local_maps = view.local_maps
+        if baseline and view.baseline_local_maps is not None:
+            local_maps = view.baseline_local_maps
+        index = self.particle_index
+        if index is not None and index >= len(snapshot.particles):
+            index = None
+        self.scene.update(snapshot, local_maps, index, view.true_path_xy, view.robot_pose)
+        particle = self.scene.particle
+        self.legend.show(self.scene.colours.items())
+        self.review.show(snapshot, particle.index)
+        self.guide.show_history(view.events)
+        self._draw_route(particle)
+        if self.scene.selected is not None:
+            self.review.inspect(particle, self.scene.selected)
+        self.renders += 1
+
+    def _draw_route(self, particle: ParticleSnapshot) -> None:
+        route = route_to_label(particle, self.route_label) if self.route_label else None
+        self.scene.show_route(route.nodes if route else ())
+        self.review.show_route(self.route_label, route)
+
+    def _inspect(self, node_id: int) -> None:
+        particle = self.scene.particle
+        if particle is not None:
+            self.review.inspect(particle, node_id)
+
+    def _set_run(self, run: str) -> None:
+        with self._wake:
+            self.run = run
+            self._mark_dirty()
+
+    def _set_particle(self, index: int | None) -> None:
+        with self._wake:
+            self.particle_index = index
+            self._mark_dirty()
+
+    def _set_route(self, label: str) -> None:
+        with self._wake:
+            self.route_label = label
+            self._mark_dirty()
+
+    def _picked_session(self, session_id: str) -> None:
+        self.show_session(session_id)
+        self.callbacks.on_select_session(session_id)
