@@ -43,6 +43,12 @@ class EmptyMap(SemanticMapsError):
     """An export asked of a session that has no node yet."""
 
 
+def _snapshot(engine: Engine, with_covariance: bool = True) -> Snapshot:
+    if not engine.particles:
+        raise EmptyMap("the map has no node yet: feed or play the tour first")
+    return engine.snapshot(with_covariance)
+
+
 def _top(snapshot: Snapshot) -> ParticleSnapshot:
     if not snapshot.particles or not snapshot.top.nodes:
         raise EmptyMap("the map has no node yet: feed or play the tour first")
@@ -53,7 +59,7 @@ def _top(snapshot: Snapshot) -> ParticleSnapshot:
 
 def result_dict(tour: str, engine: Engine, header: TourHeader, path) -> dict:
     """The ``replay --out`` JSON of the engine as it is now (worker thread)."""
-    snapshot = engine.snapshot()
+    snapshot = _snapshot(engine)
     reach_m = 2 * engine.config.local_map_max_range_m
     if path is not None:
         truth = read_ground_truth(path, engine.nodes, reach_m)
@@ -61,7 +67,7 @@ def result_dict(tour: str, engine: Engine, header: TourHeader, path) -> dict:
         n = len(engine.nodes)
         truth = GroundTruth(header, np.zeros((n, 3)), np.ones(n, dtype=bool), (None,) * n, (),
                             np.zeros((0, 2)), reach_m)
-    metrics = evaluate(engine, snapshot, truth) if engine.nodes else {}
+    metrics = evaluate(engine, snapshot, truth)
     return ReplayResult(tour, engine.config, engine, snapshot, truth, metrics).to_dict()
 
 
@@ -69,7 +75,7 @@ def result_dict(tour: str, engine: Engine, header: TourHeader, path) -> dict:
 
 def top_grid(engine: Engine, resolution_m: float = 0.1) -> OccupancyGrid:
     """The occupancy grid of the engine's top particle now (worker thread)."""
-    top = _top(engine.snapshot(with_covariance=False))
+    top = _top(_snapshot(engine, with_covariance=False))
     maps = [node.local_map for node in engine.nodes[:len(top.nodes)]]
     return occupancy_grid(top.poses(), maps, resolution_m)
 
@@ -117,8 +123,7 @@ def read_map(yaml_text: str, pgm: bytes) -> OccupancyGrid:
 
 def g2o_text(engine: Engine) -> str:
     """The top particle's pose graph in g2o format (worker thread)."""
-    snapshot = engine.snapshot(with_covariance=False)
-    top = _top(snapshot)
+    top = _top(_snapshot(engine, with_covariance=False))
     graph = engine.particles[top.index].pose_graph
     poses = top.poses()
     lines = [f"VERTEX_SE2 {k} {x:.9g} {y:.9g} {theta:.9g}" for k, (x, y, theta)
