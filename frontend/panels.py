@@ -16,6 +16,7 @@ from frontend import colours as palette
 
 HISTORY_LENGTH = 25
 STATUS_STYLES = {  # status: (shown as, colour)
+    "received": ("received", "#888888"),
     "labelled": ("labelled", "#1e8c3c"),
     "grounded": ("grounded", "#1f77e6"),
     "queued": ("waiting to ground", "#d98200"),
@@ -28,6 +29,8 @@ def event_fields(event: object) -> dict:
     """A language event as a dict (accepts dicts, dataclasses and plain objects)."""
     if isinstance(event, dict):
         return event
+    if hasattr(event, "model_dump"):  # pydantic models (the server's typed events)
+        return event.model_dump()
     if is_dataclass(event):
         return asdict(event)
     return dict(vars(event))

@@ -36,17 +36,40 @@ class SessionView:
     baseline_local_maps: Sequence[LocalMap] | None = None
     true_path_xy: np.ndarray | None = None
     robot_pose: tuple[float, float, float] | None = None
+    _seen: set = field(default_factory=set)
 
     def add_events(self, events: Iterable[object]) -> None:
-        """Append events not seen yet: publishers may send the whole history or new ones."""
-        seen = {_event_key(e) for e in self.events}
+        """Fold events into the utterance history, one row per utterance, newest status.
+
+        Publishers may send the whole history or only new events: events are deduplicated
+        (by ``seq`` when they have one). Only events with a ``text`` are utterances; an
+        outcome replaces the pending ("received"/"queued") row of the same words; a
+        ``session_state`` event with ``reset`` (a seek re-ran the tour) clears the history.
+        """
         for event in map(event_fields, events):
-            if _event_key(event) not in seen:
-                self.events.append(event)
-                seen.add(_event_key(event))
+            if event.get("type") == "session_state" and event.get("reset"):
+                self.events.clear()
+                self._seen.clear()
+            key = _event_key(event)
+            if "text" not in event or key in self._seen:
+                continue
+            self._seen.add(key)
+            pending = next((row for row in reversed(self.events) if row.get("text") ==
+                            event["text"] and row.get("status") in PENDING), None)
+            if pending is not None and event.get("status") not in ("received",):
+                heard_at = pending.get("node")
+                pending.update(event)
+                pending["node"] = heard_at if heard_at is not None else event.get("node")
+            else:
+                self.events.append(dict(event))
+
+
+PENDING = ("received", "queued")
 
 
 def _event_key(event: dict) -> tuple:
+    if event.get("seq") is not None:
+        return ("seq", event["seq"])
     return tuple(str(event.get(k)) for k in ("node", "text", "status", "detail"))
 
 

@@ -1,0 +1,52 @@
+"""Snapshots of a short stata_floor1 prefix, and a viser server on a free port."""
+
+from __future__ import annotations
+
+import itertools
+import socket
+
+import pytest
+
+from core.config import EngineConfig
+from core.replay import ReplayResult, replay
+from core.sample_tours import resolve_tour
+from core.tour_io import TourReader, write_tour
+
+
+def _prefix(tmp_path_factory, messages: int) -> ReplayResult:
+    source = resolve_tour("stata_floor1")
+    path = tmp_path_factory.mktemp("tours") / f"stata_floor1_{messages}.jsonl.gz"
+    with TourReader(source) as reader:
+        write_tour(path, reader.header, itertools.islice(reader, messages))
+    return replay(path, EngineConfig(particles=3))
+
+
+@pytest.fixture(scope="session")
+def early(tmp_path_factory) -> ReplayResult:
+    """The first 1000 messages: ~15 nodes, one label heard."""
+    return _prefix(tmp_path_factory, 1000)
+
+
+@pytest.fixture(scope="session")
+def later(tmp_path_factory) -> ReplayResult:
+    """The first 1500 messages: ~23 nodes, three labels heard."""
+    return _prefix(tmp_path_factory, 1500)
+
+
+def local_maps(result: ReplayResult) -> list:
+    return [node.local_map for node in result.engine.nodes]
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@pytest.fixture()
+def server():
+    import viser
+
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    yield server
+    server.stop()

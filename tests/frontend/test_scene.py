@@ -1,0 +1,135 @@
+"""MapScene on a real (short) tour: what it draws and that updates reuse handles."""
+
+import numpy as np
+import pytest
+
+from core.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
+from frontend import colours as palette
+from frontend.geometry import ellipse_segments
+from frontend.map_layers import grid_image, regions
+from frontend.scene import MapScene, top_down_camera
+from tests.frontend.conftest import local_maps
+
+
+def _edge_counts(particle) -> dict:
+    counts = {}
+    for edge in particle.edges:
+        counts[edge.kind] = counts.get(edge.kind, 0) + 1
+    return counts
+
+
+def test_second_update_adds_only_the_new_nodes(server, early, later):
+    scene = MapScene(server)
+    scene.update(early.snapshot, local_maps(early))
+    first = dict(scene.nodes.items)
+    n_early, n_later = len(early.snapshot.top.nodes), len(later.snapshot.top.nodes)
+    assert n_later > n_early
+    assert scene.registry()["nodes_created"] == n_early
+
+    scene.update(later.snapshot, local_maps(later))
+    registry = scene.registry()
+    assert registry["nodes"] == registry["nodes_created"] == n_later
+    assert all(scene.nodes.items[k] is item for k, item in first.items())  # not recreated
+    assert registry["edges"] == _edge_counts(later.snapshot.top)
+    assert registry["edge_handles_created"] == len(registry["edges"])  # one per kind
+    assert registry["grid_created"] == 1
+
+    scene.update(later.snapshot, local_maps(later))  # nothing new: nothing made
+    assert scene.registry() == registry
+
+
+def test_going_back_removes_nodes_without_recreating(server, early, later):
+    scene = MapScene(server)
+    scene.update(later.snapshot, local_maps(later))
+    scene.update(early.snapshot, local_maps(early))
+    registry = scene.registry()
+    n_early, n_later = len(early.snapshot.top.nodes), len(later.snapshot.top.nodes)
+    assert registry["nodes"] == n_early
+    assert registry["nodes_removed"] == n_later - n_early
+    assert registry["nodes_created"] == n_later
+
+
+def test_pies_only_above_nodes_language_touched(server, later):
+    scene = MapScene(server)
+    scene.update(later.snapshot, local_maps(later))
+    top = later.snapshot.top
+    informative = {node.id for node in top.nodes if node.informative}
+    assert informative and len(informative) < len(top.nodes)
+    assert set(scene.pies.items) == informative
+    for k in informative:
+        wedge_colours = {tuple(w.color) for w in scene.pies.items[k].wedges}
+        assert scene.colours.colour(max(top.nodes[k].labels, key=top.nodes[k].labels.get)) \
+            in wedge_colours
+
+
+def test_nodes_are_coloured_by_their_likeliest_label_and_stay_so(server, early, later):
+    scene = MapScene(server)
+    scene.update(early.snapshot, local_maps(early))
+    lobby = scene.colours.colour("elevator lobby")
+    scene.update(later.snapshot, local_maps(later))
+    assert scene.colours.colour("elevator lobby") == lobby
+    for node, label in zip(later.snapshot.top.nodes, later.snapshot.top.most_likely_labels()):
+        expected = palette.UNLABELLED if label is None else scene.colours.colour(label)
+        assert tuple(scene.nodes.items[node.id].marker.color) == expected
+    assert set(scene.registry()["regions"]) == {label for label in
+                                                later.snapshot.top.most_likely_labels() if label}
+
+
+def test_ellipses_are_the_node_frame_covariance_under_the_heading(server, later):
+    scene = MapScene(server)
+    scene.update(later.snapshot, local_maps(later))
+    node = later.snapshot.top.nodes[-1]
+    item = scene.nodes.items[node.id]
+    expected = ellipse_segments(np.asarray(node.covariance)[:2, :2], z_m=0.05)
+    assert np.allclose(item.ellipse.points, expected, atol=1e-5)
+    c, s = np.cos(node.pose[2] / 2), np.sin(node.pose[2] / 2)
+    assert np.allclose(item.frame.wxyz, [c, 0, 0, s])
+    assert np.allclose(item.frame.position[:2], node.pose[:2])
+
+
+def test_route_and_selection_follow_the_map(server, later):
+    scene = MapScene(server)
+    scene.update(later.snapshot, local_maps(later))
+    clicked = []
+    scene.node_click_listeners.append(clicked.append)
+    x, y, _ = later.snapshot.top.nodes[5].pose
+    scene._clicked_ground(x + 0.3, y - 0.2)  # a click on the grid picks the nearest node
+    assert clicked == [5] and scene.ring.handle is not None
+    scene.show_route((0, 1, 2))
+    assert scene.route.handle.points.shape == (2, 2, 3)
+    scene.show_route(())
+    assert scene.route.handle is None
+
+
+def test_truth_is_dashed_and_optional(server, later):
+    scene = MapScene(server)
+    path = later.snapshot.top.poses()[:, :2]
+    scene.update(later.snapshot, local_maps(later), true_path_xy=path)
+    assert len(scene.truth.handle.points) > len(path)  # cut into dashes
+    scene.update(later.snapshot, local_maps(later))
+    assert scene.truth.handle is None
+
+
+def test_grid_image_shades_and_orientation():
+    cells = np.zeros((2, 3), dtype=np.int8)
+    cells[0, 0], cells[1, 2] = UNKNOWN, OCCUPIED
+    image = grid_image(OccupancyGrid(cells, 0.1, (0.0, 0.0)))
+    assert image.shape == (2, 3, 3)
+    assert tuple(image[0, 0]) == palette.GRID_UNKNOWN  # row 0 is the smallest y
+    assert tuple(image[1, 2]) == palette.GRID_OCCUPIED
+    assert tuple(image[0, 1]) == palette.GRID_FREE
+
+
+def test_regions_cluster_nodes_of_one_label(later):
+    nodes = later.snapshot.top.nodes
+    labels = ["gym" if k in (0, 1, 2) else None for k in range(len(nodes))]
+    found = regions(nodes, labels)
+    assert [label for label, _ in found] == ["gym"]
+    assert np.allclose(found[0][1], np.mean([n.pose[:2] for n in nodes[:3]], axis=0))
+
+
+def test_camera_looks_down_at_the_map():
+    position, target = top_down_camera(np.array([0.0, 0.0, 40.0, 20.0]))
+    assert position[2] > 10 and target[2] == 0
+    assert np.hypot(*(position[:2] - target[:2])) < 0.02 * position[2]  # nearly vertical
+    assert target[0] > 20  # the map sits left of the GUI panel
