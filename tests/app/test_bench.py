@@ -1,0 +1,125 @@
+"""semantic-maps bench --quick: the structure of bench.json and of the Markdown report
+(tables present, figure files written). Timings are not asserted (DESIGN.md, style 12)."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.bench import MODES, QUICK_PARTICLES, QUICK_TOURS, main_bench, node_delays_s, spread
+from app.bench_report import not_better
+
+SPREAD_KEYS = {"mean", "std", "min", "max"}
+LATENCY_KEYS = {"mean", "std", "p50", "p95", "p99", "max"}
+
+
+@pytest.fixture(scope="module")
+def bench(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, str, Path, str]:
+    folder = tmp_path_factory.mktemp("bench")
+    out, report = folder / "bench.json", folder / "docs" / "BENCHMARKS.md"
+    code, text = main_bench(quick=True, particles=10, seeds=3, out=out, report=report)
+    assert code == 0
+    return json.loads(out.read_text()), report.read_text(), report, text
+
+
+def _leaves_are_spreads(tree: dict) -> bool:
+    if set(tree) == SPREAD_KEYS:
+        return all(isinstance(v, float) for v in tree.values())
+    return all(isinstance(v, dict) and _leaves_are_spreads(v) for v in tree.values())
+
+
+def test_machine_and_effective_config_are_recorded(bench) -> None:
+    data = bench[0]
+    assert {"platform", "cpu_count", "python", "date"} <= set(data["machine"])
+    assert {"numpy", "gtsam", "opencv"} <= set(data["machine"]["versions"])
+    assert data["machine"]["versions"]["numpy"] == np.__version__
+    assert data["config"]["particles"] == QUICK_PARTICLES and data["config"]["mode"] == "semantic"
+    assert data["bench"] | {"elapsed_s": 0} == {
+        "quick": True, "particles": QUICK_PARTICLES, "seeds": 1, "elapsed_s": 0,
+        "tour_messages": QUICK_TOURS}
+
+
+def test_every_quick_tour_has_both_modes_with_metrics_and_timing(bench) -> None:
+    tours = bench[0]["tours"]
+    assert set(tours) == set(QUICK_TOURS)
+    for tour, block in tours.items():
+        assert set(block) == set(MODES)
+        for mode in MODES:
+            assert block[mode]["seeds"] == [0]
+            timing = block[mode]["timing"]
+            assert set(timing) == {"node_latency_ms", "node_delay_s", "replay_speed", "wall_s",
+                                   "tour_duration_s", "nodes"}
+            assert set(timing["node_latency_ms"]) == LATENCY_KEYS
+            assert set(timing["node_delay_s"]) == {"mean", "std", "max"}
+            assert timing["nodes"]["mean"] > 2
+            assert _leaves_are_spreads(timing) and _leaves_are_spreads(block[mode]["metrics"])
+
+
+def test_metric_keys_match_replay_out(bench) -> None:
+    tours = bench[0]["tours"]
+    simulated = {"topology_mass", "ate_rmse_m", "semantic_accuracy", "mean_path_length_m",
+                 "true_mean_path_length_m"}
+    for mode in MODES:
+        assert set(tours["stata_floor1"][mode]["metrics"]) == simulated
+        assert set(tours["corridors"][mode]["metrics"]) == simulated
+        assert set(tours["aces"][mode]["metrics"]) == {"relation_error"}
+        assert {"trans_mean_m", "rot_mean_deg", "relations_used"} <= set(
+            tours["aces"][mode]["metrics"]["relation_error"])
+    assert tours["stata_floor1"]["semantic"]["metrics"]["semantic_accuracy"]
+
+
+def test_report_has_the_tables_and_its_figures_exist(bench) -> None:
+    _, text, report, _ = bench
+    for heading in ("## Replay speed", "## Table 2", "## Table 3", "## Table 4",
+                    "## Topology mass", "## Relation error", "## Where semantic is not better",
+                    "## Machine and configuration"):
+        assert heading in text
+    for paper_value in ("0.682 / 2.726", "41.59 / 23.50", "0.044 m", "0.173 m"):
+        assert paper_value in text
+    for tour in QUICK_TOURS:
+        assert re.search(rf"^\| {tour} \| ", text, re.MULTILINE)
+    figures = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
+    assert len(figures) == 1 + len(QUICK_TOURS)
+    for figure in figures:
+        path = report.parent / figure
+        assert path.parent == report.parent / "bench"
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_summary_text_has_a_line_per_tour_and_mode(bench) -> None:
+    lines = bench[3].splitlines()
+    for tour in QUICK_TOURS:
+        for mode in MODES:
+            assert any(line.startswith(f"{tour} {mode}: ") for line in lines)
+
+
+def test_spread_nests_dicts_and_skips_missing_keys() -> None:
+    stats = spread([{"a": 1.0, "b": {"c": 2.0}}, {"a": 3.0, "b": {"c": 2.0}}, {"a": 5.0}])
+    assert stats["a"] == pytest.approx({"mean": 3.0, "std": np.std([1, 3, 5]), "min": 1.0,
+                                        "max": 5.0})
+    assert stats["b"] == {"c": {"mean": 2.0, "std": 0.0, "min": 2.0, "max": 2.0}}
+    assert spread([]) == {}
+
+
+def test_real_time_delay_queues_behind_a_slow_node() -> None:
+    # Due at 0, 1, 2 s; the first takes 2.5 s, so the next two wait for it.
+    delays = node_delays_s([0.0, 1.0, 2.0, float("inf")], [2500.0, 100.0, 100.0, 50.0])
+    assert delays == pytest.approx([2.5, 1.6, 0.7])
+
+
+def test_not_better_compares_means_in_each_metrics_direction() -> None:
+    def s(value: float) -> dict:
+        return {"mean": value, "std": 0.0, "min": value, "max": value}
+
+    tours = {"t": {"semantic": {"metrics": {
+        "topology_mass": s(0.9), "ate_rmse_m": s(2.0), "mean_path_length_m": s(30.0),
+        "true_mean_path_length_m": s(31.0), "semantic_accuracy": {"gym": s(0.5)}}},
+        "baseline": {"metrics": {
+            "topology_mass": s(0.1), "ate_rmse_m": s(1.0), "mean_path_length_m": s(40.0),
+            "true_mean_path_length_m": s(31.0), "semantic_accuracy": {"gym": s(0.5)}}}}}
+    assert not_better(tours) == ["t: ate_rmse_m semantic worse than baseline",
+                                 "t: semantic_accuracy[gym] semantic equal to baseline"]
