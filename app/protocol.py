@@ -67,6 +67,11 @@ class SeekControl(_Model):
         return self
 
 
+def speed_factor(speed: float | str) -> float:
+    """A speed as a number; 0 and "max" mean as fast as possible (inf)."""
+    return math.inf if speed in ("max", 0, 0.0) else float(speed)
+
+
 class SpeedControl(_Model):
     """Replay pacing: message time x factor; 0 or "max" plays as fast as possible."""
 
@@ -260,6 +265,14 @@ def parse_input(raw: str | bytes, max_bytes: int, default_t: float | None = None
         return INPUT_ADAPTER.validate_python(data)
     except ValidationError as error:
         raise ProtocolError(describe_validation_error(error, kind)) from None
+
+
+def control_from(model: type[Control], **fields: Any) -> Control:
+    """A control message from REST query parameters; ProtocolError says what is wrong."""
+    try:
+        return model(**fields)
+    except ValidationError as error:
+        raise ProtocolError(describe_validation_error(error, model.model_fields["type"].default))
 
 
 def protocol_json_schema() -> dict:

@@ -14,23 +14,21 @@ import logging
 from collections.abc import Callable
 from contextlib import asynccontextmanager
 from concurrent.futures import Future
-from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from fastapi import Depends, FastAPI, HTTPException, Query, Request, WebSocket
+from fastapi import Depends, FastAPI, HTTPException, Query, Request
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, PlainTextResponse, Response
 
 from app import exports
 from app.protocol import (Control, CreateSession, PauseControl, PlayControl, ProtocolError,
-                          SeekControl, SessionInfo, SessionStateEvent, SpeedControl,
-                          StepControl, parse_input)
+                          SeekControl, SessionInfo, SpeedControl, StepControl, control_from)
 from app.streaming import websocket_routes
 from app.sessions import (Session, SessionBusy, SessionConflict, SessionLimit, SessionManager,
                           SessionNotFound)
 from app.settings import Role, Settings
-from app.tour_sources import (UploadError, UploadTooLarge, live_source, sample_source,
-                              save_upload, upload_name, upload_source)
+from app.tour_sources import (UploadError, UploadTooLarge, live_source, local_source,
+                              sample_source, save_upload, upload_name, upload_source)
 from core.errors import SemanticMapsError, TourFormatError, UnknownTourError
 from core.tour_format import UtteranceMessage
 
@@ -160,13 +158,12 @@ def _rest_routes(app: FastAPI, settings: Settings) -> None:
     async def seek(request: Request, session_id: str, node: int | None = None,
                    t: float | None = None) -> SessionInfo:
         """Go to node index ``node`` or tour time ``t`` (re-runs from the start if behind)."""
-        return await control(request, session_id, _valid(SeekControl, node=node, t=t))
+        return await control(request, session_id, control_from(SeekControl, node=node, t=t))
 
     @app.post("/api/sessions/{session_id}/replay/speed", dependencies=[Guide], tags=["replay"])
     async def speed(request: Request, session_id: str, factor: str) -> SessionInfo:
         """Message time x ``factor``; 0 or ``max``: as fast as possible."""
-        value: Any = factor if factor == "max" else _number(factor)
-        return await control(request, session_id, _valid(SpeedControl, factor=value))
+        return await control(request, session_id, control_from(SpeedControl, factor=factor))
 
     @app.get("/api/sessions/{session_id}/snapshot", dependencies=[Read], tags=["maps"])
     async def snapshot(request: Request, session_id: str, mode: Mode = "semantic") -> dict:
@@ -237,20 +234,6 @@ def _published(session: Session, mode: Mode):
     return snapshot
 
 
-def _valid(model, **fields):
-    try:
-        return model(**fields)
-    except ValueError as error:  # pydantic's ValidationError is a ValueError
-        raise ProtocolError(str(error).splitlines()[-1].strip()) from None
-
-
-def _number(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise ProtocolError(f"speed factor must be a number or 'max', got {text!r}") from None
-
-
 def main_serve(tour: str | None = None, host: str | None = None, port: int | None = None,
                viser_port: int | None = None) -> int:
     """``semantic-maps serve``: the API and the viser viewer, replaying a tour at once."""
@@ -262,8 +245,7 @@ def main_serve(tour: str | None = None, host: str | None = None, port: int | Non
     settings = Settings(**{k: v for k, v in given.items() if v is not None})
     name = tour or DEFAULT_TOUR
     try:
-        source = (sample_source(name, settings.tours_dir()) if "/" not in name and "." not in
-                  name else upload_source(Path(name), Path(name).name))
+        source = local_source(name, settings.tours_dir())
     except SemanticMapsError as error:
         print(f"semantic-maps: error: {error}")
         return 2
@@ -286,10 +268,8 @@ def _start_viewer(manager: SessionManager, session: Session, settings: Settings)
     except ImportError as error:
         print(f"viser viewer skipped: the frontend is not available ({error})")
         return
-    sink = start_viewer(settings.viser_port, _viewer_callbacks(manager, session.id,
-                                                               ViewerCallbacks),
-                        host=settings.host)
-    manager.add_sink(sink)
+    callbacks = _viewer_callbacks(manager, session.id, ViewerCallbacks)
+    manager.add_sink(start_viewer(settings.viser_port, callbacks, host=settings.host))
     print(f"viser: http://{settings.host}:{settings.viser_port}")
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from app.protocol import (Control, EdgeInfo, EdgesAddedEvent, FinishControl, LabelsChangedEvent,
                           NodeAddedEvent, NodeLabel, PauseControl, PlayControl, ResampledEvent,
                           SeekControl, SessionInfo, SpeedControl, StepControl, UtteranceEvent,
-                          _Event)
+                          _Event, speed_factor)
 from app.tour_sources import TourSource
 from core.config import EngineConfig
 from core.engine import Engine
@@ -31,6 +31,7 @@ from core.tour_format import Message, TruePoseMessage, UtteranceMessage
 
 if TYPE_CHECKING:
     from app.sessions import Session
+    from app.streaming import EventHub
 
 MAX_LAG_S = 1.0
 EMPTY_SNAPSHOT = Snapshot(node_count=0, vocabulary=(), particles=(), top_particle=0,
@@ -42,11 +43,6 @@ def snapshot_of(engine: Engine) -> Snapshot:
     return engine.snapshot() if engine.particles else EMPTY_SNAPSHOT
 
 
-def speed_value(speed: float | str) -> float:
-    """A speed factor; 0 and "max" mean as fast as possible (inf)."""
-    return math.inf if speed in ("max", 0, 0.0) else float(speed)
-
-
 class ReplayDriver:
     """Feeds a session's engines and answers its commands (worker thread only)."""
 
@@ -54,33 +50,31 @@ class ReplayDriver:
                  baseline: bool, speed: float | str, play: bool,
                  snapshot_interval_s: float = 1.0) -> None:
         self.session, self.source, self.config = session, source, config
-        self.snapshot_interval_s = snapshot_interval_s
-        self.with_baseline = baseline
+        self.snapshot_interval_s, self.with_baseline = snapshot_interval_s, baseline
         self.state = "live" if source.kind == "live" else ("playing" if play else "paused")
-        self.speed = speed_value(speed)
+        self.speed = speed_factor(speed)
         self.watcher = EngineWatcher(session.hub)
         self.injected: list[UtteranceMessage] = []
         self.engine: Engine | None = None
         self.baseline: Engine | None = None
         self.index, self.t, self.error = 0, None, None
+        self._file_stream: Iterator[Message] | None = None
         self._stream: Iterator[Message] = iter(())
         self._pending: Message | None = None
         self._anchor: tuple[float, float] | None = None
         self._dirty, self._last_publish, self._quiet = False, -math.inf, False
         self._events: list[_Event] = []
-        self.true_xy: list[tuple[float, float]] = []
+        self.true_xy: list[tuple[float, float]] = []  # ground truth seen so far (scene layer)
 
     def info(self) -> SessionInfo:
-        nodes = len(self.engine.nodes) if self.engine else 0
         return SessionInfo(
             id=self.session.id, kind=self.source.kind, tour=self.source.name, state=self.state,
             speed="max" if math.isinf(self.speed) else self.speed,
-            particles=self.config.particles, nodes=nodes,
+            particles=self.config.particles, nodes=len(self.engine.nodes) if self.engine else 0,
             baseline_nodes=len(self.baseline.nodes) if self.baseline else None, t=self.t,
             message_index=self.index, messages_total=self.source.messages_total,
             t_span=self.source.t_span, error=self.error)
 
-    # --- engines and the message stream ---
     def build(self) -> None:
         """Fresh engines at the start of the tour (the typed utterances merged back in)."""
         self.close()
@@ -91,12 +85,11 @@ class ReplayDriver:
         self._file_stream = self.source.messages()
         self._stream = heapq.merge(self._file_stream, list(self.injected), key=lambda m: m.t)
         self._pending = next(self._stream, None)
-        self.index, self.t, self._anchor, self._dirty = 0, None, None, True
-        self.true_xy: list[tuple[float, float]] = []
+        self.index, self.t, self._anchor, self._dirty, self.true_xy = 0, None, None, True, []
         self.publish(force=True)
 
     def close(self) -> None:
-        if getattr(self, "_file_stream", None) is not None:
+        if self._file_stream is not None:
             self._file_stream.close()
 
     def wait_s(self) -> float | None:
@@ -117,8 +110,7 @@ class ReplayDriver:
     def advance(self) -> None:
         """Feed the next message of the tour, or finish the tour when there is none."""
         if self._pending is None:
-            self._finish()
-            return
+            return self._finish()
         message, self._pending = self._pending, next(self._stream, None)
         self._feed(message)
 
@@ -148,11 +140,8 @@ class ReplayDriver:
     def handle(self, action: str, value: Any) -> Any:
         if self.state == "failed" and action != "query":
             raise SemanticMapsError(f"session {self.session.id} failed: {self.error}")
-        if action == "query":
-            return value(self)
-        if action == "feed":
-            return self._input(value)
-        return self._control(value)
+        run = {"query": lambda: value(self), "feed": lambda: self._input(value)}
+        return run.get(action, lambda: self._control(value))()
 
     def _input(self, message: Message) -> SessionInfo:
         if self.state == "finished":
@@ -161,7 +150,8 @@ class ReplayDriver:
             if self.source.kind != "live":  # typed during a replay: heard now
                 message = message.model_copy(update={"t": max(message.t, self.t or 0.0)})
                 self.injected.append(message)
-            self._emit([self.session.received(message)])
+            self._emit([self.session.hub.make(UtteranceEvent, node=None, t=message.t,
+                                              text=message.text, status="received")])
         self._feed(message)
         return self.session.info()
 
@@ -173,7 +163,7 @@ class ReplayDriver:
         elif isinstance(control, PauseControl):
             self._set_state("paused" if self.state == "playing" else self.state)
         elif isinstance(control, SpeedControl):
-            self.speed = speed_value(control.factor)
+            self.speed = speed_factor(control.factor)
             self._set_state(self.state)
         elif isinstance(control, StepControl):
             self._step(control.nodes)
@@ -181,7 +171,7 @@ class ReplayDriver:
             self._seek(control.node, control.t)
         elif isinstance(control, FinishControl) and self.state != "finished":
             self._finish()
-        return self.published_info()
+        return self.session.published.info
 
     def _step(self, nodes: int) -> None:
         target = len(self.engine.nodes) + nodes
@@ -214,18 +204,14 @@ class ReplayDriver:
 
     # --- publishing ---
     def _emit(self, events: list[_Event]) -> None:
-        if self._quiet or not events:
-            return
-        self.session.emit(events)
-        self._events += events
+        if events and not self._quiet:
+            self.session.emit(events)
+            self._events += events
 
     def _set_state(self, state: str, reset: bool = False) -> None:
         self.state = state
         self.publish(force=True)
         self.session.state_event(reset)
-
-    def published_info(self) -> SessionInfo:
-        return self.session.published.info
 
     def publish_if_dirty(self) -> None:
         if self._dirty:
@@ -270,9 +256,7 @@ class EngineWatcher:
     def after_feed(self, engine, finished: list) -> list[_Event]:
         """Events for the nodes ``engine.feed`` just finished and any new language."""
         events: list[_Event] = []
-        timings = {t.node: t for t in engine.timings[-len(finished):]} if finished else {}
-        for node in finished:
-            timing = timings[node.id]
+        for node, timing in zip(finished, engine.timings[-len(finished):] if finished else ()):
             events.append(self.hub.make(
                 NodeAddedEvent, node=node.id, t=node.t,
                 T_odom_node=tuple(float(v) for v in node.T_odom_node),
@@ -295,30 +279,22 @@ class EngineWatcher:
 
     def _edges_added(self, engine, node: int) -> list[_Event]:
         now = Counter((e.i, e.j, e.kind) for p in engine.particles for e in p.edges)
-        new = sorted(key for key in now if key not in self._edges)
-        self._edges = now
-        if not new:
-            return []
-        edges = [EdgeInfo(i=i, j=j, kind=kind, particles=now[(i, j, kind)])
-                 for i, j, kind in new]
-        return [self.hub.make(EdgesAddedEvent, node=node, edges=edges)]
+        new, self._edges = sorted(key for key in now if key not in self._edges), now
+        edges = [EdgeInfo(i=i, j=j, kind=kind, particles=now[(i, j, kind)]) for i, j, kind in new]
+        return [self.hub.make(EdgesAddedEvent, node=node, edges=edges)] if edges else []
 
     def _labels_changed(self, engine, node: int) -> list[_Event]:
         vocabulary = engine.vocabulary.labels
         if not vocabulary or not engine.particles:
             return []
-        heaviest = max(engine.particles, key=lambda p: p.log_weight)
-        evidence = heaviest.labels.evidence(len(vocabulary))
-        distributions = heaviest.labels.distributions(len(vocabulary))
+        labels = max(engine.particles, key=lambda p: p.log_weight).labels
+        evidence, p = labels.evidence(len(vocabulary)), labels.distributions(len(vocabulary))
+        best = np.argmax(p, axis=1)
         changed = []
         for k in range(len(evidence)):
-            best = int(np.argmax(distributions[k]))
-            label = vocabulary[best] if evidence[k].max() > 0 else None
+            label = vocabulary[best[k]] if evidence[k].max() > 0 else None
             if self._labels.get(k) != label:
                 self._labels[k] = label
-                changed.append(NodeLabel(node=k, label=label,
-                                         probability=float(distributions[k, best])))
-        if not changed:
-            return []
+                changed.append(NodeLabel(node=k, label=label, probability=float(p[k, best[k]])))
         return [self.hub.make(LabelsChangedEvent, node=node, vocabulary=list(vocabulary),
-                              labels=changed)]
+                              labels=changed)] if changed else []

@@ -23,8 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-from app.protocol import (Control, ErrorEvent, SessionInfo, SessionStateEvent, UtteranceEvent,
-                          _Event)
+from app.protocol import Control, ErrorEvent, SessionInfo, SessionStateEvent, _Event
 from app.session_worker import EMPTY_SNAPSHOT, ReplayDriver
 from app.streaming import CLOSED, EventHub
 from app.settings import Settings
@@ -94,10 +93,10 @@ class Session:
                  settings: Settings, sinks: Callable[[], Sequence[SceneSink]],
                  speed: float = 1.0, play: bool = False, baseline: bool = True) -> None:
         self.id, self.source, self.config = session_id, source, config
+        self.live = source.kind == "live"
         self.hub = EventHub(session_id)
         self._commands: queue.Queue[Command] = queue.Queue(settings.queue_size)
-        self._input_lock = threading.Lock()
-        self._last_input_t = -math.inf
+        self._input_lock, self._last_input_t = threading.Lock(), -math.inf
         self._closing = threading.Event()
         self.driver = ReplayDriver(self, source, config, baseline, speed, play,
                                    settings.snapshot_interval_s)
@@ -105,10 +104,6 @@ class Session:
         self._thread = threading.Thread(target=self._run, name=f"session-{session_id}",
                                         daemon=True)
         self._sinks = sinks
-
-    @property
-    def live(self) -> bool:
-        return self.source.kind == "live"
 
     def info(self) -> SessionInfo:
         return self.published.info
@@ -222,10 +217,6 @@ class Session:
     def state_event(self, reset: bool = False) -> None:
         self.hub.publish(self.hub.make(SessionStateEvent, status=self.published.info,
                                        reset=reset))
-
-    def received(self, message: UtteranceMessage) -> UtteranceEvent:
-        return self.hub.make(UtteranceEvent, node=None, t=message.t, text=message.text,
-                             status="received")
 
     def publish(self, info: SessionInfo, snapshot: Snapshot | None = None,
                 baseline: Snapshot | None = None, events: Sequence[_Event] = (),

@@ -215,13 +215,15 @@ async def _collect_errors(ws, errors: list[str]) -> None:
 def main_stream(tour: str, url: str, speed: float = 1.0,
                 token: str | None = None) -> tuple[int, str]:
     """``semantic-maps stream TOUR --url ws://...``: exit status and what to print."""
+    from websockets.exceptions import WebSocketException
+
     from core.sample_tours import resolve_tour
 
     try:
         sent, errors, socket = asyncio.run(stream_tour(resolve_tour(tour), url, speed, token))
     except SemanticMapsError as error:
         return 2, str(error)
-    except (OSError, ValueError) as error:
+    except (OSError, ValueError, WebSocketException) as error:
         return 2, f"cannot stream to {url}: {error}"
     lines = [f"streamed {sent} messages to {socket}"]
     lines += [f"server error: {reason}" for reason in errors[:5]]

@@ -114,5 +114,12 @@ def upload_source(path: Path, name: str) -> TourSource:
     return TourSource("upload", name, header, path, count, span)
 
 
+def local_source(name_or_path: str, tours_dir: Path) -> TourSource:
+    """For the operator (``serve TOUR``), never a web request: a sample tour or a file path."""
+    if SAMPLE_NAME.fullmatch(name_or_path):
+        return sample_source(name_or_path, tours_dir)
+    return upload_source(Path(name_or_path), Path(name_or_path).name)
+
+
 def live_source(header: TourHeader) -> TourSource:
     return TourSource("live", header.name, header)

@@ -252,3 +252,41 @@ def test_openapi_documents_the_api(client: TestClient) -> None:
                  "/api/sessions/{session_id}/replay/seek", "/api/sessions/{session_id}/route",
                  "/api/sessions/{session_id}/export/graph.g2o"]:
         assert path in paths
+
+
+def test_stream_tour_plays_a_file_into_a_live_session(tmp_path: Path, square_tour: Path) -> None:
+    import socket
+    import threading
+    import time
+
+    import uvicorn
+
+    from app.streaming import main_stream
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    settings = Settings(particles=3, sessions_dir=tmp_path / "s", port=port)
+    app = create_app(settings)
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="error"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    try:
+        while not server.started:
+            time.sleep(0.02)
+        code, text = main_stream(str(square_tour), f"ws://127.0.0.1:{port}", speed=0)
+        assert code == 0, text
+        assert text.startswith("streamed 84 messages to ws://127.0.0.1:")  # 41 odometry, 41 scans, 2 utterances
+        (session,) = app.state.manager.list()
+        for _ in range(200):
+            if session.info().state == "finished":
+                break
+            time.sleep(0.05)
+        info = session.info()
+        assert (info.kind, info.state, info.message_index) == ("live", "finished", 84)
+        assert "gym" in session.published.snapshot.vocabulary
+        code, text = main_stream(str(square_tour), "ws://127.0.0.1:1", speed=0)
+        assert code == 2 and text.startswith("cannot stream to ws://127.0.0.1:1")
+    finally:
+        server.should_exit = True
+        thread.join(10)
