@@ -1,8 +1,9 @@
 """Allocentric and anticipatory language (paper 4.3, 4.3.1, 6.1): "The gym is down the hall".
 
 A description names a figure by its relation to a landmark. For one particle, the landmark
-candidates are the nodes whose label evidence includes the landmark's label (normalized:
-we assume the landmark is in the map); the G³ model scores every figure node by the path
+candidates are the nodes within ``LANDMARK_REACH_M`` of the robot (the guide refers to what
+is in view) whose label evidence includes the landmark's label (normalized: we assume the
+landmark is in the map); the G³ model scores every figure node (within ``FIGURE_REACH_M``) by the path
 from the robot's node (when the words were said) through each landmark, and eq. 19
 marginalizes the landmarks. Each node then gains Δα = its figure likelihood.
 
@@ -25,6 +26,9 @@ from core.parser import Clause
 from core.particles import Particle
 
 MIN_DELTA = 0.05  # figure likelihoods below this are not written into the labels
+HERE_NODES = 1  # nodes either side of the robot's that count as where it stands
+LANDMARK_REACH_M = 20.0  # landmarks farther from where the words were said are not meant
+FIGURE_REACH_M = 35.0  # nor are figures farther than this
 
 
 @dataclass(frozen=True)
@@ -92,21 +96,29 @@ class AllocentricGrounder:
         landmark = self.vocabulary.find(description.clause.landmark or "")
         if landmark is None:
             return None  # the landmark's label was never heard: anticipatory
+        poses = particle.pose_graph.poses()
         evidence = particle.labels.evidence(len(self.vocabulary))[:, landmark]
+        # the guide points at a landmark in view: labelled nodes near the robot's position
+        near = np.linalg.norm(poses[:, :2] - poses[description.robot_node, :2], axis=1)
+        evidence = np.where(near <= LANDMARK_REACH_M, evidence, 0.0)
         if not evidence.any():
             return None
         distributions = particle.labels.distributions(len(self.vocabulary))[:, landmark]
         p_landmark = np.where(evidence > 0, distributions, 0.0)
         p_landmark = p_landmark / p_landmark.sum()
-        poses = particle.pose_graph.poses()
         graph = GroundingGraph(poses[:, :2], tuple((e.i, e.j) for e in particle.edges),
                                poses[:, 2])
         likelihoods = self.model.figure_likelihoods(description.clause.relation, graph,
                                                     description.robot_node,
                                                     float(poses[description.robot_node, 2]),
                                                     p_landmark)
-        # the figure is not the landmark: nodes surely the landmark cannot be the figure
-        return likelihoods * (1.0 - p_landmark / p_landmark.max())
+        # the figure is neither the landmark (nodes surely the landmark cannot be it) nor
+        # where the robot stands (that would have been said "this is the ...")
+        likelihoods = likelihoods * (1.0 - p_landmark / p_landmark.max())
+        here = description.robot_node
+        likelihoods[max(here - HERE_NODES, 0): here + HERE_NODES + 1] = 0.0
+        # ... and it is a place within sight of where the words were said
+        return np.where(near <= FIGURE_REACH_M, likelihoods, 0.0)
 
 
 class NoAllocentricGrounding:
