@@ -146,6 +146,16 @@ def _train_grounding(args: argparse.Namespace) -> int:
     return code
 
 
+def _bench(args: argparse.Namespace) -> int:
+    from app.bench import main_bench
+
+    code, text = main_bench(args.quick, args.particles, args.seeds,
+                            Path(args.out) if args.out else None,
+                            Path(args.report) if args.report else None)
+    print(text)
+    return code
+
+
 def _schema(args: argparse.Namespace) -> int:
     from core.tour_format import tour_json_schema
 
@@ -223,6 +233,15 @@ def build_parser() -> argparse.ArgumentParser:
                        help="weights file to write")
     train.add_argument("--seed", type=int, default=0)
     train.set_defaults(run=_train_grounding)
+
+    bench = commands.add_parser("bench", help="every sample tour, semantic and baseline, over "
+                                "seeds: the paper's tables, speed, figures")
+    bench.add_argument("--quick", action="store_true", help="a reduced set (< 3 minutes)")
+    bench.add_argument("--particles", type=int, default=10)
+    bench.add_argument("--seeds", type=int, default=3)
+    bench.add_argument("--out", default="bench.json", help="JSON results")
+    bench.add_argument("--report", help="Markdown report, e.g. docs/BENCHMARKS.md")
+    bench.set_defaults(run=_bench)
 
     schema = commands.add_parser("schema", help="write the tour format's JSON Schema")
     schema.add_argument("--out", default=str(SCHEMA_PATH), help="file, or - for stdout")

@@ -153,7 +153,7 @@ def _new_figure(panels: int) -> Figure:
 def _save(figure: Figure, path: Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure.tight_layout()
+    figure.tight_layout(rect=(0.0, 0.07, 1.0, 1.0))  # room for the legend below the axes
     figure.savefig(path, dpi=figure.dpi)
     return path
 
