@@ -170,7 +170,9 @@ class Engine:
             for j in sample_edges(p, eligible, settings.semantic_samples, self.rng):
                 new, old = max(i, int(j)), min(i, int(j))
                 candidates.append(Candidate(new, old, "semantic", float(p[j])))
-        return candidates
+        # bound the exhaustive searches per step: the likeliest pairs first (paper 5.7)
+        candidates.sort(key=lambda c: -c.probability)
+        return candidates[: settings.semantic_samples]
 
     def _update_labels(self, particle: Particle, node: Node, own: list[Measurement]) -> None:
         for measurement in own:
