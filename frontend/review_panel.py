@@ -66,6 +66,7 @@ def node_html(particle: ParticleSnapshot, node_id: int) -> str:
             f"pose x {x:.2f} m, y {y:.2f} m, θ {np.degrees(theta):.1f}°<br>"
             f"1σ x {sigma[0]:.2f} m, y {sigma[1]:.2f} m, θ {np.degrees(sigma[2]):.1f}° "
             f"(node frame)<br>"
+            + ("" if node.informative else "no language here yet: the prior<br>")
             + (f"<table style='width:100%'><tr><th align=left>label</th><th align=left>p</th>"
                f"<th align=left>Δα</th></tr>{label_rows}</table>" if labels else
                "no labels heard yet<br>")

@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from threading import Condition, Thread
+from threading import Condition, Lock, Thread
 
 import numpy as np
 import viser
@@ -73,6 +73,21 @@ def _event_key(event: dict) -> tuple:
     return tuple(str(event.get(k)) for k in ("node", "text", "status", "detail"))
 
 
+@dataclass(frozen=True)
+class Frame:
+    """Everything one render draws, taken under the lock and drawn outside it."""
+
+    sessions: tuple[str, ...]
+    current: str | None
+    snapshot: Snapshot | None
+    local_maps: Sequence[LocalMap] | None = None
+    particle_index: int | None = None
+    true_path_xy: np.ndarray | None = None
+    robot_pose: tuple[float, float, float] | None = None
+    events: list[dict] = field(default_factory=list)
+    route_label: str = ""
+
+
 class ViewerSink:
     """Publish target (``SceneSink``) that renders into a viser server's scene and GUI."""
 
@@ -85,7 +100,8 @@ class ViewerSink:
         self.current: str | None = None
         self.run, self.particle_index, self.route_label = "semantic", None, ""
         self.renders = 0
-        self._wake = Condition()
+        self._wake = Condition()  # guards sessions and GUI choices; publish only waits on it
+        self._render_lock = Lock()  # one frame drawn at a time
         self._dirty, self._closed, self._last_render = False, False, -np.inf
         self._build_gui()
         self.scene.node_click_listeners.append(self._inspect)
@@ -125,7 +141,8 @@ class ViewerSink:
         """Draw the current state at once, in this thread (tests, scripts)."""
         with self._wake:
             self._dirty = False
-            self._render()
+            frame = self._take_frame()
+        self._draw(frame)
 
     def close(self) -> None:
         with self._wake:
@@ -151,29 +168,36 @@ class ViewerSink:
         self._wake.notify_all()
 
     def _loop(self) -> None:
-        with self._wake:
-            while not self._closed:
-                if not self._dirty:
-                    self._wake.wait(timeout=1.0)
-                    if not self._dirty and not self._closed:
-                        self.scene.flush()  # a quiet second: draw a grid left stale
-                    continue
-                wait_s = self._last_render + self.min_interval_s - time.monotonic()
-                if wait_s > 0:
-                    self._wake.wait(timeout=wait_s)
-                    continue
-                self._dirty = False
-                try:
-                    self._render()
-                except Exception as error:  # a bad frame must not stop the viewer
-                    print(f"viewer: render failed: {error!r}")
+        while True:
+            with self._wake:
+                frame = self._next_frame()
+                if self._closed:
+                    return
+            # Drawn outside the lock: publish never waits for the browser.
+            try:
+                self._draw(frame) if frame is not None else self.scene.flush()
+            except Exception as error:  # a bad frame must not stop the viewer
+                print(f"viewer: render failed: {error!r}")
 
-    def _render(self) -> None:
-        self._last_render = time.monotonic()
-        self.picker.show(self.sessions, self.current)
+    def _next_frame(self) -> Frame | None:
+        """Wait (lock held) until a frame is due; None after a quiet second (grid flush)."""
+        while not self._closed:
+            if not self._dirty:
+                self._wake.wait(timeout=1.0)
+                if not self._dirty:
+                    return None
+                continue
+            wait_s = self._last_render + self.min_interval_s - time.monotonic()
+            if wait_s <= 0:
+                self._dirty, self._last_render = False, time.monotonic()
+                return self._take_frame()
+            self._wake.wait(timeout=wait_s)
+        return None
+
+    def _take_frame(self) -> Frame:
         view = self.sessions.get(self.current) if self.current else None
         if view is None:
-            return
+            return Frame(tuple(self.sessions), self.current, None)
         baseline = self.run == "baseline" and view.baseline is not None
         snapshot = view.baseline if baseline else view.snapshot
         local_maps = view.local_maps
@@ -182,20 +206,30 @@ class ViewerSink:
         index = self.particle_index
         if index is not None and index >= len(snapshot.particles):
             index = None
-        self.scene.update(snapshot, local_maps, index, view.true_path_xy, view.robot_pose)
-        particle = self.scene.particle
-        self.legend.show(self.scene.colours.items())
-        self.review.show(snapshot, particle.index)
-        self.guide.show_history(view.events)
-        self._draw_route(particle)
-        if self.scene.selected is not None:
-            self.review.inspect(particle, self.scene.selected)
-        self.renders += 1
+        return Frame(tuple(self.sessions), self.current, snapshot, local_maps, index,
+                     view.true_path_xy, view.robot_pose, [dict(e) for e in view.events],
+                     self.route_label)
 
-    def _draw_route(self, particle: ParticleSnapshot) -> None:
-        route = route_to_label(particle, self.route_label) if self.route_label else None
+    def _draw(self, frame: Frame) -> None:
+        with self._render_lock:
+            self.picker.show(frame.sessions, frame.current)
+            if frame.snapshot is None:
+                return
+            self.scene.update(frame.snapshot, frame.local_maps, frame.particle_index,
+                              frame.true_path_xy, frame.robot_pose)
+            particle = self.scene.particle
+            self.legend.show(self.scene.colours.items())
+            self.review.show(frame.snapshot, particle.index)
+            self.guide.show_history(frame.events)
+            self._draw_route(particle, frame.route_label)
+            if self.scene.selected is not None:
+                self.review.inspect(particle, self.scene.selected)
+            self.renders += 1
+
+    def _draw_route(self, particle: ParticleSnapshot, label: str) -> None:
+        route = route_to_label(particle, label) if label else None
         self.scene.show_route(route.nodes if route else ())
-        self.review.show_route(self.route_label, route)
+        self.review.show_route(label, route)
 
     def _inspect(self, node_id: int) -> None:
         particle = self.scene.particle

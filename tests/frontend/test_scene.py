@@ -1,7 +1,6 @@
 """MapScene on a real (short) tour: what it draws and that updates reuse handles."""
 
 import numpy as np
-import pytest
 
 from core.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
 from frontend import colours as palette
