@@ -162,8 +162,8 @@ class MapScene:
             extent = np.concatenate([np.minimum(extent[:2], (x0, y0)),
                                      np.maximum(extent[2:], (x1, y1))])
         framed = self._framed_extent
-        if framed is not None and (extent[:2] >= framed[:2] - 10).all() and \
-                (extent[2:] <= framed[2:] + 10).all():
+        if framed is not None and (extent[:2] >= framed[:2] - 4).all() and \
+                (extent[2:] <= framed[2:] + 4).all():
             return
         first = framed is None
         self._framed_extent = extent

@@ -112,8 +112,18 @@ class ViewerSink:
                 events: Iterable[object], *, local_maps: Sequence[LocalMap] | None = None,
                 baseline_local_maps: Sequence[LocalMap] | None = None,
                 true_path_xy: np.ndarray | None = None,
-                robot_pose: tuple[float, float, float] | None = None) -> None:
-        """Take a session's newest state (any thread; returns at once)."""
+                robot_pose: tuple[float, float, float] | None = None,
+                progress: float | None = None, playing: bool | None = None,
+                **_unknown_layers: object) -> None:
+        """Take a session's newest state (any thread; returns at once).
+
+        Layers beside the snapshots are keywords (``SceneSink``): the nodes' local maps
+        for the grid, the true path (m, 2) in the estimate's frame, the robot's pose, and
+        the replay ``progress`` (0..1) and ``playing`` for the replay panel. Layers this
+        viewer does not know are ignored, so a publisher may send more.
+        """
+        if progress is not None and session_id == (self.current or session_id):
+            self.show_replay(progress, playing)
         with self._wake:
             view = self.sessions.get(session_id)
             if view is None:

@@ -115,3 +115,10 @@ def test_start_viewer_serves_on_the_port():
     finally:
         sink.close()
         sink.server.stop()
+
+
+def test_publish_takes_progress_and_ignores_layers_it_does_not_know(sink, later):
+    sink.publish("tour", later.snapshot, None, [], progress=0.25, playing=False,
+                 some_future_layer=object())
+    assert sink.replay.seek.value == pytest.approx(0.25)
+    assert "paused" in sink.replay.status.content
