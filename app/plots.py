@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from core.metrics import rigid_alignment
+from core.metrics import path_in_estimate, rigid_alignment
 from core.occupancy import OCCUPIED, UNKNOWN, occupancy_grid
 
 if TYPE_CHECKING:
@@ -53,9 +53,8 @@ def true_path_in_estimate(result: ReplayResult) -> np.ndarray:
     truth = result.truth
     if not truth.has_poses:
         return np.zeros((0, 2))
-    estimated_xy = result.snapshot.top.poses()[:, :2]
-    rotation, translation = rigid_alignment(truth.node_xy, estimated_xy)
-    return truth.true_path_xy @ rotation.T + translation
+    return path_in_estimate(truth.true_path_xy, truth.node_xy,
+                            result.snapshot.top.poses()[:, :2])
 
 
 def _draw_grid(ax: Axes, result: ReplayResult) -> None:

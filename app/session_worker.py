@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from core.metrics import path_in_estimate
+
 from app.protocol import (Control, EdgeInfo, EdgesAddedEvent, FinishControl, LabelsChangedEvent,
                           NodeAddedEvent, NodeLabel, PauseControl, PlayControl, ResampledEvent,
                           SeekControl, SessionInfo, SpeedControl, StepControl, UtteranceEvent,
@@ -65,6 +67,7 @@ class ReplayDriver:
         self._dirty, self._last_publish, self._quiet = False, -math.inf, False
         self._events: list[_Event] = []
         self.true_xy: list[tuple[float, float]] = []  # ground truth seen so far (scene layer)
+        self.true_t: list[float] = []
 
     def info(self) -> SessionInfo:
         return SessionInfo(
@@ -86,6 +89,7 @@ class ReplayDriver:
         self._stream = heapq.merge(self._file_stream, list(self.injected), key=lambda m: m.t)
         self._pending = next(self._stream, None)
         self.index, self.t, self._anchor, self._dirty, self.true_xy = 0, None, None, True, []
+        self.true_t = []
         self.publish(force=True)
 
     def close(self) -> None:
@@ -121,6 +125,7 @@ class ReplayDriver:
         self.index, self.t = self.index + 1, message.t
         if isinstance(message, TruePoseMessage):
             self.true_xy.append((message.x, message.y))
+            self.true_t.append(message.t)
         self._emit(self.watcher.after_feed(self.engine, finished))
         if finished:
             self._dirty = True
@@ -236,8 +241,21 @@ class ReplayDriver:
         maps = tuple(node.local_map for node in self.engine.nodes) if self.engine else ()
         robot = snapshot.top.nodes[-1].pose if snapshot.particles and snapshot.top.nodes \
             else None
+        info = self.info()
         return {"local_maps": maps, "baseline_local_maps": maps if self.baseline else None,
-                "true_path_xy": np.array(self.true_xy).reshape(-1, 2), "robot_pose": robot}
+                "true_path_xy": self._true_path_in_estimate(snapshot), "robot_pose": robot,
+                "progress": info.message_index / max(info.messages_total or 1, 1),
+                "playing": self.state == "playing"}
+
+    def _true_path_in_estimate(self, snapshot: Snapshot) -> np.ndarray:
+        """The true path so far, moved onto the top particle (as the plots do)."""
+        path = np.array(self.true_xy).reshape(-1, 2)
+        if not self.engine or not len(path) or not snapshot.particles:
+            return np.zeros((0, 2))
+        estimated = snapshot.top.poses()[:, :2]
+        times = [node.t for node in self.engine.nodes[: len(estimated)]]
+        index = np.clip(np.searchsorted(self.true_t, times), 0, len(path) - 1)
+        return path_in_estimate(path, path[index], estimated)
 
 
 class EngineWatcher:

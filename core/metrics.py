@@ -111,6 +111,16 @@ def rigid_alignment(source_xy: np.ndarray, target_xy: np.ndarray) -> tuple[np.nd
     return rotation, mu_t - rotation @ mu_s
 
 
+def path_in_estimate(path_xy: np.ndarray, true_node_xy: np.ndarray,
+                     estimated_node_xy: np.ndarray) -> np.ndarray:
+    """A true path (m, 2) moved onto an estimate by the rigid alignment of the true node
+    positions onto the estimated ones; empty when there is nothing to align."""
+    if len(path_xy) < 2 or len(true_node_xy) < 2:
+        return np.zeros((0, 2))
+    rotation, translation = rigid_alignment(true_node_xy, estimated_node_xy)
+    return path_xy @ rotation.T + translation
+
+
 def ate_rmse(estimated_xy: np.ndarray, true_xy: np.ndarray) -> float:
     """RMSE after the rigid 2D alignment minimizing it (Umeyama without scale)."""
     rotation, translation = rigid_alignment(estimated_xy, true_xy)
