@@ -17,5 +17,6 @@ COPY docs ./docs
 RUN pip install -e .
 
 ENV SEMANTIC_MAPS_TOURS=/srv/semantic-maps/sample_tours
-# The main job (the README's first command, without the venv).
-CMD ["semantic-maps", "tour", "info", "stata_floor1"]
+EXPOSE 8000 8080
+# The main job (the README's first command, without the venv), reachable from outside.
+CMD ["semantic-maps", "serve", "--host", "0.0.0.0", "--port", "8000", "--viser-port", "8080"]
