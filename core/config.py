@@ -20,6 +20,8 @@ class MatcherSettings(_Section):
 
     resolution_m: float = 0.05
     sigma_m: float = 0.10
+    max_query_points: int = Field(default=500, description=(
+        "query points scored per match (adaptive voxel filter); fewer is faster"))
     temporal_window_m: float = 0.6
     temporal_window_rad: float = 0.25
     loop_window_sigmas: float = 3.0
@@ -61,6 +63,8 @@ class ProposalSettings(_Section):
     distance_samples: int = Field(default=2, description="distance-based draws per node")
     semantic_samples: int = Field(default=2, description="semantic draws per node")
     min_node_gap: int = Field(default=8, description="skip the last k nodes (odometry chain)")
+    marginal_refresh_nodes: int = Field(default=5, ge=1, description=(
+        "after a loop closure, recompute older nodes' marginals this many nodes later"))
     mahalanobis_gate: float = Field(default=16.27, description="chi2, 3 dof, p = 0.001")
     frequent_label_penalty: float = Field(
         default=1.0, description="divide a label's similarity by 1 + penalty * share of "

@@ -49,8 +49,9 @@ class Engine:
         self.config = config
         self.spacing_m = config.node_spacing_m or header.node_spacing_m or DEFAULT_SPACING_M
         self.builder = NodeBuilder(header.laser, self.spacing_m, config.local_map_max_range_m)
-        self.matcher = ScanMatcher(MatcherConfig(resolution_m=config.matcher.resolution_m,
-                                                 sigma_m=config.matcher.sigma_m))
+        self.matcher = ScanMatcher(MatcherConfig(
+            resolution_m=config.matcher.resolution_m, sigma_m=config.matcher.sigma_m,
+            max_query_points=config.matcher.max_query_points))
         self.verifier = LoopClosureVerifier(self.matcher, config.matcher,
                                             config.proposals.mahalanobis_gate)
         self.rng = np.random.default_rng(config.seed)
@@ -146,7 +147,8 @@ class Engine:
             return []
         graph = particle.pose_graph
         poses = graph.poses()
-        covariances = world_position_covariances(poses, graph.marginal_covariances())
+        covariances = world_position_covariances(
+            poses, graph.marginal_covariances(settings.marginal_refresh_nodes))
         p = distance_probabilities(poses[node.id, :2], covariances[node.id], poses[:old, :2],
                                    covariances[:old], settings.gamma)
         eligible = np.array([not particle.has_edge(node.id, j) for j in range(old)])

@@ -46,6 +46,7 @@ class PoseGraph:
         self._isam = gtsam.ISAM2()
         self._poses = np.zeros((0, 3))
         self._marginals = np.zeros((0, 3, 3))
+        self._stale_since: int | None = None  # node count when a loop closure made them stale
         if T_world_first is not None:
             graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
             graph.add(gtsam.PriorFactorPose2(0, _pose(T_world_first),
@@ -67,13 +68,13 @@ class PoseGraph:
         values.insert(temporal.j, guess)
         self._update(self._factors([temporal, *extra]), values)
         if extra:
-            self._marginals = self._marginals[:0]
+            self._mark_stale()
 
     def add_constraints(self, constraints: Sequence[Constraint]) -> None:
         """Add edges between existing nodes (loop closures) and re-solve."""
         if constraints:
             self._update(self._factors(constraints), gtsam.Values())
-            self._marginals = self._marginals[:0]
+            self._mark_stale()
 
     def _factors(self, constraints: Sequence[Constraint]) -> gtsam.NonlinearFactorGraph:
         graph = gtsam.NonlinearFactorGraph()
@@ -99,12 +100,21 @@ class PoseGraph:
         """3x3 covariance of one node's pose, in that node's tangent space."""
         return np.asarray(self._isam.marginalCovariance(node))
 
-    def marginal_covariances(self) -> np.ndarray:
+    def _mark_stale(self) -> None:
+        if self._stale_since is None:
+            self._stale_since = self.node_count
+
+    def marginal_covariances(self, refresh_every: int = 1) -> np.ndarray:
         """Every node's 3x3 marginal, shape (n, 3, 3); cached.
 
-        Appending a node by one edge leaves the older marginals unchanged, so only a loop
-        closure makes the cache recompute them all.
+        Appending a node by one edge leaves the older marginals unchanged; a loop closure
+        shrinks them. With ``refresh_every`` k > 1 the older ones are recomputed only k
+        nodes after a loop closure: until then they are a little too large, which errs
+        towards proposing (distance-based proposals are their only use).
         """
+        if self._stale_since is not None and \
+                self.node_count - self._stale_since >= refresh_every - 1:
+            self._marginals, self._stale_since = self._marginals[:0], None
         known = len(self._marginals)
         if known < self.node_count:
             fresh = [self.marginal_covariance(k) for k in range(known, self.node_count)]
@@ -132,4 +142,5 @@ class PoseGraph:
         twin._isam = gtsam.ISAM2(self._isam)
         twin._poses = self._poses.copy()
         twin._marginals = self._marginals.copy()
+        twin._stale_since = self._stale_since
         return twin

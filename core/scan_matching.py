@@ -46,7 +46,7 @@ class MatcherConfig:
     covariance_temperature: float = 0.02
     covariance_half_m: float = 0.3
     covariance_half_rad: float = 0.05
-    covariance_points: int = 400
+    covariance_points: int = 200
 
     def __post_init__(self) -> None:
         positive = ("resolution_m", "sigma_m", "min_angular_step_rad", "covariance_temperature")
@@ -94,11 +94,13 @@ class ScanMatcher:
 
     def __init__(self, config: MatcherConfig | None = None) -> None:
         self.config = config or MatcherConfig()
+        self._memo = _MapMemo(self.config)
 
     def match(self, reference: LocalMap, query: LocalMap, prior: PoseLike,
               window: tuple[float, float, float]) -> MatchResult:
         """Best T_ref_query within prior +- window (half_x_m, half_y_m, half_theta_rad)."""
-        field, search, points = _prepare(reference, query, prior, window, self.config)
+        field, search, points = _prepare(reference, query, prior, window, self.config,
+                                         self._memo)
         rows, cols = point_cells(field, points, search.thetas, search.t_xy)
         found = _branch_and_bound(field, rows, cols, search.half_rc, self.config.levels - 1)
         return _result(field, points, search, found, self.config)
@@ -134,9 +136,38 @@ def exhaustive_match(reference: LocalMap, query: LocalMap, prior: PoseLike,
                    config)
 
 
+class _MapMemo:
+    """Fields and scored point sets of recent local maps, by identity: local maps are
+    immutable, and a node is matched many times (temporal edge, candidates, particles)."""
+
+    SIZE = 256
+
+    def __init__(self, config: MatcherConfig) -> None:
+        self.config = config
+        self._fields: dict[int, tuple[np.ndarray, LikelihoodField]] = {}
+        self._points: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def field(self, local_map: LocalMap) -> LikelihoodField:
+        return self._get(self._fields, local_map, lambda points: likelihood_field(
+            points, self.config.resolution_m, self.config.sigma_m))
+
+    def points(self, local_map: LocalMap) -> np.ndarray:
+        return self._get(self._points, local_map,
+                         lambda points: _matching_points(points, self.config))
+
+    def _get(self, memo: dict, local_map: LocalMap, make):
+        key = id(local_map.points_node)
+        hit = memo.get(key)
+        if hit is None or hit[0] is not local_map.points_node:
+            if len(memo) >= self.SIZE:
+                memo.pop(next(iter(memo)))
+            hit = memo[key] = (local_map.points_node, make(local_map.points_node))
+        return hit[1]
+
+
 def _prepare(reference: LocalMap, query: LocalMap, prior: PoseLike,
-             window: tuple[float, float, float],
-             config: MatcherConfig) -> tuple[LikelihoodField, _Window, np.ndarray]:
+             window: tuple[float, float, float], config: MatcherConfig,
+             memo: _MapMemo | None = None) -> tuple[LikelihoodField, _Window, np.ndarray]:
     """The reference's field, the discretized window and the query points to score."""
     for name, local_map in (("reference", reference), ("query", query)):
         if len(local_map) < config.min_points:
@@ -150,11 +181,12 @@ def _prepare(reference: LocalMap, query: LocalMap, prior: PoseLike,
     prior_pose = as_pose(prior)
     step = config.angular_step_rad or max(config.min_angular_step_rad,
                                           math.atan(config.resolution_m / query.max_range_m))
-    field = likelihood_field(reference.points_node, config.resolution_m, config.sigma_m)
+    memo = memo or _MapMemo(config)
+    field = memo.field(reference)
     half_cells = (int(half_y / config.resolution_m + 1e-9),
                   int(half_x / config.resolution_m + 1e-9))
     search = _Window(_angles(prior_pose[2], half_theta, step), half_cells, prior_pose[:2], step)
-    return field, search, _matching_points(query.points_node, config)
+    return field, search, memo.points(query)
 
 
 def _matching_points(points_query: np.ndarray, config: MatcherConfig) -> np.ndarray:
