@@ -26,6 +26,7 @@ from core.parser import Clause
 from core.particles import Particle
 
 MIN_DELTA = 0.05  # figure likelihoods below this are not written into the labels
+RELATIVE_FLOOR = 0.5  # ... nor those below this share of the best (keeps the smear local)
 HERE_NODES = 1  # nodes either side of the robot's that count as where it stands
 LANDMARK_REACH_M = 20.0  # landmarks farther from where the words were said are not meant
 FIGURE_REACH_M = 35.0  # nor are figures farther than this
@@ -75,7 +76,8 @@ class AllocentricGrounder:
                 waiting.append(description)
                 continue
             label = self.vocabulary.index(description.clause.figure)
-            deltas = np.where(likelihoods >= MIN_DELTA, likelihoods, 0.0)
+            floor = max(MIN_DELTA, RELATIVE_FLOOR * likelihoods.max())
+            deltas = np.where(likelihoods >= floor, likelihoods, 0.0)
             particle.labels.observe_many(label, deltas)
             applied.append(Grounding(description, likelihoods, current_node))
         particle.queue = waiting
