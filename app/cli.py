@@ -139,7 +139,7 @@ def _eval_parser(args: argparse.Namespace) -> int:
 
 
 def _train_grounding(args: argparse.Namespace) -> int:
-    from core.grounding_corpus import main_train
+    from core.grounding_training import main_train
 
     code, text = main_train(Path(args.out), seed=args.seed)
     print(text)

@@ -7,7 +7,7 @@ p(f_j) = Σ_l p(φ=T | f_j, l, path) p(l).
 
 Weights are learned (``train``: maximum likelihood with an L2 penalty, Newton/IRLS) from
 the corpus of ``core.grounding_corpus`` and shipped in ``grounding_weights.json``; the
-command that writes that file is ``core.grounding_corpus.main_train``.
+command that writes that file is ``core.grounding_training.main_train``.
 """
 
 from __future__ import annotations

@@ -6,12 +6,8 @@ import numpy as np
 import pytest
 
 from core.grounding import RELATIONS, evaluate, load_default
-from core.grounding_corpus import (
-    NODE_SPACING_M,
-    build_corpus,
-    evaluate_distance_rule,
-    load_tour_worlds,
-)
+from core.grounding_corpus import NODE_SPACING_M, build_corpus, load_tour_worlds
+from core.grounding_training import evaluate_distance_rule
 
 
 @pytest.fixture(scope="module")
