@@ -23,7 +23,7 @@ import numpy as np
 
 from core.engine import Engine
 from core.errors import SemanticMapsError
-from core.ground_truth import GroundTruth, read_ground_truth
+from core.ground_truth import TruthRecorder, read_ground_truth
 from core.lexicon import canonical_label
 from core.occupancy import FREE, OCCUPIED, OccupancyGrid, occupancy_grid
 from core.replay import ReplayResult, evaluate
@@ -61,12 +61,8 @@ def result_dict(tour: str, engine: Engine, header: TourHeader, path) -> dict:
     """The ``replay --out`` JSON of the engine as it is now (worker thread)."""
     snapshot = _snapshot(engine)
     reach_m = 2 * engine.config.local_map_max_range_m
-    if path is not None:
-        truth = read_ground_truth(path, engine.nodes, reach_m)
-    else:
-        n = len(engine.nodes)
-        truth = GroundTruth(header, np.zeros((n, 3)), np.ones(n, dtype=bool), (None,) * n, (),
-                            np.zeros((0, 2)), reach_m)
+    truth = (read_ground_truth(path, engine.nodes, reach_m) if path is not None
+             else TruthRecorder().ground_truth(header, engine.nodes, reach_m))
     metrics = evaluate(engine, snapshot, truth)
     return ReplayResult(tour, engine.config, engine, snapshot, truth, metrics).to_dict()
 

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from core.metrics import path_in_estimate, rigid_alignment
+from core.metrics import path_in_estimate
 from core.occupancy import OCCUPIED, UNKNOWN, occupancy_grid
 
 if TYPE_CHECKING:

@@ -9,7 +9,6 @@ give the identical snapshot.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,11 +69,6 @@ class Engine:
         for node in finished:
             self.add_node(node)
         return finished
-
-    def feed_all(self, messages: Iterable[Message]) -> None:
-        for message in messages:
-            self.feed(message)
-        self.finish()
 
     def finish(self) -> None:
         """Close the node open at the end of the tour."""
@@ -151,7 +145,7 @@ class Engine:
             poses, graph.marginal_covariances(settings.marginal_refresh_nodes))
         p = distance_probabilities(poses[node.id, :2], covariances[node.id], poses[:old, :2],
                                    covariances[:old], settings.gamma)
-        eligible = np.array([not particle.has_edge(node.id, j) for j in range(old)])
+        eligible = particle.unconnected(node.id, old)
         chosen = sample_edges(p, eligible, settings.distance_samples, self.rng)
         return [Candidate(node.id, int(j), "metric", float(p[j])) for j in chosen]
 
@@ -167,8 +161,7 @@ class Engine:
         for i in sorted(particle.labels.take_changed()):
             p = semantic_probabilities(evidence, i, weights)
             far = np.abs(np.arange(len(p)) - i) > settings.min_node_gap
-            eligible = informative & far & np.array([not particle.has_edge(i, j)
-                                                     for j in range(len(p))])
+            eligible = informative & far & particle.unconnected(i, len(p))
             for j in sample_edges(p, eligible, settings.semantic_samples, self.rng):
                 new, old = max(i, int(j)), min(i, int(j))
                 candidates.append(Candidate(new, old, "semantic", float(p[j])))

@@ -15,7 +15,8 @@ import numpy as np
 
 from core.lexicon import canonical_label
 from core.nodes import Node
-from core.tour_format import Region, TourHeader, TruePoseMessage, TrueRelationMessage
+from core.tour_format import (Message, Region, TourHeader, TruePoseMessage,
+                               TrueRelationMessage)
 from core.tour_io import TourReader
 
 MATCHABLE_POINTS = 10
@@ -46,32 +47,50 @@ class GroundTruth:
         return canonical_label(region.label)
 
 
-def read_ground_truth(path: str | Path, nodes: list[Node], reach_m: float) -> GroundTruth:
-    """Ground truth of the tour at ``path`` for these nodes (true poses may be absent).
+class TruthRecorder:
+    """Collects a tour's ground-truth messages as they stream past, so a replay reads the
+    file once for the engine and the metrics alike."""
 
-    ``reach_m``: how far apart two nodes may be and still see common structure (twice the
-    local maps' range); an edge between nodes farther apart is false.
-    """
-    times, poses, relations = [], [], []
+    def __init__(self) -> None:
+        self.times: list[float] = []
+        self.poses: list[tuple[float, float, float]] = []
+        self.relations: list[tuple[float, float, np.ndarray]] = []
+
+    def feed(self, message: Message) -> None:
+        if isinstance(message, TruePoseMessage):
+            self.times.append(message.t)
+            self.poses.append((message.x, message.y, message.theta))
+        elif isinstance(message, TrueRelationMessage):
+            self.relations.append((message.t1, message.t2,
+                                   np.array([message.dx, message.dy, message.dtheta])))
+
+    def ground_truth(self, header: TourHeader, nodes: list[Node], reach_m: float
+                     ) -> GroundTruth:
+        """Ground truth for these nodes (true poses may be absent).
+
+        ``reach_m``: how far apart two nodes may be and still see common structure (twice
+        the local maps' range); an edge between nodes farther apart is false.
+        """
+        path = np.array(self.poses).reshape(-1, 3)
+        node_poses = np.zeros((len(nodes), 3))
+        if self.times:
+            index = np.clip(np.searchsorted(self.times, [n.t for n in nodes]), 0,
+                            len(self.times) - 1)
+            node_poses = path[index]
+        regions = tuple(region_at(header.regions, pose[:2]) if self.times else None
+                        for pose in node_poses)
+        matchable = np.array([len(n.local_map) >= MATCHABLE_POINTS for n in nodes], dtype=bool)
+        return GroundTruth(header, node_poses, matchable, regions, tuple(self.relations),
+                           path[:, :2], reach_m)
+
+
+def read_ground_truth(path: str | Path, nodes: list[Node], reach_m: float) -> GroundTruth:
+    """Ground truth of the tour file at ``path`` for these nodes (see ``TruthRecorder``)."""
+    recorder = TruthRecorder()
     with TourReader(path) as reader:
-        header = reader.header
         for message in reader:
-            if isinstance(message, TruePoseMessage):
-                times.append(message.t)
-                poses.append((message.x, message.y, message.theta))
-            elif isinstance(message, TrueRelationMessage):
-                relations.append((message.t1, message.t2,
-                                  np.array([message.dx, message.dy, message.dtheta])))
-    path = np.array(poses).reshape(-1, 3)
-    node_poses = np.zeros((len(nodes), 3))
-    if len(times):
-        index = np.clip(np.searchsorted(times, [n.t for n in nodes]), 0, len(times) - 1)
-        node_poses = path[index]
-    regions = tuple(region_at(header.regions, pose[:2]) if len(times) else None
-                    for pose in node_poses)
-    matchable = np.array([len(n.local_map) >= MATCHABLE_POINTS for n in nodes], dtype=bool)
-    return GroundTruth(header, node_poses, matchable, regions, tuple(relations), path[:, :2],
-                       reach_m)
+            recorder.feed(message)
+        return recorder.ground_truth(reader.header, nodes, reach_m)
 
 
 def region_at(regions: list[Region], xy: np.ndarray) -> Region | None:

@@ -39,6 +39,7 @@ class Particle:
         self.labels = labels
         self.edges: list[Edge] = []
         self._pairs: set[tuple[int, int]] = set()
+        self._adjacent: dict[int, set[int]] = {}
         self.queue: list = []
         self.groundings: list = []  # descriptions applied so far, when and where
         self.log_weight = 0.0
@@ -49,18 +50,25 @@ class Particle:
     def add_edge(self, edge: Edge) -> None:
         self.edges.append(edge)
         self._pairs.add((edge.i, edge.j))
+        self._adjacent.setdefault(edge.i, set()).add(edge.j)
+        self._adjacent.setdefault(edge.j, set()).add(edge.i)
 
     def topology_key(self) -> frozenset[tuple[int, int]]:
         """The edge set, for grouping particles with identical topologies."""
         return frozenset(self._pairs)
 
-    def neighbours(self, node: int) -> list[int]:
-        return [e.j if e.i == node else e.i for e in self.edges if node in (e.i, e.j)]
+    def unconnected(self, node: int, count: int) -> np.ndarray:
+        """Mask (count,) of the nodes 0..count-1 that have no edge to ``node``."""
+        mask = np.ones(count, dtype=bool)
+        neighbours = [j for j in self._adjacent.get(node, ()) if j < count]
+        mask[neighbours] = False
+        return mask
 
     def copy(self) -> Particle:
         twin = Particle(self.pose_graph.copy(), self.labels.copy())
         twin.edges = list(self.edges)
         twin._pairs = set(self._pairs)
+        twin._adjacent = {node: set(others) for node, others in self._adjacent.items()}
         twin.queue = list(self.queue)
         twin.groundings = list(self.groundings)
         twin.log_weight = self.log_weight

@@ -15,7 +15,7 @@ import numpy as np
 
 from core.config import EngineConfig
 from core.engine import Engine
-from core.ground_truth import GroundTruth, read_ground_truth
+from core.ground_truth import GroundTruth, TruthRecorder
 from core.metrics import (ate_rmse, mean_path_lengths, relation_error, semantic_accuracy,
                           topology_mass)
 from core.se2 import compose
@@ -57,13 +57,16 @@ class ReplayResult:
 def replay(path: str | Path, config: EngineConfig, progress: Progress | None = None,
            name: str | None = None) -> ReplayResult:
     """Run a whole tour through a fresh engine; ``progress`` gets the fraction of time done."""
+    recorder = TruthRecorder()
     with TourReader(path) as reader:
         engine = Engine(reader.header, config)
         for message in _with_progress(reader, path, progress):
             engine.feed(message)
+            recorder.feed(message)
         engine.finish()
+        header = reader.header
     snapshot = engine.snapshot()
-    truth = read_ground_truth(path, engine.nodes, reach_m=2 * config.local_map_max_range_m)
+    truth = recorder.ground_truth(header, engine.nodes, 2 * config.local_map_max_range_m)
     metrics = evaluate(engine, snapshot, truth)
     return ReplayResult(name or Path(path).name, config, engine, snapshot, truth, metrics)
 

@@ -83,10 +83,10 @@ def _node_snapshots(particle: Particle, times: list[float], vocabulary: tuple[st
     poses = particle.pose_graph.poses()
     distributions = particle.labels.distributions(len(vocabulary))
     evidence = particle.labels.evidence(len(vocabulary))
+    covariances = (particle.pose_graph.marginal_covariances() if with_covariance
+                   else np.full((len(poses), 3, 3), np.nan))
     nodes = []
-    for k, pose in enumerate(poses):
-        covariance = (particle.pose_graph.marginal_covariance(k) if with_covariance
-                      else np.full((3, 3), np.nan))
+    for k, (pose, covariance) in enumerate(zip(poses, covariances)):
         nodes.append(NodeSnapshot(
             id=k, t=times[k], pose=tuple(float(v) for v in pose),
             covariance=tuple(tuple(float(v) for v in row) for row in covariance),
@@ -97,7 +97,7 @@ def _node_snapshots(particle: Particle, times: list[float], vocabulary: tuple[st
 
 def take_snapshot(particles: list[Particle], times: list[float], vocabulary: tuple[str, ...],
                   with_covariance: bool = True) -> Snapshot:
-    """Freeze the particle set; covariances cost one marginal per node and particle."""
+    """Freeze the particle set; covariances come from each pose graph's marginal cache."""
     weights = normalized_weights(np.array([p.log_weight for p in particles]))
     snapshots = tuple(ParticleSnapshot(
         index=i, weight=float(weights[i]),

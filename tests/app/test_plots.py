@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from app.plots import (DPI, FIGURE_SIZE_IN, label_colours, plot_map, plot_side_by_side,
-                       rigid_alignment, true_path_in_estimate)
+                       true_path_in_estimate)
 from core.config import EngineConfig
+from core.metrics import rigid_alignment
 from core.replay import ReplayResult, replay
 
 MESSAGES = 1300  # past the first two utterances: two labels in the vocabulary
