@@ -1,16 +1,29 @@
 """Allocentric and anticipatory language (paper 4.3, 4.3.1, 6.1): "The gym is down the hall".
 
-A description names a figure by its relation to a landmark. For one particle, the landmark
-candidates are the nodes within ``LANDMARK_REACH_M`` of the robot (the guide refers to what
-is in view) whose label evidence includes the landmark's label (normalized: we assume the
-landmark is in the map); the G³ model scores every figure node (within ``FIGURE_REACH_M``) by the path
-from the robot's node (when the words were said) through each landmark, and eq. 19
-marginalizes the landmarks. Each node then gains Δα = its figure likelihood.
+A description names a figure by its relation to a landmark. For one particle:
 
-When no figure reaches ``threshold`` (0.2), or the landmark was never labelled, the
-description waits in the particle's queue and is retried whenever the map grows or labels
-change; many particles may apply it at different times. Results are cached by topology, so
-particles that share a topology (and therefore poses and labels) share the work.
+- Landmark candidates (eq. 14) are the nodes within ``LANDMARK_REACH_M`` of the robot (when
+  the words were said) whose label evidence includes the landmark's label, and the place the
+  guide stands in (``_place_of``: the run of the path through the robot's node up to where
+  it turns), since guides name the hallway they are in ("down the hallway") whether or not
+  it was ever labelled. Each is weighted by its label distribution and by
+  exp(-distance / ``LANDMARK_SCALE_M``): the guide points at what is in view.
+- The G³ model scores every figure node (within ``FIGURE_REACH_M``) by the path from the
+  robot's node through each landmark, and eq. 19 marginalizes the landmarks. The figure is
+  neither the landmark nor the place the guide stands in, and (G³'s figure factor) a node
+  already named as the figure is likelier than one named otherwise.
+- The description waits in the particle's queue, and is retried whenever the map grows or
+  labels change, until it is *settled* (``_settled``): the best figure reaches
+  ``threshold`` (0.2), the robot has left the place where the words were said, the best
+  figure is not among the newest ``SETTLE_NODES`` and the newest node fits the words less
+  than half as well (a place further on might fit better). Anticipatory descriptions, of
+  places not yet in the map, therefore wait until the robot has been there. Particles may
+  apply a description at different times.
+- Each node then gains Δα = its figure likelihood, where that is within ``RELATIVE_FLOOR``
+  of the best and above ``MIN_DELTA``.
+
+Results are cached by topology, poses and the label columns used, so particles that share
+them share the work.
 """
 
 from __future__ import annotations
@@ -19,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.grounding import GroundingModel
+from core.grounding import LANDMARK_SCALE_M, GroundingModel
 from core.grounding_features import GroundingGraph
 from core.labels import Vocabulary
 from core.parser import Clause
@@ -30,6 +43,9 @@ RELATIVE_FLOOR = 0.5  # ... nor those below this share of the best (keeps the sm
 HERE_NODES = 1  # nodes either side of the robot's that count as where it stands
 LANDMARK_REACH_M = 20.0  # landmarks farther from where the words were said are not meant
 FIGURE_REACH_M = 35.0  # nor are figures farther than this
+PLACE_TURN_RAD = np.radians(40.0)  # the place the guide stands in ends where the path turns
+PLACE_REACH_M = LANDMARK_REACH_M  # ... or this far along it
+SETTLE_NODES = 3  # a likeliest figure among the newest nodes may still be bettered: wait
 
 
 @dataclass(frozen=True)
@@ -56,6 +72,12 @@ class Grounding:
     def best_node(self) -> int:
         return int(np.argmax(self.figure_likelihoods))
 
+    def deltas(self) -> np.ndarray:
+        """Δα (n,) written into the figure's label: likelihoods above the floors, else 0."""
+        likelihoods = self.figure_likelihoods
+        floor = max(MIN_DELTA, RELATIVE_FLOOR * likelihoods.max())
+        return np.where(likelihoods >= floor, likelihoods, 0.0)
+
 
 class AllocentricGrounder:
     """Grounds queued descriptions of every particle, sharing work across equal topologies."""
@@ -72,41 +94,59 @@ class AllocentricGrounder:
         applied, waiting = [], []
         for description in particle.queue:
             likelihoods = self._likelihoods(particle, description)
-            if likelihoods is None or likelihoods.max() < self.threshold:
+            if likelihoods is None or not self._settled(particle, likelihoods, description,
+                                                         current_node):
                 waiting.append(description)
                 continue
-            label = self.vocabulary.index(description.clause.figure)
-            floor = max(MIN_DELTA, RELATIVE_FLOOR * likelihoods.max())
-            deltas = np.where(likelihoods >= floor, likelihoods, 0.0)
-            particle.labels.observe_many(label, deltas)
-            applied.append(Grounding(description, likelihoods, current_node))
+            grounding = Grounding(description, likelihoods, current_node)
+            particle.labels.observe_many(self.vocabulary.index(description.clause.figure),
+                                         grounding.deltas())
+            applied.append(grounding)
         particle.queue = waiting
         return applied
 
+    def _settled(self, particle: Particle, likelihoods: np.ndarray,
+                 description: QueuedDescription, current_node: int) -> bool:
+        """A grounding is kept once it is confident (``threshold``) and the map has grown
+        past it: the robot left the place where the words were said, the likeliest figure
+        is not among the newest nodes, and the newest node fits the words less than half as
+        well (a place still ahead may fit better)."""
+        best = likelihoods.max()
+        place = _place_of(particle.pose_graph.poses()[:, :2], description.robot_node)
+        return (best >= self.threshold and not place[current_node]
+                and int(np.argmax(likelihoods)) <= current_node - SETTLE_NODES
+                and likelihoods[current_node] < RELATIVE_FLOOR * best)
+
     def _likelihoods(self, particle: Particle, description: QueuedDescription
                      ) -> np.ndarray | None:
-        landmark = self.vocabulary.find(description.clause.landmark or "")
-        column = (particle.labels.evidence(len(self.vocabulary))[:, landmark].tobytes()
-                  if landmark is not None else b"")
-        key = (description, particle.pose_graph.poses().round(4).tobytes(), column,
-               particle.topology_key())
+        size = len(self.vocabulary)
+        columns = [k for k in (self.vocabulary.find(description.clause.landmark or ""),
+                               self.vocabulary.find(description.clause.figure)) if k is not None]
+        key = (description, particle.pose_graph.poses().round(4).tobytes(),
+               particle.labels.evidence(size)[:, columns].tobytes(), particle.topology_key())
         if key not in self._cache:
             self._cache[key] = self._ground(particle, description)
         return self._cache[key]
 
     def _ground(self, particle: Particle, description: QueuedDescription) -> np.ndarray | None:
-        landmark = self.vocabulary.find(description.clause.landmark or "")
-        if landmark is None:
-            return None  # the landmark's label was never heard: anticipatory
+        size = len(self.vocabulary)
         poses = particle.pose_graph.poses()
-        evidence = particle.labels.evidence(len(self.vocabulary))[:, landmark]
-        # the guide points at a landmark in view: labelled nodes near the robot's position
         near = np.linalg.norm(poses[:, :2] - poses[description.robot_node, :2], axis=1)
-        evidence = np.where(near <= LANDMARK_REACH_M, evidence, 0.0)
-        if not evidence.any():
+        distributions = particle.labels.distributions(size)
+        landmark = self.vocabulary.find(description.clause.landmark or "")
+        # the guide points at a landmark in view: labelled nodes near the robot, nearer ones
+        # likelier, or the place the guide stands in ("down the hallway" said in it)
+        here = _place_of(poses[:, :2], description.robot_node)
+        if landmark is None:
+            p_label = np.full(len(poses), 1.0 / max(size + 1, 1))
+            labelled = np.zeros(len(poses), dtype=bool)
+        else:
+            p_label = distributions[:, landmark]
+            labelled = particle.labels.evidence(size)[:, landmark] > 0
+        candidates = (labelled & (near <= LANDMARK_REACH_M)) | here
+        p_landmark = np.where(candidates, p_label * np.exp(-near / LANDMARK_SCALE_M), 0.0)
+        if not p_landmark.any():
             return None
-        distributions = particle.labels.distributions(len(self.vocabulary))[:, landmark]
-        p_landmark = np.where(evidence > 0, distributions, 0.0)
         p_landmark = p_landmark / p_landmark.sum()
         graph = GroundingGraph(poses[:, :2], tuple((e.i, e.j) for e in particle.edges),
                                poses[:, 2])
@@ -116,11 +156,42 @@ class AllocentricGrounder:
                                                     p_landmark)
         # the figure is neither the landmark (nodes surely the landmark cannot be it) nor
         # where the robot stands (that would have been said "this is the ...")
-        likelihoods = likelihoods * (1.0 - p_landmark / p_landmark.max())
-        here = description.robot_node
-        likelihoods[max(here - HERE_NODES, 0): here + HERE_NODES + 1] = 0.0
+        likelihoods = likelihoods * (1.0 - p_landmark / p_landmark.max()) * ~here
+        here_node = description.robot_node
+        likelihoods[max(here_node - HERE_NODES, 0): here_node + HERE_NODES + 1] = 0.0
         # ... and it is a place within sight of where the words were said
-        return np.where(near <= FIGURE_REACH_M, likelihoods, 0.0)
+        likelihoods = np.where(near <= FIGURE_REACH_M, likelihoods, 0.0)
+        # the figure phrase grounds like the landmark's (G³'s figure factor): among those
+        # places, one already named so is likelier the figure than one named otherwise
+        figure = self.vocabulary.find(description.clause.figure)
+        if figure is None or not likelihoods.any():
+            return likelihoods
+        p_figure = np.where(likelihoods > 0, distributions[:, figure], 0.0)
+        return likelihoods * p_figure / p_figure.max()
+
+
+def _place_of(xy: np.ndarray, node: int) -> np.ndarray:
+    """The place (n,) bool that node ``node`` lies in, as far as the robot's path shows it:
+    the run of consecutive nodes either side of it, up to where the direction of travel
+    turns by more than ``PLACE_TURN_RAD`` from the direction there, or ``PLACE_REACH_M``.
+    In a hallway that is the hallway; a turn through a doorway leaves it."""
+    place = np.zeros(len(xy), dtype=bool)
+    place[node] = True
+    steps = np.diff(xy, axis=0)
+    heading = np.arctan2(steps[:, 1], steps[:, 0])  # heading[k]: node k -> k + 1
+    if len(steps) == 0:
+        return place
+    reference = heading[max(node - 1, 0)]  # how the robot came in (fixed as the map grows)
+    for direction in (1, -1):
+        k = node
+        while 0 <= k + direction < len(xy):
+            step = heading[min(k, k + direction)]
+            turn = abs((step - reference + np.pi) % (2 * np.pi) - np.pi)
+            if turn > PLACE_TURN_RAD or np.hypot(*(xy[k + direction] - xy[node])) > PLACE_REACH_M:
+                break
+            k += direction
+            place[k] = True
+    return place
 
 
 class NoAllocentricGrounding:

@@ -37,6 +37,10 @@ DEFAULT_WEIGHTS = Path(__file__).parent / "grounding_weights.json"
 WEIGHTS_FORMAT = "semantic-maps-grounding-weights"
 WEIGHTS_VERSION = 1
 MIN_LANDMARK_P = 1e-3  # landmarks below this (relative to the largest) are skipped
+# A guide names a landmark in view: the nearer a node with the landmark's label is to where
+# the words were said, the likelier it is meant, by exp(-distance / LANDMARK_SCALE_M). The
+# engine weighs landmark candidates so, and the training corpus draws landmark nodes so.
+LANDMARK_SCALE_M = 5.0
 
 
 class GroundingError(SemanticMapsError):

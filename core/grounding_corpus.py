@@ -6,8 +6,10 @@ the route (the sample route's waypoints, densified), temporal edges between cons
 nodes, plus revisit edges between nodes within 2.5 m whose segment is free. Every node gets
 its ground-truth region; the robot's heading is the route's direction of travel.
 
-An example is (robot node r, heading θ, landmark region L, landmark node l ∈ L drawn
-uniformly, figure node f ∉ L, label), featurized by ``core.grounding_features``. Labels
+An example is (robot node r, heading θ, landmark region L, landmark node l ∈ L, figure node
+f, label), featurized by ``core.grounding_features``. l is drawn as the engine weighs
+landmark candidates, nearer r likelier (``LANDMARK_SCALE_M``), and never f itself, so a
+figure still inside L (up to two negatives per group) is told apart from one past it. Labels
 are region-level geometric definitions on the shortest path P from r to f ("after" = path
 length of P after its last node in L, "inside" = length of P within L, c_L = mean of L's
 nodes, d_L(x) = straight-line distance from x to L's nearest node):
@@ -15,11 +17,11 @@ nodes, d_L(x) = straight-line distance from x to L's nearest node):
 - down: L a hallway, P enters L within 4 m of r, runs ≥ 6 m inside it and reaches f
   within 6 m after leaving it, ahead of the robot (cos(θ, exit − r) > 0.3).
   Negative: P misses L, or after > 10 m, or inside < 3 m, or the exit is behind.
-- through: r ∉ L, P passes through L and f lies within 8 m after it (negative: P misses L
+- through: r ∉ L (or ≥ 2 m from c_L: "across the lobby" said in it), P passes through L and f lies within 8 m after it (negative: P misses L
   or after > 14 m).
 - across: as through, and f on the opposite side: cos(r − c_L, f − c_L) < −0.5
   (negative: P misses L, after > 14 m, or cos > 0).
-- past: r ∉ L, P passes through L, 2 m ≤ after ≤ 15 m (negative: misses L or > 22 m).
+- past: r as for through, P passes through L, 2 m ≤ after ≤ 15 m (negative: misses L or > 22 m).
 - beyond: f in the 90° cone behind c_L as seen from r, 3 m past it and ≤ 20 m from L
   (negative: f not past c_L along r → c_L).
 - near: d_L(f) ≤ 5 m (negative ≥ 10 m); next to: d_L(f) ≤ 3 m and graph distance ≤ 4 m
@@ -31,7 +33,7 @@ nodes, d_L(x) = straight-line distance from x to L's nearest node):
   before it (negative: ≥ 9 m from e).
 
 Nodes in the gap between positive and negative are left out. Every (r, relation, L) gives
-up to 4 positives and as many negatives (one of them a node of L itself when L has one).
+up to 4 positives and as many negatives (up to two of them nodes of L itself).
 The guides' allocentric narration entries (``narration*.json``) add human positives:
 figure-region nodes for a landmark-region node, robot at the waypoint where it was said,
 with as many negatives from nodes ≥ 6 m from the figure region. Held out: one whole world
@@ -47,7 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.grounding import RELATIONS, canonical_relation
+from core.grounding import LANDMARK_SCALE_M, RELATIONS, canonical_relation
 from core.grounding_features import (
     GroundingGraph,
     ShortestPathTree,
@@ -221,7 +223,8 @@ def relation_labels(relation: str, tw: TourWorld, r: int, heading_rad: float,
                           if k >= 0 else -1.0 for k in last])
         put(passes & (inside >= 6) & (after <= 6) & (ahead > 0.3),
             ~passes | (after > 10) | (inside < 3) | (ahead < 0))
-    elif relation in ("through", "across", "past") and not in_l[r]:
+    elif relation in ("through", "across", "past") and (
+            not in_l[r] or np.hypot(*(xy[r] - c_l)) >= 2.0):
         side = _cos(xy[r] - c_l, xy - c_l)
         if relation == "through":
             put(passes & (after <= 8), ~passes | (after > 14))
@@ -279,16 +282,26 @@ def _group(feat: _Featurizer, rng: np.random.Generator, relation: str, r: int,
     """Up to k positive and as many negative (relation, features, label, ...) rows."""
     k = min(k, len(positives), len(negatives))
     rows = []
+    xy = feat.tw.graph.xy_m
     for figures, label in ((rng.choice(positives, k, replace=False), True),
-                           (_hard_first(feat.tw.graph.xy_m, landmark_nodes, negatives, k, rng),
-                            False)):
+                           (_hard_first(xy, landmark_nodes, negatives, k, rng), False)):
         for f in figures:
-            # a figure inside the landmark region is compared with itself: "not the landmark"
-            l = int(f) if f in landmark_nodes else int(rng.choice(landmark_nodes))
+            l = _landmark_node(xy, r, landmark_nodes[landmark_nodes != f], rng)
+            l = int(f) if l is None else l  # a one-node region: "the figure is not the landmark"
             x = feat.rows(r, heading, l)[f]
-            d = float(np.hypot(*(feat.tw.graph.xy_m[f] - feat.tw.graph.xy_m[l])))
-            rows.append((relation, x, label, d, human, feat.tw.name))
+            rows.append((relation, x, label, float(np.hypot(*(xy[f] - xy[l]))), human,
+                         feat.tw.name))
     return rows
+
+
+def _landmark_node(xy: np.ndarray, r: int, nodes: np.ndarray, rng: np.random.Generator
+                   ) -> int | None:
+    """A node of the landmark region as the engine would pick it: nearer the robot likelier
+    (``LANDMARK_SCALE_M``); None if the region has no node left."""
+    if len(nodes) == 0:
+        return None
+    weight = np.exp(-np.hypot(*(xy[nodes] - xy[r]).T) / LANDMARK_SCALE_M)
+    return int(rng.choice(nodes, p=weight / weight.sum()))
 
 
 def _hard_first(xy: np.ndarray, landmark_nodes: np.ndarray, negatives: np.ndarray, k: int,
@@ -303,10 +316,10 @@ def _hard_first(xy: np.ndarray, landmark_nodes: np.ndarray, negatives: np.ndarra
 
 
 def _negatives(labels: np.ndarray, in_l: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Negative figures, at most one of them a node of the landmark region."""
+    """Negative figures, at most two of them a node of the landmark region."""
     outside = np.flatnonzero((labels == 0) & ~in_l)
     inside = np.flatnonzero((labels == 0) & in_l)
-    return np.concatenate([outside, rng.choice(inside, min(1, len(inside)))])
+    return np.concatenate([outside, rng.choice(inside, min(2, len(inside)), replace=False)])
 
 
 def geometric_examples(tw: TourWorld, rng: np.random.Generator) -> list[tuple]:

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from core.allocentric import Grounding, QueuedDescription
 from core.config import EngineConfig
 from core.engine import Engine
 from core.ground_truth import GroundTruth, TruthRecorder
@@ -94,6 +95,9 @@ def evaluate(engine: Engine, snapshot: Snapshot, truth: GroundTruth) -> dict:
                     "ate_rmse_m": ate_rmse(top.poses()[:, :2], truth.node_xy),
                     "semantic_accuracy": semantic_accuracy(top, truth, snapshot.vocabulary),
                     "mean_path_length_m": path_length, "true_mean_path_length_m": true_length}
+        summary = grounding_summary(grounding_report(engine, snapshot, truth))
+        if summary["descriptions"]:
+            metrics["allocentric"] = summary
     if truth.relations:
         metrics["relation_error"] = relation_error(robot_poses(engine, top.poses()),
                                                    list(truth.relations))
@@ -110,18 +114,56 @@ def robot_poses(engine: Engine, T_world_nodes: np.ndarray) -> dict[float, np.nda
 
 
 def grounding_report(engine: Engine, snapshot: Snapshot, truth: GroundTruth) -> list[dict]:
-    """Where the top particle applied each allocentric description: when said, when applied,
-    its likeliest figure node and (with ground truth) that node's true region."""
+    """What the top particle made of each allocentric description: when it was said and
+    applied (None while it still waits), its likeliest figure node and, with ground truth,
+    that node's true region beside the region the guide meant (``meaning``), the share of
+    the Δα written into the meant region, and the first node in that region."""
     particle = engine.particles[snapshot.top_particle]
-    report = []
-    for grounding in particle.groundings:
+    report = [_grounding_entry(engine, truth, g.description, g) for g in particle.groundings]
+    return report + [_grounding_entry(engine, truth, d, None) for d in particle.queue]
+
+
+def _grounding_entry(engine: Engine, truth: GroundTruth, description: QueuedDescription,
+                     grounding: Grounding | None) -> dict:
+    entry: dict = {"text": description.text, "said_at_node": description.robot_node,
+                   "applied_at_node": None if grounding is None else grounding.applied_at_node}
+    if grounding is not None:
         best = grounding.best_node
         region = truth.node_regions[best] if truth.has_poses else None
-        report.append({"text": grounding.description.text,
-                       "said_at_node": grounding.description.robot_node,
-                       "applied_at_node": grounding.applied_at_node,
-                       "likeliest_figure_node": best,
-                       "likelihood": float(grounding.figure_likelihoods[best]),
-                       "figure_region": None if region is None else region.id,
-                       "figure_region_label": None if region is None else region.label})
-    return report
+        entry |= {"likeliest_figure_node": best,
+                  "likelihood": float(grounding.figure_likelihoods[best]),
+                  "figure_region": None if region is None else region.id,
+                  "figure_region_label": None if region is None else region.label}
+    meaning = next((u.meaning for u in engine.nodes[description.robot_node].utterances
+                    if u.text == description.text and u.meaning is not None), None)
+    if meaning is None or not truth.has_poses:
+        return entry
+    in_meant = np.array([r is not None and r.id == meaning.figure_region
+                         for r in truth.node_regions])
+    entry |= {"meant_region": meaning.figure_region, "anticipatory": meaning.anticipatory,
+              "meant_region_first_node": int(np.argmax(in_meant)) if in_meant.any() else None}
+    if grounding is not None:
+        deltas = grounding.deltas()
+        entry |= {"correct": entry["figure_region"] == meaning.figure_region,
+                  "share_in_meant_region": float(deltas[in_meant[:len(deltas)]].sum()
+                                                 / max(deltas.sum(), 1e-12))}
+    return entry
+
+
+def grounding_summary(report: list[dict]) -> dict:
+    """Counts over a ``grounding_report`` with meanings: applied, likeliest node in the meant
+    region, and for anticipatory ones, applied only once the meant region had a node."""
+    meant = [e for e in report if "meant_region" in e]
+    applied = [e for e in meant if e["applied_at_node"] is not None]
+    anticipatory = [e for e in meant if e["anticipatory"]]
+    summary = {"descriptions": len(meant), "applied": len(applied),
+               "correct": sum(e["correct"] for e in applied),
+               "anticipatory": len(anticipatory),
+            "anticipatory_applied_after_visit": sum(
+                e["applied_at_node"] is not None and e["meant_region_first_node"] is not None
+                and e["applied_at_node"] >= e["meant_region_first_node"]
+                for e in anticipatory)}
+    if applied:
+        summary["mean_share_in_meant_region"] = float(np.mean(
+            [e["share_in_meant_region"] for e in applied]))
+    return summary

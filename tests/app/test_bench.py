@@ -65,7 +65,9 @@ def test_metric_keys_match_replay_out(bench) -> None:
                  "true_mean_path_length_m"}
     for mode in MODES:
         assert set(tours["stata_floor1"][mode]["metrics"]) == simulated
-        assert set(tours["corridors"][mode]["metrics"]) == simulated
+        # the corridors guide speaks allocentrically; the baseline does not listen
+        allocentric = {"allocentric"} if mode == "semantic" else set()
+        assert set(tours["corridors"][mode]["metrics"]) == simulated | allocentric
         assert set(tours["aces"][mode]["metrics"]) == {"relation_error"}
         assert {"trans_mean_m", "rot_mean_deg", "relations_used"} <= set(
             tours["aces"][mode]["metrics"]["relation_error"])
