@@ -126,6 +126,21 @@ def accuracy_section(tours: dict) -> list[str]:
                    rows), ""]
 
 
+def grounding_section(tours: dict) -> list[str]:
+    keys = ("descriptions", "applied", "correct", "anticipatory",
+            "anticipatory_applied_after_visit", "mean_share_in_meant_region")
+    rows = [[tour, *(pm(block["semantic"]["metrics"]["allocentric"].get(key), digits=2)
+                     for key in keys)]
+            for tour, block in tours.items() if "allocentric" in block["semantic"]["metrics"]]
+    return ["## Allocentric descriptions (semantic mode)", "",
+            "Per tour, counts over the top particle's allocentric descriptions (see "
+            "`replay --out` groundings): applied at all, likeliest figure node in the region "
+            "the guide meant, anticipatory ones, those applied only once the meant region had "
+            "a node, and the mean share of Δα written into the meant region.", "",
+            *table(["tour", "descriptions", "applied", "correct region", "anticipatory",
+                    "applied after visit", "share in meant region"], rows), ""]
+
+
 def path_section(tours: dict) -> list[str]:
     rows = []
     for tour, block in tours.items():
@@ -284,7 +299,8 @@ def write_report(bench: dict, runs: list[dict], path: Path) -> Path:
                 "section); not comparable with the paper's numbers.", ""]
                if bench["bench"]["quick"] else []),
              *speed_section(tours), *delay_section(tours), *accuracy_section(tours),
-             *path_section(tours), *topology_section(tours), *relation_section(tours),
+             *grounding_section(tours), *path_section(tours), *topology_section(tours),
+             *relation_section(tours),
              *not_better_section(tours), *figures_section(runs, latency_png, folder),
              *machine_section(bench)]
     Path(path).write_text("\n".join(lines), encoding="utf-8")

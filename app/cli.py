@@ -102,7 +102,10 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def format_replay(result) -> str:
-    """The summary a replay prints: map size, loop closures, timing, metrics."""
+    """The summary a replay prints: map size, loop closures, timing, metrics, and where each
+    allocentric description landed."""
+    from core.replay import grounding_report
+
     top = result.snapshot.top
     kinds = {kind: sum(e.kind == kind for e in top.edges) for kind in ("metric", "semantic")}
     latency = result.latency_ms()
@@ -119,7 +122,25 @@ def format_replay(result) -> str:
         else:
             value = f"{value:.3f}"
         lines.append(f"{name}: {value}")
-    return "\n".join(lines)
+    groundings = grounding_report(result.engine, result.snapshot, result.truth)
+    return "\n".join(lines + [_format_grounding(g) for g in groundings])
+
+
+def _format_grounding(entry: dict) -> str:
+    """One allocentric description of the top particle: when said and applied, and where."""
+    line = f"  {entry['text']!r} said at node {entry['said_at_node']}: "
+    if entry["applied_at_node"] is None:
+        line += "still waiting"
+    else:
+        line += (f"applied at node {entry['applied_at_node']}, likeliest figure node "
+                 f"{entry['likeliest_figure_node']} (region {entry['figure_region']})")
+    if "meant_region" in entry:
+        first = entry["meant_region_first_node"]
+        line += (f"; meant {entry['meant_region']}, first reached at node "
+                 f"{'never' if first is None else first}")
+        if "share_in_meant_region" in entry:
+            line += f", {entry['share_in_meant_region']:.0%} of the update there"
+    return line
 
 
 def _parse(args: argparse.Namespace) -> int:

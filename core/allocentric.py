@@ -108,12 +108,14 @@ class AllocentricGrounder:
     def _settled(self, particle: Particle, likelihoods: np.ndarray,
                  description: QueuedDescription, current_node: int) -> bool:
         """A grounding is kept once it is confident (``threshold``) and the map has grown
-        past it: the robot left the place where the words were said, the likeliest figure
+        past it: the robot left the place where the words were said (and went on at least
+        ``SETTLE_NODES``), the likeliest figure
         is not among the newest nodes, and the newest node fits the words less than half as
         well (a place still ahead may fit better)."""
         best = likelihoods.max()
         place = _place_of(particle.pose_graph.poses()[:, :2], description.robot_node)
         return (best >= self.threshold and not place[current_node]
+                and current_node - description.robot_node >= SETTLE_NODES
                 and int(np.argmax(likelihoods)) <= current_node - SETTLE_NODES
                 and likelihoods[current_node] < RELATIVE_FLOOR * best)
 

@@ -65,3 +65,18 @@ def test_short_replay_of_every_sample_tour(name: str, tmp_path: Path) -> None:
     heard = {clause["figure"] for event in result.engine.language
              for clause in event.clauses if clause["kind"] == "egocentric"}
     assert heard <= set(result.snapshot.vocabulary)
+
+
+def test_anticipatory_descriptions_wait_for_the_places_they_describe() -> None:
+    result = replay(resolve_tour("offices"), EngineConfig(particles=3), name="offices")
+    report = result.to_dict()["groundings"]
+    visited = [g for g in report if g["anticipatory"] and g["meant_region_first_node"] is not None]
+    assert len(visited) == 5
+    # said before the robot got there, applied only once it had been there ...
+    assert all(g["said_at_node"] < g["meant_region_first_node"] <= g["applied_at_node"]
+               for g in visited)
+    # ... and, for most, to the place the guide meant
+    assert sum(g["correct"] for g in visited) >= 3
+    summary = result.metrics["allocentric"]
+    assert summary["anticipatory_applied_after_visit"] == 5
+    assert summary["descriptions"] == len(report) == 7

@@ -76,10 +76,12 @@ def test_metric_keys_match_replay_out(bench) -> None:
 
 def test_report_has_the_tables_and_its_figures_exist(bench) -> None:
     _, text, report, _ = bench
-    for heading in ("## Replay speed", "## Table 2", "## Table 3", "## Table 4",
+    for heading in ("## Replay speed", "## Table 2", "## Table 3", "## Allocentric", "## Table 4",
                     "## Topology mass", "## Relation error", "## Where semantic is not better",
                     "## Machine and configuration"):
         assert heading in text
+    allocentric = text.split("## Allocentric")[1].split("\n## ")[0]
+    assert "| corridors |" in allocentric and "| stata_floor1 |" not in allocentric
     for paper_value in ("0.682 / 2.726", "41.59 / 23.50", "0.044 m", "0.173 m"):
         assert paper_value in text
     for tour in QUICK_TOURS:
