@@ -42,7 +42,7 @@ MIN_DELTA = 0.05  # figure likelihoods below this are not written into the label
 RELATIVE_FLOOR = 0.5  # ... nor those below this share of the best (keeps the smear local)
 HERE_NODES = 1  # nodes either side of the robot's that count as where it stands
 LANDMARK_REACH_M = 20.0  # landmarks farther from where the words were said are not meant
-FIGURE_REACH_M = 35.0  # nor are figures farther than this
+FIGURE_REACH_M = 60.0  # nor are figures farther than this
 PLACE_TURN_RAD = np.radians(40.0)  # the place the guide stands in ends where the path turns
 PLACE_REACH_M = LANDMARK_REACH_M  # ... or this far along it
 SETTLE_NODES = 3  # a likeliest figure among the newest nodes may still be bettered: wait
@@ -116,8 +116,7 @@ class AllocentricGrounder:
         place = _place_of(particle.pose_graph.poses()[:, :2], description.robot_node)
         return (best >= self.threshold and not place[current_node]
                 and current_node - description.robot_node >= SETTLE_NODES
-                and int(np.argmax(likelihoods)) <= current_node - SETTLE_NODES
-                and likelihoods[current_node] < RELATIVE_FLOOR * best)
+                and likelihoods[current_node - SETTLE_NODES + 1:].max() < RELATIVE_FLOOR * best)
 
     def _likelihoods(self, particle: Particle, description: QueuedDescription
                      ) -> np.ndarray | None:
@@ -134,19 +133,15 @@ class AllocentricGrounder:
         size = len(self.vocabulary)
         poses = particle.pose_graph.poses()
         near = np.linalg.norm(poses[:, :2] - poses[description.robot_node, :2], axis=1)
-        distributions = particle.labels.distributions(size)
         landmark = self.vocabulary.find(description.clause.landmark or "")
         # the guide points at a landmark in view: labelled nodes near the robot, nearer ones
         # likelier, or the place the guide stands in ("down the hallway" said in it)
         here = _place_of(poses[:, :2], description.robot_node)
-        if landmark is None:
-            p_label = np.full(len(poses), 1.0 / max(size + 1, 1))
-            labelled = np.zeros(len(poses), dtype=bool)
-        else:
-            p_label = distributions[:, landmark]
-            labelled = particle.labels.evidence(size)[:, landmark] > 0
+        labelled = (particle.labels.evidence(size)[:, landmark] > 0 if landmark is not None
+                    else np.zeros(len(poses), dtype=bool))
         candidates = (labelled & (near <= LANDMARK_REACH_M)) | here
-        p_landmark = np.where(candidates, p_label * np.exp(-near / LANDMARK_SCALE_M), 0.0)
+        p_landmark = np.where(candidates, _label_probability(particle, landmark, size)
+                              * np.exp(-near / LANDMARK_SCALE_M), 0.0)
         if not p_landmark.any():
             return None
         p_landmark = p_landmark / p_landmark.sum()
@@ -165,11 +160,21 @@ class AllocentricGrounder:
         likelihoods = np.where(near <= FIGURE_REACH_M, likelihoods, 0.0)
         # the figure phrase grounds like the landmark's (G³'s figure factor): among those
         # places, one already named so is likelier the figure than one named otherwise
-        figure = self.vocabulary.find(description.clause.figure)
-        if figure is None or not likelihoods.any():
+        if not likelihoods.any():
             return likelihoods
-        p_figure = np.where(likelihoods > 0, distributions[:, figure], 0.0)
+        figure = self.vocabulary.find(description.clause.figure)
+        p_figure = np.where(likelihoods > 0, _label_probability(particle, figure, size), 0.0)
         return likelihoods * p_figure / p_figure.max()
+
+
+def _label_probability(particle: Particle, label: int | None, size: int) -> np.ndarray:
+    """p(label) (n,) of every node under its Dirichlet, the vocabulary open: a label never
+    heard (None) has the prior's share of a new one, less at nodes named something."""
+    alphas = particle.labels.alphas(size)
+    totals = alphas.sum(axis=1)
+    if label is None:
+        return particle.labels.alpha0 / (totals + particle.labels.alpha0)
+    return alphas[:, label] / totals
 
 
 def _place_of(xy: np.ndarray, node: int) -> np.ndarray:

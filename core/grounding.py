@@ -1,7 +1,10 @@
 """The G³ grounding model for allocentric descriptions (paper 4.3.1, eqs. 14-19).
 
-One log-linear factor per relation (eq. 17): p(φ=T | s) = sigmoid(w_r · s), where s are the
-features of the path robot → landmark → figure (``core.grounding_features``). The figure
+One log-linear factor per relation (eq. 17): p(φ=T | s) = sigmoid(w_r · t(s)), where s are
+the features of the path robot → landmark → figure (``core.grounding_features``) and t(s)
+the model's terms: every feature and every product of two of them (``terms``). The products
+let one factor say "ahead of the robot *and* past the landmark", which a weight per feature
+cannot (held-out accuracy: the weights file's provenance). The figure
 likelihood of every node marginalizes the landmark (eq. 19):
 p(f_j) = Σ_l p(φ=T | f_j, l, path) p(l).
 
@@ -35,12 +38,12 @@ _ALIASES = {"down from": "down", "along": "down", "close to": "near", "by": "nea
             "end of": "at the end of", "at the end": "at the end of"}
 DEFAULT_WEIGHTS = Path(__file__).parent / "grounding_weights.json"
 WEIGHTS_FORMAT = "semantic-maps-grounding-weights"
-WEIGHTS_VERSION = 1
+WEIGHTS_VERSION = 2  # 2: weights over the quadratic terms
 MIN_LANDMARK_P = 1e-3  # landmarks below this (relative to the largest) are skipped
 # A guide names a landmark in view: the nearer a node with the landmark's label is to where
 # the words were said, the likelier it is meant, by exp(-distance / LANDMARK_SCALE_M). The
 # engine weighs landmark candidates so, and the training corpus draws landmark nodes so.
-LANDMARK_SCALE_M = 5.0
+LANDMARK_SCALE_M = 10.0
 
 
 class GroundingError(SemanticMapsError):
@@ -57,13 +60,27 @@ def canonical_relation(relation: str) -> str:
     return phrase
 
 
+def terms(features: np.ndarray) -> np.ndarray:
+    """The model's terms (m, N_TERMS) of feature rows (m, N_FEATURES): the features (bias
+    first), then the product of every pair of non-bias features (squares included)."""
+    x = np.atleast_2d(np.asarray(features, dtype=float))
+    i, j = _PAIRS
+    return np.hstack([x, x[:, i] * x[:, j]])
+
+
+_PAIRS = np.triu_indices(len(FEATURE_NAMES) - 1)
+_PAIRS = (_PAIRS[0] + 1, _PAIRS[1] + 1)  # skip the bias column
+N_TERMS = len(FEATURE_NAMES) + len(_PAIRS[0])
+
+
 def _sigmoid(z: np.ndarray) -> np.ndarray:
     return 0.5 * (1.0 + np.tanh(0.5 * z))
 
 
 @dataclass(frozen=True)
 class GroundingModel:
-    """Per-relation weights ``weights[relation] (N_FEATURES,)`` over ``feature_names``."""
+    """Per-relation weights ``weights[relation] (N_TERMS,)`` over the ``terms`` of
+    ``feature_names``."""
 
     weights: dict[str, np.ndarray]
     feature_names: tuple[str, ...] = FEATURE_NAMES
@@ -74,16 +91,16 @@ class GroundingModel:
             raise GroundingError("grounding weights were trained on other features "
                                  f"({len(self.feature_names)} names); retrain them")
         for relation, w in self.weights.items():
-            if np.shape(w) != (len(FEATURE_NAMES),) or not np.all(np.isfinite(w)):
+            if np.shape(w) != (N_TERMS,) or not np.all(np.isfinite(w)):
                 raise GroundingError(f"weights for {relation!r} must be "
-                                     f"{len(FEATURE_NAMES)} finite numbers")
+                                     f"{N_TERMS} finite numbers")
 
     def probability(self, relation: str, features: np.ndarray) -> np.ndarray:
         """p(φ=T | s) for feature rows ``features (m, N_FEATURES)``."""
         relation = canonical_relation(relation)
         if relation not in self.weights:
             raise GroundingError(f"no weights for relation {relation!r}")
-        return _sigmoid(np.asarray(features) @ self.weights[relation])
+        return _sigmoid(terms(features) @ self.weights[relation])
 
     def figure_likelihoods(self, relation: str, graph: GroundingGraph, robot_node: int,
                            robot_heading_rad: float | None,
@@ -174,7 +191,8 @@ def train(examples: "Any", l2: float = 1.0, provenance: dict[str, Any] | None = 
         mask = examples.relation == relation
         if np.count_nonzero(mask) == 0:
             continue
-        weights[relation] = fit_logistic(examples.features[mask], examples.label[mask], l2)
+        weights[relation] = fit_logistic(terms(examples.features[mask]),
+                                         examples.label[mask], l2)
     return GroundingModel(weights, FEATURE_NAMES, dict(provenance or {}))
 
 

@@ -226,6 +226,8 @@ def relation_labels(relation: str, tw: TourWorld, r: int, heading_rad: float,
     elif relation in ("through", "across", "past") and (
             not in_l[r] or np.hypot(*(xy[r] - c_l)) >= 2.0):
         side = _cos(xy[r] - c_l, xy - c_l)
+        if in_l[r]:  # said inside L: the far side is the one the robot faces
+            side = np.minimum(side, -_cos(u_head, xy - xy[r]))
         if relation == "through":
             put(passes & (after <= 8), ~passes | (after > 14))
         elif relation == "across":
