@@ -14,11 +14,11 @@ A description names a figure by its relation to a landmark. For one particle:
   already named as the figure is likelier than one named otherwise.
 - The description waits in the particle's queue, and is retried whenever the map grows or
   labels change, until it is *settled* (``_settled``): the best figure reaches
-  ``threshold`` (0.2), the robot has left the place where the words were said, the best
-  figure is not among the newest ``SETTLE_NODES`` and the newest node fits the words less
-  than half as well (a place further on might fit better). Anticipatory descriptions, of
-  places not yet in the map, therefore wait until the robot has been there. Particles may
-  apply a description at different times.
+  ``threshold`` (0.2), the robot has left the place where the words were said, and none of
+  the newest ``SETTLE_NODES`` fits the words half as well as the best (a place further on
+  might fit better). Anticipatory descriptions, of places not yet in the map, therefore
+  wait until the robot has been there and gone on. Particles may apply a description at
+  different times.
 - Each node then gains Δα = its figure likelihood, where that is within ``RELATIVE_FLOOR``
   of the best and above ``MIN_DELTA``.
 
@@ -108,15 +108,15 @@ class AllocentricGrounder:
     def _settled(self, particle: Particle, likelihoods: np.ndarray,
                  description: QueuedDescription, current_node: int) -> bool:
         """A grounding is kept once it is confident (``threshold``) and the map has grown
-        past it: the robot left the place where the words were said (and went on at least
-        ``SETTLE_NODES``), the likeliest figure
-        is not among the newest nodes, and the newest node fits the words less than half as
-        well (a place still ahead may fit better)."""
+        past it: the robot left the place where the words were said and went on at least
+        ``SETTLE_NODES``, and none of the newest ``SETTLE_NODES`` fits the words half as
+        well as the best (a place still ahead might fit better)."""
         best = likelihoods.max()
+        newest = likelihoods[current_node - SETTLE_NODES + 1:]
         place = _place_of(particle.pose_graph.poses()[:, :2], description.robot_node)
         return (best >= self.threshold and not place[current_node]
                 and current_node - description.robot_node >= SETTLE_NODES
-                and likelihoods[current_node - SETTLE_NODES + 1:].max() < RELATIVE_FLOOR * best)
+                and newest.max() < RELATIVE_FLOOR * best)
 
     def _likelihoods(self, particle: Particle, description: QueuedDescription
                      ) -> np.ndarray | None:
@@ -194,7 +194,8 @@ def _place_of(xy: np.ndarray, node: int) -> np.ndarray:
         while 0 <= k + direction < len(xy):
             step = heading[min(k, k + direction)]
             turn = abs((step - reference + np.pi) % (2 * np.pi) - np.pi)
-            if turn > PLACE_TURN_RAD or np.hypot(*(xy[k + direction] - xy[node])) > PLACE_REACH_M:
+            far = np.hypot(*(xy[k + direction] - xy[node])) > PLACE_REACH_M
+            if turn > PLACE_TURN_RAD or far:
                 break
             k += direction
             place[k] = True

@@ -17,11 +17,13 @@ nodes, d_L(x) = straight-line distance from x to L's nearest node):
 - down: L a hallway, P enters L within 4 m of r, runs ≥ 6 m inside it and reaches f
   within 6 m after leaving it, ahead of the robot (cos(θ, exit − r) > 0.3).
   Negative: P misses L, or after > 10 m, or inside < 3 m, or the exit is behind.
-- through: r ∉ L (or ≥ 2 m from c_L: "across the lobby" said in it), P passes through L and f lies within 8 m after it (negative: P misses L
-  or after > 14 m).
-- across: as through, and f on the opposite side: cos(r − c_L, f − c_L) < −0.5
-  (negative: P misses L, after > 14 m, or cos > 0).
-- past: r as for through, P passes through L, 2 m ≤ after ≤ 15 m (negative: misses L or > 22 m).
+- through: r ∉ L, or r ∈ L ≥ 2 m from c_L ("across the lobby" said in it); P passes
+  through L and f lies within 8 m after it (negative: P misses L or after > 14 m).
+- across: as through, and f on the opposite side: cos(r − c_L, f − c_L) < −0.5, and when
+  r ∈ L also ahead of the robot, cos(θ, f − r) > 0.5 (negative: P misses L, after > 14 m,
+  or either cos on the wrong side of 0).
+- past: r as for through, P passes through L, 2 m ≤ after ≤ 15 m (negative: misses L or
+  > 22 m).
 - beyond: f in the 90° cone behind c_L as seen from r, 3 m past it and ≤ 20 m from L
   (negative: f not past c_L along r → c_L).
 - near: d_L(f) ≤ 5 m (negative ≥ 10 m); next to: d_L(f) ≤ 3 m and graph distance ≤ 4 m
@@ -227,7 +229,7 @@ def relation_labels(relation: str, tw: TourWorld, r: int, heading_rad: float,
             not in_l[r] or np.hypot(*(xy[r] - c_l)) >= 2.0):
         side = _cos(xy[r] - c_l, xy - c_l)
         if in_l[r]:  # said inside L: the far side is the one the robot faces
-            side = np.minimum(side, -_cos(u_head, xy - xy[r]))
+            side = np.maximum(side, -_cos(u_head, xy - xy[r]))
         if relation == "through":
             put(passes & (after <= 8), ~passes | (after > 14))
         elif relation == "across":
@@ -334,7 +336,10 @@ def geometric_examples(tw: TourWorld, rng: np.random.Generator) -> list[tuple]:
         heading, robot_tree = float(tw.graph.heading_rad[r]), feat.tree(r)
         for relation in RELATIONS:
             groups = 0
-            for k in rng.permutation(region_ids):
+            # the region the robot stands in first: guides often name it (and the engine
+            # tries it whether or not it was labelled)
+            own = [k for k in region_ids if k == tw.region[r]]
+            for k in own + [k for k in rng.permutation(region_ids) if k not in own]:
                 nodes = np.flatnonzero(tw.region == k)
                 hallway = any(w in tw.regions[k].type for w in _HALLWAY_WORDS)
                 labels = relation_labels(relation, tw, r, heading, nodes, hallway, robot_tree)

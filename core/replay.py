@@ -159,10 +159,10 @@ def grounding_summary(report: list[dict]) -> dict:
     summary = {"descriptions": len(meant), "applied": len(applied),
                "correct": sum(e["correct"] for e in applied),
                "anticipatory": len(anticipatory),
-            "anticipatory_applied_after_visit": sum(
-                e["applied_at_node"] is not None and e["meant_region_first_node"] is not None
-                and e["applied_at_node"] >= e["meant_region_first_node"]
-                for e in anticipatory)}
+               "anticipatory_applied_after_visit": sum(
+                   e["applied_at_node"] is not None and e["meant_region_first_node"] is not None
+                   and e["applied_at_node"] >= e["meant_region_first_node"]
+                   for e in anticipatory)}
     if applied:
         summary["mean_share_in_meant_region"] = float(np.mean(
             [e["share_in_meant_region"] for e in applied]))

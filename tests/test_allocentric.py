@@ -51,8 +51,8 @@ def test_anticipatory_description_waits_until_the_robot_has_passed_the_place() -
     particle = corridor_particle(4)
     particle.labels.observe(2, vocabulary.index("hallway"), 1.0)
     particle.queue.append(describe("The lab is down the hallway", node=3))
-    # down the corridor (nodes 4-11), then a left turn at node 12 into a room (13-22)
-    results = walk(grounder, particle, [STEP] * 8 + [TURN] + [STEP] * 10)
+    # down the corridor (nodes 4-11), then a left turn at node 12 into a room (13-26)
+    results = walk(grounder, particle, [STEP] * 8 + [TURN] + [STEP] * 14)
     applied_at = [node for node, applied in results if applied]
     assert len(applied_at) == 1 and particle.queue == []
     assert applied_at[0] > 13  # not while the corridor went on, nor on entering the room
@@ -70,7 +70,7 @@ def test_a_landmark_never_named_is_the_place_the_guide_stands_in() -> None:
     particle = corridor_particle(4)
     particle.queue.append(describe("The lab is down the hallway", node=3))
     assert grounder.retry(particle, 3) == []  # nothing past the hallway yet
-    results = walk(grounder, particle, [STEP] * 4 + [TURN] + [STEP] * 10)
+    results = walk(grounder, particle, [STEP] * 4 + [TURN] + [STEP] * 14)
     (grounding,) = [g for _, applied in results for g in applied]
     assert grounding.best_node >= 8  # where the corridor the guide stood in turned
 
