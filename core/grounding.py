@@ -60,17 +60,17 @@ def canonical_relation(relation: str) -> str:
     return phrase
 
 
+_PAIRS = np.triu_indices(len(FEATURE_NAMES) - 1)
+_PAIRS = (_PAIRS[0] + 1, _PAIRS[1] + 1)  # skip the bias column
+N_TERMS = len(FEATURE_NAMES) + len(_PAIRS[0])
+
+
 def terms(features: np.ndarray) -> np.ndarray:
     """The model's terms (m, N_TERMS) of feature rows (m, N_FEATURES): the features (bias
     first), then the product of every pair of non-bias features (squares included)."""
     x = np.atleast_2d(np.asarray(features, dtype=float))
     i, j = _PAIRS
     return np.hstack([x, x[:, i] * x[:, j]])
-
-
-_PAIRS = np.triu_indices(len(FEATURE_NAMES) - 1)
-_PAIRS = (_PAIRS[0] + 1, _PAIRS[1] + 1)  # skip the bias column
-N_TERMS = len(FEATURE_NAMES) + len(_PAIRS[0])
 
 
 def _sigmoid(z: np.ndarray) -> np.ndarray:

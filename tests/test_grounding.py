@@ -11,12 +11,14 @@ import pytest
 
 from core.errors import SemanticMapsError
 from core.grounding import (
+    N_TERMS,
     RELATIONS,
     GroundingError,
     GroundingModel,
     canonical_relation,
     fit_logistic,
     load_default,
+    terms,
 )
 from core.grounding_features import (
     FEATURE_NAMES,
@@ -206,3 +208,11 @@ def test_fit_logistic_recovers_the_generating_weights() -> None:
     true_w = np.array([-0.5, 2.0, -1.0])
     y = rng.random(20000) < 1.0 / (1.0 + np.exp(-X @ true_w))
     np.testing.assert_allclose(fit_logistic(X, y, l2=1e-3), true_w, atol=0.1)
+
+
+def test_terms_are_the_features_then_their_pairwise_products() -> None:
+    x = np.arange(1.0, len(FEATURE_NAMES) + 1)  # bias column 1.0, then 2, 3, ...
+    t = terms(x)[0]
+    assert t.shape == (N_TERMS,) and N_TERMS == len(x) + (len(x) - 1) * len(x) // 2
+    np.testing.assert_array_equal(t[:len(x)], x)
+    assert t[len(x)] == 2.0 * 2.0 and t[len(x) + 1] == 2.0 * 3.0 and t[-1] == x[-1] ** 2
