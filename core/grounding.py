@@ -26,7 +26,7 @@ from core.errors import SemanticMapsError
 from core.grounding_features import (
     FEATURE_NAMES,
     GroundingGraph,
-    batch_features,
+    landmarks_features,
     shortest_path_tree,
 )
 
@@ -121,10 +121,13 @@ class GroundingModel:
         heading = self._heading(graph, robot_node, robot_heading_rad)
         robot_tree = shortest_path_tree(graph, robot_node)
         reachable = np.isfinite(robot_tree.dist_m)
-        for landmark in np.flatnonzero((p_l >= MIN_LANDMARK_P * p_l.max()) & reachable):
-            tree = shortest_path_tree(graph, int(landmark))
-            rows = batch_features(graph, robot_node, heading, tree, robot_tree.dist_m)
-            result += p_l[landmark] * self.probability(relation, rows)
+        landmarks = np.flatnonzero((p_l >= MIN_LANDMARK_P * p_l.max()) & reachable)
+        if len(landmarks) == 0:
+            return result
+        trees = [shortest_path_tree(graph, int(landmark)) for landmark in landmarks]
+        rows = landmarks_features(graph, robot_node, heading, trees, robot_tree.dist_m)
+        p = self.probability(relation, rows.reshape(-1, rows.shape[-1])).reshape(rows.shape[:2])
+        result = p_l[landmarks] @ p
         return np.clip(np.where(reachable, result, 0.0), 0.0, 1.0)
 
     @staticmethod

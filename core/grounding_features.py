@@ -187,25 +187,50 @@ def batch_features(graph: GroundingGraph, robot_node: int, robot_heading_rad: fl
     ``landmark_tree`` is ``shortest_path_tree(graph, landmark)``; ``robot_dist_m (n,)`` the
     robot tree's distances. Rows of unreachable figures are finite but meaningless.
     """
-    xy, tree, r, l = graph.xy_m, landmark_tree, robot_node, landmark_tree.source
-    d_rl = float(tree.dist_m[r])
+    return landmarks_features(graph, robot_node, robot_heading_rad, [landmark_tree],
+                              robot_dist_m)[0]
+
+
+def landmarks_features(graph: GroundingGraph, robot_node: int, robot_heading_rad: float,
+                       landmark_trees: list[ShortestPathTree], robot_dist_m: np.ndarray
+                       ) -> np.ndarray:
+    """``batch_features`` for several landmarks at once: (len(landmark_trees), n, N_FEATURES)."""
+    xy, r, n = graph.xy_m, robot_node, graph.n_nodes
+    legs = [_robot_leg(xy, r, robot_heading_rad, tree) for tree in landmark_trees]
+    turn_after = []
+    for tree, (into_l, _) in zip(landmark_trees, legs):
+        l = tree.source
+        first = np.where(tree.first >= 0, tree.first, l)
+        out = xy[first] - xy[l]
+        turn_at_l = np.abs(_wrap_array(np.arctan2(out[:, 1], out[:, 0]) - into_l))
+        turn_after.append(np.where(tree.first >= 0, tree.turn_rad + turn_at_l, 0.0))
+    sources = np.array([tree.source for tree in landmark_trees])
+    nodes = np.arange(n)
+    rows = _assemble(
+        xy[r], robot_heading_rad, np.repeat(xy[sources], n, axis=0),
+        np.repeat([into for into, _ in legs], n), np.tile(xy, (len(sources), 1)),
+        np.repeat([tree.dist_m[r] for tree in landmark_trees], n),
+        np.concatenate([tree.dist_m for tree in landmark_trees]), np.tile(robot_dist_m, len(sources)),
+        np.repeat([turn for _, turn in legs], n), np.concatenate(turn_after),
+        (nodes[None, :] == sources[:, None]).ravel(), np.tile(nodes == r, len(sources)))
+    return rows.reshape(len(sources), n, -1)
+
+
+def _robot_leg(xy: np.ndarray, r: int, heading_rad: float, tree: ShortestPathTree
+               ) -> tuple[float, float]:
+    """Direction into the landmark and Σ|turn| of the robot→landmark leg, which is the
+    landmark tree's path to the robot walked backwards."""
+    l = tree.source
     if r == l:
-        into_l, turn_before = robot_heading_rad, 0.0
-    else:
-        # the robot→landmark leg is the landmark tree's path to the robot, walked backwards
-        step_r = xy[tree.prev[r]] - xy[r]
-        last = xy[l] - xy[tree.first[r]]
-        into_l = math.atan2(last[1], last[0])
-        turn_before = float(tree.turn_rad[r]) + abs(
-            _wrap(math.atan2(step_r[1], step_r[0]) - robot_heading_rad))
-    first = np.where(tree.first >= 0, tree.first, l)
-    out = xy[first] - xy[l]
-    turn_at_l = np.abs((np.arctan2(out[:, 1], out[:, 0]) - into_l + np.pi) % (2 * np.pi) - np.pi)
-    turn_after = np.where(tree.first >= 0, tree.turn_rad + turn_at_l, 0.0)
-    nodes = np.arange(graph.n_nodes)
-    return _assemble(xy[r], robot_heading_rad, xy[l], into_l, xy, np.full(len(xy), d_rl),
-                     tree.dist_m, robot_dist_m, np.full(len(xy), turn_before), turn_after,
-                     nodes == l, nodes == r)
+        return heading_rad, 0.0
+    step_r = xy[tree.prev[r]] - xy[r]
+    last = xy[l] - xy[tree.first[r]]
+    return math.atan2(last[1], last[0]), float(tree.turn_rad[r]) + abs(
+        _wrap(math.atan2(step_r[1], step_r[0]) - heading_rad))
+
+
+def _wrap_array(angle: np.ndarray) -> np.ndarray:
+    return (angle + np.pi) % (2 * np.pi) - np.pi
 
 
 def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -214,22 +239,27 @@ def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return v / np.maximum(norm, 1e-9)[:, None], norm
 
 
-def _assemble(xy_r: np.ndarray, heading_r: float, xy_l: np.ndarray, into_l: float,
+def _assemble(xy_r: np.ndarray, heading_r: float, xy_l: np.ndarray, into_l: np.ndarray,
               xy_f: np.ndarray, d_rl: np.ndarray, d_lf: np.ndarray, d_rf: np.ndarray,
               turn_before: np.ndarray, turn_after: np.ndarray, f_is_l: np.ndarray,
               f_is_r: np.ndarray) -> np.ndarray:
-    """The feature matrix (m, N_FEATURES) from per-figure path quantities (metres, radians)."""
+    """The feature matrix (m, N_FEATURES) from per-row path quantities (metres, radians):
+    the robot's position ``xy_r (2,)`` and heading, and per row the landmark ``xy_l (m, 2)``,
+    the direction into it ``into_l (m,)`` and the figure ``xy_f (m, 2)``."""
     def length(v: np.ndarray, low: float = 0.0) -> np.ndarray:
         return np.clip(np.nan_to_num(v / _LENGTH_M, posinf=_MAX_SCALED), low, _MAX_SCALED)
 
     heading = np.array([math.cos(heading_r), math.sin(heading_r)])
-    rl = xy_l - xy_r
-    u_rl = rl / np.hypot(*rl) if np.hypot(*rl) > 1e-9 else heading
-    lf_unit, lf_norm = _unit(xy_f - xy_l)
+    rl_unit, rl_norm = _unit(np.atleast_2d(xy_l - xy_r))
+    apart = rl_norm > 1e-9
+    u_rl = np.where(apart[:, None], rl_unit, heading)  # the heading when robot = landmark
+    lf = xy_f - xy_l
+    lf_unit, lf_norm = _unit(lf)
     rf_unit, _ = _unit(xy_f - xy_r)
-    into = np.array([math.cos(into_l), math.sin(into_l)])
-    along = (xy_f - xy_l) @ u_rl
-    across = np.abs((xy_f - xy_l) @ np.array([-u_rl[1], u_rl[0]]))
+    into_l = np.asarray(into_l, dtype=float)
+    into = np.stack([np.cos(into_l), np.sin(into_l)], axis=-1)
+    along = np.sum(lf * u_rl, axis=1)
+    across = np.abs(lf[:, 1] * u_rl[:, 0] - lf[:, 0] * u_rl[:, 1])
     d_lf_finite = np.where(np.isfinite(d_lf), d_lf, 1e3)
     columns = [
         np.ones(len(xy_f)),
@@ -238,13 +268,13 @@ def _assemble(xy_r: np.ndarray, heading_r: float, xy_l: np.ndarray, into_l: floa
         np.log1p(np.minimum(d_lf_finite, 1e3) / 2.0),
         length(lf_norm),
         np.exp(-(lf_norm / 4.0) ** 2),
-        length(np.full(len(xy_f), np.hypot(*rl))),
+        length(np.broadcast_to(rl_norm, len(xy_f))),
         np.clip(turn_before / math.pi, 0.0, 4.0),
         np.clip(turn_after / math.pi, 0.0, 4.0),
-        lf_unit @ into,
+        np.sum(lf_unit * into, axis=-1),
         np.where(d_lf_finite > 1e-9, lf_norm / np.maximum(d_lf_finite, 1e-9), 1.0),
         rf_unit @ heading,
-        np.full(len(xy_f), float(u_rl @ heading) if np.hypot(*rl) > 1e-9 else 0.0),
+        np.broadcast_to(np.where(apart, u_rl @ heading, 0.0), len(xy_f)),
         np.clip(along / _LENGTH_M, -3.0, 3.0),
         np.clip(across / _LENGTH_M, 0.0, 3.0),
         length(d_rl + d_lf_finite - np.nan_to_num(d_rf, posinf=1e3)),
