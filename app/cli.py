@@ -90,7 +90,7 @@ def _replay(args: argparse.Namespace) -> int:
             "{l_bar}{bar}| {n:.0f}% [{elapsed}<{remaining}]")) as bar:
         result = replay(path, config, progress=lambda f: bar.update(100 * f - bar.n),
                         name=args.tour)
-    print(format_replay(result))
+    print(result.summary())
     if args.out:
         Path(args.out).write_text(json.dumps(result.to_dict(), indent=1) + "\n")
         print(f"wrote {args.out}")
@@ -99,48 +99,6 @@ def _replay(args: argparse.Namespace) -> int:
 
         print(f"wrote {plot_map(result, Path(args.plot))}")
     return 0
-
-
-def format_replay(result) -> str:
-    """The summary a replay prints: map size, loop closures, timing, metrics, and where each
-    allocentric description landed."""
-    from core.replay import grounding_report
-
-    top = result.snapshot.top
-    kinds = {kind: sum(e.kind == kind for e in top.edges) for kind in ("metric", "semantic")}
-    latency = result.latency_ms()
-    lines = [f"{result.tour} ({result.config.mode}, {result.config.particles} particles, "
-             f"seed {result.config.seed}): {len(top.nodes)} nodes, top particle "
-             f"{top.index} (weight {top.weight:.2f}), loop closures: {kinds['metric']} metric, "
-             f"{kinds['semantic']} semantic",
-             f"topologies: {len(result.snapshot.topology_groups)}, heaviest holds "
-             f"{result.snapshot.topology_groups[0].mass:.2f}" if top.nodes else "no nodes",
-             "node latency ms: " + ", ".join(f"{k} {v:.1f}" for k, v in latency.items())]
-    for name, value in result.metrics.items():
-        if isinstance(value, dict):
-            value = ", ".join(f"{k} {v:.3g}" for k, v in value.items()) or "none"
-        else:
-            value = f"{value:.3f}"
-        lines.append(f"{name}: {value}")
-    groundings = grounding_report(result.engine, result.snapshot, result.truth)
-    return "\n".join(lines + [_format_grounding(g) for g in groundings])
-
-
-def _format_grounding(entry: dict) -> str:
-    """One allocentric description of the top particle: when said and applied, and where."""
-    line = f"  {entry['text']!r} said at node {entry['said_at_node']}: "
-    if entry["applied_at_node"] is None:
-        line += "still waiting"
-    else:
-        line += (f"applied at node {entry['applied_at_node']}, likeliest figure node "
-                 f"{entry['likeliest_figure_node']} (region {entry['figure_region']})")
-    if "meant_region" in entry:
-        first = entry["meant_region_first_node"]
-        line += (f"; meant {entry['meant_region']}, first reached at node "
-                 f"{'never' if first is None else first}")
-        if "share_in_meant_region" in entry:
-            line += f", {entry['share_in_meant_region']:.0%} of the update there"
-    return line
 
 
 def _parse(args: argparse.Namespace) -> int:

@@ -2,7 +2,8 @@
 
 ``replay`` streams the tour into an ``Engine`` (optionally reporting progress), then
 freezes the snapshot and computes the metrics the tour's ground truth allows. The result
-serializes to the ``replay --out`` JSON: tour, mode, config, snapshot, timing, metrics.
+serializes to the ``replay --out`` JSON: tour, mode, config, snapshot, timing, metrics,
+language events and groundings; ``summary()`` is the text ``semantic-maps replay`` prints.
 """
 
 from __future__ import annotations
@@ -43,6 +44,28 @@ class ReplayResult:
         return {"mean": float(values.mean()), "std": float(values.std()),
                 "p50": float(np.percentile(values, 50)), "p95": float(np.percentile(values, 95)),
                 "p99": float(np.percentile(values, 99)), "max": float(values.max())}
+
+    def summary(self) -> str:
+        """What ``semantic-maps replay`` prints: map size, loop closures, timing, metrics,
+        and a line per allocentric description of the top particle (``describe``)."""
+        top = self.snapshot.top
+        kinds = {kind: sum(e.kind == kind for e in top.edges) for kind in ("metric", "semantic")}
+        lines = [f"{self.tour} ({self.config.mode}, {self.config.particles} particles, "
+                 f"seed {self.config.seed}): {len(top.nodes)} nodes, top particle "
+                 f"{top.index} (weight {top.weight:.2f}), loop closures: "
+                 f"{kinds['metric']} metric, {kinds['semantic']} semantic",
+                 f"topologies: {len(self.snapshot.topology_groups)}, heaviest holds "
+                 f"{self.snapshot.topology_groups[0].mass:.2f}" if top.nodes else "no nodes",
+                 "node latency ms: " + ", ".join(f"{k} {v:.1f}"
+                                                 for k, v in self.latency_ms().items())]
+        for name, value in self.metrics.items():
+            if isinstance(value, dict):
+                value = ", ".join(f"{k} {v:.3g}" for k, v in value.items()) or "none"
+            else:
+                value = f"{value:.3f}"
+            lines.append(f"{name}: {value}")
+        report = grounding_report(self.engine, self.snapshot, self.truth)
+        return "\n".join(lines + ["  " + describe(entry) for entry in report])
 
     def to_dict(self) -> dict:
         return {"tour": self.tour, "mode": self.config.mode, "config": self.config.model_dump(),
@@ -148,6 +171,23 @@ def _grounding_entry(engine: Engine, truth: GroundTruth, description: QueuedDesc
                   "share_in_meant_region": float(deltas[in_meant[:len(deltas)]].sum()
                                                  / max(deltas.sum(), 1e-12))}
     return entry
+
+
+def describe(entry: dict) -> str:
+    """One ``grounding_report`` entry in words: when said and applied, and where."""
+    line = f"{entry['text']!r} said at node {entry['said_at_node']}: "
+    if entry["applied_at_node"] is None:
+        line += "still waiting"
+    else:
+        line += (f"applied at node {entry['applied_at_node']}, likeliest figure node "
+                 f"{entry['likeliest_figure_node']} (region {entry['figure_region']})")
+    if "meant_region" in entry:
+        first = entry["meant_region_first_node"]
+        line += (f"; meant {entry['meant_region']}, first reached at node "
+                 f"{'never' if first is None else first}")
+        if "share_in_meant_region" in entry:
+            line += f", {entry['share_in_meant_region']:.0%} of the update there"
+    return line
 
 
 def grounding_summary(report: list[dict]) -> dict:

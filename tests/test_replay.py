@@ -80,3 +80,12 @@ def test_anticipatory_descriptions_wait_for_the_places_they_describe() -> None:
     summary = result.metrics["allocentric"]
     assert summary["anticipatory_applied_after_visit"] == 5
     assert summary["descriptions"] == len(report) == 7
+    # what `semantic-maps replay` prints: a line per description, in the report's order
+    lines = [line.strip() for line in result.summary().splitlines() if "said at node" in line]
+    assert len(lines) == 7
+    first = report[0]
+    assert lines[0].startswith(f"{first['text']!r} said at node {first['said_at_node']}: ")
+    assert "meant conf32, first reached at node never" in lines[0]
+    assert any(f"applied at node {g['applied_at_node']}, likeliest figure node "
+               f"{g['likeliest_figure_node']} (region {g['meant_region']})" in line
+               for g, line in zip(report, lines) if g["correct"])
