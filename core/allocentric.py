@@ -79,6 +79,15 @@ class Grounding:
         return np.where(likelihoods >= floor, likelihoods, 0.0)
 
 
+@dataclass(frozen=True)
+class _Fit:
+    """One description in one particle: figure likelihoods (n,), and the place (n,) bool
+    the guide stood in when saying it (``_place_of``)."""
+
+    likelihoods: np.ndarray
+    place: np.ndarray
+
+
 class AllocentricGrounder:
     """Grounds queued descriptions of every particle, sharing work across equal topologies."""
 
@@ -93,33 +102,29 @@ class AllocentricGrounder:
         """Try every queued description of the particle; apply and dequeue those that ground."""
         applied, waiting = [], []
         for description in particle.queue:
-            likelihoods = self._likelihoods(particle, description)
-            if likelihoods is None or not self._settled(particle, likelihoods, description,
-                                                         current_node):
+            fit = self._fit(particle, description)
+            if fit is None or not self._settled(fit, description, current_node):
                 waiting.append(description)
                 continue
-            grounding = Grounding(description, likelihoods, current_node)
+            grounding = Grounding(description, fit.likelihoods, current_node)
             particle.labels.observe_many(self.vocabulary.index(description.clause.figure),
                                          grounding.deltas())
             applied.append(grounding)
         particle.queue = waiting
         return applied
 
-    def _settled(self, particle: Particle, likelihoods: np.ndarray,
-                 description: QueuedDescription, current_node: int) -> bool:
+    def _settled(self, fit: _Fit, description: QueuedDescription, current_node: int) -> bool:
         """A grounding is kept once it is confident (``threshold``) and the map has grown
         past it: the robot left the place where the words were said and went on at least
         ``SETTLE_NODES``, and none of the newest ``SETTLE_NODES`` fits the words half as
         well as the best (a place still ahead might fit better)."""
-        best = likelihoods.max()
-        newest = likelihoods[current_node - SETTLE_NODES + 1:]
-        place = _place_of(particle.pose_graph.poses()[:, :2], description.robot_node)
-        return (best >= self.threshold and not place[current_node]
+        best = fit.likelihoods.max()
+        newest = fit.likelihoods[current_node - SETTLE_NODES + 1:]
+        return (best >= self.threshold and not fit.place[current_node]
                 and current_node - description.robot_node >= SETTLE_NODES
                 and newest.max() < RELATIVE_FLOOR * best)
 
-    def _likelihoods(self, particle: Particle, description: QueuedDescription
-                     ) -> np.ndarray | None:
+    def _fit(self, particle: Particle, description: QueuedDescription) -> _Fit | None:
         size = len(self.vocabulary)
         columns = [k for k in (self.vocabulary.find(description.clause.landmark or ""),
                                self.vocabulary.find(description.clause.figure)) if k is not None]
@@ -129,7 +134,7 @@ class AllocentricGrounder:
             self._cache[key] = self._ground(particle, description)
         return self._cache[key]
 
-    def _ground(self, particle: Particle, description: QueuedDescription) -> np.ndarray | None:
+    def _ground(self, particle: Particle, description: QueuedDescription) -> _Fit | None:
         size = len(self.vocabulary)
         poses = particle.pose_graph.poses()
         near = np.linalg.norm(poses[:, :2] - poses[description.robot_node, :2], axis=1)
@@ -160,11 +165,12 @@ class AllocentricGrounder:
         likelihoods = np.where(near <= FIGURE_REACH_M, likelihoods, 0.0)
         # the figure phrase grounds like the landmark's (G³'s figure factor): among those
         # places, one already named so is likelier the figure than one named otherwise
-        if not likelihoods.any():
-            return likelihoods
-        figure = self.vocabulary.find(description.clause.figure)
-        p_figure = np.where(likelihoods > 0, _label_probability(particle, figure, size), 0.0)
-        return likelihoods * p_figure / p_figure.max()
+        if likelihoods.any():
+            figure = self.vocabulary.find(description.clause.figure)
+            p_figure = np.where(likelihoods > 0, _label_probability(particle, figure, size),
+                                0.0)
+            likelihoods = likelihoods * p_figure / p_figure.max()
+        return _Fit(likelihoods, here)
 
 
 def _label_probability(particle: Particle, label: int | None, size: int) -> np.ndarray:

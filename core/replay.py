@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +46,11 @@ class ReplayResult:
                 "p50": float(np.percentile(values, 50)), "p95": float(np.percentile(values, 95)),
                 "p99": float(np.percentile(values, 99)), "max": float(values.max())}
 
+    @cached_property
+    def groundings(self) -> list[dict]:
+        """``grounding_report`` of this result (computed once)."""
+        return grounding_report(self.engine, self.snapshot, self.truth)
+
     def summary(self) -> str:
         """What ``semantic-maps replay`` prints: map size, loop closures, timing, metrics,
         and a line per allocentric description of the top particle (``describe``)."""
@@ -64,8 +70,7 @@ class ReplayResult:
             else:
                 value = f"{value:.3f}"
             lines.append(f"{name}: {value}")
-        report = grounding_report(self.engine, self.snapshot, self.truth)
-        return "\n".join(lines + ["  " + describe(entry) for entry in report])
+        return "\n".join(lines + ["  " + describe(entry) for entry in self.groundings])
 
     def to_dict(self) -> dict:
         return {"tour": self.tour, "mode": self.config.mode, "config": self.config.model_dump(),
@@ -75,7 +80,7 @@ class ReplayResult:
                            "scan_matches": self.engine.verifier.matches_run},
                 "metrics": self.metrics,
                 "language": [vars(event) for event in self.engine.language],
-                "groundings": grounding_report(self.engine, self.snapshot, self.truth)}
+                "groundings": self.groundings}
 
 
 def replay(path: str | Path, config: EngineConfig, progress: Progress | None = None,

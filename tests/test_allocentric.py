@@ -91,10 +91,10 @@ def test_a_place_already_named_so_is_the_likelier_figure() -> None:
     particle = corridor_then_room(vocabulary, "The lab is down the hallway")
     for node, label in ((0, "kitchen"), (1, "hallway")):  # other names the guide used
         particle.labels.observe(node, vocabulary.index(label), 1.0)
-    plain = grounder._likelihoods(particle, particle.queue[0])
+    plain = grounder._fit(particle, particle.queue[0]).likelihoods
     named = int(np.argsort(plain)[-3])  # a good fit, but not the best one
     particle.labels.observe(named, vocabulary.index("lab"), 1.0)
-    assert int(np.argmax(grounder._likelihoods(particle, particle.queue[0]))) == named
+    assert int(np.argmax(grounder._fit(particle, particle.queue[0]).likelihoods)) == named
 
 
 def test_the_place_ends_where_the_path_turns() -> None:
@@ -108,8 +108,8 @@ def test_equal_particles_share_the_grounding_work() -> None:
     grounder = AllocentricGrounder(load_default(), vocabulary)
     first = corridor_then_room(vocabulary, "The gym is down the hall")
     second = first.copy()
-    a = grounder._likelihoods(first, first.queue[0])
-    b = grounder._likelihoods(second, second.queue[0])
+    a = grounder._fit(first, first.queue[0]).likelihoods
+    b = grounder._fit(second, second.queue[0]).likelihoods
     np.testing.assert_array_equal(a, b)
     assert len(grounder._cache) == 1
     # "down the hall" from node 3: the room ahead, not the corridor behind the robot
