@@ -46,7 +46,7 @@ class Job:
 
 def plan_tours(quick: bool, workdir: Path) -> dict[str, Path]:
     """Tour name -> file to replay; in quick mode, prefixes written into ``workdir``."""
-    from core.sample_tours import list_sample_tours, resolve_tour
+    from core.tours.samples import list_sample_tours, resolve_tour
 
     if not quick:
         return {name: resolve_tour(name) for name in list_sample_tours()}
@@ -56,7 +56,7 @@ def plan_tours(quick: bool, workdir: Path) -> dict[str, Path]:
 
 def truncated_tour(path: Path, messages: int | None, out: Path) -> Path:
     """The header and first ``messages`` messages of a tour (the tour itself if None)."""
-    from core.tour_io import TourReader, write_tour
+    from core.tours.io import TourReader, write_tour
 
     if messages is None:
         return path
@@ -83,7 +83,7 @@ def node_delays_s(t_due: list[float], latencies_ms: list[float]) -> list[float]:
 def run_mode(path: Path, tour: str, seed: int, particles: int, mode: str, duration_s: float):
     """Replay once; the result and its plain-data record (metrics, timing, per-node lists)."""
     from core.config import EngineConfig
-    from core.replay import replay
+    from core.evaluation.replay import replay
 
     config = EngineConfig(particles=particles, seed=seed)
     config = config.for_baseline() if mode == "baseline" else config
@@ -102,7 +102,7 @@ def run_mode(path: Path, tour: str, seed: int, particles: int, mode: str, durati
 
 def run_job(job: Job) -> dict:
     """Worker: both modes of one (tour, seed); the side-by-side PNG when asked."""
-    from core.tour_summary import summarize_tour
+    from core.tours.summary import summarize_tour
 
     duration_s = summarize_tour(job.path).duration_s
     results, records = {}, {}

@@ -19,8 +19,8 @@ SCHEMA_PATH = Path("docs") / "tour_format.schema.json"
 
 
 def _tour_info(args: argparse.Namespace) -> int:
-    from core.sample_tours import DEFAULT_TOUR, resolve_tour
-    from core.tour_summary import format_summary, summarize_tour
+    from core.tours.samples import DEFAULT_TOUR, resolve_tour
+    from core.tours.summary import format_summary, summarize_tour
 
     summary = summarize_tour(resolve_tour(args.tour or DEFAULT_TOUR))
     print(format_summary(summary))
@@ -28,8 +28,8 @@ def _tour_info(args: argparse.Namespace) -> int:
 
 
 def _tour_drift(args: argparse.Namespace) -> int:
-    from core.revisits import find_revisits, format_revisits, read_trajectory
-    from core.sample_tours import resolve_tour
+    from core.tours.revisits import find_revisits, format_revisits, read_trajectory
+    from core.tours.samples import resolve_tour
 
     trajectory = read_trajectory(resolve_tour(args.tour))
     revisits = find_revisits(trajectory, radius_m=args.radius, min_separation_m=args.separation,
@@ -39,7 +39,7 @@ def _tour_drift(args: argparse.Namespace) -> int:
 
 
 def _tour_list(args: argparse.Namespace) -> int:
-    from core.sample_tours import list_sample_tours, recipe_paths, sample_tours_dir
+    from core.tours.samples import list_sample_tours, recipe_paths, sample_tours_dir
 
     made = set(list_sample_tours())
     print(f"sample tours in {sample_tours_dir()}:")
@@ -49,7 +49,7 @@ def _tour_list(args: argparse.Namespace) -> int:
 
 
 def _convert(args: argparse.Namespace) -> int:
-    from core.log_readers import convert_log
+    from core.tours.log_readers import convert_log
 
     report = convert_log(args.input, args.output, relations=args.relations,
                          decimate=args.decimate, name=args.name,
@@ -64,7 +64,7 @@ def _convert(args: argparse.Namespace) -> int:
 def _make_tours(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from core.sample_tours import make_tour, recipe_paths, update_catalog
+    from core.tours.samples import make_tour, recipe_paths, update_catalog
 
     names = args.names or list(recipe_paths())
     for name in tqdm(names, desc="make-tours", unit="tour", disable=not sys.stderr.isatty()):
@@ -80,8 +80,8 @@ def _replay(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from core.config import EngineConfig
-    from core.replay import replay
-    from core.sample_tours import resolve_tour
+    from core.evaluation.replay import replay
+    from core.tours.samples import resolve_tour
 
     path = resolve_tour(args.tour)
     config = EngineConfig(particles=args.particles, seed=args.seed)
@@ -102,7 +102,7 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def _parse(args: argparse.Namespace) -> int:
-    from core.parser import main_parse
+    from core.language.parser import main_parse
 
     code, text = main_parse(" ".join(args.text), args.json)
     print(text)
@@ -110,7 +110,7 @@ def _parse(args: argparse.Namespace) -> int:
 
 
 def _eval_parser(args: argparse.Namespace) -> int:
-    from core.directions_corpus import main_eval
+    from core.language.stata_corpus import main_eval
 
     code, text = main_eval(Path(args.corpus) if args.corpus else None)
     print(text)
@@ -118,7 +118,7 @@ def _eval_parser(args: argparse.Namespace) -> int:
 
 
 def _train_grounding(args: argparse.Namespace) -> int:
-    from core.grounding_training import main_train
+    from core.language.training.fitting import main_train
 
     code, text = main_train(Path(args.out), seed=args.seed)
     print(text)
@@ -150,7 +150,7 @@ def _stream(args: argparse.Namespace) -> int:
 
 
 def _schema(args: argparse.Namespace) -> int:
-    from core.tour_format import tour_json_schema
+    from core.tours.format import tour_json_schema
 
     text = json.dumps(tour_json_schema(), indent=2, sort_keys=True) + "\n"
     if args.out == "-":
@@ -222,7 +222,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     train = commands.add_parser("train-grounding", help="generate the grounding corpus, "
                                 "train the G3 model, print held-out accuracy")
-    train.add_argument("--out", default="core/grounding_weights.json",
+    train.add_argument("--out", default="core/language/training/grounding_weights.json",
                        help="weights file to write")
     train.add_argument("--seed", type=int, default=0)
     train.set_defaults(run=_train_grounding)

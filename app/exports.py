@@ -21,15 +21,15 @@ from collections import defaultdict
 
 import numpy as np
 
-from core.engine import Engine
+from core.mapping.engine import Engine
 from core.errors import SemanticMapsError
-from core.ground_truth import TruthRecorder, read_ground_truth
-from core.lexicon import canonical_label
-from core.occupancy import FREE, OCCUPIED, OccupancyGrid, occupancy_grid
-from core.replay import ReplayResult, evaluate
+from core.evaluation.ground_truth import TruthRecorder, read_ground_truth
+from core.language.lexicon import canonical_label
+from core.mapping.occupancy import FREE, OCCUPIED, OccupancyGrid, occupancy_grid
+from core.evaluation.replay import ReplayResult, evaluate
 from core.se2 import between
-from core.snapshot import ParticleSnapshot, Snapshot
-from core.tour_format import TourHeader
+from core.mapping.snapshot import ParticleSnapshot, Snapshot
+from core.tours.format import TourHeader
 
 PIXEL = {OCCUPIED: 0, FREE: 254, -1: 205}
 OCCUPIED_THRESH, FREE_THRESH = 0.65, 0.196

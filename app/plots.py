@@ -18,14 +18,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from core.metrics import path_in_estimate
-from core.occupancy import OCCUPIED, UNKNOWN, occupancy_grid
+from core.evaluation.metrics import path_in_estimate
+from core.mapping.occupancy import OCCUPIED, UNKNOWN, occupancy_grid
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from core.replay import ReplayResult
+    from core.evaluation.replay import ReplayResult
 
 FIGURE_SIZE_IN = 8.0
 DPI = 120

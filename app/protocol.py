@@ -2,7 +2,7 @@
 
 Every websocket message is one JSON object tagged by ``type``. Input (``/ws/sessions/{id}/
 input``) is a sensor message of the tour format (odometry, scan, utterance: the models of
-``core.tour_format``) or a control message; events (``/ws/sessions/{id}/events``) report
+``core.tours.format``) or a control message; events (``/ws/sessions/{id}/events``) report
 what the session did. ``docs/protocol.md`` explains them; ``docs/protocol.schema.json`` is
 generated from these models (``python -m app.protocol``) and a test keeps it current.
 """
@@ -18,8 +18,8 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 
 from core.errors import SemanticMapsError
-from core.tour_format import OdometryMessage, ScanMessage, TourHeader, UtteranceMessage
-from core.tour_io import describe_validation_error
+from core.tours.format import OdometryMessage, ScanMessage, TourHeader, UtteranceMessage
+from core.tours.io import describe_validation_error
 
 SCHEMA_PATH = Path(__file__).resolve().parent.parent / "docs" / "protocol.schema.json"
 Speed = Annotated[float, Field(ge=0.0, allow_inf_nan=False)] | Literal["max"]

@@ -30,7 +30,7 @@ from app.settings import Role, Settings
 from app.tour_sources import (UploadError, UploadTooLarge, live_source, local_source,
                               sample_source, save_upload, upload_name, upload_source)
 from core.errors import SemanticMapsError, TourFormatError, UnknownTourError
-from core.tour_format import UtteranceMessage
+from core.tours.format import UtteranceMessage
 
 STATUS = {SessionNotFound: 404, UnknownTourError: 404, exports.UnknownLabel: 404,
           SessionConflict: 409, exports.EmptyMap: 409, UploadTooLarge: 413,
@@ -167,7 +167,7 @@ def _rest_routes(app: FastAPI, settings: Settings) -> None:
 
     @app.get("/api/sessions/{session_id}/snapshot", dependencies=[Read], tags=["maps"])
     async def snapshot(request: Request, session_id: str, mode: Mode = "semantic") -> dict:
-        """The latest published snapshot of the particle set (``core.snapshot``)."""
+        """The latest published snapshot of the particle set (``core.mapping.snapshot``)."""
         return _published(session(request, session_id), mode).to_dict()
 
     @app.get("/api/sessions/{session_id}/route", dependencies=[Read], tags=["maps"])
@@ -239,7 +239,7 @@ def main_serve(tour: str | None = None, host: str | None = None, port: int | Non
     """``semantic-maps serve``: the API and the viser viewer, replaying a tour at once."""
     import uvicorn
 
-    from core.sample_tours import DEFAULT_TOUR
+    from core.tours.samples import DEFAULT_TOUR
 
     given = {"host": host, "port": port, "viser_port": viser_port}
     settings = Settings(**{k: v for k, v in given.items() if v is not None})

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from core.metrics import path_in_estimate
+from core.evaluation.metrics import path_in_estimate
 
 from app.protocol import (Control, EdgeInfo, EdgesAddedEvent, FinishControl, LabelsChangedEvent,
                           NodeAddedEvent, NodeLabel, PauseControl, PlayControl, ResampledEvent,
@@ -26,10 +26,10 @@ from app.protocol import (Control, EdgeInfo, EdgesAddedEvent, FinishControl, Lab
                           _Event, speed_factor)
 from app.tour_sources import TourSource
 from core.config import EngineConfig
-from core.engine import Engine
+from core.mapping.engine import Engine
 from core.errors import SemanticMapsError
-from core.snapshot import Snapshot
-from core.tour_format import Message, TruePoseMessage, UtteranceMessage
+from core.mapping.snapshot import Snapshot
+from core.tours.format import Message, TruePoseMessage, UtteranceMessage
 
 if TYPE_CHECKING:
     from app.sessions import Session

@@ -30,8 +30,8 @@ from app.settings import Settings
 from app.tour_sources import TourSource
 from core.config import EngineConfig
 from core.errors import SemanticMapsError
-from core.snapshot import Snapshot
-from core.tour_format import Message, ScanMessage, UtteranceMessage
+from core.mapping.snapshot import Snapshot
+from core.tours.format import Message, ScanMessage, UtteranceMessage
 
 log = logging.getLogger(__name__)
 

@@ -31,7 +31,7 @@ class Settings(BaseSettings):
     guide_token: str | None = None
     reviewer_token: str | None = None
     tours: Path | None = Field(default=None, description=(
-        "the sample tours folder (same variable as core.sample_tours); None: the checkout's"))
+        "the sample tours folder (same variable as core.tours.samples); None: the checkout's"))
     sessions_dir: Path | None = Field(default=None, description=(
         "where uploaded tours are kept while their session lives; None: a temporary folder"))
     max_upload_bytes: int = Field(default=256 * 2**20, gt=0)
@@ -79,6 +79,6 @@ class Settings(BaseSettings):
 
     def tours_dir(self) -> Path:
         """The sample tours folder this server may open tours from."""
-        from core.sample_tours import sample_tours_dir
+        from core.tours.samples import sample_tours_dir
 
         return (self.tours or sample_tours_dir()).resolve()

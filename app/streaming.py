@@ -175,7 +175,7 @@ async def stream_tour(path: str | Path, url: str, speed: float = 1.0,
     """
     import websockets
 
-    from core.tour_io import TourReader, encode_line
+    from core.tours.io import TourReader, encode_line
 
     with TourReader(path) as reader:
         if "/ws/sessions/" not in url:
@@ -217,7 +217,7 @@ def main_stream(tour: str, url: str, speed: float = 1.0,
     """``semantic-maps stream TOUR --url ws://...``: exit status and what to print."""
     from websockets.exceptions import WebSocketException
 
-    from core.sample_tours import resolve_tour
+    from core.tours.samples import resolve_tour
 
     try:
         sent, errors, socket = asyncio.run(stream_tour(resolve_tour(tour), url, speed, token))

@@ -15,9 +15,9 @@ from pathlib import Path
 from typing import Literal
 
 from core.errors import SemanticMapsError, TourFormatError, UnknownTourError
-from core.sample_tours import TOUR_SUFFIX
-from core.tour_format import Message, TourHeader
-from core.tour_io import TourReader
+from core.tours.samples import TOUR_SUFFIX
+from core.tours.format import Message, TourHeader
+from core.tours.io import TourReader
 
 SAMPLE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,127}")
 UPLOAD_NAME = re.compile(r"[A-Za-z0-9._-]{1,128}")

@@ -11,8 +11,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from core.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
-from core.snapshot import EdgeSnapshot, NodeSnapshot
+from core.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
+from core.mapping.snapshot import EdgeSnapshot, NodeSnapshot
 from frontend import colours as palette
 from frontend.geometry import (arrow_mesh, dashed_segments, ellipse_segments,
                                polyline_segments, yaw_wxyz)

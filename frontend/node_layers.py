@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.snapshot import NodeSnapshot
+from core.mapping.snapshot import NodeSnapshot
 from frontend import colours as palette
 from frontend.geometry import ellipse_axes, ellipse_segments, pie_wedges, yaw_wxyz
 

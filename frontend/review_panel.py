@@ -9,7 +9,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from core.snapshot import ParticleSnapshot, Snapshot
+from core.mapping.snapshot import ParticleSnapshot, Snapshot
 from frontend import colours as palette
 from frontend.routes import Route
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.snapshot import ParticleSnapshot
+from core.mapping.snapshot import ParticleSnapshot
 
 
 @dataclass(frozen=True)

@@ -15,9 +15,9 @@ from threading import RLock
 import numpy as np
 import viser
 
-from core.local_maps import LocalMap
-from core.occupancy import occupancy_grid
-from core.snapshot import ParticleSnapshot, Snapshot
+from core.mapping.local_maps import LocalMap
+from core.mapping.occupancy import occupancy_grid
+from core.mapping.snapshot import ParticleSnapshot, Snapshot
 from frontend import colours as palette
 from frontend.map_layers import (EdgeLayer, GridLayer, LineLayer, RegionLabelLayer,
                                  RobotLayer, ring_segments, route_segments, truth_segments)

@@ -16,8 +16,8 @@ from threading import Condition, Lock, Thread
 import numpy as np
 import viser
 
-from core.local_maps import LocalMap
-from core.snapshot import ParticleSnapshot, Snapshot
+from core.mapping.local_maps import LocalMap
+from core.mapping.snapshot import ParticleSnapshot, Snapshot
 from frontend.callbacks import ViewerCallbacks
 from frontend.panels import GuidePanel, Legend, ReplayPanel, SessionPicker, event_fields
 from frontend.review_panel import ReviewPanel

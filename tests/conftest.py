@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from core.tour_format import (
+from core.tours.format import (
     LaserGeometry,
     OdometryMessage,
     Provenance,
@@ -18,7 +18,7 @@ from core.tour_format import (
     UtteranceMeaning,
     UtteranceMessage,
 )
-from core.tour_io import write_tour
+from core.tours.io import write_tour
 
 
 def square_walk_messages(side_m: float = 10.0, steps: int = 40) -> list:

@@ -7,9 +7,9 @@ import sys
 
 import pytest
 
-CORE_MODULES = ["core", "core.tour_format", "core.tour_io", "core.tour_summary", "core.recipes",
-                "core.sample_tours", "core.errors", "core.revisits", "core.log_readers",
-                "core.simulation.simulator", "core.pose_graph", "core.labels"]
+CORE_MODULES = ["core", "core.tours.format", "core.tours.io", "core.tours.summary", "core.tours.recipes",
+                "core.tours.samples", "core.errors", "core.tours.revisits", "core.tours.log_readers",
+                "core.tours.simulation.simulator", "core.mapping.pose_graph", "core.mapping.labels"]
 
 
 @pytest.mark.parametrize("module", CORE_MODULES)

@@ -13,7 +13,7 @@ from fastapi.testclient import TestClient
 from app.exports import map_yaml, pgm_bytes, read_map, read_pgm
 from app.server import create_app
 from app.settings import Settings
-from core.occupancy import OccupancyGrid
+from core.mapping.occupancy import OccupancyGrid
 
 NODES = 12
 

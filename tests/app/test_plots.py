@@ -14,8 +14,8 @@ import pytest
 from app.plots import (DPI, FIGURE_SIZE_IN, label_colours, plot_map, plot_side_by_side,
                        true_path_in_estimate)
 from core.config import EngineConfig
-from core.metrics import rigid_alignment
-from core.replay import ReplayResult, replay
+from core.evaluation.metrics import rigid_alignment
+from core.evaluation.replay import ReplayResult, replay
 
 MESSAGES = 1300  # past the first two utterances: two labels in the vocabulary
 

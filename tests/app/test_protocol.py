@@ -11,7 +11,7 @@ import pytest
 from app.protocol import (EVENT_ADAPTER, INPUT_TYPES, SCHEMA_PATH, CreateSession,
                           ProtocolError, SeekControl, SpeedControl, parse_input,
                           protocol_json_schema)
-from core.tour_format import OdometryMessage, UtteranceMessage
+from core.tours.format import OdometryMessage, UtteranceMessage
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "protocol.md"
 

@@ -13,7 +13,7 @@ from starlette.websockets import WebSocketDisconnect
 
 from app.server import create_app
 from app.settings import Settings
-from core.sample_tours import sample_tours_dir
+from core.tours.samples import sample_tours_dir
 
 STATA = sample_tours_dir() / "stata_floor1.jsonl.gz"
 

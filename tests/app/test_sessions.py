@@ -13,7 +13,7 @@ from app.protocol import FinishControl, PlayControl, SeekControl, SpeedControl, 
 from app.sessions import NullSceneSink, SessionBusy, SessionConflict, SessionManager
 from app.settings import Settings
 from app.tour_sources import sample_source, upload_source
-from core.tour_format import OdometryMessage, UtteranceMessage
+from core.tours.format import OdometryMessage, UtteranceMessage
 
 TIMEOUT_S = 60
 

@@ -8,9 +8,9 @@ import socket
 import pytest
 
 from core.config import EngineConfig
-from core.replay import ReplayResult, replay
-from core.sample_tours import resolve_tour
-from core.tour_io import TourReader, write_tour
+from core.evaluation.replay import ReplayResult, replay
+from core.tours.samples import resolve_tour
+from core.tours.io import TourReader, write_tour
 
 
 def _prefix(tmp_path_factory, messages: int) -> ReplayResult:

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from core.snapshot import EdgeSnapshot, NodeSnapshot, ParticleSnapshot
+from core.mapping.snapshot import EdgeSnapshot, NodeSnapshot, ParticleSnapshot
 from frontend.routes import likeliest_node, route_to_label, shortest_path
 
 #   3 --- 2

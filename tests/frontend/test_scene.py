@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from core.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
+from core.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
 from frontend import colours as palette
 from frontend.geometry import ellipse_segments
 from frontend.map_layers import grid_image, regions

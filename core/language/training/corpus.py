@@ -1,0 +1,272 @@
+"""Training corpus for the grounding model: positive and negative groundings from worlds.
+
+Worlds are the simulated sample tours (``sample_tours/sources/*/world.json`` with their
+``route.json``). Each world's topology is the one the engine builds: nodes every 2 m along
+the route (the sample route's waypoints, densified), temporal edges between consecutive
+nodes, plus revisit edges between nodes within 2.5 m whose segment is free. Every node gets
+its ground-truth region; the robot's heading is the route's direction of travel.
+
+An example is (robot node r, heading θ, landmark region L, landmark node l ∈ L, figure node
+f, label), featurized by ``core.language.grounding_features``. l is drawn as the engine weighs
+landmark candidates, nearer r likelier (``LANDMARK_SCALE_M``), and never f itself, so a
+figure still inside L (up to two negatives per group) is told apart from one past it. Labels
+are region-level geometric definitions of the relations (``core.language.relation_geometry``).
+
+Every (r, relation, L) gives up to 4 positives and as many negatives (up to two of them
+nodes of L itself).
+The guides' allocentric narration entries (``narration*.json``) add human positives:
+figure-region nodes for a landmark-region node, robot at the waypoint where it was said,
+with as many negatives from nodes ≥ 6 m from the figure region. Held out: one whole world
+(``offices`` by default), so held-out accuracy measures transfer to an unseen building.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from core.language.grounding import LANDMARK_SCALE_M, RELATIONS, canonical_relation
+from core.language.grounding_features import (
+    GroundingGraph,
+    ShortestPathTree,
+    batch_features,
+    shortest_path_tree,
+)
+from core.tours.recipes import NarrationSpec, RouteSpec, WorldSpec, load_spec
+from core.language.relation_geometry import relation_labels
+from core.tours.samples import sample_tours_dir
+from core.tours.simulation.world import World, point_in_polygon, world_from_spec
+
+NODE_SPACING_M = 2.0
+REVISIT_RADIUS_M = 2.5
+HELD_OUT_WORLD = "offices"
+ROBOT_NODES_PER_WORLD = 40
+LANDMARKS_PER_RELATION = 3
+PAIRS_PER_GROUP = 4
+_HALLWAY_WORDS = ("hall", "corridor")
+
+
+@dataclass(frozen=True)
+class TourWorld:
+    """A world's route topology: ``graph``, ``region (n,)`` index into ``regions`` or -1."""
+
+    name: str
+    graph: GroundingGraph
+    region: np.ndarray
+    regions: tuple  # core.tours.format.Region
+    waypoint_node: tuple[int, ...]
+
+    def nodes_of(self, region_id: str) -> np.ndarray:
+        ids = [r.id for r in self.regions]
+        return np.flatnonzero(self.region == ids.index(region_id)) if region_id in ids \
+            else np.array([], dtype=int)
+
+
+@dataclass(frozen=True)
+class Examples:
+    """Featurized examples, row-aligned: ``features (m, F)``, ``label (m,)`` bool, ..."""
+
+    relation: np.ndarray
+    features: np.ndarray
+    label: np.ndarray
+    figure_landmark_m: np.ndarray
+    human: np.ndarray
+    world: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.label)
+
+    def where(self, mask: np.ndarray) -> "Examples":
+        return Examples(*(getattr(self, k)[mask] for k in self.__dataclass_fields__))
+
+    @staticmethod
+    def concat(parts: list["Examples"]) -> "Examples":
+        return Examples(*(np.concatenate([getattr(p, k) for p in parts])
+                          for k in Examples.__dataclass_fields__))
+
+
+@dataclass(frozen=True)
+class Corpus:
+    train: Examples
+    held_out: Examples
+    seed: int
+    held_out_world: str
+
+
+def route_graph(world: World, waypoints_m: list[tuple[float, float]]
+                ) -> tuple[GroundingGraph, tuple[int, ...]]:
+    """Nodes every NODE_SPACING_M along the route, temporal and free revisit edges."""
+    points = np.asarray(waypoints_m, dtype=float)
+    seg = np.hypot(*np.diff(points, axis=0).T)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    s = np.arange(0.0, arc[-1] + 1e-9, NODE_SPACING_M)
+    xy = np.stack([np.interp(s, arc, points[:, 0]), np.interp(s, arc, points[:, 1])], axis=1)
+    step = np.diff(xy, axis=0)
+    heading = np.arctan2(step[:, 1], step[:, 0])
+    heading = np.concatenate([heading, heading[-1:]])
+    edges = [(i, i + 1) for i in range(len(xy) - 1)]
+    gaps = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+    for i, j in zip(*np.nonzero(np.triu(gaps <= REVISIT_RADIUS_M, k=2))):
+        t = np.linspace(0.0, 1.0, 26)[:, None]
+        line = xy[i] * (1 - t) + xy[j] * t
+        if np.all(world.free_mask(line[:, 0], line[:, 1])):
+            edges.append((int(i), int(j)))
+    waypoint_node = tuple(int(round(a / NODE_SPACING_M)) for a in arc)
+    return GroundingGraph(xy, tuple(edges), heading), waypoint_node
+
+
+def load_tour_worlds(sources: Path | None = None, only: set[str] | None = None
+                     ) -> list[tuple[TourWorld, list]]:
+    """Every simulated sample tour world (or those named in ``only``) with its allocentric
+    narration entries."""
+    sources = sources or sample_tours_dir() / "sources"
+    result = []
+    for world_path in sorted(sources.glob("*/world.json")):
+        folder = world_path.parent
+        if not (folder / "route.json").exists() or (only and folder.name not in only):
+            continue
+        world = world_from_spec(load_spec(world_path, WorldSpec), folder)
+        route = load_spec(folder / "route.json", RouteSpec)
+        graph, waypoint_node = route_graph(world, route.waypoints)
+        region = np.array([next((k for k, r in enumerate(world.regions)
+                                 if point_in_polygon(tuple(p), r.polygon)), -1)
+                           for p in graph.xy_m])
+        entries = [e for n in sorted(folder.glob("narration*.json"))
+                   for e in load_spec(n, NarrationSpec).entries
+                   if e.meaning is not None and e.meaning.kind == "allocentric"
+                   and e.at_waypoint is not None]
+        result.append((TourWorld(folder.name, graph, region, world.regions, waypoint_node),
+                       entries))
+    return result
+
+
+class _Featurizer:
+    """Feature rows for (robot, landmark) pairs of one world, trees cached per source node."""
+
+    def __init__(self, tw: TourWorld) -> None:
+        self.tw, self.trees = tw, {}
+
+    def tree(self, node: int) -> ShortestPathTree:
+        if node not in self.trees:
+            self.trees[node] = shortest_path_tree(self.tw.graph, node)
+        return self.trees[node]
+
+    def rows(self, r: int, heading_rad: float, l: int) -> np.ndarray:
+        return batch_features(self.tw.graph, r, heading_rad, self.tree(l), self.tree(r).dist_m)
+
+
+def _group(feat: _Featurizer, rng: np.random.Generator, relation: str, r: int,
+           heading: float, landmark_nodes: np.ndarray, positives: np.ndarray,
+           negatives: np.ndarray, human: bool, k: int = PAIRS_PER_GROUP) -> list[tuple]:
+    """Up to k positive and as many negative (relation, features, label, ...) rows."""
+    k = min(k, len(positives), len(negatives))
+    rows = []
+    xy = feat.tw.graph.xy_m
+    for figures, label in ((rng.choice(positives, k, replace=False), True),
+                           (_hard_first(xy, landmark_nodes, negatives, k, rng), False)):
+        for f in figures:
+            l = _landmark_node(xy, r, landmark_nodes[landmark_nodes != f], rng)
+            l = int(f) if l is None else l  # a one-node region: "the figure is not the landmark"
+            x = feat.rows(r, heading, l)[f]
+            rows.append((relation, x, label, float(np.hypot(*(xy[f] - xy[l]))), human,
+                         feat.tw.name))
+    return rows
+
+
+def _landmark_node(xy: np.ndarray, r: int, nodes: np.ndarray, rng: np.random.Generator
+                   ) -> int | None:
+    """A node of the landmark region as the engine would pick it: nearer the robot likelier
+    (``LANDMARK_SCALE_M``); None if the region has no node left."""
+    if len(nodes) == 0:
+        return None
+    weight = np.exp(-np.hypot(*(xy[nodes] - xy[r]).T) / LANDMARK_SCALE_M)
+    return int(rng.choice(nodes, p=weight / weight.sum()))
+
+
+def _hard_first(xy: np.ndarray, landmark_nodes: np.ndarray, negatives: np.ndarray, k: int,
+                rng: np.random.Generator) -> np.ndarray:
+    """k negatives, half of them from the third nearest to the landmark (hard negatives)."""
+    gap = np.min(np.hypot(*(xy[negatives, None, :] - xy[None, landmark_nodes, :])
+                          .transpose(2, 0, 1)), axis=1)
+    near = negatives[np.argsort(gap, kind="stable")[: max(1, len(negatives) // 3)]]
+    hard = rng.choice(near, min(k // 2, len(near)), replace=False)
+    rest = np.setdiff1d(negatives, hard)
+    return np.concatenate([hard, rng.choice(rest, k - len(hard), replace=False)]).astype(int)
+
+
+def _negatives(labels: np.ndarray, in_l: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Negative figures, at most two of them a node of the landmark region."""
+    outside = np.flatnonzero((labels == 0) & ~in_l)
+    inside = np.flatnonzero((labels == 0) & in_l)
+    return np.concatenate([outside, rng.choice(inside, min(2, len(inside)), replace=False)])
+
+
+def geometric_examples(tw: TourWorld, rng: np.random.Generator) -> list[tuple]:
+    """Examples from the geometric relation definitions at random robot nodes."""
+    feat, rows = _Featurizer(tw), []
+    region_ids = [k for k in range(len(tw.regions)) if np.any(tw.region == k)]
+    robots = rng.choice(tw.graph.n_nodes, min(ROBOT_NODES_PER_WORLD, tw.graph.n_nodes),
+                        replace=False)
+    for r in map(int, robots):
+        heading, robot_tree = float(tw.graph.heading_rad[r]), feat.tree(r)
+        for relation in RELATIONS:
+            groups = 0
+            # the region the robot stands in first: guides often name it (and the engine
+            # tries it whether or not it was labelled)
+            own = [k for k in region_ids if k == tw.region[r]]
+            for k in own + [k for k in rng.permutation(region_ids) if k not in own]:
+                nodes = np.flatnonzero(tw.region == k)
+                hallway = any(w in tw.regions[k].type for w in _HALLWAY_WORDS)
+                labels = relation_labels(relation, tw.graph, r, heading, nodes, hallway,
+                                         robot_tree)
+                in_l = tw.region == k
+                positives = np.flatnonzero(labels == 1)
+                if len(positives) == 0:
+                    continue
+                rows += _group(feat, rng, relation, r, heading, nodes, positives,
+                               _negatives(labels, in_l, rng), human=False)
+                groups += 1
+                if groups == LANDMARKS_PER_RELATION:
+                    break
+    return rows
+
+
+def human_examples(tw: TourWorld, entries: list, rng: np.random.Generator) -> list[tuple]:
+    """Examples from the guides' allocentric narration (figure region nodes are positive)."""
+    feat, rows = _Featurizer(tw), []
+    xy = tw.graph.xy_m
+    for entry in entries:
+        meaning = entry.meaning
+        figure, landmark = tw.nodes_of(meaning.figure_region), \
+            tw.nodes_of(meaning.landmark_region)
+        if len(figure) == 0 or len(landmark) == 0:
+            continue
+        r = min(tw.waypoint_node[entry.at_waypoint], tw.graph.n_nodes - 1)
+        gap = np.min(np.hypot(*(xy[:, None, :] - xy[None, figure, :]).transpose(2, 0, 1)),
+                     axis=1)
+        far = np.flatnonzero((gap >= 6.0) & ~np.isin(np.arange(len(xy)), landmark))
+        rows += _group(feat, rng, canonical_relation(meaning.relation), r,
+                       float(tw.graph.heading_rad[r]), landmark, figure[figure != r], far,
+                       human=True, k=6)
+    return rows
+
+
+def _as_examples(rows: list[tuple]) -> Examples:
+    relation, x, label, d, human, world = zip(*rows)
+    return Examples(np.array(relation), np.stack(x), np.array(label, dtype=bool),
+                    np.array(d), np.array(human, dtype=bool), np.array(world))
+
+
+def build_corpus(seed: int = 0, held_out_world: str = HELD_OUT_WORLD,
+                 sources: Path | None = None, only: set[str] | None = None) -> Corpus:
+    """Seeded corpus over the sample tour worlds (or ``only`` those); ``held_out_world`` is
+    kept for testing."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for tw, entries in load_tour_worlds(sources, only):
+        rows += geometric_examples(tw, rng) + human_examples(tw, entries, rng)
+    examples = _as_examples(rows)
+    held = examples.world == held_out_world
+    return Corpus(examples.where(~held), examples.where(held), seed, held_out_world)

@@ -1,0 +1,216 @@
+"""Allocentric and anticipatory language (paper 4.3, 4.3.1, 6.1): "The gym is down the hall".
+
+A description names a figure by its relation to a landmark. For one particle:
+
+- Landmark candidates (eq. 14) are the nodes within ``LANDMARK_REACH_M`` of the robot (when
+  the words were said) whose label evidence includes the landmark's label, and the place the
+  guide stands in (``_place_of``: the run of the path through the robot's node up to where
+  it turns), since guides name the hallway they are in ("down the hallway") whether or not
+  it was ever labelled. Each is weighted by its label distribution and by
+  exp(-distance / ``LANDMARK_SCALE_M``): the guide points at what is in view.
+- The G³ model scores every figure node (within ``FIGURE_REACH_M``) by the path from the
+  robot's node through each landmark, and eq. 19 marginalizes the landmarks. The figure is
+  neither the landmark nor the place the guide stands in, and (G³'s figure factor) a node
+  already named as the figure is likelier than one named otherwise.
+- The description waits in the particle's queue, and is retried whenever the map grows or
+  labels change, until it is *settled* (``_settled``): the best figure reaches
+  ``threshold`` (0.2), the robot has left the place where the words were said, and none of
+  the newest ``SETTLE_NODES`` fits the words half as well as the best (a place further on
+  might fit better). Anticipatory descriptions, of places not yet in the map, therefore
+  wait until the robot has been there and gone on. Particles may apply a description at
+  different times.
+- Each node then gains Δα = its figure likelihood, where that is within ``RELATIVE_FLOOR``
+  of the best and above ``MIN_DELTA``.
+
+Results are cached by topology, poses and the label columns used, so particles that share
+them share the work.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.language.grounding import LANDMARK_SCALE_M, GroundingModel
+from core.language.grounding_features import GroundingGraph
+from core.mapping.labels import Vocabulary
+from core.language.parser import Clause
+from core.mapping.particles import Particle
+
+MIN_DELTA = 0.05  # figure likelihoods below this are not written into the labels
+RELATIVE_FLOOR = 0.5  # ... nor those below this share of the best (keeps the smear local)
+HERE_NODES = 1  # nodes either side of the robot's that count as where it stands
+LANDMARK_REACH_M = 20.0  # landmarks farther from where the words were said are not meant
+FIGURE_REACH_M = 60.0  # nor are figures farther than this
+PLACE_TURN_RAD = np.radians(40.0)  # the place the guide stands in ends where the path turns
+PLACE_REACH_M = LANDMARK_REACH_M  # ... or this far along it
+SETTLE_NODES = 3  # a likeliest figure among the newest nodes may still be bettered: wait
+
+
+@dataclass(frozen=True)
+class QueuedDescription:
+    """An allocentric clause waiting to be grounded, with where the robot was when said."""
+
+    clause: Clause
+    text: str
+    robot_node: int
+
+    def __str__(self) -> str:
+        return f"{self.text!r} (said at node {self.robot_node})"
+
+
+@dataclass(frozen=True)
+class Grounding:
+    """Where a description landed in one particle: figure likelihood per node."""
+
+    description: QueuedDescription
+    figure_likelihoods: np.ndarray
+    applied_at_node: int
+
+    @property
+    def best_node(self) -> int:
+        return int(np.argmax(self.figure_likelihoods))
+
+    def deltas(self) -> np.ndarray:
+        """Δα (n,) written into the figure's label: likelihoods above the floors, else 0."""
+        likelihoods = self.figure_likelihoods
+        floor = max(MIN_DELTA, RELATIVE_FLOOR * likelihoods.max())
+        return np.where(likelihoods >= floor, likelihoods, 0.0)
+
+
+@dataclass(frozen=True)
+class _Fit:
+    """One description in one particle: figure likelihoods (n,), and the place (n,) bool
+    the guide stood in when saying it (``_place_of``)."""
+
+    likelihoods: np.ndarray
+    place: np.ndarray
+
+
+class AllocentricGrounder:
+    """Grounds queued descriptions of every particle, sharing work across equal topologies."""
+
+    def __init__(self, model: GroundingModel, vocabulary: Vocabulary,
+                 threshold: float = 0.2) -> None:
+        self.model = model
+        self.vocabulary = vocabulary
+        self.threshold = threshold
+        self._cache: dict[tuple, np.ndarray | None] = {}
+
+    def retry(self, particle: Particle, current_node: int) -> list[Grounding]:
+        """Try every queued description of the particle; apply and dequeue those that ground."""
+        applied, waiting = [], []
+        for description in particle.queue:
+            fit = self._fit(particle, description)
+            if fit is None or not self._settled(fit, description, current_node):
+                waiting.append(description)
+                continue
+            grounding = Grounding(description, fit.likelihoods, current_node)
+            particle.labels.observe_many(self.vocabulary.index(description.clause.figure),
+                                         grounding.deltas())
+            applied.append(grounding)
+        particle.queue = waiting
+        return applied
+
+    def _settled(self, fit: _Fit, description: QueuedDescription, current_node: int) -> bool:
+        """A grounding is kept once it is confident (``threshold``) and the map has grown
+        past it: the robot left the place where the words were said and went on at least
+        ``SETTLE_NODES``, and none of the newest ``SETTLE_NODES`` fits the words half as
+        well as the best (a place still ahead might fit better)."""
+        best = fit.likelihoods.max()
+        newest = fit.likelihoods[current_node - SETTLE_NODES + 1:]
+        return (best >= self.threshold and not fit.place[current_node]
+                and current_node - description.robot_node >= SETTLE_NODES
+                and newest.max() < RELATIVE_FLOOR * best)
+
+    def _fit(self, particle: Particle, description: QueuedDescription) -> _Fit | None:
+        size = len(self.vocabulary)
+        columns = [k for k in (self.vocabulary.find(description.clause.landmark or ""),
+                               self.vocabulary.find(description.clause.figure)) if k is not None]
+        key = (description, particle.pose_graph.poses().round(4).tobytes(),
+               particle.labels.evidence(size)[:, columns].tobytes(), particle.topology_key())
+        if key not in self._cache:
+            self._cache[key] = self._ground(particle, description)
+        return self._cache[key]
+
+    def _ground(self, particle: Particle, description: QueuedDescription) -> _Fit | None:
+        size = len(self.vocabulary)
+        poses = particle.pose_graph.poses()
+        near = np.linalg.norm(poses[:, :2] - poses[description.robot_node, :2], axis=1)
+        landmark = self.vocabulary.find(description.clause.landmark or "")
+        # the guide points at a landmark in view: labelled nodes near the robot, nearer ones
+        # likelier, or the place the guide stands in ("down the hallway" said in it)
+        here = _place_of(poses[:, :2], description.robot_node)
+        labelled = (particle.labels.evidence(size)[:, landmark] > 0 if landmark is not None
+                    else np.zeros(len(poses), dtype=bool))
+        candidates = (labelled & (near <= LANDMARK_REACH_M)) | here
+        p_landmark = np.where(candidates, _label_probability(particle, landmark, size)
+                              * np.exp(-near / LANDMARK_SCALE_M), 0.0)
+        if not p_landmark.any():
+            return None
+        p_landmark = p_landmark / p_landmark.sum()
+        graph = GroundingGraph(poses[:, :2], tuple((e.i, e.j) for e in particle.edges),
+                               poses[:, 2])
+        likelihoods = self.model.figure_likelihoods(description.clause.relation, graph,
+                                                    description.robot_node,
+                                                    float(poses[description.robot_node, 2]),
+                                                    p_landmark)
+        # the figure is neither the landmark (nodes surely the landmark cannot be it) nor
+        # where the robot stands (that would have been said "this is the ...")
+        likelihoods = likelihoods * (1.0 - p_landmark / p_landmark.max()) * ~here
+        here_node = description.robot_node
+        likelihoods[max(here_node - HERE_NODES, 0): here_node + HERE_NODES + 1] = 0.0
+        # ... and it is a place within sight of where the words were said
+        likelihoods = np.where(near <= FIGURE_REACH_M, likelihoods, 0.0)
+        # the figure phrase grounds like the landmark's (G³'s figure factor): among those
+        # places, one already named so is likelier the figure than one named otherwise
+        if likelihoods.any():
+            figure = self.vocabulary.find(description.clause.figure)
+            p_figure = np.where(likelihoods > 0, _label_probability(particle, figure, size),
+                                0.0)
+            likelihoods = likelihoods * p_figure / p_figure.max()
+        return _Fit(likelihoods, here)
+
+
+def _label_probability(particle: Particle, label: int | None, size: int) -> np.ndarray:
+    """p(label) (n,) of every node under its Dirichlet, the vocabulary open: a label never
+    heard (None) has the prior's share of a new one, less at nodes named something."""
+    alphas = particle.labels.alphas(size)
+    totals = alphas.sum(axis=1)
+    if label is None:
+        return particle.labels.alpha0 / (totals + particle.labels.alpha0)
+    return alphas[:, label] / totals
+
+
+def _place_of(xy: np.ndarray, node: int) -> np.ndarray:
+    """The place (n,) bool that node ``node`` lies in, as far as the robot's path shows it:
+    the run of consecutive nodes either side of it, up to where the direction of travel
+    turns by more than ``PLACE_TURN_RAD`` from the direction there, or ``PLACE_REACH_M``.
+    In a hallway that is the hallway; a turn through a doorway leaves it."""
+    place = np.zeros(len(xy), dtype=bool)
+    place[node] = True
+    steps = np.diff(xy, axis=0)
+    heading = np.arctan2(steps[:, 1], steps[:, 0])  # heading[k]: node k -> k + 1
+    if len(steps) == 0:
+        return place
+    reference = heading[max(node - 1, 0)]  # how the robot came in (fixed as the map grows)
+    for direction in (1, -1):
+        k = node
+        while 0 <= k + direction < len(xy):
+            step = heading[min(k, k + direction)]
+            turn = abs((step - reference + np.pi) % (2 * np.pi) - np.pi)
+            far = np.hypot(*(xy[k + direction] - xy[node])) > PLACE_REACH_M
+            if turn > PLACE_TURN_RAD or far:
+                break
+            k += direction
+            place[k] = True
+    return place
+
+
+class NoAllocentricGrounding:
+    """Null grounder (the baseline, paper 5.1.1): allocentric language is not used."""
+
+    def retry(self, particle: Particle, current_node: int) -> list[Grounding]:
+        particle.queue = []
+        return []

@@ -1,0 +1,221 @@
+"""The mapping engine: Algorithm 1 of the paper, one finished node at a time.
+
+Feed it a tour's messages (``feed``); it builds nodes every ``node_spacing_m`` of travel
+and, for each, runs the four steps for every particle, then normalizes the weights and
+resamples when N_eff < N/2. ``snapshot()`` freezes the result. Same tour, seed and config
+give the identical snapshot.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.config import EngineConfig
+from core.mapping.labels import NodeLabels, Vocabulary
+from core.mapping.allocentric import AllocentricGrounder, NoAllocentricGrounding
+from core.language.grounding import load_default
+from core.mapping.hearing import Heard, LanguageEvent, hear
+from core.mapping.loop_closure import (LoopClosureVerifier, Measurement, log_likelihood,
+                               temporal_measurement)
+from core.mapping.nodes import Node, NodeBuilder
+from core.mapping.particles import (Edge, Particle, effective_sample_size, normalized_weights,
+                            systematic_resample)
+from core.mapping.pose_graph import Constraint, PoseGraph
+from core.mapping.proposals import (Candidate, distance_probabilities, label_weights, sample_edges,
+                            semantic_probabilities, world_position_covariances)
+from core.mapping.scan_matching import MatcherConfig, ScanMatcher
+from core.mapping.snapshot import Snapshot, take_snapshot
+from core.tours.format import Message, TourHeader
+
+DEFAULT_SPACING_M = 2.0
+
+
+@dataclass(frozen=True)
+class NodeTiming:
+    node: int
+    latency_ms: float
+    loop_closures: int
+    resampled: bool
+
+
+class Engine:
+    """A Rao-Blackwellized particle filter over semantic graphs (one tour session)."""
+
+    def __init__(self, header: TourHeader, config: EngineConfig) -> None:
+        self.config = config
+        self.spacing_m = config.node_spacing_m or header.node_spacing_m or DEFAULT_SPACING_M
+        self.builder = NodeBuilder(header.laser, self.spacing_m, config.local_map_max_range_m)
+        self.matcher = ScanMatcher(MatcherConfig(
+            resolution_m=config.matcher.resolution_m, sigma_m=config.matcher.sigma_m,
+            max_query_points=config.matcher.max_query_points))
+        self.verifier = LoopClosureVerifier(self.matcher, config.matcher,
+                                            config.proposals.mahalanobis_gate)
+        self.rng = np.random.default_rng(config.seed)
+        self.vocabulary = Vocabulary()
+        self.grounder = (AllocentricGrounder(load_default(), self.vocabulary,
+                                             config.labels.anticipatory_threshold)
+                         if config.proposals.semantic else NoAllocentricGrounding())
+        self.nodes: list[Node] = []
+        self.particles: list[Particle] = []
+        self.timings: list[NodeTiming] = []
+        self.language: list[LanguageEvent] = []
+
+    def feed(self, message: Message) -> list[Node]:
+        """Take one message; returns the nodes it completed (already in the map)."""
+        finished = list(self.builder.feed(message))
+        for node in finished:
+            self.add_node(node)
+        return finished
+
+    def finish(self) -> None:
+        """Close the node open at the end of the tour."""
+        last = self.builder.finish()
+        if last is not None:
+            self.add_node(last)
+
+    def add_node(self, node: Node) -> None:
+        """Algorithm 1 for one new node, over all particles."""
+        started = time.perf_counter()
+        self.nodes.append(node)
+        heard = hear(node, self.vocabulary)
+        self.language.extend(heard.events)
+        if node.id == 0:
+            self._start(node, heard)
+            self._record(node, started, 0, False)
+            return
+        temporal = temporal_measurement(self.nodes[-2], node, self.matcher,
+                                        self.config.matcher, self.config.odometry)
+        proposed = []
+        for particle in self.particles:
+            # 1. Propose: the new node with its temporal edge and its words, then loop closures
+            self._extend(particle, node, temporal, heard)
+            proposed.append(self._propose(particle, node))
+        measurements = _distinct(proposed)
+        for particle, own in zip(self.particles, proposed):
+            # 4. Weight by the new measurements under the pose distribution before them
+            particle.log_weight += sum(log_likelihood(particle.pose_graph, m)
+                                       for m in measurements)
+            # 2. Update the metric map with the accepted edges
+            particle.pose_graph.add_constraints([m.constraint() for m in own])
+            # 3. Update the labels: propagation along new edges, then allocentric language
+            self._update_labels(particle, node, own)
+        self._log_groundings(node)
+        resampled = self._normalize_and_resample()
+        self._record(node, started, len(measurements), resampled)
+
+    def _start(self, node: Node, heard: Heard) -> None:
+        for _ in range(self.config.particles):
+            particle = Particle(PoseGraph(np.zeros(3)), NodeLabels(self.config.labels.alpha0))
+            particle.labels.add_node()
+            self._hear(particle, node, heard)
+            self.particles.append(particle)
+
+    def _extend(self, particle: Particle, node: Node, temporal: Constraint,
+                heard: Heard) -> None:
+        particle.pose_graph.add_node(temporal)
+        particle.add_edge(Edge.between(temporal.i, temporal.j, "temporal"))
+        particle.labels.add_node()
+        particle.labels.propagate(temporal.i, temporal.j, self.config.labels.propagated_delta)
+        self._hear(particle, node, heard)
+
+    def _hear(self, particle: Particle, node: Node, heard: Heard) -> None:
+        """Egocentric language: Δα = 1 for the current node; descriptions join the queue."""
+        for label in heard.labels:
+            particle.labels.observe(node.id, self.vocabulary.index(label), 1.0)
+        particle.queue.extend(heard.descriptions)
+
+    def _propose(self, particle: Particle, node: Node) -> list[Measurement]:
+        candidates = self._distance_candidates(particle, node)
+        if self.config.proposals.semantic:
+            candidates += self._semantic_candidates(particle)
+        verified = [self.verifier.verify(c, particle.pose_graph, self.nodes) for c in candidates]
+        return [m for m in verified if m is not None]
+
+    def _distance_candidates(self, particle: Particle, node: Node) -> list[Candidate]:
+        settings = self.config.proposals
+        old = node.id - settings.min_node_gap
+        if old <= 0:
+            return []
+        graph = particle.pose_graph
+        poses = graph.poses()
+        covariances = world_position_covariances(
+            poses, graph.marginal_covariances(settings.marginal_refresh_nodes))
+        p = distance_probabilities(poses[node.id, :2], covariances[node.id], poses[:old, :2],
+                                   covariances[:old], settings.gamma)
+        eligible = particle.unconnected(node.id, old)
+        chosen = sample_edges(p, eligible, settings.distance_samples, self.rng)
+        return [Candidate(node.id, int(j), "metric", float(p[j])) for j in chosen]
+
+    def _semantic_candidates(self, particle: Particle) -> list[Candidate]:
+        settings = self.config.proposals
+        evidence = particle.labels.evidence(len(self.vocabulary))
+        if evidence.shape[1] == 0:
+            particle.labels.take_changed()
+            return []
+        weights = label_weights(evidence, settings.frequent_label_penalty)
+        informative = evidence.max(axis=1) > 0
+        candidates = []
+        for i in sorted(particle.labels.take_changed()):
+            p = semantic_probabilities(evidence, i, weights)
+            far = np.abs(np.arange(len(p)) - i) > settings.min_node_gap
+            eligible = informative & far & particle.unconnected(i, len(p))
+            for j in sample_edges(p, eligible, settings.semantic_samples, self.rng):
+                new, old = max(i, int(j)), min(i, int(j))
+                candidates.append(Candidate(new, old, "semantic", float(p[j])))
+        # bound the exhaustive searches per step: the likeliest pairs first (paper 5.7)
+        candidates.sort(key=lambda c: -c.probability)
+        return candidates[: settings.semantic_samples]
+
+    def _update_labels(self, particle: Particle, node: Node, own: list[Measurement]) -> None:
+        for measurement in own:
+            c = measurement.candidate
+            particle.add_edge(Edge.between(c.new, c.old, c.kind))
+            particle.labels.propagate(c.new, c.old, self.config.labels.propagated_delta)
+        particle.groundings.extend(self.grounder.retry(particle, node.id))
+
+    def _log_groundings(self, node: Node) -> None:
+        """One event per description that grounded at this node, in however many particles."""
+        applied: dict[object, list[int]] = {}
+        for particle in self.particles:
+            for grounding in particle.groundings:
+                if grounding.applied_at_node == node.id:
+                    applied.setdefault(grounding.description, []).append(grounding.best_node)
+        for description, best in applied.items():
+            self.language.append(LanguageEvent(
+                node.id, description.text, "grounded", (), f"in {len(best)} of "
+                f"{len(self.particles)} particles; likeliest figure node {max(set(best), key=best.count)}"))
+
+    def _normalize_and_resample(self) -> bool:
+        weights = normalized_weights(np.array([p.log_weight for p in self.particles]))
+        for particle, weight in zip(self.particles, weights):
+            particle.log_weight = float(np.log(weight)) if weight > 0 else -np.inf
+        if effective_sample_size(weights) >= self.config.resample_threshold * len(weights):
+            return False
+        keep = systematic_resample(weights, self.rng)
+        self.particles = [self.particles[k].copy() for k in keep]
+        for particle in self.particles:
+            particle.log_weight = 0.0
+        return True
+
+    def _record(self, node: Node, started: float, closures: int, resampled: bool) -> None:
+        latency_ms = (time.perf_counter() - started) * 1e3
+        self.timings.append(NodeTiming(node.id, latency_ms, closures, resampled))
+
+    def snapshot(self, with_covariance: bool = True) -> Snapshot:
+        """The particle set frozen now (empty before the first node)."""
+        return take_snapshot(self.particles, [n.t for n in self.nodes],
+                             self.vocabulary.labels, with_covariance)
+
+
+def _distinct(proposed: list[list[Measurement]]) -> list[Measurement]:
+    """The measurement set z_t: every accepted edge of any particle, best score per pair."""
+    best: dict[tuple[int, int], Measurement] = {}
+    for measurements in proposed:
+        for m in measurements:
+            key = (m.candidate.old, m.candidate.new)
+            if key not in best or m.score > best[key].score:
+                best[key] = m
+    return [best[key] for key in sorted(best)]

@@ -1,0 +1,197 @@
+"""Turning proposed edges into measurements: scan matching, then a Mahalanobis gate.
+
+A candidate edge old–new is matched with the particle's relative-pose distribution as the
+prior: the search window is a few sigmas of it (wide when drift is large). A match is
+kept when its score is high enough and the matched transform is plausible under the
+distribution (eq. 22's Gaussian). Results are cached by pair, prior and window, so
+particles that share a topology share the work.
+
+Frames: ``T_old_new`` is the new node's pose in the old node's frame. GTSAM covariances
+live in the tangent space at T_old_new (translation in the new node's frame); windows,
+matcher covariances and gating use the old node's frame; ``to_reference`` converts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from core.config import MatcherSettings, OdometryModel
+from core.mapping.map_consistency import SeenSpace, seen_space, violation_share
+from core.mapping.nodes import Node
+from core.mapping.pose_graph import Constraint, PoseGraph
+from core.mapping.proposals import Candidate
+from core.mapping.scan_matching import MatchResult, ScanMatcher
+from core.se2 import between, wrap_angle
+
+
+def to_reference(covariance: np.ndarray, theta: float) -> np.ndarray:
+    """Tangent-space covariance at a pose with heading theta -> reference-frame covariance."""
+    c, s = math.cos(theta), math.sin(theta)
+    jacobian = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return jacobian @ covariance @ jacobian.T
+
+
+def to_tangent(covariance: np.ndarray, theta: float) -> np.ndarray:
+    """Inverse of ``to_reference``."""
+    return to_reference(covariance, -theta)
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """A verified edge: T_old_new with its reference-frame covariance and match score."""
+
+    candidate: Candidate
+    T_old_new: np.ndarray
+    covariance_ref: np.ndarray
+    score: float
+    mahalanobis2: float
+
+    def constraint(self) -> Constraint:
+        tangent = to_tangent(self.covariance_ref, float(self.T_old_new[2]))
+        return Constraint(self.candidate.old, self.candidate.new, self.T_old_new, tangent)
+
+
+def log_likelihood(graph: PoseGraph, measurement: Measurement) -> float:
+    """log N(z; predicted T_old_new, Σ_pred + Σ_z) under one particle's poses (eq. 22)."""
+    mean, covariance = graph.relative(measurement.candidate.old, measurement.candidate.new)
+    innovation = measurement.T_old_new - mean
+    innovation[2] = wrap_angle(innovation[2])
+    combined = to_reference(covariance, float(mean[2])) + measurement.covariance_ref
+    sign, log_det = np.linalg.slogdet(2 * math.pi * combined)
+    return float(-0.5 * (innovation @ np.linalg.solve(combined, innovation) + log_det))
+
+
+class LoopClosureVerifier:
+    """Scan-matches candidates and gates them; caches matches shared across particles."""
+
+    def __init__(self, matcher: ScanMatcher, settings: MatcherSettings, gate: float) -> None:
+        self.matcher = matcher
+        self.coarse = ScanMatcher(replace(matcher.config, resolution_m=settings.coarse_resolution_m,
+                                          sigma_m=2 * settings.coarse_resolution_m,
+                                          max_query_points=300))
+        self.settings = settings
+        self.gate = gate
+        self._cache: dict[tuple, MatchResult] = {}
+        self._seen: dict[int, SeenSpace] = {}
+        self.matches_run = 0
+
+    def window(self, covariance_ref: np.ndarray, limit_m: float) -> tuple[float, float, float]:
+        """Half-widths (x m, y m, theta rad): ``loop_window_sigmas`` sigmas, clamped."""
+        s = self.settings
+        k = s.loop_window_sigmas
+        half = np.clip(k * np.sqrt(np.diag(covariance_ref)[:2]), s.loop_window_min_m,
+                       max(limit_m, s.loop_window_min_m))
+        half_theta = min(max(k * math.sqrt(covariance_ref[2, 2]), s.loop_window_min_rad),
+                         math.pi)
+        return float(half[0]), float(half[1]), half_theta
+
+    def verify(self, candidate: Candidate, graph: PoseGraph, nodes: list[Node]
+               ) -> Measurement | None:
+        """The measurement for a candidate edge, or None when matching or gating rejects it."""
+        if not self.matcher.can_match(nodes[candidate.old].local_map,
+                                      nodes[candidate.new].local_map):
+            return None
+        old, new = nodes[candidate.old], nodes[candidate.new]
+        mean, covariance = graph.relative(candidate.old, candidate.new)
+        predicted_ref = to_reference(covariance, float(mean[2]))
+        region = self.search_region(mean, self.window(predicted_ref, self._limit(candidate)))
+        if region is None:
+            return None
+        result = self._match(old, new, *region)
+        if (result.score < self.settings.min_score
+                or np.hypot(*result.pose[:2]) > self.settings.max_loop_length_m
+                or self.violations(old, new, result.pose) > self.settings.max_free_space_violations):
+            return None
+        innovation = np.asarray(result.pose, dtype=float) - mean
+        innovation[2] = wrap_angle(innovation[2])
+        combined = predicted_ref + result.covariance
+        distance2 = float(innovation @ np.linalg.solve(combined, innovation))
+        if distance2 > self.gate:
+            return None
+        return Measurement(candidate, np.asarray(result.pose, dtype=float), result.covariance,
+                           result.score, distance2)
+
+    def violations(self, old: Node, new: Node, T_old_new: np.ndarray) -> float:
+        """Share of either map's points in space the other saw empty (``map_consistency``)."""
+        for node in (old, new):
+            if node.id not in self._seen:
+                self._seen[node.id] = seen_space(node.local_map)
+        return violation_share(self._seen[old.id], self._seen[new.id], old.local_map,
+                               new.local_map, T_old_new, self.settings.free_space_clearance_m)
+
+    def _limit(self, candidate: Candidate) -> float:
+        """How far from the prior the search may go: a few metres for metric candidates; for
+        semantic ones as far as the drift may be (the search region bounds it anyway)."""
+        if candidate.kind == "metric":
+            return self.settings.loop_window_max_m
+        return self.settings.semantic_window_max_m
+
+    def search_region(self, prior: np.ndarray, window: tuple[float, float, float]
+                      ) -> tuple[np.ndarray, tuple[float, float, float]] | None:
+        """(centre, half-widths) of the box prior ± window cut to |x|, |y| <= the longest
+        loop closure accepted: the two places must be near each other, wherever the drifted
+        prior puts them. None when the two boxes do not meet."""
+        reach = self.settings.max_loop_length_m
+        low = np.maximum(prior[:2] - window[:2], -reach)
+        high = np.minimum(prior[:2] + window[:2], reach)
+        if np.any(low > high):
+            return None
+        centre = np.array([*(low + high) / 2, prior[2]])
+        half = (high - low) / 2
+        return centre, (float(half[0]), float(half[1]), window[2])
+
+    def _match(self, old: Node, new: Node, prior: np.ndarray,
+               window: tuple[float, float, float]) -> MatchResult:
+        # coarse keys: particles whose priors differ by centimetres search the same poses
+        key = (old.id, new.id, *np.round(prior / [0.25, 0.25, 0.05]).astype(int),
+               *np.round(np.array(window) / [0.5, 0.5, 0.1]).astype(int))
+        if key not in self._cache:
+            self._cache[key] = self._search(old, new, prior, window)
+            self.matches_run += 1
+        return self._cache[key]
+
+    def _search(self, old: Node, new: Node, prior: np.ndarray,
+                window: tuple[float, float, float]) -> MatchResult:
+        """Wide windows: a coarse grid first (a clear miss stops there), then the fine grid
+        around its best pose."""
+        if max(window[:2]) <= self.settings.coarse_above_m:
+            return self.matcher.match(old.local_map, new.local_map, prior, window)
+        coarse = self.coarse.match(old.local_map, new.local_map, prior, window)
+        if coarse.score < self.settings.coarse_reject_score:
+            return coarse
+        step = 2 * self.settings.coarse_resolution_m
+        return self.matcher.match(old.local_map, new.local_map, coarse.pose,
+                                  (step, step, max(2 * coarse.angular_step_rad, 0.02)))
+
+
+def temporal_measurement(previous: Node, node: Node, matcher: ScanMatcher,
+                         settings: MatcherSettings, odometry: OdometryModel) -> Constraint:
+    """The edge to the previous node: odometry refined by scan matching when it matches.
+
+    Computed once per node and shared by every particle (it depends only on the two
+    local maps and the odometry between them).
+    """
+    T_odom = between(previous.T_odom_node, node.T_odom_node)
+    odometry_cov = odometry_covariance(T_odom, odometry)
+    window = (settings.temporal_window_m, settings.temporal_window_m,
+              settings.temporal_window_rad)
+    if not matcher.can_match(previous.local_map, node.local_map):
+        return Constraint(previous.id, node.id, T_odom, odometry_cov)
+    result = matcher.match(previous.local_map, node.local_map, T_odom, window)
+    if result.score < settings.min_temporal_score:
+        return Constraint(previous.id, node.id, T_odom, odometry_cov)
+    pose = np.asarray(result.pose, dtype=float)
+    floor = np.diag([odometry.floor_var, odometry.floor_var, odometry.floor_var / 10])
+    return Constraint(previous.id, node.id, pose,
+                      to_tangent(result.covariance, float(pose[2])) + floor)
+
+
+def odometry_covariance(T_step: np.ndarray, model: OdometryModel) -> np.ndarray:
+    """Covariance of a dead-reckoned step (tangent space), growing with distance and turn."""
+    distance, turn = float(np.hypot(T_step[0], T_step[1])), abs(float(T_step[2]))
+    trans = model.trans_var_per_m * distance + model.floor_var
+    rot = model.rot_var_per_m * distance + model.rot_var_per_rad * turn + model.floor_var / 10
+    return np.diag([trans, trans, rot])

@@ -1,0 +1,156 @@
+"""The grids a correlative scan matcher scores against (Olson 2009; Hess et al. 2016).
+
+* ``LikelihoodField``: per cell of the reference, exp(-d^2 / 2 sigma^2) for the distance d
+  to the nearest reference point, quantized to uint8 so that sums of many cells are exact
+  integers (branch and bound and exhaustive search then agree bit for bit).
+* ``PooledPyramid``: level h holds, per cell, the max of the field over the 2^h x 2^h
+  window anchored at that cell (Hess et al. 2016, section V.C), so a coarse search node's
+  score bounds the scores of every translation it covers. The levels are padded and
+  flattened so a candidate is scored with one integer add per point (see ``flat_bases``).
+
+Cells are indexed [row, col] = [y, x]; ``origin_xy`` is the corner of cell [0, 0].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from core.mapping.local_maps import rasterize_points
+
+FIELD_SCALE = 255  # a query point exactly on a reference point scores this much
+_MARGIN_SIGMAS = 4.0  # the field is cut to 0 beyond this many sigmas (exp(-8) ~ 3e-4)
+_CHUNK_ELEMENTS = 1 << 20  # bound on (candidates x points) gathered at once
+
+
+@dataclass(frozen=True)
+class LikelihoodField:
+    """uint8 values (rows, cols); origin_xy (2,) metres in the reference frame."""
+
+    values: np.ndarray
+    origin_xy: np.ndarray
+    resolution_m: float
+
+
+def likelihood_field(points_ref: np.ndarray, resolution_m: float,
+                     sigma_m: float) -> LikelihoodField:
+    """The quantized likelihood field of reference points (n, 2), reference frame."""
+    occupied, origin_xy = rasterize_points(points_ref, resolution_m,
+                                           margin_m=_MARGIN_SIGMAS * sigma_m)
+    free = np.where(occupied > 0, 0, 255).astype(np.uint8)
+    distance_m = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    distance_m *= np.float32(resolution_m)  # float32 keeps exp() cheap on big grids
+    likelihood = np.exp(np.float32(-0.5 / sigma_m**2) * distance_m**2)
+    likelihood[distance_m > _MARGIN_SIGMAS * sigma_m] = 0.0
+    values = np.rint(likelihood * FIELD_SCALE).astype(np.uint8)
+    values.flags.writeable = False
+    return LikelihoodField(values, origin_xy, resolution_m)
+
+
+def point_cells(field: LikelihoodField, points_query: np.ndarray, thetas_rad: np.ndarray,
+                t_ref_query_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Field cells (rows, cols), each (angles, n) int64, of query points (n, 2) placed
+    with rotation thetas_rad (angles,) and translation t_ref_query_xy (2,)."""
+    c, s = np.cos(thetas_rad)[:, None], np.sin(thetas_rad)[:, None]
+    qx, qy = points_query[:, 0][None, :], points_query[:, 1][None, :]
+    x = c * qx - s * qy + (t_ref_query_xy[0] - field.origin_xy[0])
+    y = s * qx + c * qy + (t_ref_query_xy[1] - field.origin_xy[1])
+    rows = np.floor(y / field.resolution_m).astype(np.int64)
+    cols = np.floor(x / field.resolution_m).astype(np.int64)
+    return rows, cols
+
+
+def field_sums(field: LikelihoodField, rows: np.ndarray, cols: np.ndarray,
+               offsets_rc: np.ndarray) -> np.ndarray:
+    """Plain, bounds-checked scores: for each integer offset (k, 2) [drow, dcol], the sum
+    of field values at cells (rows + drow, cols + dcol) of points (n,); 0 off the grid."""
+    n_rows, n_cols = field.values.shape
+    flat = field.values.ravel()
+    per_chunk = max(1, _CHUNK_ELEMENTS // max(1, rows.size))
+    sums = np.zeros(len(offsets_rc), dtype=np.int64)
+    for start in range(0, len(offsets_rc), per_chunk):
+        block = offsets_rc[start:start + per_chunk]
+        r = rows[None, :] + block[:, :1]
+        c = cols[None, :] + block[:, 1:]
+        inside = (r >= 0) & (r < n_rows) & (c >= 0) & (c < n_cols)
+        values = np.where(inside, flat[np.where(inside, r * n_cols + c, 0)], 0)
+        sums[start:start + per_chunk] = values.sum(axis=1, dtype=np.int64)
+    return sums
+
+
+@dataclass(frozen=True)
+class PooledPyramid:
+    """Max-pooled copies of a field for a search of +-half_rc cells, flattened.
+
+    ``levels[h]`` is the padded grid (pad_rc[0] rows and pad_rc[1] cols before the field,
+    bottom/right pads after it) raveled with row length ``stride``. A point at field cell
+    (r, c) and search offset (dr, dc) reads index flat_base + (dr + half_r) * stride
+    + (dc + half_c), always in bounds.
+    """
+
+    levels: tuple[np.ndarray, ...]
+    field_shape: tuple[int, int]
+    half_rc: tuple[int, int]
+    pad_rc: tuple[int, int]
+    stride: int
+
+    @property
+    def top(self) -> int:
+        return len(self.levels) - 1
+
+
+def pooled_pyramid(field: LikelihoodField, half_rc: tuple[int, int],
+                   top: int) -> PooledPyramid:
+    """Levels 0..top of the field, padded for offsets within +-half_rc cells.
+
+    A point whose reads could touch the field has row in [-(half + 2^top - 1),
+    rows + half); its reads then span [row - half, row + half]: padding 2 half + 2^top
+    before and 2 half + 1 after keeps them, and a far-away sentinel, inside the grid.
+    """
+    (half_r, half_c), size = half_rc, 1 << top
+    pad_r, pad_c = 2 * half_r + size, 2 * half_c + size
+    grid = np.pad(np.asarray(field.values, dtype=np.uint8),
+                  ((pad_r, 2 * half_r + 1), (pad_c, 2 * half_c + 1)))
+    levels = [grid]
+    for h in range(1, top + 1):
+        step, pooled = 1 << (h - 1), levels[-1].copy()
+        np.maximum(pooled[:, :-step], pooled[:, step:], out=pooled[:, :-step])
+        np.maximum(pooled[:-step, :], pooled[step:, :], out=pooled[:-step, :])
+        levels.append(pooled)
+    return PooledPyramid(tuple(level.ravel() for level in levels), field.values.shape,
+                         (half_r, half_c), (pad_r, pad_c), grid.shape[1])
+
+
+def flat_bases(pyramid: PooledPyramid, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Flat index (same shape as rows/cols) of each point at search offset (-half, -half).
+
+    Points that can never read a field cell at any offset and level are moved to a
+    sentinel cell whose every read is a padding zero, so arrays stay rectangular.
+    """
+    (n_rows, n_cols), (half_r, half_c) = pyramid.field_shape, pyramid.half_rc
+    reach = (1 << pyramid.top) - 1
+    touches = ((rows >= -(half_r + reach)) & (rows < n_rows + half_r)
+               & (cols >= -(half_c + reach)) & (cols < n_cols + half_c))
+    rows = np.where(touches, rows, n_rows + half_r)
+    cols = np.where(touches, cols, n_cols + half_c)
+    base_r = rows + pyramid.pad_rc[0] - half_r
+    base_c = cols + pyramid.pad_rc[1] - half_c
+    return (base_r * pyramid.stride + base_c).astype(np.intp)
+
+
+def pooled_sums(pyramid: PooledPyramid, level: int, bases: np.ndarray, angle_index: np.ndarray,
+                offsets_flat: np.ndarray) -> np.ndarray:
+    """Per candidate k, the sum over points of level values: bases (angles, n) from
+    ``flat_bases``, angle_index (k,) and offsets_flat (k,) = dr' * stride + dc' with
+    dr' = dr + half_r >= 0; returns (k,) int64."""
+    grid = pyramid.levels[level]
+    per_chunk = max(1, _CHUNK_ELEMENTS // max(1, bases.shape[1]))
+    sums = np.empty(len(offsets_flat), dtype=np.int64)
+    for start in range(0, len(offsets_flat), per_chunk):
+        stop = start + per_chunk
+        index = np.take(bases, angle_index[start:stop], axis=0)
+        index += offsets_flat[start:stop, None]
+        sums[start:stop] = np.take(grid, index).sum(axis=1, dtype=np.int64)
+    return sums

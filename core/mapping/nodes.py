@@ -1,0 +1,114 @@
+"""Places: a node every ``node_spacing_m`` of travel, each with its local map.
+
+The node builder turns the tour's message stream into finished nodes. Node k starts at
+the first scan after the robot has travelled ``spacing`` since node k-1 started; it owns
+the scans (and utterances) that arrive while it is current, and is *finished* (handed to
+the engine) when node k+1 starts. Its pose is the odometry pose at its first scan.
+Nodes are values shared by every particle: only their poses differ between particles.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.mapping.local_maps import LocalMap, build_local_map
+from core.se2 import between
+from core.tours.format import (
+    LaserGeometry,
+    Message,
+    OdometryMessage,
+    ScanMessage,
+    UtteranceMessage,
+)
+
+
+@dataclass(frozen=True)
+class Node:
+    """A finished place: id, start time, odometry pose, local map, what was said there."""
+
+    id: int
+    t: float
+    t_due: float
+    T_odom_node: np.ndarray
+    local_map: LocalMap
+    utterances: tuple[UtteranceMessage, ...] = ()
+    travelled_m: float = 0.0
+    scan_t: tuple[float, ...] = ()
+    T_node_scans: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+
+@dataclass
+class _OpenNode:
+    t: float
+    T_odom_node: np.ndarray
+    travelled_m: float
+    scans: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    scan_t: list[float] = field(default_factory=list)
+    utterances: list[UtteranceMessage] = field(default_factory=list)
+
+
+class NodeBuilder:
+    """Consumes messages, yields finished nodes (``feed``), and the last one (``finish``)."""
+
+    def __init__(self, laser: LaserGeometry, spacing_m: float, max_range_m: float) -> None:
+        self.laser = laser
+        self.spacing_m = spacing_m
+        self.max_range_m = min(max_range_m, laser.range_max)
+        self._angles = laser.beam_angles_rad()
+        self._mount = np.array([laser.mount.x, laser.mount.y, laser.mount.theta])
+        self._latest_odom: np.ndarray | None = None
+        self._last_xy: np.ndarray | None = None
+        self._travelled_m = 0.0
+        self._open: _OpenNode | None = None
+        self._pending: list[UtteranceMessage] = []
+        self._next_id = 0
+
+    def feed(self, message: Message) -> Iterator[Node]:
+        """Take one message; yields the node it finishes, if any."""
+        if isinstance(message, OdometryMessage):
+            self._latest_odom = np.array([message.x, message.y, message.theta])
+        elif isinstance(message, UtteranceMessage):
+            (self._open.utterances if self._open else self._pending).append(message)
+        elif isinstance(message, ScanMessage):
+            yield from self._scan(message)
+
+    def _scan(self, scan: ScanMessage) -> Iterator[Node]:
+        odom = (np.array([scan.odom.x, scan.odom.y, scan.odom.theta]) if scan.odom
+                else self._latest_odom)
+        if odom is None:
+            return  # no odometry yet: the scan cannot be placed
+        if self._last_xy is not None:
+            self._travelled_m += float(np.hypot(*(odom[:2] - self._last_xy)))
+        self._last_xy = odom[:2]
+        if self._open is None or self._travelled_m - self._open.travelled_m >= self.spacing_m:
+            finished = self._close(t_due=scan.t)
+            if finished is not None:
+                yield finished
+            self._open = _OpenNode(scan.t, odom, self._travelled_m,
+                                   utterances=self._pending)
+            self._pending = []
+        self._open.scans.append((scan.ranges_m(self.laser.range_max), between(
+            self._open.T_odom_node, odom)))
+        self._open.scan_t.append(scan.t)
+
+    def _close(self, t_due: float) -> Node | None:
+        if self._open is None:
+            return None
+        node = Node(
+            id=self._next_id, t=self._open.t, t_due=t_due, T_odom_node=self._open.T_odom_node,
+            local_map=build_local_map(self._open.scans, self._angles, self._mount,
+                                      self.max_range_m),
+            utterances=tuple(self._open.utterances), travelled_m=self._open.travelled_m,
+            scan_t=tuple(self._open.scan_t),
+            T_node_scans=np.array([T for _, T in self._open.scans]).reshape(-1, 3))
+        self._next_id += 1
+        self._open = None
+        return node
+
+    def finish(self) -> Node | None:
+        """The node open at the end of the tour, finished now."""
+        return self._close(t_due=math.inf)

@@ -1,0 +1,95 @@
+"""Loop-closure proposals (paper 4.1): where might the new node connect to the graph?
+
+Two proposal distributions, both over independent candidate edges (eqs. 6a, 9a):
+- distance-based (eqs. 6–8): p(edge k–j) = E_d[1 / (1 + γ d²)] with d folded-normal from
+  the linearized distance between the two Gaussian positions;
+- semantic (eqs. 9–10): the cosine similarity of the two nodes' label evidence, divided
+  for labels many nodes carry (hallways) so that rare labels (the gym) propose more.
+Each candidate is then checked by scan matching and a Mahalanobis gate
+(``core.mapping.loop_closure``); this module only proposes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+# Quadrature for E[f(d)], d ~ N(mu, sigma²), on a fine grid of standard-normal points (f is
+# peaked at 0, which Gauss-Hermite rules fit poorly); f is even, so folding changes nothing
+_NORMAL_X = np.linspace(-6.0, 6.0, 241)
+_NORMAL_W = np.exp(-0.5 * _NORMAL_X**2)
+_NORMAL_W = _NORMAL_W / _NORMAL_W.sum()
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A proposed edge between the node ``new`` and an older node ``old``."""
+
+    new: int
+    old: int
+    kind: Literal["metric", "semantic"]
+    probability: float
+
+
+def world_position_covariances(poses: np.ndarray, covariances: np.ndarray) -> np.ndarray:
+    """xy covariances in the world frame from GTSAM's body-frame ones: (n,3,3) -> (n,2,2)."""
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    rotations = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+    return rotations @ covariances[:, :2, :2] @ np.swapaxes(rotations, -1, -2)
+
+
+def distance_probabilities(xy_new: np.ndarray, cov_new: np.ndarray, xy_old: np.ndarray,
+                           cov_old: np.ndarray, gamma: float) -> np.ndarray:
+    """Eq. 6c–8 for each old node: E[1/(1+γd²)], d the distance between the positions.
+
+    ``xy_*`` are world positions ((2,) and (n,2)); ``cov_*`` world xy covariances. The two
+    positions are treated as independent (their correlation along the odometry chain is
+    dropped), which widens σ and errs towards proposing.
+    """
+    delta = xy_old - xy_new
+    mu = np.linalg.norm(delta, axis=1)
+    direction = np.divide(delta, mu[:, None], out=np.tile([1.0, 0.0], (len(mu), 1)),
+                          where=mu[:, None] > 1e-9)
+    combined = cov_old + cov_new
+    sigma = np.sqrt(np.einsum("ni,nij,nj->n", direction, combined, direction))
+    d = mu[:, None] + sigma[:, None] * _NORMAL_X[None, :]
+    return (1.0 / (1.0 + gamma * d**2)) @ _NORMAL_W
+
+
+def label_weights(evidence: np.ndarray, penalty: float) -> np.ndarray:
+    """Per-label factor 1 / (1 + penalty * share of informative nodes whose top label it is)."""
+    informative = evidence.max(axis=1) > 0 if evidence.size else np.zeros(0, dtype=bool)
+    weights = np.ones(evidence.shape[1])
+    if informative.any():
+        tops = np.argmax(evidence[informative], axis=1)
+        share = np.bincount(tops, minlength=evidence.shape[1]) / informative.sum()
+        weights = 1.0 / (1.0 + penalty * share)
+    return weights
+
+
+def semantic_probabilities(evidence: np.ndarray, node: int, weights: np.ndarray) -> np.ndarray:
+    """Eq. 9c with uniform saliency: weighted cosine similarity of label evidence, times
+    how much evidence each of the two nodes has (up to one full observation).
+
+    ``evidence`` is the Dirichlet counts above the prior, shape (nodes, labels); a node
+    without evidence (uniform distribution) scores 0 and is never proposed. The strength
+    factor keeps the thin label smear of an allocentric grounding (Δα of a few hundredths
+    on many nodes) from proposing as strongly as a label heard there.
+    """
+    a = evidence[node] * np.sqrt(weights)
+    b = evidence * np.sqrt(weights)[None, :]
+    norms = np.linalg.norm(b, axis=1) * np.linalg.norm(a)
+    scores = np.divide(b @ a, norms, out=np.zeros(len(evidence)), where=norms > 0)
+    strength = np.minimum(evidence.sum(axis=1), 1.0)
+    return np.clip(scores * strength * strength[node], 0.0, 1.0)
+
+
+def sample_edges(probabilities: np.ndarray, eligible: np.ndarray, limit: int,
+                 rng: np.random.Generator) -> np.ndarray:
+    """Independent Bernoulli draws per eligible node; at most ``limit``, likeliest first."""
+    draws = rng.random(len(probabilities)) < probabilities
+    chosen = np.flatnonzero(draws & eligible)
+    order = np.argsort(-probabilities[chosen], kind="stable")
+    return chosen[order[:limit]]

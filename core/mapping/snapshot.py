@@ -1,0 +1,115 @@
+"""An immutable picture of the whole particle set: what viewers, exports and metrics read.
+
+Per particle: normalized weight, nodes (id, time, mean pose, 3x3 covariance in the node's
+frame, label distribution), edges (i, j, kind) and queued descriptions; plus the top
+particle and the topology groups (particles with identical edge sets, with summed weight).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from core.mapping.particles import Particle, normalized_weights
+
+
+@dataclass(frozen=True)
+class NodeSnapshot:
+    id: int
+    t: float
+    pose: tuple[float, float, float]
+    covariance: tuple[tuple[float, ...], ...]
+    labels: dict[str, float]
+    label_counts: dict[str, float]
+
+    @property
+    def informative(self) -> bool:
+        """Language contributed to this node (its distribution is not the prior)."""
+        return any(count > 0 for count in self.label_counts.values())
+
+
+@dataclass(frozen=True)
+class EdgeSnapshot:
+    i: int
+    j: int
+    kind: str
+
+
+@dataclass(frozen=True)
+class ParticleSnapshot:
+    index: int
+    weight: float
+    nodes: tuple[NodeSnapshot, ...]
+    edges: tuple[EdgeSnapshot, ...]
+    queued: tuple[str, ...] = ()
+
+    def poses(self) -> np.ndarray:
+        """Mean node poses, shape (n, 3)."""
+        return np.array([node.pose for node in self.nodes]).reshape(-1, 3)
+
+    def most_likely_labels(self) -> list[str | None]:
+        """Per node the likeliest label, or None while its distribution is uniform."""
+        return [max(node.labels, key=node.labels.get) if node.informative else None
+                for node in self.nodes]
+
+
+@dataclass(frozen=True)
+class TopologyGroup:
+    particles: tuple[int, ...]
+    mass: float
+    edge_count: int
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    node_count: int
+    vocabulary: tuple[str, ...]
+    particles: tuple[ParticleSnapshot, ...]
+    top_particle: int  # the heaviest particle of the heaviest topology group
+    topology_groups: tuple[TopologyGroup, ...]
+
+    @property
+    def top(self) -> ParticleSnapshot:
+        return self.particles[self.top_particle]
+
+    def to_dict(self) -> dict:
+        """Plain JSON-ready data (tuples become lists)."""
+        return asdict(self)
+
+
+def _node_snapshots(particle: Particle, times: list[float], vocabulary: tuple[str, ...],
+                    with_covariance: bool) -> tuple[NodeSnapshot, ...]:
+    poses = particle.pose_graph.poses()
+    distributions = particle.labels.distributions(len(vocabulary))
+    evidence = particle.labels.evidence(len(vocabulary))
+    covariances = (particle.pose_graph.marginal_covariances() if with_covariance
+                   else np.full((len(poses), 3, 3), np.nan))
+    nodes = []
+    for k, (pose, covariance) in enumerate(zip(poses, covariances)):
+        nodes.append(NodeSnapshot(
+            id=k, t=times[k], pose=tuple(float(v) for v in pose),
+            covariance=tuple(tuple(float(v) for v in row) for row in covariance),
+            labels={label: float(p) for label, p in zip(vocabulary, distributions[k])},
+            label_counts={label: float(c) for label, c in zip(vocabulary, evidence[k]) if c}))
+    return tuple(nodes)
+
+
+def take_snapshot(particles: list[Particle], times: list[float], vocabulary: tuple[str, ...],
+                  with_covariance: bool = True) -> Snapshot:
+    """Freeze the particle set; covariances come from each pose graph's marginal cache."""
+    weights = normalized_weights(np.array([p.log_weight for p in particles]))
+    snapshots = tuple(ParticleSnapshot(
+        index=i, weight=float(weights[i]),
+        nodes=_node_snapshots(p, times, vocabulary, with_covariance),
+        edges=tuple(EdgeSnapshot(e.i, e.j, e.kind) for e in p.edges),
+        queued=tuple(str(item) for item in p.queue)) for i, p in enumerate(particles))
+    groups: dict[frozenset, list[int]] = {}
+    for i, particle in enumerate(particles):
+        groups.setdefault(particle.topology_key(), []).append(i)
+    topology = sorted((TopologyGroup(tuple(members), float(weights[members].sum()), len(key))
+                       for key, members in groups.items()), key=lambda g: -g.mass)
+    heaviest = topology[0].particles if topology else (0,)
+    top = max(heaviest, key=lambda i: (weights[i], -i))
+    return Snapshot(node_count=len(times), vocabulary=vocabulary, particles=snapshots,
+                    top_particle=int(top), topology_groups=tuple(topology))

@@ -1,0 +1,191 @@
+"""Streaming reader and writer for tour files (see ``core.tours.format``).
+
+Reading holds one line at a time, so memory stays constant however long the tour is.
+Writing is deterministic (gzip with a zero mtime and no file name), so the same messages
+give the same bytes and a file read and written again is unchanged.
+"""
+
+from __future__ import annotations
+
+import gzip
+import io
+import json
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+from types import TracebackType
+from typing import IO
+
+from pydantic import ValidationError
+
+from core.errors import TourFormatError
+from core.tours.format import MESSAGE_ADAPTER, Message, ScanMessage, TourHeader
+
+GZIP_MAGIC = b"\x1f\x8b"
+
+
+def _open_text(path: Path) -> IO[str]:
+    with path.open("rb") as probe:
+        compressed = probe.read(2) == GZIP_MAGIC
+    if compressed:
+        return io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8")
+    return io.TextIOWrapper(path.open("rb"), encoding="utf-8")
+
+
+def count_messages(path: str | Path) -> int:
+    """Message lines in a tour file, counted without parsing them (progress totals)."""
+    with _open_text(Path(path)) as file:
+        return max(sum(1 for line in file if line.strip()) - 1, 0)
+
+
+def describe_validation_error(error: ValidationError, type_name: str | None = None) -> str:
+    """One line naming each wrong field: ``scan: ranges.3: Input should be a valid number``."""
+    parts = []
+    for item in error.errors()[:3]:
+        location = ".".join(str(p) for p in item["loc"] if p != type_name)
+        parts.append(f"{location}: {item['msg']}" if location else item["msg"])
+    more = len(error.errors()) - 3
+    text = "; ".join(parts) + (f" (and {more} more)" if more > 0 else "")
+    return f"{type_name}: {text}" if type_name else text
+
+
+def parse_header(line: str, path: str | Path | None = None, line_number: int = 1) -> TourHeader:
+    """Parse and validate a header line; raises TourFormatError naming file and line."""
+    data = _decode(line, path, line_number)
+    if data.get("type") != "header":
+        raise TourFormatError(path, line_number, "the first line must be a header "
+                              f"(type 'header'), got type {data.get('type')!r}")
+    try:
+        return TourHeader.model_validate(data)
+    except ValidationError as error:
+        raise TourFormatError(path, line_number, describe_validation_error(error, "header"))
+
+
+def parse_message(line: str, path: str | Path | None = None, line_number: int = 0) -> Message:
+    """Parse and validate one message line; raises TourFormatError naming file and line."""
+    data = _decode(line, path, line_number)
+    try:
+        return MESSAGE_ADAPTER.validate_python(data)
+    except ValidationError as error:
+        kind = data.get("type")
+        name = kind if isinstance(kind, str) else None
+        raise TourFormatError(path, line_number, describe_validation_error(error, name))
+
+
+def _decode(line: str, path: str | Path | None, line_number: int) -> dict:
+    try:
+        data = json.loads(line)
+    except json.JSONDecodeError as error:
+        raise TourFormatError(path, line_number, f"not valid JSON ({error.msg} at column "
+                              f"{error.colno})")
+    if not isinstance(data, dict):
+        raise TourFormatError(path, line_number, "a line must be a JSON object")
+    return data
+
+
+class TourReader:
+    """Reads a tour file lazily: ``header`` at once, messages on iteration.
+
+    Checks, per line: valid JSON, a known ``type``, every field valid, time non-decreasing,
+    and scans with the header's beam count. Iterate once; use as a context manager.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        try:
+            self._file = _open_text(self.path)
+        except OSError as error:
+            raise TourFormatError(self.path, None, f"cannot open: {error.strerror}")
+        self._line_number = 1
+        first = self._read_line()
+        if first is None:
+            self._file.close()
+            raise TourFormatError(self.path, 1, "empty file: a tour starts with a header line")
+        self.header = parse_header(first, self.path, 1)
+
+    def _read_line(self) -> str | None:
+        try:
+            line = self._file.readline()
+        except (OSError, EOFError, UnicodeDecodeError) as error:
+            raise TourFormatError(self.path, self._line_number, f"unreadable ({error})")
+        return line if line else None
+
+    def __iter__(self) -> Iterator[Message]:
+        last_t = float("-inf")
+        beams = self.header.laser.beam_count
+        while (line := self._read_line()) is not None:
+            self._line_number += 1
+            if not line.strip():
+                continue
+            message = parse_message(line, self.path, self._line_number)
+            if message.t < last_t:
+                raise TourFormatError(self.path, self._line_number, f"{message.type}: time "
+                                      f"{message.t} is before the previous message's {last_t}")
+            if isinstance(message, ScanMessage) and len(message.ranges) != beams:
+                raise TourFormatError(self.path, self._line_number, f"scan: {len(message.ranges)}"
+                                      f" ranges, the header's laser has {beams} beams")
+            last_t = message.t
+            yield message
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> TourReader:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
+                 traceback: TracebackType | None) -> None:
+        self.close()
+
+
+def encode_line(model: TourHeader | Message) -> str:
+    """The canonical JSON text of one line (no newline)."""
+    return model.model_dump_json()
+
+
+class TourWriter:
+    """Writes a tour file; gzip when the name ends in ``.gz``. Use as a context manager.
+
+    Messages must come in non-decreasing time; a violation raises TourFormatError before
+    anything wrong is written.
+    """
+
+    def __init__(self, path: str | Path, header: TourHeader) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._raw = self.path.open("wb")
+        stream: IO[bytes] = self._raw
+        if self.path.suffix == ".gz":
+            stream = gzip.GzipFile(filename="", mode="wb", fileobj=self._raw, mtime=0)
+        self._file = io.TextIOWrapper(stream, encoding="utf-8", newline="\n")
+        self._last_t = float("-inf")
+        self._count = 1
+        self._file.write(encode_line(header) + "\n")
+
+    def write(self, message: Message) -> None:
+        if message.t < self._last_t:
+            raise TourFormatError(self.path, self._count + 1, f"{message.type} at t={message.t}"
+                                  f" would precede the previous message at t={self._last_t}")
+        self._file.write(encode_line(message) + "\n")
+        self._last_t = message.t
+        self._count += 1
+
+    def write_all(self, messages: Iterable[Message]) -> None:
+        for message in messages:
+            self.write(message)
+
+    def close(self) -> None:
+        self._file.close()
+        self._raw.close()
+
+    def __enter__(self) -> TourWriter:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
+                 traceback: TracebackType | None) -> None:
+        self.close()
+
+
+def write_tour(path: str | Path, header: TourHeader, messages: Iterable[Message]) -> None:
+    """Write a whole tour from an iterable of messages (streamed, not collected)."""
+    with TourWriter(path, header) as writer:
+        writer.write_all(messages)

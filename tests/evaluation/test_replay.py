@@ -1,0 +1,91 @@
+"""Replays: the paper's small-tour result on stata_floor1, and a short run of every tour."""
+
+from __future__ import annotations
+
+import itertools
+import json
+from pathlib import Path
+
+import pytest
+
+from core.config import EngineConfig
+from core.evaluation.replay import replay
+from core.tours.samples import list_sample_tours, resolve_tour
+from core.tours.io import TourReader, write_tour
+
+
+@pytest.fixture(scope="module")
+def stata_floor1() -> dict:
+    config = EngineConfig(particles=10)
+    path = resolve_tour("stata_floor1")
+    return {"semantic": replay(path, config, name="stata_floor1"),
+            "baseline": replay(path, config.for_baseline(), name="stata_floor1")}
+
+
+def test_language_closes_the_loops_the_baseline_misses(stata_floor1: dict) -> None:
+    semantic, baseline = stata_floor1["semantic"].metrics, stata_floor1["baseline"].metrics
+    assert semantic["topology_mass"] >= 0.9
+    assert baseline["topology_mass"] <= 0.5
+    assert baseline["ate_rmse_m"] >= 3 * semantic["ate_rmse_m"]
+    assert semantic["ate_rmse_m"] < 1.5
+    kinds = {e.kind for e in stata_floor1["semantic"].snapshot.top.edges}
+    assert "semantic" in kinds
+
+
+def test_result_json_has_the_documented_keys(stata_floor1: dict, tmp_path: Path) -> None:
+    data = json.loads(json.dumps(stata_floor1["semantic"].to_dict()))
+    assert {"tour", "mode", "config", "snapshot", "timing", "metrics"} <= set(data)
+    assert set(data["timing"]["node_latency_ms"]) >= {"mean", "p50", "p95", "p99", "max"}
+    assert set(data["metrics"]) >= {"topology_mass", "ate_rmse_m", "semantic_accuracy",
+                                    "mean_path_length_m", "true_mean_path_length_m"}
+    assert data["mode"] == "semantic" and data["config"]["particles"] == 10
+    assert data["metrics"]["semantic_accuracy"]["gym"] > 0.8
+
+
+def prefix(name: str, messages: int, folder: Path) -> Path:
+    with TourReader(resolve_tour(name)) as reader:
+        path = folder / f"{name}.jsonl"
+        write_tour(path, reader.header, itertools.islice(reader, messages))
+    return path
+
+
+@pytest.mark.parametrize("name", list_sample_tours())
+def test_short_replay_of_every_sample_tour(name: str, tmp_path: Path) -> None:
+    result = replay(prefix(name, 2500, tmp_path), EngineConfig(particles=3), name=name)
+    top = result.snapshot.top
+    assert len(top.nodes) >= 5
+    assert sum(e.kind == "temporal" for e in top.edges) == len(top.nodes) - 1
+    assert sum(p.weight for p in result.snapshot.particles) == pytest.approx(1.0)
+    if result.truth.has_poses:
+        assert 0.0 <= result.metrics["topology_mass"] <= 1.0
+        assert result.metrics["ate_rmse_m"] < 5.0
+    if result.truth.relations:
+        error = result.metrics["relation_error"]
+        assert error["relations_used"] > 10 and error["trans_mean_m"] < 0.5
+    heard = {clause["figure"] for event in result.engine.language
+             for clause in event.clauses if clause["kind"] == "egocentric"}
+    assert heard <= set(result.snapshot.vocabulary)
+
+
+def test_anticipatory_descriptions_wait_for_the_places_they_describe() -> None:
+    result = replay(resolve_tour("offices"), EngineConfig(particles=3), name="offices")
+    report = result.to_dict()["groundings"]
+    visited = [g for g in report if g["anticipatory"] and g["meant_region_first_node"] is not None]
+    assert len(visited) == 5
+    # said before the robot got there, applied only once it had been there ...
+    assert all(g["said_at_node"] < g["meant_region_first_node"] <= g["applied_at_node"]
+               for g in visited)
+    # ... and, for most, to the place the guide meant
+    assert sum(g["correct"] for g in visited) >= 3
+    summary = result.metrics["allocentric"]
+    assert summary["anticipatory_applied_after_visit"] == 5
+    assert summary["descriptions"] == len(report) == 7
+    # what `semantic-maps replay` prints: a line per description, in the report's order
+    lines = [line.strip() for line in result.summary().splitlines() if "said at node" in line]
+    assert len(lines) == 7
+    first = report[0]
+    assert lines[0].startswith(f"{first['text']!r} said at node {first['said_at_node']}: ")
+    assert "meant conf32, first reached at node never" in lines[0]
+    assert any(f"applied at node {g['applied_at_node']}, likeliest figure node "
+               f"{g['likeliest_figure_node']} (region {g['meant_region']})" in line
+               for g, line in zip(report, lines) if g["correct"])

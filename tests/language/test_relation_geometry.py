@@ -1,0 +1,38 @@
+"""The geometric relation definitions behind the grounding corpus, on a hand-built corridor."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.language.grounding_features import GroundingGraph, shortest_path_tree
+from core.language.relation_geometry import relation_labels
+
+# 21 nodes 2 m apart along +x; the hallway L is nodes 5-10; the robot at node 4 faces +x
+XY = np.stack([np.arange(21) * 2.0, np.zeros(21)], axis=1)
+GRAPH = GroundingGraph(XY, tuple((i, i + 1) for i in range(20)))
+HALLWAY = np.arange(5, 11)
+ROBOT = 4
+
+
+def labels(relation: str, heading_rad: float = 0.0) -> np.ndarray:
+    return relation_labels(relation, GRAPH, ROBOT, heading_rad, HALLWAY, True,
+                           shortest_path_tree(GRAPH, ROBOT))
+
+
+def test_down_the_hallway_is_just_past_its_end_ahead_of_the_robot() -> None:
+    down = labels("down")
+    assert down[11:14].tolist() == [1, 1, 1]  # within 6 m after leaving the hallway
+    assert np.all(down[16:] == 0)  # more than 10 m after it
+    assert np.all(down[:4] == 0) and np.all(down[HALLWAY] == 0)  # behind; the hallway itself
+    assert down[ROBOT] == -1 and down[14] == -1  # the robot; the gap between
+
+
+def test_down_the_hallway_behind_the_robot_is_false() -> None:
+    assert not np.any(labels("down", heading_rad=np.pi) == 1)
+
+
+def test_near_is_within_5_m_of_the_landmark_and_not_10_m() -> None:
+    near = labels("near")
+    assert near[3] == 1 and near[11] == 1 and near[12] == 1
+    assert near[13] == -1 and near[0] == 0 and np.all(near[15:] == 0)
+    assert np.all(near[HALLWAY] == 0)  # the landmark is not near itself

@@ -1,0 +1,22 @@
+"""Phrase-level parser scores on the shipped Stata corpus."""
+
+from __future__ import annotations
+
+from core.language.stata_phrases import evaluate_phrases, spatial_phrase
+from core.language.stata_corpus import default_corpus_dir, read_corpus
+
+
+def test_spatial_phrases_are_read_into_relation_and_landmark() -> None:
+    sdcs = read_corpus(default_corpus_dir())
+    scores = evaluate_phrases(sdcs)
+    assert scores.evaluated > 500
+    assert scores.relation_hits / scores.understood > 0.95  # what it reads, it reads right
+    assert scores.relation_hits / scores.evaluated > 0.7
+    assert scores.landmark_hits / scores.evaluated > 0.7
+
+
+def test_phrase_runs_from_relation_to_landmark() -> None:
+    sdc = next(s for s in read_corpus(default_corpus_dir())
+               if s.relation.strip().lower() == "through" and s.landmark.strip())
+    phrase = spatial_phrase(sdc)
+    assert phrase.lower().startswith("through") and phrase.endswith(sdc.landmark.strip())

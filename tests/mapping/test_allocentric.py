@@ -1,0 +1,122 @@
+"""Allocentric and anticipatory descriptions on a hand-built corridor with the trained model."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.mapping.allocentric import (AllocentricGrounder, NoAllocentricGrounding, QueuedDescription,
+                              _place_of)
+from core.language.grounding import load_default
+from core.mapping.labels import NodeLabels, Vocabulary
+from core.language.parser import parse
+from core.mapping.particles import Edge, Particle
+from core.mapping.pose_graph import Constraint, PoseGraph
+
+STEP = np.array([2.0, 0.0, 0.0])  # a node every 2 m, straight ahead
+TURN = np.array([2.0, 0.0, np.pi / 2])  # 2 m ahead, then facing left: the next step goes left
+
+
+def corridor_particle(nodes: int) -> Particle:
+    """A straight corridor along +x, a node every 2 m."""
+    particle = Particle(PoseGraph(np.zeros(3)), NodeLabels())
+    particle.labels.add_node()
+    for j in range(1, nodes):
+        extend(particle)
+    return particle
+
+
+def extend(particle: Particle, step: np.ndarray = STEP) -> int:
+    j = particle.labels.node_count
+    particle.pose_graph.add_node(Constraint(j - 1, j, step, np.eye(3) * 1e-4))
+    particle.labels.add_node()
+    particle.add_edge(Edge.between(j - 1, j, "temporal"))
+    return j
+
+
+def describe(text: str, node: int) -> QueuedDescription:
+    (clause,) = parse(text).clauses
+    return QueuedDescription(clause, text, node)
+
+
+def walk(grounder: AllocentricGrounder, particle: Particle, steps: list[np.ndarray]
+         ) -> list[tuple[int, list]]:
+    """Extend the map step by step, retrying the queue at every new node."""
+    return [(node, grounder.retry(particle, node))
+            for node in (extend(particle, step) for step in steps)]
+
+
+def test_anticipatory_description_waits_until_the_robot_has_passed_the_place() -> None:
+    vocabulary = Vocabulary()
+    grounder = AllocentricGrounder(load_default(), vocabulary)
+    particle = corridor_particle(4)
+    particle.labels.observe(2, vocabulary.index("hallway"), 1.0)
+    particle.queue.append(describe("The lab is down the hallway", node=3))
+    # down the corridor (nodes 4-11), then a left turn at node 12 into a room (13-26)
+    results = walk(grounder, particle, [STEP] * 8 + [TURN] + [STEP] * 14)
+    applied_at = [node for node, applied in results if applied]
+    assert len(applied_at) == 1 and particle.queue == []
+    assert applied_at[0] > 13  # not while the corridor went on, nor on entering the room
+    (grounding,) = [g for _, applied in results for g in applied]
+    assert grounding.best_node >= 12  # the room beyond the hallway
+    lab = vocabulary.find("lab")
+    evidence = particle.labels.evidence(len(vocabulary))[:, lab]
+    assert evidence[grounding.best_node] >= 0.2
+    assert np.all(evidence[:12] == 0)  # the hallway itself is not the lab
+
+
+def test_a_landmark_never_named_is_the_place_the_guide_stands_in() -> None:
+    vocabulary = Vocabulary()
+    grounder = AllocentricGrounder(load_default(), vocabulary)
+    particle = corridor_particle(4)
+    particle.queue.append(describe("The lab is down the hallway", node=3))
+    assert grounder.retry(particle, 3) == []  # nothing past the hallway yet
+    results = walk(grounder, particle, [STEP] * 4 + [TURN] + [STEP] * 14)
+    (grounding,) = [g for _, applied in results for g in applied]
+    assert grounding.best_node >= 8  # where the corridor the guide stood in turned
+
+
+def corridor_then_room(vocabulary: Vocabulary, text: str) -> Particle:
+    """A corridor (nodes 0-7), a left turn at node 8, a room beyond (8-12); the guide said
+    ``text`` at node 3."""
+    particle = corridor_particle(4)
+    particle.queue.append(describe(text, node=3))
+    for step in [STEP] * 4 + [TURN] + [STEP] * 4:
+        extend(particle, step)
+    return particle
+
+
+def test_a_place_already_named_so_is_the_likelier_figure() -> None:
+    vocabulary = Vocabulary()
+    grounder = AllocentricGrounder(load_default(), vocabulary)
+    particle = corridor_then_room(vocabulary, "The lab is down the hallway")
+    for node, label in ((0, "kitchen"), (1, "hallway")):  # other names the guide used
+        particle.labels.observe(node, vocabulary.index(label), 1.0)
+    plain = grounder._fit(particle, particle.queue[0]).likelihoods
+    named = int(np.argsort(plain)[-3])  # a good fit, but not the best one
+    particle.labels.observe(named, vocabulary.index("lab"), 1.0)
+    assert int(np.argmax(grounder._fit(particle, particle.queue[0]).likelihoods)) == named
+
+
+def test_the_place_ends_where_the_path_turns() -> None:
+    xy = np.array([[0, 0], [2, 0], [4, 0], [6, 0], [6, 2], [6, 4], [8, 4]], dtype=float)
+    assert _place_of(xy, 1).tolist() == [True, True, True, True, False, False, False]
+    assert _place_of(xy, 5).tolist() == [False, False, False, True, True, True, False]
+
+
+def test_equal_particles_share_the_grounding_work() -> None:
+    vocabulary = Vocabulary()
+    grounder = AllocentricGrounder(load_default(), vocabulary)
+    first = corridor_then_room(vocabulary, "The gym is down the hall")
+    second = first.copy()
+    a = grounder._fit(first, first.queue[0]).likelihoods
+    b = grounder._fit(second, second.queue[0]).likelihoods
+    np.testing.assert_array_equal(a, b)
+    assert len(grounder._cache) == 1
+    # "down the hall" from node 3: the room ahead, not the corridor behind the robot
+    assert a[10] > 0.2 and np.all(a[:8] == 0)
+
+
+def test_baseline_drops_allocentric_language() -> None:
+    particle = corridor_particle(3)
+    particle.queue.append(describe("The gym is down the hall", node=1))
+    assert NoAllocentricGrounding().retry(particle, 2) == [] and particle.queue == []

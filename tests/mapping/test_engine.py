@@ -1,0 +1,67 @@
+"""The engine on the start of a real sample tour: Algorithm 1's bookkeeping, determinism."""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from core.config import EngineConfig
+from core.mapping.engine import Engine
+from core.tours.samples import resolve_tour
+from core.tours.io import TourReader
+
+
+def run(messages: int, **config) -> Engine:
+    with TourReader(resolve_tour("stata_floor1")) as reader:
+        engine = Engine(reader.header, EngineConfig(**({"particles": 3} | config)))
+        for message in itertools.islice(reader, messages):
+            engine.feed(message)
+        engine.finish()
+    return engine
+
+
+@pytest.fixture(scope="module")
+def engine() -> Engine:
+    return run(2000)
+
+
+def test_nodes_follow_the_spacing(engine: Engine) -> None:
+    travelled = engine.nodes[-1].travelled_m
+    assert len(engine.nodes) == pytest.approx(travelled / engine.spacing_m, abs=2)
+    assert np.all(np.diff([n.travelled_m for n in engine.nodes]) >= engine.spacing_m - 1e-9)
+
+
+def test_every_particle_has_the_temporal_chain(engine: Engine) -> None:
+    snapshot = engine.snapshot()
+    assert sum(p.weight for p in snapshot.particles) == pytest.approx(1.0)
+    for particle in snapshot.particles:
+        temporal = {(e.i, e.j) for e in particle.edges if e.kind == "temporal"}
+        assert temporal == {(k, k + 1) for k in range(len(engine.nodes) - 1)}
+        assert len(particle.nodes) == len(engine.nodes)
+
+
+def test_egocentric_words_label_the_node_and_spread_half(engine: Engine) -> None:
+    lobby = next(e for e in engine.language if e.text == "This is the elevator lobby")
+    assert (lobby.node, lobby.status) == (0, "labelled")
+    for particle in engine.snapshot().particles:
+        counts = [node.label_counts.get("elevator lobby", 0.0) for node in particle.nodes[:3]]
+        assert counts[0] == pytest.approx(1.0) and counts[1] == pytest.approx(0.5)
+        assert counts[2] == pytest.approx(0.0)
+
+
+def test_covariances_are_positive_definite(engine: Engine) -> None:
+    for node in engine.snapshot().top.nodes:
+        assert np.all(np.linalg.eigvalsh(np.array(node.covariance)) > 0)
+
+
+def test_same_tour_seed_and_config_give_the_same_snapshot() -> None:
+    first, second = run(1200), run(1200)
+    assert first.snapshot().to_dict() == second.snapshot().to_dict()
+
+
+def test_baseline_never_adds_semantic_edges() -> None:
+    engine = run(2000, mode="baseline", proposals={"semantic": False})
+    assert all(e.kind != "semantic" for p in engine.snapshot().particles for e in p.edges)

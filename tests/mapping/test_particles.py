@@ -1,0 +1,62 @@
+"""Particles: resampling keeps the weighted distribution; copies share nothing mutable."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.mapping.labels import NodeLabels
+from core.mapping.particles import (Edge, Particle, effective_sample_size, normalized_weights,
+                            systematic_resample)
+from core.mapping.pose_graph import Constraint, PoseGraph
+
+
+def make_particle() -> Particle:
+    particle = Particle(PoseGraph(np.zeros(3)), NodeLabels())
+    particle.labels.add_node()
+    for j in (1, 2):
+        particle.pose_graph.add_node(Constraint(j - 1, j, np.array([1.0, 0, 0]), np.eye(3) * 0.01))
+        particle.labels.add_node()
+        particle.add_edge(Edge.between(j - 1, j, "temporal"))
+    particle.labels.observe(0, 0, 1.0)
+    particle.queue.append("the lab is down the hall")
+    return particle
+
+
+def test_systematic_resampling_keeps_the_distribution() -> None:
+    weights = np.array([0.5, 0.25, 0.125, 0.125])
+    rng = np.random.default_rng(3)
+    counts = np.zeros(4)
+    for _ in range(2000):
+        counts += np.bincount(systematic_resample(weights, rng), minlength=4)
+    np.testing.assert_allclose(counts / counts.sum(), weights, atol=0.005)
+    # systematic: each particle is drawn floor(N w) or ceil(N w) times, never more
+    for _ in range(50):
+        drawn = np.bincount(systematic_resample(weights, rng), minlength=4)
+        assert np.all(np.abs(drawn - 4 * weights) < 1.0)
+
+
+def test_effective_sample_size_and_normalization() -> None:
+    assert effective_sample_size(np.full(10, 0.1)) == pytest.approx(10.0)
+    assert effective_sample_size(np.array([1.0, 0, 0])) == pytest.approx(1.0)
+    weights = normalized_weights(np.array([-1000.0, -1000.0 + np.log(3)]))
+    np.testing.assert_allclose(weights, [0.25, 0.75])
+
+
+def test_copies_share_nothing_mutable() -> None:
+    original = make_particle()
+    twin = original.copy()
+    for name in ("pose_graph", "labels", "edges", "queue", "_pairs"):
+        assert getattr(twin, name) is not getattr(original, name)
+    assert twin.pose_graph._isam is not original.pose_graph._isam
+    assert twin.labels._counts is not original.labels._counts
+    twin.pose_graph.add_constraints([Constraint(0, 2, np.array([5.0, 5.0, 0]), np.eye(3) * 1e-4)])
+    twin.labels.observe(1, 3, 2.0)
+    twin.add_edge(Edge.between(0, 2, "semantic"))
+    twin.queue.clear()
+    twin.log_weight = -5.0
+    fresh = make_particle()
+    np.testing.assert_allclose(original.pose_graph.poses(), fresh.pose_graph.poses())
+    np.testing.assert_allclose(original.labels.alphas(4), fresh.labels.alphas(4))
+    assert original.edges == fresh.edges and not original.has_edge(0, 2)
+    assert original.queue == ["the lab is down the hall"] and original.log_weight == 0.0

@@ -1,0 +1,141 @@
+import math
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from core.errors import TourFormatError
+from core.tours.log_readers.carmen import CarmenLog
+from core.tours.log_readers.carmen_lines import carmen_beam_increment
+
+DATA = Path(__file__).resolve().parents[2] / "data"
+ACES, CSAIL, INTEL = DATA / "aces_head.clf", DATA / "csail_head.clf", DATA / "intel_head.clf.gz"
+ROBOTLASER1 = DATA / "robotlaser1_constructed.clf"
+
+
+def _types(log: CarmenLog) -> tuple[list, Counter]:
+    records = list(log.records())
+    return records, Counter(record.message.type for record in records)
+
+
+def test_aces_excerpt_counts_geometry_and_first_scan():
+    log = CarmenLog(ACES)
+    records, counts = _types(log)
+    assert counts == {"scan": 173, "odometry": 174}
+    assert log.stats.skipped == {"#": 9}
+    assert log.laser.beam_count == 180
+    assert log.laser.angle_min == pytest.approx(-math.pi / 2)
+    assert log.laser.angle_increment == pytest.approx(math.radians(1.0))
+    assert log.laser.range_max == 80.0
+    assert "robot_frontlaser_offset=0.0" in log.notes
+    scan = next(r.message for r in records if r.message.type == "scan")
+    assert scan.t == pytest.approx(0.110201)
+    assert scan.ranges[:3] == [46.56, 47.31, 12.51]
+    assert scan.odom.theta == pytest.approx(-1.570796)
+    assert records[-1].message.t == pytest.approx(27.469901)
+
+
+def test_scan_indices_count_laser_lines_in_file_order():
+    indices = [r.scan_index for r in CarmenLog(ACES).records() if r.scan_index is not None]
+    assert indices == list(range(173))
+
+
+def test_intel_excerpt_reordered_into_monotonic_time():
+    log = CarmenLog(INTEL)
+    records, counts = _types(log)
+    times = [record.message.t for record in records]
+    assert counts == {"scan": 152, "odometry": 297}
+    assert all(a <= b for a, b in zip(times, times[1:]))
+    assert log.stats.clamped == 0
+    assert sorted(times) == times and len(set(times)) > 400
+
+
+def test_zero_window_clamps_every_message_behind_the_running_maximum():
+    log = CarmenLog(INTEL, reorder_window_s=0.0)
+    times = [record.message.t for record in log.records()]
+    assert all(a <= b for a, b in zip(times, times[1:]))
+    assert log.stats.clamped == 159  # counted with awk on the excerpt
+    assert log.stats.max_clamp_s == pytest.approx(0.70202, abs=1e-5)
+
+
+def test_intel_no_return_readings_become_null():
+    nulls = sum(r.message.ranges.count(None) for r in CarmenLog(INTEL).records()
+                if r.message.type == "scan")
+    assert nulls == 2153
+
+
+def test_csail_has_361_half_degree_beams_and_81_91_is_null():
+    log = CarmenLog(CSAIL)
+    records, counts = _types(log)
+    assert counts == {"scan": 22}
+    assert log.laser.beam_count == 361
+    assert log.laser.angle_increment == pytest.approx(math.radians(0.5))
+    assert log.laser.beam_angles_rad()[-1] == pytest.approx(math.pi / 2)
+    assert sum(r.message.ranges.count(None) for r in records) == 1653
+    assert all(r.message.odom is not None for r in records)
+
+
+def test_range_max_option_overrides_default():
+    log = CarmenLog(ACES, range_max_m=10.0)
+    scan = next(r.message for r in log.records() if r.message.type == "scan")
+    assert scan.ranges[:3] == [None, None, None] and log.laser.range_max == 10.0
+
+
+def test_beam_increment_convention():
+    assert carmen_beam_increment(180) == pytest.approx(math.radians(1.0))
+    assert carmen_beam_increment(181) == pytest.approx(math.radians(1.0))
+    assert carmen_beam_increment(361) == pytest.approx(math.radians(0.5))
+
+
+def test_robotlaser1_geometry_mount_odom_and_skips():
+    log = CarmenLog(ROBOTLASER1)
+    records, counts = _types(log)
+    assert counts == {"scan": 2, "odometry": 1}
+    assert log.stats.skipped == {"#": 2, "FLASER": 1}
+    laser = log.laser
+    assert (laser.beam_count, laser.range_max) == (181, 81.9)
+    assert laser.angle_min == pytest.approx(-1.570796)
+    assert laser.angle_increment == pytest.approx(0.017453)
+    assert (laser.mount.x, laser.mount.y, laser.mount.theta) == pytest.approx((0.22, 0, 0),
+                                                                              abs=1e-5)
+    scans = [r.message for r in records if r.message.type == "scan"]
+    assert [s.t for s in scans] == pytest.approx([0.1, 0.3])
+    assert scans[1].odom.x == pytest.approx(1.1)
+    assert scans[0].ranges.count(None) == 7 and scans[0].ranges[1] == 1.01
+
+
+def _corrupt(tmp_path, line_number: int, edit) -> str:
+    lines = ACES.read_text().splitlines()
+    lines[line_number - 1] = edit(lines[line_number - 1])
+    path = tmp_path / "bad.clf"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("line_number, edit, reason", [
+    (15, lambda line: line.rsplit(" ", 4)[0] + " " + line.rsplit(" ", 3)[1] + " nohost 0.11",
+     "FLASER: 190 tokens, expected 191 for 180 ranges"),
+    (15, lambda line: line.replace(" 12.51 ", " abc ", 1), "FLASER range 2: 'abc' is not a number"),
+    (16, lambda line: line + " 7", "ODOM: 11 tokens, expected 10"),
+])
+def test_malformed_line_names_file_and_line(tmp_path, line_number, edit, reason):
+    path = _corrupt(tmp_path, line_number, edit)
+    with pytest.raises(TourFormatError) as caught:
+        list(CarmenLog(path).records())
+    assert str(caught.value) == f"{path}:{line_number}: {reason}"
+
+
+def test_skip_malformed_counts_instead_of_raising(tmp_path):
+    path = _corrupt(tmp_path, 16, lambda line: line + " 7")
+    log = CarmenLog(path, skip_malformed=True)
+    _, counts = _types(log)
+    assert counts == {"scan": 173, "odometry": 173}
+    assert log.stats.malformed == 1
+    assert log.stats.malformed_reasons == ["line 16: ODOM: 11 tokens, expected 10"]
+
+
+def test_log_without_laser_lines_is_an_error(tmp_path):
+    path = tmp_path / "odom_only.clf"
+    path.write_text("ODOM 0 0 0 0 0 0 1.0 nohost 0.5\n")
+    with pytest.raises(TourFormatError, match="no FLASER or ROBOTLASER1 line"):
+        CarmenLog(path)

@@ -1,0 +1,29 @@
+"""The two real-log recipes convert from the checked-in sources."""
+
+from pathlib import Path
+
+from core.tours.log_readers import convert_recipe
+from core.tours.recipes import ConvertedRecipe, NarrationSpec, load_spec
+from core.tours.io import TourReader
+
+RECIPES = Path(__file__).resolve().parents[3] / "sample_tours" / "recipes"
+
+
+def test_killian_recipe_converts_with_its_narration(tmp_path):
+    recipe = load_spec(RECIPES / "killian_court.json", ConvertedRecipe)
+    narration = load_spec(RECIPES / recipe.narration, NarrationSpec)
+    assert all(0 <= entry.at_scan < 17480 for entry in narration.entries)
+    report = convert_recipe(recipe, RECIPES, tmp_path / "killian.jsonl.gz")
+    assert (report.scans_in_log, report.scans, report.odometry) == (17480, 8740, 17480)
+    assert (report.utterances, report.narration_unplaced) == (21, 0)
+
+
+def test_aces_recipe_converts_with_all_relations_matched(tmp_path):
+    recipe = load_spec(RECIPES / "aces.json", ConvertedRecipe)
+    report = convert_recipe(recipe, RECIPES, tmp_path / "aces.jsonl.gz")
+    assert (report.scans_in_log, report.scans, report.odometry) == (7374, 7374, 7375)
+    assert (report.relations_matched, report.relations_unmatched) == (1279, 0)
+    with TourReader(tmp_path / "aces.jsonl.gz") as reader:
+        assert reader.header.laser.range_max == 49.99
+        nulls = sum(scan.ranges.count(None) for scan in reader if scan.type == "scan")
+    assert nulls == 11139  # readings >= 49.99 m in aces.clf (awk count): the logger's "no return"
