@@ -29,6 +29,6 @@ def test_core_imports_without_web_stack(module: str) -> None:
 
 
 def test_cli_import_is_light() -> None:
-    code = "import sys, app.cli; print('gtsam' in sys.modules, 'cv2' in sys.modules)"
+    code = "import sys, app.cli.main; print('gtsam' in sys.modules, 'cv2' in sys.modules)"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.stdout.split() == ["False", "False"], result.stderr

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.bench import MODES, QUICK_PARTICLES, QUICK_TOURS, main_bench, node_delays_s, spread
-from app.bench_report import not_better
+from app.bench.run import MODES, QUICK_PARTICLES, QUICK_TOURS, main_bench, node_delays_s, spread
+from app.bench.report import not_better
 
 SPREAD_KEYS = {"mean", "std", "min", "max"}
 LATENCY_KEYS = {"mean", "std", "p50", "p95", "p99", "max"}

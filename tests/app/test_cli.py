@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from app.cli import main
+from app.cli.main import main
 
 
 def test_tour_info_prints_counts(square_tour: Path, capsys: pytest.CaptureFixture) -> None:

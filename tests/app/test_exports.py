@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
-from app.exports import map_yaml, pgm_bytes, read_map, read_pgm
-from app.server import create_app
+from app.server.exports import map_yaml, pgm_bytes, read_map, read_pgm
+from app.server.factory import create_app
 from app.settings import Settings
 from core.mapping.occupancy import OccupancyGrid
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from app.protocol import (EVENT_ADAPTER, INPUT_TYPES, SCHEMA_PATH, CreateSession,
+from app.session.protocol import (EVENT_ADAPTER, INPUT_TYPES, SCHEMA_PATH, CreateSession,
                           ProtocolError, SeekControl, SpeedControl, parse_input,
                           protocol_json_schema)
 from core.tours.format import OdometryMessage, UtteranceMessage
@@ -18,7 +18,7 @@ DOC = Path(__file__).resolve().parents[2] / "docs" / "protocol.md"
 
 def test_schema_file_is_generated_from_the_models() -> None:
     assert json.loads(SCHEMA_PATH.read_text()) == protocol_json_schema(), (
-        "docs/protocol.schema.json is stale: run python -m app.protocol")
+        "docs/protocol.schema.json is stale: run python -m app.session.protocol")
 
 
 def test_doc_names_every_message_and_event_type() -> None:

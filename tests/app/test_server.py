@@ -11,7 +11,7 @@ import pytest
 from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
-from app.server import create_app
+from app.server.factory import create_app
 from app.settings import Settings
 from core.tours.samples import sample_tours_dir
 
@@ -261,7 +261,7 @@ def test_stream_tour_plays_a_file_into_a_live_session(tmp_path: Path, square_tou
 
     import uvicorn
 
-    from app.streaming import main_stream
+    from app.clients.streamer import main_stream
 
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))

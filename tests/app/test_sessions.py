@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.protocol import FinishControl, PlayControl, SeekControl, SpeedControl, StepControl
-from app.sessions import NullSceneSink, SessionBusy, SessionConflict, SessionManager
+from app.session.protocol import FinishControl, PlayControl, SeekControl, SpeedControl, StepControl
+from app.session.session import NullSceneSink, SessionBusy, SessionConflict, SessionManager
 from app.settings import Settings
-from app.tour_sources import sample_source, upload_source
+from app.session.tour_sources import sample_source, upload_source
 from core.tours.format import OdometryMessage, UtteranceMessage
 
 TIMEOUT_S = 60

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.latency_bench import CHROMIUM, CHROMIUM_ARGS, ServedTour, serve_tour
+from tests.benchmarks.latency_bench import CHROMIUM, CHROMIUM_ARGS, ServedTour, serve_tour
 
 pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason=(
     f"{CHROMIUM} is missing: the browser test needs Chromium (apt-get install chromium)"))

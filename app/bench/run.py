@@ -5,7 +5,7 @@ replay against the tour's own duration (replay speed = tour duration / wall time
 seed 0, draws the Figure 9 style side-by-side map. Workers return plain data (a
 ReplayResult holds GTSAM objects, which do not pickle). The parent aggregates the runs
 into ``bench.json`` (means over seeds with their spread) and the Markdown report of
-``app.bench_report``.
+``app.bench.report``.
 """
 
 from __future__ import annotations
@@ -208,7 +208,7 @@ def main_bench(quick: bool, particles: int, seeds: int, out: Path | None,
         out.write_text(json.dumps(bench, indent=1) + "\n", encoding="utf-8")
         lines.append(f"wrote {out}")
     if report is not None:
-        from app.bench_report import write_report
+        from app.bench.report import write_report
 
         lines.append(f"wrote {write_report(bench, runs, report)}")
     lines.append(f"{len(jobs)} jobs in {elapsed_s:.0f} s")

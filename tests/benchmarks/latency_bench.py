@@ -1,4 +1,4 @@
-"""Latency benchmark of the served viewer: ``python -m app.latency_bench``.
+"""Latency benchmark of the served viewer: ``python -m tests.benchmarks.latency_bench``.
 
 Starts the real server (``semantic-maps serve`` in a subprocess, on free ports), replays a
 tour at ``--speed`` times real time, and, as a guide would, types utterances on the input
@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = ("--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
                  "--enable-unsafe-swiftshader", "--disable-background-networking",
@@ -103,7 +103,7 @@ def serve_tour(tour: str = "stata_floor1", particles: int | None = None,
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     if particles is not None:
         env["SEMANTIC_MAPS_PARTICLES"] = str(particles)
-    command = [sys.executable, "-m", "app.cli", "serve", "--tour", tour, "--host", host,
+    command = [sys.executable, "-m", "app.cli.main", "serve", "--tour", tour, "--host", host,
                "--port", str(port), "--viser-port", str(viser_port)]
     with open(log_path, "wb") as log:
         process = subprocess.Popen(command, cwd=ROOT, env=env, stdout=log,
@@ -247,7 +247,7 @@ async def _run(served: ServedTour, args: argparse.Namespace) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m app.latency_bench", description=(
+    parser = argparse.ArgumentParser(prog="python -m tests.benchmarks.latency_bench", description=(
         "utterance latency and scene update rate of the served viewer"))
     parser.add_argument("--utterances", type=int, default=100)
     parser.add_argument("--speed", type=float, default=10.0, help="replay x real time")

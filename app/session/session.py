@@ -23,11 +23,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-from app.protocol import Control, ErrorEvent, SessionInfo, SessionStateEvent, _Event
-from app.session_worker import EMPTY_SNAPSHOT, ReplayDriver
-from app.streaming import CLOSED, EventHub
+from app.session.protocol import Control, ErrorEvent, SessionInfo, SessionStateEvent, _Event
+from app.session.driver import EMPTY_SNAPSHOT, ReplayDriver
+from app.session.events import CLOSED, EventHub
 from app.settings import Settings
-from app.tour_sources import TourSource
+from app.session.tour_sources import TourSource
 from core.config import EngineConfig
 from core.errors import SemanticMapsError
 from core.mapping.snapshot import Snapshot

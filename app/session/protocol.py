@@ -4,7 +4,7 @@ Every websocket message is one JSON object tagged by ``type``. Input (``/ws/sess
 input``) is a sensor message of the tour format (odometry, scan, utterance: the models of
 ``core.tours.format``) or a control message; events (``/ws/sessions/{id}/events``) report
 what the session did. ``docs/protocol.md`` explains them; ``docs/protocol.schema.json`` is
-generated from these models (``python -m app.protocol``) and a test keeps it current.
+generated from these models (``python -m app.session.protocol``) and a test keeps it current.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from core.errors import SemanticMapsError
 from core.tours.format import OdometryMessage, ScanMessage, TourHeader, UtteranceMessage
 from core.tours.io import describe_validation_error
 
-SCHEMA_PATH = Path(__file__).resolve().parent.parent / "docs" / "protocol.schema.json"
+SCHEMA_PATH = Path(__file__).resolve().parents[2] / "docs" / "protocol.schema.json"
 Speed = Annotated[float, Field(ge=0.0, allow_inf_nan=False)] | Literal["max"]
 SessionState = Literal["paused", "playing", "finished", "live", "failed", "closed"]
 

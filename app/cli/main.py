@@ -126,7 +126,7 @@ def _train_grounding(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from app.bench import main_bench
+    from app.bench.run import main_bench
 
     code, text = main_bench(args.quick, args.particles, args.seeds,
                             Path(args.out) if args.out else None,
@@ -136,13 +136,13 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from app.server import main_serve
+    from app.server.factory import main_serve
 
     return main_serve(args.tour, args.host, args.port, args.viser_port)
 
 
 def _stream(args: argparse.Namespace) -> int:
-    from app.streaming import main_stream
+    from app.clients.streamer import main_stream
 
     code, text = main_stream(args.tour, args.url, args.speed, args.token)
     print(text)

@@ -20,11 +20,11 @@ import numpy as np
 
 from core.evaluation.metrics import path_in_estimate
 
-from app.protocol import (Control, EdgeInfo, EdgesAddedEvent, FinishControl, LabelsChangedEvent,
+from app.session.protocol import (Control, EdgeInfo, EdgesAddedEvent, FinishControl, LabelsChangedEvent,
                           NodeAddedEvent, NodeLabel, PauseControl, PlayControl, ResampledEvent,
                           SeekControl, SessionInfo, SpeedControl, StepControl, UtteranceEvent,
                           _Event, speed_factor)
-from app.tour_sources import TourSource
+from app.session.tour_sources import TourSource
 from core.config import EngineConfig
 from core.mapping.engine import Engine
 from core.errors import SemanticMapsError
@@ -32,8 +32,8 @@ from core.mapping.snapshot import Snapshot
 from core.tours.format import Message, TruePoseMessage, UtteranceMessage
 
 if TYPE_CHECKING:
-    from app.sessions import Session
-    from app.streaming import EventHub
+    from app.session.session import Session
+    from app.session.events import EventHub
 
 MAX_LAG_S = 1.0
 EMPTY_SNAPSHOT = Snapshot(node_count=0, vocabulary=(), particles=(), top_particle=0,

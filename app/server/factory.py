@@ -2,7 +2,7 @@
 
 ``create_app(settings)`` builds nothing heavy: its lifespan creates the ``SessionManager``
 (and stops every session on shutdown). Project errors become a 4xx with their message.
-``/ws/sessions/{id}/input`` takes the guide's input (``app.protocol``); a bad message gets
+``/ws/sessions/{id}/input`` takes the guide's input (``app.session.protocol``); a bad message gets
 an ``error`` event on that socket, which stays open. ``/ws/sessions/{id}/events`` streams
 the session's typed events to guides and reviewers.
 """
@@ -20,14 +20,14 @@ from fastapi import Depends, FastAPI, HTTPException, Query, Request
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, PlainTextResponse, Response
 
-from app import exports
-from app.protocol import (Control, CreateSession, PauseControl, PlayControl, ProtocolError,
+from app.server import exports
+from app.session.protocol import (Control, CreateSession, PauseControl, PlayControl, ProtocolError,
                           SeekControl, SessionInfo, SpeedControl, StepControl, control_from)
-from app.streaming import websocket_routes
-from app.sessions import (Session, SessionBusy, SessionConflict, SessionLimit, SessionManager,
+from app.server.websockets import websocket_routes
+from app.session.session import (Session, SessionBusy, SessionConflict, SessionLimit, SessionManager,
                           SessionNotFound)
 from app.settings import Role, Settings
-from app.tour_sources import (UploadError, UploadTooLarge, live_source, local_source,
+from app.session.tour_sources import (UploadError, UploadTooLarge, live_source, local_source,
                               sample_source, save_upload, upload_name, upload_source)
 from core.errors import SemanticMapsError, TourFormatError, UnknownTourError
 from core.tours.format import UtteranceMessage
