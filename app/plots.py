@@ -37,15 +37,31 @@ EDGE_STYLES = {  # kind: (colour, line width, legend text)
 TRUE_PATH_COLOUR = "tab:red"
 UNLABELLED_COLOUR = "0.45"
 # Distinct hues first, so the few labels of a tour never share a colour.
-LABEL_PALETTE = ("tab:orange", "tab:purple", "tab:cyan", "tab:pink", "tab:olive", "tab:brown",
-                 "gold", "magenta", "navy", "teal", "crimson", "lime", "sienna", "orchid",
-                 "darkkhaki", "slateblue")
+LABEL_PALETTE = (
+    "tab:orange",
+    "tab:purple",
+    "tab:cyan",
+    "tab:pink",
+    "tab:olive",
+    "tab:brown",
+    "gold",
+    "magenta",
+    "navy",
+    "teal",
+    "crimson",
+    "lime",
+    "sienna",
+    "orchid",
+    "darkkhaki",
+    "slateblue",
+)
 
 
 def label_colours(labels: Iterable[str]) -> dict[str, str]:
     """One palette colour per label, in sorted order, so every plot of a tour agrees."""
-    return {label: LABEL_PALETTE[k % len(LABEL_PALETTE)]
-            for k, label in enumerate(sorted(set(labels)))}
+    return {
+        label: LABEL_PALETTE[k % len(LABEL_PALETTE)] for k, label in enumerate(sorted(set(labels)))
+    }
 
 
 def true_path_in_estimate(result: ReplayResult) -> np.ndarray:
@@ -53,8 +69,7 @@ def true_path_in_estimate(result: ReplayResult) -> np.ndarray:
     truth = result.truth
     if not truth.has_poses:
         return np.zeros((0, 2))
-    return path_in_estimate(truth.true_path_xy, truth.node_xy,
-                            result.snapshot.top.poses()[:, :2])
+    return path_in_estimate(truth.true_path_xy, truth.node_xy, result.snapshot.top.poses()[:, :2])
 
 
 def _draw_grid(ax: Axes, result: ReplayResult) -> None:
@@ -63,12 +78,20 @@ def _draw_grid(ax: Axes, result: ReplayResult) -> None:
     poses = result.snapshot.top.poses()
     if not len(poses):
         return
-    local_maps = [node.local_map for node in result.engine.nodes[:len(poses)]]
+    local_maps = [node.local_map for node in result.engine.nodes[: len(poses)]]
     grid = occupancy_grid(poses, local_maps)
     shade = np.where(grid.cells == UNKNOWN, 0, np.where(grid.cells == OCCUPIED, 2, 1))
     colours = ListedColormap(["0.85", "white", "black"])
-    ax.imshow(shade, cmap=colours, vmin=0, vmax=2, origin="lower", extent=grid.extent,
-              interpolation="nearest", zorder=0)
+    ax.imshow(
+        shade,
+        cmap=colours,
+        vmin=0,
+        vmax=2,
+        origin="lower",
+        extent=grid.extent,
+        interpolation="nearest",
+        zorder=0,
+    )
 
 
 def _draw_edges(ax: Axes, result: ReplayResult) -> None:
@@ -80,8 +103,7 @@ def _draw_edges(ax: Axes, result: ReplayResult) -> None:
         segments = [(xy[e.i], xy[e.j]) for e in top.edges if e.kind == kind]
         z = 2 if kind == "temporal" else 3
         ax.add_collection(LineCollection(segments, colors=colour, linewidths=width, zorder=z))
-        ax.plot([], [], color=colour, linewidth=width + 0.6,
-                label=f"{text} ({len(segments)})")
+        ax.plot([], [], color=colour, linewidth=width + 0.6, label=f"{text} ({len(segments)})")
 
 
 def _draw_nodes(ax: Axes, result: ReplayResult, colours: dict[str, str]) -> None:
@@ -89,26 +111,49 @@ def _draw_nodes(ax: Axes, result: ReplayResult, colours: dict[str, str]) -> None
     xy = top.poses()[:, :2]
     labels = np.array([label or "" for label in top.most_likely_labels()], dtype=object)
     plain = labels == ""
-    ax.scatter(xy[plain, 0], xy[plain, 1], s=6, color=UNLABELLED_COLOUR, zorder=4,
-               label="node (no label)" if plain.any() else None)
+    ax.scatter(
+        xy[plain, 0],
+        xy[plain, 1],
+        s=6,
+        color=UNLABELLED_COLOUR,
+        zorder=4,
+        label="node (no label)" if plain.any() else None,
+    )
     for label in sorted(set(labels[~plain])):
         here = labels == label
-        ax.scatter(xy[here, 0], xy[here, 1], s=46, color=colours.get(label, "k"),
-                   edgecolors="black", linewidths=0.5, zorder=5, label=label)
+        ax.scatter(
+            xy[here, 0],
+            xy[here, 1],
+            s=46,
+            color=colours.get(label, "k"),
+            edgecolors="black",
+            linewidths=0.5,
+            zorder=5,
+            label=label,
+        )
 
 
 def _draw_truth(ax: Axes, result: ReplayResult) -> None:
     path_xy = true_path_in_estimate(result)
     if len(path_xy):
-        ax.plot(path_xy[:, 0], path_xy[:, 1], linestyle=(0, (4, 3)), linewidth=1.1,
-                color=TRUE_PATH_COLOUR, zorder=3.5, label="ground truth (aligned)")
+        ax.plot(
+            path_xy[:, 0],
+            path_xy[:, 1],
+            linestyle=(0, (4, 3)),
+            linewidth=1.1,
+            color=TRUE_PATH_COLOUR,
+            zorder=3.5,
+            label="ground truth (aligned)",
+        )
 
 
 def default_title(result: ReplayResult) -> str:
     """Tour, mode, node count, the top particle's weight and the headline metrics."""
     top = result.snapshot.top
-    lines = [f"{result.tour}: {result.config.mode}, {len(top.nodes)} nodes, "
-             f"top particle {top.index} (w = {top.weight:.2f})"]
+    lines = [
+        f"{result.tour}: {result.config.mode}, {len(top.nodes)} nodes, "
+        f"top particle {top.index} (w = {top.weight:.2f})"
+    ]
     metrics = result.metrics
     parts = []
     if "ate_rmse_m" in metrics:
@@ -122,8 +167,9 @@ def default_title(result: ReplayResult) -> str:
     return "\n".join(lines)
 
 
-def draw_map(ax: Axes, result: ReplayResult, title: str | None = None,
-             colours: dict[str, str] | None = None) -> None:
+def draw_map(
+    ax: Axes, result: ReplayResult, title: str | None = None, colours: dict[str, str] | None = None
+) -> None:
     """Draw the top particle's map into ``ax``: grid, topology, labelled nodes, truth."""
     colours = colours if colours is not None else label_colours(result.snapshot.vocabulary)
     _draw_grid(ax, result)
@@ -135,8 +181,7 @@ def draw_map(ax: Axes, result: ReplayResult, title: str | None = None,
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(title if title is not None else default_title(result), fontsize=10)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3, fontsize=8,
-              frameon=False)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3, fontsize=8, frameon=False)
 
 
 def _new_figure(panels: int) -> Figure:
@@ -157,8 +202,9 @@ def _save(figure: Figure, path: Path) -> Path:
     return path
 
 
-def plot_map(result: ReplayResult, path: Path, title: str | None = None,
-             ax: Axes | None = None) -> Path:
+def plot_map(
+    result: ReplayResult, path: Path, title: str | None = None, ax: Axes | None = None
+) -> Path:
     """Figure 9 of the paper for one replay: write a PNG of the top particle to ``path``.
 
     With ``ax`` the map is drawn into that axes and its whole figure is saved.

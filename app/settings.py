@@ -22,27 +22,42 @@ Role = Literal["guide", "reviewer"]
 class Settings(BaseSettings):
     """Server settings; every field can be set as ``SEMANTIC_MAPS_<NAME>``."""
 
-    model_config = SettingsConfigDict(env_prefix="SEMANTIC_MAPS_", extra="ignore",
-                                      frozen=True)
+    model_config = SettingsConfigDict(env_prefix="SEMANTIC_MAPS_", extra="ignore", frozen=True)
 
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=0, le=65535)
     viser_port: int = Field(default=8080, ge=0, le=65535)
     guide_token: str | None = None
     reviewer_token: str | None = None
-    tours: Path | None = Field(default=None, description=(
-        "the sample tours folder (same variable as core.tours.samples); None: the checkout's"))
-    sessions_dir: Path | None = Field(default=None, description=(
-        "where uploaded tours are kept while their session lives; None: a temporary folder"))
+    tours: Path | None = Field(
+        default=None,
+        description=(
+            "the sample tours folder (same variable as core.tours.samples); None: the checkout's"
+        ),
+    )
+    sessions_dir: Path | None = Field(
+        default=None,
+        description=(
+            "where uploaded tours are kept while their session lives; None: a temporary folder"
+        ),
+    )
     max_upload_bytes: int = Field(default=256 * 2**20, gt=0)
-    max_message_bytes: int = Field(default=2**20, gt=0, description=(
-        "largest websocket input message; a 360-beam scan is about 8 kB"))
+    max_message_bytes: int = Field(
+        default=2**20,
+        gt=0,
+        description=("largest websocket input message; a 360-beam scan is about 8 kB"),
+    )
     queue_size: int = Field(default=1024, gt=0, description="commands waiting per session")
     max_sessions: int = Field(default=16, gt=0)
     particles: int = Field(default=10, ge=1)
     seed: int = 0
-    snapshot_interval_s: float = Field(default=1.0, ge=0.0, description=(
-        "while playing, publish a fresh snapshot at most this often (always when idle)"))
+    snapshot_interval_s: float = Field(
+        default=1.0,
+        ge=0.0,
+        description=(
+            "while playing, publish a fresh snapshot at most this often (always when idle)"
+        ),
+    )
     command_timeout_s: float = Field(default=120.0, gt=0.0)
 
     @property
@@ -54,8 +69,11 @@ class Settings(BaseSettings):
         if not self.auth_enabled:
             return "guide"
         for role, expected in (("guide", self.guide_token), ("reviewer", self.reviewer_token)):
-            if token is not None and expected is not None and hmac.compare_digest(
-                    token.encode(), expected.encode()):
+            if (
+                token is not None
+                and expected is not None
+                and hmac.compare_digest(token.encode(), expected.encode())
+            ):
                 return role
         return None
 
@@ -63,8 +81,11 @@ class Settings(BaseSettings):
         """None when the token may do what ``need`` allows, else (HTTP status, reason)."""
         role = self.role_of(token)
         if role is None:
-            return 401, ("a token is required: ?token= or Authorization: Bearer"
-                         if token is None else "the token is not valid")
+            return 401, (
+                "a token is required: ?token= or Authorization: Bearer"
+                if token is None
+                else "the token is not valid"
+            )
         if need == "guide" and role != "guide":
             return 403, "the reviewer token may only read; this needs the guide token"
         return None

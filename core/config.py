@@ -20,30 +20,51 @@ class MatcherSettings(_Section):
 
     resolution_m: float = 0.05
     sigma_m: float = 0.10
-    max_query_points: int = Field(default=500, description=(
-        "query points scored per match (adaptive voxel filter); fewer is faster"))
+    max_query_points: int = Field(
+        default=500,
+        description=("query points scored per match (adaptive voxel filter); fewer is faster"),
+    )
     temporal_window_m: float = 0.6
     temporal_window_rad: float = 0.25
     loop_window_sigmas: float = 3.0
     loop_window_min_m: float = 1.0
-    loop_window_max_m: float = Field(default=6.0, description=(
-        "distance-based candidates: a local search, as a metric SLAM front end does"))
-    semantic_window_max_m: float = Field(default=60.0, description=(
-        "semantic candidates: searched exhaustively wherever the drift may have put them "
-        "(paper 5.7), within max_loop_length_m of each other"))
+    loop_window_max_m: float = Field(
+        default=6.0,
+        description=("distance-based candidates: a local search, as a metric SLAM front end does"),
+    )
+    semantic_window_max_m: float = Field(
+        default=60.0,
+        description=(
+            "semantic candidates: searched exhaustively wherever the drift may have put them "
+            "(paper 5.7), within max_loop_length_m of each other"
+        ),
+    )
     loop_window_min_rad: float = 0.3
-    coarse_resolution_m: float = Field(default=0.15, description=(
-        "windows wider than coarse_above_m are searched on this grid first, then refined"))
+    coarse_resolution_m: float = Field(
+        default=0.15,
+        description=(
+            "windows wider than coarse_above_m are searched on this grid first, then refined"
+        ),
+    )
     coarse_above_m: float = 0.8
-    coarse_reject_score: float = Field(default=0.3, description=(
-        "a coarse best below this is a miss: the fine search is skipped"))
+    coarse_reject_score: float = Field(
+        default=0.3, description=("a coarse best below this is a miss: the fine search is skipped")
+    )
     min_score: float = Field(default=0.45, description="accept a loop closure above this")
-    max_free_space_violations: float = Field(default=0.05, description=(
-        "reject a match putting more than this share of points in space the other map saw "
-        "empty (repeated structure can score well at a wrong pose)"))
+    max_free_space_violations: float = Field(
+        default=0.05,
+        description=(
+            "reject a match putting more than this share of points in space the other map saw "
+            "empty (repeated structure can score well at a wrong pose)"
+        ),
+    )
     free_space_clearance_m: float = 0.3
-    max_loop_length_m: float = Field(default=10.0, description=(
-        "loop closures join places, not far ends of a hall: longer matches are dropped"))
+    max_loop_length_m: float = Field(
+        default=10.0,
+        description=(
+            "loop closures join places, not far ends of a hall: longer matches are dropped"
+        ),
+    )
     min_temporal_score: float = Field(default=0.3, description="else use odometry alone")
 
 
@@ -63,12 +84,19 @@ class ProposalSettings(_Section):
     distance_samples: int = Field(default=2, description="distance-based draws per node")
     semantic_samples: int = Field(default=2, description="semantic draws per node")
     min_node_gap: int = Field(default=8, description="skip the last k nodes (odometry chain)")
-    marginal_refresh_nodes: int = Field(default=5, ge=1, description=(
-        "after a loop closure, recompute older nodes' marginals this many nodes later"))
+    marginal_refresh_nodes: int = Field(
+        default=5,
+        ge=1,
+        description=(
+            "after a loop closure, recompute older nodes' marginals this many nodes later"
+        ),
+    )
     mahalanobis_gate: float = Field(default=16.27, description="chi2, 3 dof, p = 0.001")
     frequent_label_penalty: float = Field(
-        default=1.0, description="divide a label's similarity by 1 + penalty * share of "
-        "nodes carrying it, so hallways propose less than gyms")
+        default=1.0,
+        description="divide a label's similarity by 1 + penalty * share of "
+        "nodes carrying it, so hallways propose less than gyms",
+    )
     semantic: bool = True
 
 
@@ -84,8 +112,11 @@ class EngineConfig(_Section):
     mode: Literal["semantic", "baseline"] = "semantic"
     particles: int = Field(default=10, ge=1)
     seed: int = 0
-    node_spacing_m: float | None = Field(default=None, gt=0, description=(
-        "None: the tour's own spacing, else 2 m (the paper used 5 m)"))
+    node_spacing_m: float | None = Field(
+        default=None,
+        gt=0,
+        description=("None: the tour's own spacing, else 2 m (the paper used 5 m)"),
+    )
     resample_threshold: float = Field(default=0.5, description="resample when N_eff < this*N")
     local_map_max_range_m: float = 12.0
     matcher: MatcherSettings = MatcherSettings()

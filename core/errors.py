@@ -16,8 +16,9 @@ class TourFormatError(SemanticMapsError):
     and what is wrong, e.g. ``tour.jsonl:17: scan: ranges has 179 beams, header says 180``.
     """
 
-    def __init__(self, path: str | Path | None, location: int | None, reason: str,
-                 unit: str = "line") -> None:
+    def __init__(
+        self, path: str | Path | None, location: int | None, reason: str, unit: str = "line"
+    ) -> None:
         self.path = str(path) if path is not None else "<stream>"
         self.location = location
         self.reason = reason

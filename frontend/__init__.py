@@ -12,8 +12,12 @@ from frontend.sink import ViewerSink
 __all__ = ["ViewerCallbacks", "ViewerSink", "start_viewer"]
 
 
-def start_viewer(port: int, callbacks: ViewerCallbacks | None = None, host: str = "0.0.0.0",
-                 max_rate_hz: float = 5.0) -> ViewerSink:
+def start_viewer(
+    port: int,
+    callbacks: ViewerCallbacks | None = None,
+    host: str = "0.0.0.0",
+    max_rate_hz: float = 5.0,
+) -> ViewerSink:
     """A viser server on ``port`` showing whatever is published to the returned sink."""
     import viser
 

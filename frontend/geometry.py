@@ -37,8 +37,9 @@ def world_covariance_xy(covariance_node: np.ndarray, theta_rad: float) -> np.nda
     return rotation @ np.asarray(covariance_node)[:2, :2] @ rotation.T
 
 
-def ellipse_segments(covariance_xy: np.ndarray, z_m: float = 0.0,
-                     segments: int = ELLIPSE_SEGMENTS) -> np.ndarray:
+def ellipse_segments(
+    covariance_xy: np.ndarray, z_m: float = 0.0, segments: int = ELLIPSE_SEGMENTS
+) -> np.ndarray:
     """Closed 1-sigma outline around the origin as line segments, shape (segments, 2, 3)."""
     major, minor, angle = ellipse_axes(covariance_xy)
     t = np.linspace(0.0, 2 * np.pi, segments + 1)
@@ -49,8 +50,9 @@ def ellipse_segments(covariance_xy: np.ndarray, z_m: float = 0.0,
     return np.stack([points[:-1], points[1:]], axis=1)
 
 
-def pie_wedges(shares: dict[str, float], radius_m: float, min_share: float = 0.01
-               ) -> list[tuple[str, np.ndarray, np.ndarray]]:
+def pie_wedges(
+    shares: dict[str, float], radius_m: float, min_share: float = 0.01
+) -> list[tuple[str, np.ndarray, np.ndarray]]:
     """One fan mesh (label, vertices (v, 3), faces (f, 3)) per label share, at z = 0.
 
     Shares are normalized; wedges start at +y and go clockwise in label order, as a pie
@@ -71,16 +73,16 @@ def pie_wedges(shares: dict[str, float], radius_m: float, min_share: float = 0.0
 def _fan(angle_from: float, angle_to: float, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
     steps = max(2, int(np.ceil(abs(angle_to - angle_from) / PIE_ARC_STEP_RAD)) + 1)
     angles = np.linspace(angle_from, angle_to, steps)
-    rim = np.column_stack([radius_m * np.cos(angles), radius_m * np.sin(angles),
-                           np.zeros(steps)])
+    rim = np.column_stack([radius_m * np.cos(angles), radius_m * np.sin(angles), np.zeros(steps)])
     vertices = np.vstack([[0.0, 0.0, 0.0], rim])
     k = np.arange(1, steps)
     faces = np.column_stack([np.zeros(steps - 1, dtype=int), k + 1, k])
     return vertices, faces
 
 
-def dashed_segments(path_xy: np.ndarray, dash_m: float = 0.8, gap_m: float = 0.5,
-                    z_m: float = 0.0) -> np.ndarray:
+def dashed_segments(
+    path_xy: np.ndarray, dash_m: float = 0.8, gap_m: float = 0.5, z_m: float = 0.0
+) -> np.ndarray:
     """A polyline (m, 2) cut into dashes along its arc length, shape (k, 2, 3)."""
     path_xy = np.asarray(path_xy, dtype=float).reshape(-1, 2)
     if len(path_xy) < 2:
@@ -98,14 +100,21 @@ def dashed_segments(path_xy: np.ndarray, dash_m: float = 0.8, gap_m: float = 0.5
 
 def polyline_segments(points_xy: np.ndarray, z_m: float = 0.0) -> np.ndarray:
     """Consecutive points (m, 2) joined as segments, shape (m-1, 2, 3)."""
-    points = np.column_stack([np.asarray(points_xy, dtype=float).reshape(-1, 2),
-                              np.full(len(points_xy), z_m)])
+    points = np.column_stack(
+        [np.asarray(points_xy, dtype=float).reshape(-1, 2), np.full(len(points_xy), z_m)]
+    )
     return np.stack([points[:-1], points[1:]], axis=1)
 
 
 def arrow_mesh(length_m: float) -> tuple[np.ndarray, np.ndarray]:
     """A flat chevron pointing along +x, centred on the origin: vertices (4, 3), faces (2, 3)."""
     half = length_m / 2
-    vertices = np.array([[half, 0.0, 0.0], [-half, 0.6 * half, 0.0],
-                         [-0.4 * half, 0.0, 0.0], [-half, -0.6 * half, 0.0]])
+    vertices = np.array(
+        [
+            [half, 0.0, 0.0],
+            [-half, 0.6 * half, 0.0],
+            [-0.4 * half, 0.0, 0.0],
+            [-half, -0.6 * half, 0.0],
+        ]
+    )
     return vertices, np.array([[0, 1, 2], [0, 2, 3]])

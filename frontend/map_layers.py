@@ -14,8 +14,13 @@ import numpy as np
 from core.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
 from core.mapping.snapshot import EdgeSnapshot, NodeSnapshot
 from frontend import colours as palette
-from frontend.geometry import (arrow_mesh, dashed_segments, ellipse_segments,
-                               polyline_segments, yaw_wxyz)
+from frontend.geometry import (
+    arrow_mesh,
+    dashed_segments,
+    ellipse_segments,
+    polyline_segments,
+    yaw_wxyz,
+)
 
 EDGE_Z_M, TRUTH_Z_M, ROUTE_Z_M = 0.08, 0.04, 0.12
 EDGE_PIXELS = {"temporal": 2.0, "metric": 3.5, "semantic": 3.5}
@@ -46,9 +51,16 @@ class GridLayer:
         image = grid_image(grid)
         centre = ((x0 + x1) / 2, (y0 + y1) / 2, 0.0)
         if self.handle is None:
-            self.handle = self.scene.add_image("/map/grid", image, x1 - x0, y1 - y0,
-                                               format="png", position=centre,
-                                               cast_shadow=False, receive_shadow=False)
+            self.handle = self.scene.add_image(
+                "/map/grid",
+                image,
+                x1 - x0,
+                y1 - y0,
+                format="png",
+                position=centre,
+                cast_shadow=False,
+                receive_shadow=False,
+            )
             self.handle.on_click(self._clicked)
             self.created += 1
             return
@@ -92,16 +104,23 @@ class EdgeLayer:
 
     def _show(self, kind: str, segments: np.ndarray) -> None:
         drawn = self._drawn.get(kind)
-        if drawn is not None and drawn.shape == segments.shape and \
-                np.abs(drawn - segments).max(initial=0.0) < 0.01:
+        if (
+            drawn is not None
+            and drawn.shape == segments.shape
+            and np.abs(drawn - segments).max(initial=0.0) < 0.01
+        ):
             return
         self._drawn[kind] = segments
         if kind in self.handles:
             self.handles[kind].points = segments
             return
         self.handles[kind] = self.scene.add_line_segments(
-            f"/map/edges/{kind}", segments, palette.edge_colour(kind),
-            thickness=EDGE_PIXELS.get(kind, 2.0), thickness_units="screen")
+            f"/map/edges/{kind}",
+            segments,
+            palette.edge_colour(kind),
+            thickness=EDGE_PIXELS.get(kind, 2.0),
+            thickness_units="screen",
+        )
         self.created += 1
 
 
@@ -119,14 +138,17 @@ class LineLayer:
                 self.handle.remove()
             self.handle, self._drawn = None, None
             return
-        if self._drawn is not None and self._drawn.shape == segments.shape and \
-                np.allclose(self._drawn, segments, atol=0.01):
+        if (
+            self._drawn is not None
+            and self._drawn.shape == segments.shape
+            and np.allclose(self._drawn, segments, atol=0.01)
+        ):
             return
         self._drawn = segments
         if self.handle is None:
             self.handle = self.scene.add_line_segments(
-                self.name, segments, self.colour, thickness=self.pixels,
-                thickness_units="screen")
+                self.name, segments, self.colour, thickness=self.pixels, thickness_units="screen"
+            )
         else:
             self.handle.points = segments
 
@@ -164,15 +186,21 @@ class RobotLayer:
             return
         if self.frame is None:
             self.frame = self.scene.add_frame("/map/robot", show_axes=False)
-            self.scene.add_mesh_simple("/map/robot/arrow", *arrow_mesh(self.length_m),
-                                       color=palette.ROBOT, side="double",
-                                       position=(0.0, 0.0, 1.2), cast_shadow=False)
+            self.scene.add_mesh_simple(
+                "/map/robot/arrow",
+                *arrow_mesh(self.length_m),
+                color=palette.ROBOT,
+                side="double",
+                position=(0.0, 0.0, 1.2),
+                cast_shadow=False,
+            )
         self.frame.position = (pose[0], pose[1], 0.0)
         self.frame.wxyz = yaw_wxyz(pose[2])
 
 
-def regions(nodes: tuple[NodeSnapshot, ...], labels: list[str | None]
-            ) -> list[tuple[str, np.ndarray]]:
+def regions(
+    nodes: tuple[NodeSnapshot, ...], labels: list[str | None]
+) -> list[tuple[str, np.ndarray]]:
     """(label, centroid xy) per cluster of nodes sharing a likeliest label, by first node."""
     found = []
     for label in dict.fromkeys(label for label in labels if label is not None):
@@ -190,8 +218,7 @@ def _grow(xy: np.ndarray, cluster: np.ndarray, seed: int, index: int) -> None:
     cluster[seed] = index
     while stack:
         k = stack.pop()
-        near = np.flatnonzero((np.linalg.norm(xy - xy[k], axis=1) < REGION_GAP_M)
-                              & (cluster < 0))
+        near = np.flatnonzero((np.linalg.norm(xy - xy[k], axis=1) < REGION_GAP_M) & (cluster < 0))
         cluster[near] = index
         stack.extend(near.tolist())
 
@@ -209,8 +236,10 @@ class RegionLabelLayer:
         wanted = {}
         for label, xy in regions(nodes, labels):
             count = sum(1 for key in wanted if wanted[key][0] == label)
-            wanted[f"{label}#{count}"] = (label, (float(xy[0]), float(xy[1]) + REGION_LABEL_Y_M,
-                                                  1.0))
+            wanted[f"{label}#{count}"] = (
+                label,
+                (float(xy[0]), float(xy[1]) + REGION_LABEL_Y_M, 1.0),
+            )
         for key, (text, position) in wanted.items():
             if self._placed.get(key) == (text, position):
                 continue
@@ -219,8 +248,12 @@ class RegionLabelLayer:
             else:
                 self._serial += 1
                 self.handles[key] = self.scene.add_label(
-                    f"/map/regions/{self._serial}", text,
-                    position=position, anchor="bottom-center", font_screen_scale=1.2)
+                    f"/map/regions/{self._serial}",
+                    text,
+                    position=position,
+                    anchor="bottom-center",
+                    font_screen_scale=1.2,
+                )
             self._placed[key] = (text, position)
         for key in set(self.handles) - set(wanted):
             self.handles.pop(key).remove()

@@ -30,8 +30,10 @@ def _moved(old: tuple[float, float, float] | None, new: tuple[float, float, floa
     if old is None:
         return True
     heading = abs((new[2] - old[2] + np.pi) % (2 * np.pi) - np.pi)
-    return bool(np.hypot(new[0] - old[0], new[1] - old[1]) > POSE_TOLERANCE_M
-                or heading > HEADING_TOLERANCE_RAD)
+    return bool(
+        np.hypot(new[0] - old[0], new[1] - old[1]) > POSE_TOLERANCE_M
+        or heading > HEADING_TOLERANCE_RAD
+    )
 
 
 def _sigmas(covariance: tuple[tuple[float, ...], ...]) -> tuple[float, float, float] | None:
@@ -43,9 +45,11 @@ def _sigmas_changed(old, new) -> bool:
     if old is None or new is None:
         return old is not new
     scale = max(old[0], 1e-3)
-    return bool(abs(new[0] - old[0]) > SIGMA_TOLERANCE * scale
-                or abs(new[1] - old[1]) > SIGMA_TOLERANCE * scale
-                or abs(new[2] - old[2]) > 0.05)
+    return bool(
+        abs(new[0] - old[0]) > SIGMA_TOLERANCE * scale
+        or abs(new[1] - old[1]) > SIGMA_TOLERANCE * scale
+        or abs(new[2] - old[2]) > 0.05
+    )
 
 
 @dataclass
@@ -66,8 +70,12 @@ class NodeLayer:
         self.items: dict[int, NodeItem] = {}
         self.created = self.removed = 0
 
-    def update(self, nodes: tuple[NodeSnapshot, ...], labels: list[str | None],
-               colours: palette.LabelColours) -> None:
+    def update(
+        self,
+        nodes: tuple[NodeSnapshot, ...],
+        labels: list[str | None],
+        colours: palette.LabelColours,
+    ) -> None:
         for node, label in zip(nodes, labels):
             item = self.items.get(node.id) or self._add(node.id)
             self._place(item, node.pose)
@@ -79,9 +87,14 @@ class NodeLayer:
 
     def _add(self, node_id: int) -> NodeItem:
         frame = self.scene.add_frame(f"/map/nodes/{node_id}", show_axes=False)
-        marker = self.scene.add_icosphere(f"/map/nodes/{node_id}/marker", MARKER_RADIUS_M,
-                                          palette.UNLABELLED, subdivisions=2,
-                                          position=(0.0, 0.0, NODE_Z_M), cast_shadow=False)
+        marker = self.scene.add_icosphere(
+            f"/map/nodes/{node_id}/marker",
+            MARKER_RADIUS_M,
+            palette.UNLABELLED,
+            subdivisions=2,
+            position=(0.0, 0.0, NODE_Z_M),
+            cast_shadow=False,
+        )
         marker.on_click(lambda _event, k=node_id: self.on_click(k))
         self.created += 1
         self.items[node_id] = item = NodeItem(frame, marker)
@@ -113,8 +126,12 @@ class NodeLayer:
         segments = ellipse_segments(np.asarray(node.covariance)[:2, :2], z_m=0.05)
         if item.ellipse is None:
             item.ellipse = self.scene.add_line_segments(
-                f"/map/nodes/{node.id}/ellipse", segments, palette.ELLIPSE, thickness=1.0,
-                thickness_units="screen")
+                f"/map/nodes/{node.id}/ellipse",
+                segments,
+                palette.ELLIPSE,
+                thickness=1.0,
+                thickness_units="screen",
+            )
         else:
             item.ellipse.points = segments
             item.ellipse.visible = True
@@ -141,8 +158,10 @@ class PieLayer:
         for node in informative:
             item = self.items.get(node.id) or self._add(node.id)
             xy = (node.pose[0], node.pose[1])
-            if item.xy is None or np.hypot(xy[0] - item.xy[0], xy[1] - item.xy[1]) > \
-                    POSE_TOLERANCE_M:
+            if (
+                item.xy is None
+                or np.hypot(xy[0] - item.xy[0], xy[1] - item.xy[1]) > POSE_TOLERANCE_M
+            ):
                 item.frame.position = (xy[0], xy[1] + PIE_OFFSET_M, PIE_Z_M)
                 item.xy = xy
             if _shares_changed(item.shares, node.labels):
@@ -153,26 +172,50 @@ class PieLayer:
 
     def _add(self, node_id: int) -> PieItem:
         frame = self.scene.add_frame(f"/map/pies/{node_id}", show_axes=False)
-        stalk = np.array([[[0.0, -PIE_OFFSET_M + MARKER_RADIUS_M, -PIE_Z_M + NODE_Z_M],
-                           [0.0, -PIE_RADIUS_M, 0.0]]])
-        self.scene.add_line_segments(f"/map/pies/{node_id}/stalk", stalk, (40, 40, 40),
-                                     thickness=1.5, thickness_units="screen")
-        self.scene.add_mesh_simple(f"/map/pies/{node_id}/rim", *_disc(PIE_RADIUS_M * 1.08),
-                                   color=(40, 40, 40), side="double", cast_shadow=False,
-                                   position=(0.0, 0.0, -0.02))
+        stalk = np.array(
+            [
+                [
+                    [0.0, -PIE_OFFSET_M + MARKER_RADIUS_M, -PIE_Z_M + NODE_Z_M],
+                    [0.0, -PIE_RADIUS_M, 0.0],
+                ]
+            ]
+        )
+        self.scene.add_line_segments(
+            f"/map/pies/{node_id}/stalk",
+            stalk,
+            (40, 40, 40),
+            thickness=1.5,
+            thickness_units="screen",
+        )
+        self.scene.add_mesh_simple(
+            f"/map/pies/{node_id}/rim",
+            *_disc(PIE_RADIUS_M * 1.08),
+            color=(40, 40, 40),
+            side="double",
+            cast_shadow=False,
+            position=(0.0, 0.0, -0.02),
+        )
         self.created += 1
         self.items[node_id] = item = PieItem(frame)
         return item
 
-    def _draw(self, node_id: int, item: PieItem, shares: dict[str, float],
-              colours: palette.LabelColours) -> None:
+    def _draw(
+        self, node_id: int, item: PieItem, shares: dict[str, float], colours: palette.LabelColours
+    ) -> None:
         for wedge in item.wedges:
             wedge.remove()
         item.wedges = [
-            self.scene.add_mesh_simple(f"/map/pies/{node_id}/wedge_{k}", vertices, faces,
-                                       color=colours.colour(label), side="double",
-                                       flat_shading=True, cast_shadow=False)
-            for k, (label, vertices, faces) in enumerate(pie_wedges(shares, PIE_RADIUS_M))]
+            self.scene.add_mesh_simple(
+                f"/map/pies/{node_id}/wedge_{k}",
+                vertices,
+                faces,
+                color=colours.colour(label),
+                side="double",
+                flat_shading=True,
+                cast_shadow=False,
+            )
+            for k, (label, vertices, faces) in enumerate(pie_wedges(shares, PIE_RADIUS_M))
+        ]
         item.shares = dict(shares)
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Callable, Iterable
-from dataclasses import is_dataclass, asdict
+from dataclasses import asdict, is_dataclass
 
 from frontend import colours as palette
 
@@ -49,7 +49,9 @@ def history_html(events: list[dict]) -> str:
             f"<div style='margin:2px 0;font-size:0.85em'><b>node {event.get('node', '?')}</b> "
             f"“{html.escape(str(event.get('text', '')))}” "
             f"<span style='color:{colour};font-weight:600'>{shown}</span>"
-            + (f"<br><span style='color:#777'>{detail}</span>" if detail else "") + "</div>")
+            + (f"<br><span style='color:#777'>{detail}</span>" if detail else "")
+            + "</div>"
+        )
     return "".join(rows)
 
 
@@ -81,8 +83,7 @@ class ReplayPanel:
         self.buttons = gui.add_button_group("Replay", ("Play", "Pause", "Step"))
         actions = {"Play": on_play, "Pause": on_pause, "Step": on_step}
         self.buttons.on_click(lambda event: actions[event.target.value]())
-        self.speed = gui.add_slider("Speed (x)", min=0.25, max=16.0, step=0.25,
-                                    initial_value=1.0)
+        self.speed = gui.add_slider("Speed (x)", min=0.25, max=16.0, step=0.25, initial_value=1.0)
         self.seek = gui.add_slider("Position", min=0.0, max=1.0, step=0.001, initial_value=0.0)
         self.status = gui.add_markdown("")
         self.speed.on_update(lambda event: _from_user(event, on_speed, float(self.speed.value)))
@@ -123,17 +124,26 @@ class SessionPicker:
 
 def legend_html(labels: list[tuple[str, palette.RGB]]) -> str:
     """Swatches of the label colours, then the edge kinds, truth, robot and route."""
+
     def swatch(colour: palette.RGB, text: str, round_: bool = True) -> str:
         shape = "border-radius:50%;width:10px;height:10px" if round_ else "width:16px;height:4px"
-        return (f"<span style='display:inline-flex;align-items:center;margin:1px 8px 1px 0;"
-                f"font-size:0.85em'><span style='display:inline-block;{shape};margin-right:4px;"
-                f"background:{palette.hex_colour(colour)}'></span>{html.escape(text)}</span>")
+        return (
+            f"<span style='display:inline-flex;align-items:center;margin:1px 8px 1px 0;"
+            f"font-size:0.85em'><span style='display:inline-block;{shape};margin-right:4px;"
+            f"background:{palette.hex_colour(colour)}'></span>{html.escape(text)}</span>"
+        )
+
     nodes = [swatch(colour, label) for label, colour in labels]
     nodes.append(swatch(palette.UNLABELLED, "no language"))
-    lines = [swatch(palette.edge_colour(kind), f"{kind} edge", False)
-             for kind in ("temporal", "metric", "semantic")]
-    lines += [swatch(palette.TRUE_PATH, "true path (dashed)", False),
-              swatch(palette.ROUTE, "route", False), swatch(palette.ROBOT, "robot")]
+    lines = [
+        swatch(palette.edge_colour(kind), f"{kind} edge", False)
+        for kind in ("temporal", "metric", "semantic")
+    ]
+    lines += [
+        swatch(palette.TRUE_PATH, "true path (dashed)", False),
+        swatch(palette.ROUTE, "route", False),
+        swatch(palette.ROBOT, "robot"),
+    ]
     return f"<div>{''.join(nodes)}</div><div>{''.join(lines)}</div>"
 
 

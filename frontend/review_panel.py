@@ -20,8 +20,7 @@ BAR_COLOUR, TOP_BAR_COLOUR = "#8fb4e3", "#1f77e6"
 
 def particles_html(snapshot: Snapshot, shown: int) -> str:
     """One bar per particle, heaviest first, with its topology group and edge count."""
-    group_of = {k: g for g, group in enumerate(snapshot.topology_groups)
-                for k in group.particles}
+    group_of = {k: g for g, group in enumerate(snapshot.topology_groups) for k in group.particles}
     rows = []
     for particle in sorted(snapshot.particles, key=lambda p: (-p.weight, p.index)):
         colour = TOP_BAR_COLOUR if particle.index == snapshot.top_particle else BAR_COLOUR
@@ -33,18 +32,23 @@ def particles_html(snapshot: Snapshot, shown: int) -> str:
             f"<span style='display:block;height:9px;width:{100 * particle.weight:.1f}%;"
             f"background:{colour}'></span></span>"
             f"<span style='width:6.5em;white-space:nowrap'>{particle.weight:.3f} g{group_of.get(particle.index, '?')}"
-            f"{mark}</span></div>")
+            f"{mark}</span></div>"
+        )
     return "".join(rows)
 
 
 def groups_html(snapshot: Snapshot) -> str:
     """Topology groups (particles with identical edge sets) with their probability mass."""
-    rows = [f"<tr><td>g{g}</td><td>{group.mass:.1%}</td><td>{group.edge_count}</td>"
-            f"<td>{', '.join(str(k) for k in group.particles)}</td></tr>"
-            for g, group in enumerate(snapshot.topology_groups)]
-    return ("<table style='font-size:0.8em;width:100%'><tr><th align=left>group</th>"
-            "<th align=left>mass</th><th align=left>edges</th><th align=left>particles</th>"
-            f"</tr>{''.join(rows)}</table>")
+    rows = [
+        f"<tr><td>g{g}</td><td>{group.mass:.1%}</td><td>{group.edge_count}</td>"
+        f"<td>{', '.join(str(k) for k in group.particles)}</td></tr>"
+        for g, group in enumerate(snapshot.topology_groups)
+    ]
+    return (
+        "<table style='font-size:0.8em;width:100%'><tr><th align=left>group</th>"
+        "<th align=left>mass</th><th align=left>edges</th><th align=left>particles</th>"
+        f"</tr>{''.join(rows)}</table>"
+    )
 
 
 def node_html(particle: ParticleSnapshot, node_id: int) -> str:
@@ -57,28 +61,40 @@ def node_html(particle: ParticleSnapshot, node_id: int) -> str:
     labels = sorted(node.labels.items(), key=lambda item: -item[1])[:6]
     label_rows = "".join(
         f"<tr><td>{html.escape(label)}</td><td>{p:.2f}</td>"
-        f"<td>{node.label_counts.get(label, 0.0):+.1f}</td></tr>" for label, p in labels)
-    edges = [(e.j if e.i == node_id else e.i, e.kind) for e in particle.edges
-             if node_id in (e.i, e.j)]
+        f"<td>{node.label_counts.get(label, 0.0):+.1f}</td></tr>"
+        for label, p in labels
+    )
+    edges = [
+        (e.j if e.i == node_id else e.i, e.kind) for e in particle.edges if node_id in (e.i, e.j)
+    ]
     edge_text = ", ".join(f"{other} ({kind})" for other, kind in sorted(edges)) or "none"
-    return (f"<div style='font-size:0.85em'><b>node {node_id}</b> of particle "
-            f"#{particle.index}, t = {node.t:.1f} s<br>"
-            f"pose x {x:.2f} m, y {y:.2f} m, θ {np.degrees(theta):.1f}°<br>"
-            f"1σ x {sigma[0]:.2f} m, y {sigma[1]:.2f} m, θ {np.degrees(sigma[2]):.1f}° "
-            f"(node frame)<br>"
-            + ("" if node.informative else "no language here yet: the prior<br>")
-            + (f"<table style='width:100%'><tr><th align=left>label</th><th align=left>p</th>"
-               f"<th align=left>Δα</th></tr>{label_rows}</table>" if labels else
-               "no labels heard yet<br>")
-            + f"edges: {edge_text}</div>")
+    return (
+        f"<div style='font-size:0.85em'><b>node {node_id}</b> of particle "
+        f"#{particle.index}, t = {node.t:.1f} s<br>"
+        f"pose x {x:.2f} m, y {y:.2f} m, θ {np.degrees(theta):.1f}°<br>"
+        f"1σ x {sigma[0]:.2f} m, y {sigma[1]:.2f} m, θ {np.degrees(sigma[2]):.1f}° "
+        f"(node frame)<br>"
+        + ("" if node.informative else "no language here yet: the prior<br>")
+        + (
+            f"<table style='width:100%'><tr><th align=left>label</th><th align=left>p</th>"
+            f"<th align=left>Δα</th></tr>{label_rows}</table>"
+            if labels
+            else "no labels heard yet<br>"
+        )
+        + f"edges: {edge_text}</div>"
+    )
 
 
 class ReviewPanel:
     """Controls that change what the map shows, and what the reviewer reads about it."""
 
-    def __init__(self, gui, on_run: Callable[[str], None],
-                 on_particle: Callable[[int | None], None],
-                 on_route: Callable[[str], None]) -> None:
+    def __init__(
+        self,
+        gui,
+        on_run: Callable[[str], None],
+        on_particle: Callable[[int | None], None],
+        on_route: Callable[[str], None],
+    ) -> None:
         self.run = gui.add_dropdown("Run", RUNS, initial_value=RUNS[0])
         self.particle = gui.add_dropdown("Particle", (TOP,), initial_value=TOP)
         self.route_text = gui.add_text("Route to", initial_value="", hint="a label, e.g. gym")
@@ -91,8 +107,12 @@ class ReviewPanel:
         gui.add_markdown("**Topology groups**")
         self.groups = gui.add_html("")
         self.run.on_update(lambda event: event.client is not None and on_run(self.run.value))
-        self.particle.on_update(lambda event: event.client is not None and on_particle(
-            None if self.particle.value == TOP else int(self.particle.value)))
+        self.particle.on_update(
+            lambda event: (
+                event.client is not None
+                and on_particle(None if self.particle.value == TOP else int(self.particle.value))
+            )
+        )
         self.route_button.on_click(lambda _event: on_route(self.route_text.value.strip()))
 
     def show(self, snapshot: Snapshot, shown: int) -> None:
@@ -111,12 +131,15 @@ class ReviewPanel:
         if not label:
             self.route_result.content = ""
         elif route is None:
-            self.route_result.content = (f"<span style='font-size:0.85em;color:#d62728'>"
-                                         f"no node labelled “{html.escape(label)}” is "
-                                         f"reachable</span>")
+            self.route_result.content = (
+                f"<span style='font-size:0.85em;color:#d62728'>"
+                f"no node labelled “{html.escape(label)}” is "
+                f"reachable</span>"
+            )
         else:
             colour = palette.hex_colour(palette.ROUTE)
             self.route_result.content = (
                 f"<span style='font-size:0.85em'><b style='color:{colour}'>"
                 f"{route.length_m:.1f} m</b> to “{html.escape(label)}”: nodes "
-                f"{route.nodes[0]} → {route.nodes[-1]} ({len(route.nodes)} nodes)</span>")
+                f"{route.nodes[0]} → {route.nodes[-1]} ({len(route.nodes)} nodes)</span>"
+            )

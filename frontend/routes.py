@@ -22,8 +22,9 @@ class Route:
     label: str | None = None
 
 
-def shortest_path(positions_xy: np.ndarray, edges: Iterable[tuple[int, int]], start: int,
-                  goal: int) -> Route | None:
+def shortest_path(
+    positions_xy: np.ndarray, edges: Iterable[tuple[int, int]], start: int, goal: int
+) -> Route | None:
     """Dijkstra from ``start`` to ``goal`` over undirected edges weighted by Euclidean length.
 
     ``positions_xy`` is (n, 2) in metres, indexed by node id. None when ``goal`` is not
@@ -58,8 +59,11 @@ def _walk_back(previous: dict[int, int], goal: int) -> tuple[int, ...]:
 
 def likeliest_node(particle: ParticleSnapshot, label: str) -> int | None:
     """The node with the highest probability of ``label`` among nodes language touched."""
-    best = [(node.labels.get(label, 0.0), node.id) for node in particle.nodes
-            if node.informative and label in node.labels]
+    best = [
+        (node.labels.get(label, 0.0), node.id)
+        for node in particle.nodes
+        if node.informative and label in node.labels
+    ]
     return max(best)[1] if best else None
 
 
@@ -70,6 +74,7 @@ def route_to_label(particle: ParticleSnapshot, label: str) -> Route | None:
     goal = likeliest_node(particle, label.strip())
     if goal is None:
         return None
-    route = shortest_path(particle.poses()[:, :2], ((e.i, e.j) for e in particle.edges),
-                          particle.nodes[-1].id, goal)
+    route = shortest_path(
+        particle.poses()[:, :2], ((e.i, e.j) for e in particle.edges), particle.nodes[-1].id, goal
+    )
     return None if route is None else Route(route.nodes, route.length_m, label.strip())

@@ -19,8 +19,16 @@ from core.mapping.local_maps import LocalMap
 from core.mapping.occupancy import occupancy_grid
 from core.mapping.snapshot import ParticleSnapshot, Snapshot
 from frontend import colours as palette
-from frontend.map_layers import (EdgeLayer, GridLayer, LineLayer, RegionLabelLayer,
-                                 RobotLayer, ring_segments, route_segments, truth_segments)
+from frontend.map_layers import (
+    EdgeLayer,
+    GridLayer,
+    LineLayer,
+    RegionLabelLayer,
+    RobotLayer,
+    ring_segments,
+    route_segments,
+    truth_segments,
+)
 from frontend.node_layers import NodeLayer, PieLayer
 
 CLICK_RADIUS_M = 2.0
@@ -32,8 +40,13 @@ FIELD_OF_VIEW_RAD = 75.0 * np.pi / 180.0
 class MapScene:
     """Top-down map of the selected particle: grid, edges, nodes, ellipses, pies, names."""
 
-    def __init__(self, server: viser.ViserServer, colours: palette.LabelColours | None = None,
-                 grid_resolution_m: float = 0.1, grid_interval_s: float = 1.0) -> None:
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        colours: palette.LabelColours | None = None,
+        grid_resolution_m: float = 0.1,
+        grid_interval_s: float = 1.0,
+    ) -> None:
         self.server = server
         self.colours = colours or palette.LabelColours()
         self.grid_resolution_m, self.grid_interval_s = grid_resolution_m, grid_interval_s
@@ -57,9 +70,14 @@ class MapScene:
         self._grid_time = -np.inf
         self._framed_extent: np.ndarray | None = None
 
-    def update(self, snapshot: Snapshot, local_maps: Sequence[LocalMap] | None,
-               particle_index: int | None = None, true_path_xy: np.ndarray | None = None,
-               robot_pose: tuple[float, float, float] | None = None) -> None:
+    def update(
+        self,
+        snapshot: Snapshot,
+        local_maps: Sequence[LocalMap] | None,
+        particle_index: int | None = None,
+        true_path_xy: np.ndarray | None = None,
+        robot_pose: tuple[float, float, float] | None = None,
+    ) -> None:
         """Show particle ``particle_index`` (default: the top particle) of ``snapshot``.
 
         ``local_maps[k]`` is node k's local map (``engine.nodes[k].local_map``);
@@ -67,8 +85,9 @@ class MapScene:
         the newest node's pose.
         """
         with self._lock:
-            particle = (snapshot.top if particle_index is None
-                        else snapshot.particles[particle_index])
+            particle = (
+                snapshot.top if particle_index is None else snapshot.particles[particle_index]
+            )
             self.colours.add(snapshot.vocabulary)
             labels = particle.most_likely_labels()
             poses = particle.poses()
@@ -110,21 +129,28 @@ class MapScene:
     def registry(self) -> dict:
         """Counts of what is drawn and how many handles were ever made (tests, diagnostics)."""
         with self._lock:
-            return {"nodes": len(self.nodes.items), "nodes_created": self.nodes.created,
-                    "nodes_removed": self.nodes.removed,
-                    "edges": {kind: len(keys) for kind, keys in self.edges.keys.items()},
-                    "edge_handles_created": self.edges.created,
-                    "pies": len(self.pies.items), "pies_created": self.pies.created,
-                    "regions": sorted(key.split("#")[0] for key in self.regions.handles),
-                    "grid_created": self.grid.created}
+            return {
+                "nodes": len(self.nodes.items),
+                "nodes_created": self.nodes.created,
+                "nodes_removed": self.nodes.removed,
+                "edges": {kind: len(keys) for kind, keys in self.edges.keys.items()},
+                "edge_handles_created": self.edges.created,
+                "pies": len(self.pies.items),
+                "pies_created": self.pies.created,
+                "regions": sorted(key.split("#")[0] for key in self.regions.handles),
+                "grid_created": self.grid.created,
+            }
 
     def _redraw_marks(self) -> None:
         positions = self.particle.poses()[:, :2] if self.particle else np.zeros((0, 2))
         in_map = [k for k in self.route_nodes if k < len(positions)]
         self.route.show(route_segments(positions, tuple(in_map)))
         chosen = self.selected
-        self.ring.show(ring_segments(tuple(positions[chosen]) if chosen is not None
-                                     and chosen < len(positions) else None))
+        self.ring.show(
+            ring_segments(
+                tuple(positions[chosen]) if chosen is not None and chosen < len(positions) else None
+            )
+        )
 
     def _draw_grid(self, force: bool) -> None:
         if self._grid_source is None:
@@ -140,8 +166,11 @@ class MapScene:
 
     def _grid_stale(self, poses: np.ndarray) -> bool:
         drawn = self._gridded_poses
-        return drawn is None or drawn.shape != poses.shape or \
-            float(np.abs(drawn[:, :2] - poses[:, :2]).max(initial=0.0)) > 0.05
+        return (
+            drawn is None
+            or drawn.shape != poses.shape
+            or float(np.abs(drawn[:, :2] - poses[:, :2]).max(initial=0.0)) > 0.05
+        )
 
     def _clicked_ground(self, x: float, y: float) -> None:
         particle = self.particle
@@ -159,11 +188,15 @@ class MapScene:
         extent = np.concatenate([positions_xy.min(axis=0) - 5, positions_xy.max(axis=0) + 5])
         if self.grid.extent is not None:
             x0, x1, y0, y1 = self.grid.extent
-            extent = np.concatenate([np.minimum(extent[:2], (x0, y0)),
-                                     np.maximum(extent[2:], (x1, y1))])
+            extent = np.concatenate(
+                [np.minimum(extent[:2], (x0, y0)), np.maximum(extent[2:], (x1, y1))]
+            )
         framed = self._framed_extent
-        if framed is not None and (extent[:2] >= framed[:2] - 4).all() and \
-                (extent[2:] <= framed[2:] + 4).all():
+        if (
+            framed is not None
+            and (extent[:2] >= framed[:2] - 4).all()
+            and (extent[2:] <= framed[2:] + 4).all()
+        ):
             return
         first = framed is None
         self._framed_extent = extent
@@ -182,7 +215,8 @@ def top_down_camera(extent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     width, height = extent[2:] - extent[:2]
     seen_height = max(height, width / (CANVAS_ASPECT * MAP_SHARE))
     altitude = 1.02 * seen_height / (2 * np.tan(FIELD_OF_VIEW_RAD / 2))
-    target = np.array([centre[0] + (0.5 - MAP_SHARE / 2) * CANVAS_ASPECT * seen_height,
-                       centre[1], 0.0])
+    target = np.array(
+        [centre[0] + (0.5 - MAP_SHARE / 2) * CANVAS_ASPECT * seen_height, centre[1], 0.0]
+    )
     # A hair south of vertical keeps +y up on screen with the scene's +z up direction.
     return target + (0.0, -0.01 * altitude, altitude), target

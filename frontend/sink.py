@@ -54,8 +54,14 @@ class SessionView:
             if "text" not in event or key in self._seen:
                 continue
             self._seen.add(key)
-            pending = next((row for row in reversed(self.events) if row.get("text") ==
-                            event["text"] and row.get("status") in PENDING), None)
+            pending = next(
+                (
+                    row
+                    for row in reversed(self.events)
+                    if row.get("text") == event["text"] and row.get("status") in PENDING
+                ),
+                None,
+            )
             if pending is not None and event.get("status") not in ("received",):
                 heard_at = pending.get("node")
                 pending.update(event)
@@ -91,8 +97,12 @@ class Frame:
 class ViewerSink:
     """Publish target (``SceneSink``) that renders into a viser server's scene and GUI."""
 
-    def __init__(self, server: viser.ViserServer, callbacks: ViewerCallbacks | None = None,
-                 max_rate_hz: float = 5.0) -> None:
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        callbacks: ViewerCallbacks | None = None,
+        max_rate_hz: float = 5.0,
+    ) -> None:
         self.server, self.callbacks = server, callbacks or ViewerCallbacks()
         self.min_interval_s = 1.0 / max_rate_hz
         self.scene = MapScene(server)
@@ -108,13 +118,21 @@ class ViewerSink:
         self._thread = Thread(target=self._loop, name="viewer-render", daemon=True)
         self._thread.start()
 
-    def publish(self, session_id: str, snapshot: Snapshot, baseline_snapshot: Snapshot | None,
-                events: Iterable[object], *, local_maps: Sequence[LocalMap] | None = None,
-                baseline_local_maps: Sequence[LocalMap] | None = None,
-                true_path_xy: np.ndarray | None = None,
-                robot_pose: tuple[float, float, float] | None = None,
-                progress: float | None = None, playing: bool | None = None,
-                **_unknown_layers: object) -> None:
+    def publish(
+        self,
+        session_id: str,
+        snapshot: Snapshot,
+        baseline_snapshot: Snapshot | None,
+        events: Iterable[object],
+        *,
+        local_maps: Sequence[LocalMap] | None = None,
+        baseline_local_maps: Sequence[LocalMap] | None = None,
+        true_path_xy: np.ndarray | None = None,
+        robot_pose: tuple[float, float, float] | None = None,
+        progress: float | None = None,
+        playing: bool | None = None,
+        **_unknown_layers: object,
+    ) -> None:
         """Take a session's newest state (any thread; returns at once).
 
         Layers beside the snapshots are keywords (``SceneSink``): the nodes' local maps
@@ -131,8 +149,9 @@ class ViewerSink:
             view.snapshot, view.baseline = snapshot, baseline_snapshot
             view.add_events(events)
             view.local_maps = local_maps if local_maps is not None else view.local_maps
-            view.baseline_local_maps = (baseline_local_maps if baseline_local_maps is not None
-                                        else view.baseline_local_maps)
+            view.baseline_local_maps = (
+                baseline_local_maps if baseline_local_maps is not None else view.baseline_local_maps
+            )
             view.true_path_xy = true_path_xy if true_path_xy is not None else view.true_path_xy
             view.robot_pose = robot_pose
             self.current = self.current or session_id
@@ -170,8 +189,9 @@ class ViewerSink:
         with tabs.add_tab("Review"):
             self.review = ReviewPanel(gui, self._set_run, self._set_particle, self._set_route)
         with tabs.add_tab("Replay"):
-            self.replay = ReplayPanel(gui, cb.on_play, cb.on_pause, cb.on_step, cb.on_seek,
-                                      cb.on_speed)
+            self.replay = ReplayPanel(
+                gui, cb.on_play, cb.on_pause, cb.on_step, cb.on_seek, cb.on_speed
+            )
 
     def _mark_dirty(self) -> None:
         self._dirty = True
@@ -216,17 +236,30 @@ class ViewerSink:
         index = self.particle_index
         if index is not None and index >= len(snapshot.particles):
             index = None
-        return Frame(tuple(self.sessions), self.current, snapshot, local_maps, index,
-                     view.true_path_xy, view.robot_pose, [dict(e) for e in view.events],
-                     self.route_label)
+        return Frame(
+            tuple(self.sessions),
+            self.current,
+            snapshot,
+            local_maps,
+            index,
+            view.true_path_xy,
+            view.robot_pose,
+            [dict(e) for e in view.events],
+            self.route_label,
+        )
 
     def _draw(self, frame: Frame) -> None:
         with self._render_lock:
             self.picker.show(frame.sessions, frame.current)
             if frame.snapshot is None:
                 return
-            self.scene.update(frame.snapshot, frame.local_maps, frame.particle_index,
-                              frame.true_path_xy, frame.robot_pose)
+            self.scene.update(
+                frame.snapshot,
+                frame.local_maps,
+                frame.particle_index,
+                frame.true_path_xy,
+                frame.robot_pose,
+            )
             particle = self.scene.particle
             self.legend.show(self.scene.colours.items())
             self.review.show(frame.snapshot, particle.index)

@@ -34,23 +34,44 @@ def square_walk_messages(side_m: float = 10.0, steps: int = 40) -> list:
         messages.append(OdometryMessage(t=s, x=x, y=y, theta=theta))
         messages.append(ScanMessage(t=s, ranges=[1.0, None, 2.0]))
         messages.append(TruePoseMessage(t=s, x=x, y=y, theta=theta))
-    messages.insert(4, UtteranceMessage(t=1.0, text="This is the gym", meaning=UtteranceMeaning(
-        kind="egocentric", figure_region="gym")))
-    messages.insert(8, UtteranceMessage(t=2.0, text="The lab is down the hall",
-                                        source="speech", meaning=UtteranceMeaning(
-        kind="allocentric", figure_region="gym", relation="down", landmark_region="gym",
-        anticipatory=True)))
+    messages.insert(
+        4,
+        UtteranceMessage(
+            t=1.0,
+            text="This is the gym",
+            meaning=UtteranceMeaning(kind="egocentric", figure_region="gym"),
+        ),
+    )
+    messages.insert(
+        8,
+        UtteranceMessage(
+            t=2.0,
+            text="The lab is down the hall",
+            source="speech",
+            meaning=UtteranceMeaning(
+                kind="allocentric",
+                figure_region="gym",
+                relation="down",
+                landmark_region="gym",
+                anticipatory=True,
+            ),
+        ),
+    )
     return messages
 
 
 @pytest.fixture
 def square_tour(tmp_path: Path) -> Path:
     header = TourHeader(
-        name="square", description="a 40 m square walk",
-        laser=LaserGeometry(angle_min=-math.pi / 2, angle_increment=math.pi / 3, beam_count=3,
-                            range_max=30),
-        provenance=Provenance(source="test", generator="pytest"), license="CC0-1.0",
-        regions=[Region(id="gym", label="gym", type="gym", polygon=[(0, 0), (5, 0), (5, 5)])])
+        name="square",
+        description="a 40 m square walk",
+        laser=LaserGeometry(
+            angle_min=-math.pi / 2, angle_increment=math.pi / 3, beam_count=3, range_max=30
+        ),
+        provenance=Provenance(source="test", generator="pytest"),
+        license="CC0-1.0",
+        regions=[Region(id="gym", label="gym", type="gym", polygon=[(0, 0), (5, 0), (5, 5)])],
+    )
     path = tmp_path / "square.jsonl.gz"
     write_tour(path, header, square_walk_messages())
     return path

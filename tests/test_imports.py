@@ -7,9 +7,20 @@ import sys
 
 import pytest
 
-CORE_MODULES = ["core", "core.tours.format", "core.tours.io", "core.tours.summary", "core.tours.recipes",
-                "core.tours.samples", "core.errors", "core.tours.revisits", "core.tours.log_readers",
-                "core.tours.simulation.simulator", "core.mapping.pose_graph", "core.mapping.labels"]
+CORE_MODULES = [
+    "core",
+    "core.tours.format",
+    "core.tours.io",
+    "core.tours.summary",
+    "core.tours.recipes",
+    "core.tours.samples",
+    "core.errors",
+    "core.tours.revisits",
+    "core.tours.log_readers",
+    "core.tours.simulation.simulator",
+    "core.mapping.pose_graph",
+    "core.mapping.labels",
+]
 
 
 @pytest.mark.parametrize("module", CORE_MODULES)

@@ -21,7 +21,7 @@ import time
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -50,8 +50,10 @@ def plan_tours(quick: bool, workdir: Path) -> dict[str, Path]:
 
     if not quick:
         return {name: resolve_tour(name) for name in list_sample_tours()}
-    return {name: truncated_tour(resolve_tour(name), limit, workdir / f"{name}.jsonl.gz")
-            for name, limit in QUICK_TOURS.items()}
+    return {
+        name: truncated_tour(resolve_tour(name), limit, workdir / f"{name}.jsonl.gz")
+        for name, limit in QUICK_TOURS.items()
+    }
 
 
 def truncated_tour(path: Path, messages: int | None, out: Path) -> Path:
@@ -92,11 +94,16 @@ def run_mode(path: Path, tour: str, seed: int, particles: int, mode: str, durati
     wall_s = time.perf_counter() - started
     latencies = [t.latency_ms for t in result.engine.timings]
     due = {node.id: node.t_due for node in result.engine.nodes}
-    record = {"metrics": result.metrics, "latency_ms": result.latency_ms(), "wall_s": wall_s,
-              "tour_duration_s": duration_s, "replay_speed": duration_s / max(wall_s, 1e-9),
-              "nodes": len(result.engine.nodes), "node_latencies_ms": latencies,
-              "node_delays_s": node_delays_s([due[t.node] for t in result.engine.timings],
-                                             latencies)}
+    record = {
+        "metrics": result.metrics,
+        "latency_ms": result.latency_ms(),
+        "wall_s": wall_s,
+        "tour_duration_s": duration_s,
+        "replay_speed": duration_s / max(wall_s, 1e-9),
+        "nodes": len(result.engine.nodes),
+        "node_latencies_ms": latencies,
+        "node_delays_s": node_delays_s([due[t.node] for t in result.engine.timings], latencies),
+    }
     return result, record
 
 
@@ -107,8 +114,9 @@ def run_job(job: Job) -> dict:
     duration_s = summarize_tour(job.path).duration_s
     results, records = {}, {}
     for mode in MODES:
-        results[mode], records[mode] = run_mode(job.path, job.tour, job.seed, job.particles,
-                                                mode, duration_s)
+        results[mode], records[mode] = run_mode(
+            job.path, job.tour, job.seed, job.particles, mode, duration_s
+        )
     figure = None
     if job.figure is not None:
         from app.plots import plot_side_by_side
@@ -124,8 +132,13 @@ def run_jobs(jobs: list[Job], workers: int = WORKERS) -> list[dict]:
     done = []
     with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
         futures = [pool.submit(run_job, job) for job in jobs]
-        for future in tqdm(as_completed(futures), total=len(futures), desc="bench",
-                           unit="run", disable=not sys.stderr.isatty()):
+        for future in tqdm(
+            as_completed(futures),
+            total=len(futures),
+            desc="bench",
+            unit="run",
+            disable=not sys.stderr.isatty(),
+        ):
             done.append(future.result())
     return sorted(done, key=lambda run: (run["tour"], run["seed"]))
 
@@ -139,8 +152,12 @@ def spread(values: Iterable) -> dict:
         keys = sorted({key for v in values for key in v})
         return {key: spread(v[key] for v in values if key in v) for key in keys}
     array = np.asarray(values, dtype=float)
-    return {"mean": float(array.mean()), "std": float(array.std()),
-            "min": float(array.min()), "max": float(array.max())}
+    return {
+        "mean": float(array.mean()),
+        "std": float(array.std()),
+        "min": float(array.min()),
+        "max": float(array.max()),
+    }
 
 
 def summarize_runs(runs: list[dict]) -> dict:
@@ -148,13 +165,21 @@ def summarize_runs(runs: list[dict]) -> dict:
     tours: dict[str, dict] = {}
     for tour in sorted({run["tour"] for run in runs}):
         mine = [run for run in runs if run["tour"] == tour]
-        tours[tour] = {mode: {
-            "metrics": spread(run[mode]["metrics"] for run in mine),
-            "timing": {"node_latency_ms": spread(run[mode]["latency_ms"] for run in mine),
-                       "node_delay_s": spread(_delay_stats(run[mode]) for run in mine),
-                       **{key: spread(run[mode][key] for run in mine) for key in
-                          ("replay_speed", "wall_s", "tour_duration_s", "nodes")}},
-            "seeds": [run["seed"] for run in mine]} for mode in MODES}
+        tours[tour] = {
+            mode: {
+                "metrics": spread(run[mode]["metrics"] for run in mine),
+                "timing": {
+                    "node_latency_ms": spread(run[mode]["latency_ms"] for run in mine),
+                    "node_delay_s": spread(_delay_stats(run[mode]) for run in mine),
+                    **{
+                        key: spread(run[mode][key] for run in mine)
+                        for key in ("replay_speed", "wall_s", "tour_duration_s", "nodes")
+                    },
+                },
+                "seeds": [run["seed"] for run in mine],
+            }
+            for mode in MODES
+        }
     return tours
 
 
@@ -165,13 +190,25 @@ def _delay_stats(record: dict) -> dict[str, float]:
 
 def machine_info() -> dict:
     """Where and with what the benchmark ran."""
-    versions = {name: _version(package) for name, package in (
-        ("numpy", "numpy"), ("gtsam", "gtsam"), ("opencv", "opencv-python-headless"),
-        ("matplotlib", "matplotlib"), ("semantic_maps", "semantic-maps"))}
-    return {"platform": platform.platform(), "processor": platform.processor() or None,
-            "cpu_count": os.cpu_count(), "python": platform.python_version(),
-            "versions": versions, "workers": WORKERS,
-            "date": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+    versions = {
+        name: _version(package)
+        for name, package in (
+            ("numpy", "numpy"),
+            ("gtsam", "gtsam"),
+            ("opencv", "opencv-python-headless"),
+            ("matplotlib", "matplotlib"),
+            ("semantic_maps", "semantic-maps"),
+        )
+    }
+    return {
+        "platform": platform.platform(),
+        "processor": platform.processor() or None,
+        "cpu_count": os.cpu_count(),
+        "python": platform.python_version(),
+        "versions": versions,
+        "workers": WORKERS,
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
+    }
 
 
 def _version(package: str) -> str | None:
@@ -181,8 +218,9 @@ def _version(package: str) -> str | None:
         return None
 
 
-def main_bench(quick: bool, particles: int, seeds: int, out: Path | None,
-               report: Path | None) -> tuple[int, str]:
+def main_bench(
+    quick: bool, particles: int, seeds: int, out: Path | None, report: Path | None
+) -> tuple[int, str]:
     """Run the benchmark; write bench.json to ``out`` and the Markdown report to ``report``.
 
     ``quick`` replays QUICK_TOURS (prefixes) with QUICK_PARTICLES and seed 0 only, whatever
@@ -198,11 +236,22 @@ def main_bench(quick: bool, particles: int, seeds: int, out: Path | None,
         runs = run_jobs(jobs)
         elapsed_s = time.perf_counter() - started
     limits = QUICK_TOURS if quick else {name: None for name in tours}
-    bench = bench_document(runs, particles, {"quick": quick, "particles": particles,
-                                             "seeds": seeds, "elapsed_s": elapsed_s,
-                                             "tour_messages": limits})
-    lines = [summary_line(tour, mode, block[mode])
-             for tour, block in bench["tours"].items() for mode in MODES]
+    bench = bench_document(
+        runs,
+        particles,
+        {
+            "quick": quick,
+            "particles": particles,
+            "seeds": seeds,
+            "elapsed_s": elapsed_s,
+            "tour_messages": limits,
+        },
+    )
+    lines = [
+        summary_line(tour, mode, block[mode])
+        for tour, block in bench["tours"].items()
+        for mode in MODES
+    ]
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(json.dumps(bench, indent=1) + "\n", encoding="utf-8")
@@ -215,28 +264,43 @@ def main_bench(quick: bool, particles: int, seeds: int, out: Path | None,
     return 0, "\n".join(lines)
 
 
-def plan_jobs(tours: dict[str, Path], seeds: int, particles: int,
-              figures: Path | None) -> list[Job]:
+def plan_jobs(
+    tours: dict[str, Path], seeds: int, particles: int, figures: Path | None
+) -> list[Job]:
     """Seed by seed, biggest tour file first (keeps both workers busy to the end)."""
     ordered = sorted(tours.items(), key=lambda item: -item[1].stat().st_size)
-    return [Job(name, path, seed, particles,
-                figures / f"{name}.png" if figures is not None and seed == 0 else None)
-            for seed in range(seeds) for name, path in ordered]
+    return [
+        Job(
+            name,
+            path,
+            seed,
+            particles,
+            figures / f"{name}.png" if figures is not None and seed == 0 else None,
+        )
+        for seed in range(seeds)
+        for name, path in ordered
+    ]
 
 
 def bench_document(runs: list[dict], particles: int, run_info: dict) -> dict:
     """bench.json: machine, effective config, how it ran, per-tour results."""
     from core.config import EngineConfig
 
-    return {"machine": machine_info(), "config": EngineConfig(particles=particles).model_dump(),
-            "bench": run_info, "tours": summarize_runs(runs)}
+    return {
+        "machine": machine_info(),
+        "config": EngineConfig(particles=particles).model_dump(),
+        "bench": run_info,
+        "tours": summarize_runs(runs),
+    }
 
 
 def summary_line(tour: str, mode: str, block: dict) -> str:
     """``tour mode: speed, latency, topology mass, ATE`` for the terminal."""
     timing, metrics = block["timing"], block["metrics"]
-    parts = [f"{tour} {mode}: {timing['replay_speed']['mean']:.1f}x real time",
-             f"node latency {timing['node_latency_ms'].get('mean', {}).get('mean', 0):.0f} ms"]
+    parts = [
+        f"{tour} {mode}: {timing['replay_speed']['mean']:.1f}x real time",
+        f"node latency {timing['node_latency_ms'].get('mean', {}).get('mean', 0):.0f} ms",
+    ]
     for key, unit in (("topology_mass", ""), ("ate_rmse_m", " m")):
         if key in metrics:
             parts.append(f"{key} {metrics[key]['mean']:.3f}{unit}")

@@ -15,19 +15,26 @@ from core.errors import SemanticMapsError
 
 SENSOR_TYPES = ("odometry", "scan", "utterance")
 
+
 def _live_session(base_url: str, header: dict, token: str | None) -> str:
     """Create a live session over REST; returns the input socket's URL."""
     http = base_url.replace("ws://", "http://", 1).replace("wss://", "https://", 1).rstrip("/")
-    request = urllib.request.Request(f"{http}/api/sessions", json.dumps(
-        {"header": header}).encode(), {"Content-Type": "application/json",
-                                       **({"Authorization": f"Bearer {token}"} if token else {})})
+    request = urllib.request.Request(
+        f"{http}/api/sessions",
+        json.dumps({"header": header}).encode(),
+        {
+            "Content-Type": "application/json",
+            **({"Authorization": f"Bearer {token}"} if token else {}),
+        },
+    )
     with urllib.request.urlopen(request, timeout=30) as response:
         session_id = json.load(response)["id"]
     return f"{base_url.rstrip('/')}/ws/sessions/{session_id}/input"
 
 
-async def stream_tour(path: str | Path, url: str, speed: float = 1.0,
-                      token: str | None = None) -> tuple[int, list[str], str]:
+async def stream_tour(
+    path: str | Path, url: str, speed: float = 1.0, token: str | None = None
+) -> tuple[int, list[str], str]:
     """Play a tour's odometry, scans and utterances into a live session at real time x speed.
 
     ``url``: a session's input socket (``ws://host:port/ws/sessions/ID/input``), or the
@@ -40,8 +47,9 @@ async def stream_tour(path: str | Path, url: str, speed: float = 1.0,
 
     with TourReader(path) as reader:
         if "/ws/sessions/" not in url:
-            url = await asyncio.to_thread(_live_session, url,
-                                          reader.header.model_dump(mode="json"), token)
+            url = await asyncio.to_thread(
+                _live_session, url, reader.header.model_dump(mode="json"), token
+            )
         headers = {"Authorization": f"Bearer {token}"} if token else None
         async with websockets.connect(url, additional_headers=headers, max_size=None) as ws:
             errors: list[str] = []
@@ -73,8 +81,9 @@ async def _collect_errors(ws, errors: list[str]) -> None:
             errors.append(event["reason"])
 
 
-def main_stream(tour: str, url: str, speed: float = 1.0,
-                token: str | None = None) -> tuple[int, str]:
+def main_stream(
+    tour: str, url: str, speed: float = 1.0, token: str | None = None
+) -> tuple[int, str]:
     """``semantic-maps stream TOUR --url ws://...``: exit status and what to print."""
     from websockets.exceptions import WebSocketException
 

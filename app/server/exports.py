@@ -21,14 +21,14 @@ from collections import defaultdict
 
 import numpy as np
 
-from core.mapping.engine import Engine
 from core.errors import SemanticMapsError
 from core.evaluation.ground_truth import TruthRecorder, read_ground_truth
-from core.language.lexicon import canonical_label
-from core.mapping.occupancy import FREE, OCCUPIED, OccupancyGrid, occupancy_grid
 from core.evaluation.replay import ReplayResult, evaluate
-from core.se2 import between
+from core.language.lexicon import canonical_label
+from core.mapping.engine import Engine
+from core.mapping.occupancy import FREE, OCCUPIED, OccupancyGrid, occupancy_grid
 from core.mapping.snapshot import ParticleSnapshot, Snapshot
+from core.se2 import between
 from core.tours.format import TourHeader
 
 PIXEL = {OCCUPIED: 0, FREE: 254, -1: 205}
@@ -57,22 +57,27 @@ def _top(snapshot: Snapshot) -> ParticleSnapshot:
 
 # --- result.json ---
 
+
 def result_dict(tour: str, engine: Engine, header: TourHeader, path) -> dict:
     """The ``replay --out`` JSON of the engine as it is now (worker thread)."""
     snapshot = _snapshot(engine)
     reach_m = 2 * engine.config.local_map_max_range_m
-    truth = (read_ground_truth(path, engine.nodes, reach_m) if path is not None
-             else TruthRecorder().ground_truth(header, engine.nodes, reach_m))
+    truth = (
+        read_ground_truth(path, engine.nodes, reach_m)
+        if path is not None
+        else TruthRecorder().ground_truth(header, engine.nodes, reach_m)
+    )
     metrics = evaluate(engine, snapshot, truth)
     return ReplayResult(tour, engine.config, engine, snapshot, truth, metrics).to_dict()
 
 
 # --- ROS map_server pair ---
 
+
 def top_grid(engine: Engine, resolution_m: float = 0.1) -> OccupancyGrid:
     """The occupancy grid of the engine's top particle now (worker thread)."""
     top = _top(_snapshot(engine, with_covariance=False))
-    maps = [node.local_map for node in engine.nodes[:len(top.nodes)]]
+    maps = [node.local_map for node in engine.nodes[: len(top.nodes)]]
     return occupancy_grid(top.poses(), maps, resolution_m)
 
 
@@ -87,9 +92,11 @@ def pgm_bytes(grid: OccupancyGrid) -> bytes:
 
 def map_yaml(grid: OccupancyGrid, image: str = "map.pgm") -> str:
     x0, y0 = grid.origin_xy
-    return (f"image: {image}\nresolution: {grid.resolution_m:.6g}\n"
-            f"origin: [{x0:.6f}, {y0:.6f}, 0.0]\nnegate: 0\n"
-            f"occupied_thresh: {OCCUPIED_THRESH}\nfree_thresh: {FREE_THRESH}\n")
+    return (
+        f"image: {image}\nresolution: {grid.resolution_m:.6g}\n"
+        f"origin: [{x0:.6f}, {y0:.6f}, 0.0]\nnegate: 0\n"
+        f"occupied_thresh: {OCCUPIED_THRESH}\nfree_thresh: {FREE_THRESH}\n"
+    )
 
 
 def read_pgm(data: bytes) -> np.ndarray:
@@ -98,8 +105,9 @@ def read_pgm(data: bytes) -> np.ndarray:
     if fields is None or int(fields.group(3)) != 255:
         raise SemanticMapsError("not an 8-bit binary PGM (P5)")
     cols, rows = int(fields.group(1)), int(fields.group(2))
-    return np.frombuffer(data[fields.end():], dtype=np.uint8, count=rows * cols).reshape(
-        rows, cols)
+    return np.frombuffer(data[fields.end() :], dtype=np.uint8, count=rows * cols).reshape(
+        rows, cols
+    )
 
 
 def read_map(yaml_text: str, pgm: bytes) -> OccupancyGrid:
@@ -117,13 +125,13 @@ def read_map(yaml_text: str, pgm: bytes) -> OccupancyGrid:
 
 # --- g2o ---
 
+
 def g2o_text(engine: Engine) -> str:
     """The top particle's pose graph in g2o format (worker thread)."""
     top = _top(_snapshot(engine, with_covariance=False))
     graph = engine.particles[top.index].pose_graph
     poses = top.poses()
-    lines = [f"VERTEX_SE2 {k} {x:.9g} {y:.9g} {theta:.9g}" for k, (x, y, theta)
-             in enumerate(poses)]
+    lines = [f"VERTEX_SE2 {k} {x:.9g} {y:.9g} {theta:.9g}" for k, (x, y, theta) in enumerate(poses)]
     for edge in sorted(top.edges, key=lambda e: (e.j, e.i)):
         dx, dy, dtheta = between(poses[edge.i], poses[edge.j])
         _, covariance = graph.relative(edge.i, edge.j)
@@ -134,6 +142,7 @@ def g2o_text(engine: Engine) -> str:
 
 
 # --- regions and routes (from a published snapshot) ---
+
 
 def regions(snapshot: Snapshot) -> dict:
     """Labelled regions of the top particle: connected nodes sharing their likeliest label."""
@@ -159,10 +168,15 @@ def regions(snapshot: Snapshot) -> dict:
     for members in sorted(groups.values()):
         label = labels[members[0]]
         probabilities = [top.nodes[k].labels[label] for k in members]
-        found.append({"label": label, "nodes": members,
-                      "centroid_xy": [float(v) for v in poses[members, :2].mean(axis=0)],
-                      "probability": float(np.mean(probabilities)),
-                      "likeliest_node": members[int(np.argmax(probabilities))]})
+        found.append(
+            {
+                "label": label,
+                "nodes": members,
+                "centroid_xy": [float(v) for v in poses[members, :2].mean(axis=0)],
+                "probability": float(np.mean(probabilities)),
+                "likeliest_node": members[int(np.argmax(probabilities))],
+            }
+        )
     return {"vocabulary": list(snapshot.vocabulary), "particle": top.index, "regions": found}
 
 
@@ -176,13 +190,20 @@ def route(snapshot: Snapshot, to_label: str) -> dict:
     goal = max(range(len(top.nodes)), key=lambda k: (top.nodes[k].labels[label], -k))
     start, poses = len(top.nodes) - 1, top.poses()
     path, length_m = _shortest_path(top, poses, start, goal)
-    return {"label": label, "from": start, "to": goal,
-            "probability": top.nodes[goal].labels[label], "nodes": path,
-            "poses": [[float(v) for v in poses[k]] for k in path], "length_m": length_m}
+    return {
+        "label": label,
+        "from": start,
+        "to": goal,
+        "probability": top.nodes[goal].labels[label],
+        "nodes": path,
+        "poses": [[float(v) for v in poses[k]] for k in path],
+        "length_m": length_m,
+    }
 
 
-def _shortest_path(top: ParticleSnapshot, poses: np.ndarray, start: int,
-                   goal: int) -> tuple[list[int], float]:
+def _shortest_path(
+    top: ParticleSnapshot, poses: np.ndarray, start: int, goal: int
+) -> tuple[list[int], float]:
     """Dijkstra over the particle's edges; metres along the mean poses."""
     neighbours: dict[int, list[int]] = defaultdict(list)
     for edge in top.edges:

@@ -12,8 +12,8 @@ from __future__ import annotations
 import asyncio
 import logging
 from collections.abc import Callable
-from contextlib import asynccontextmanager
 from concurrent.futures import Future
+from contextlib import asynccontextmanager
 from typing import Annotated, Any, Literal
 
 from fastapi import Depends, FastAPI, HTTPException, Query, Request
@@ -21,25 +21,62 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, PlainTextResponse, Response
 
 from app.server import exports
-from app.session.protocol import (Control, CreateSession, PauseControl, PlayControl, ProtocolError,
-                          SeekControl, SessionInfo, SpeedControl, StepControl, control_from)
 from app.server.websockets import websocket_routes
-from app.session.session import (Session, SessionBusy, SessionConflict, SessionLimit, SessionManager,
-                          SessionNotFound)
+from app.session.protocol import (
+    Control,
+    CreateSession,
+    PauseControl,
+    PlayControl,
+    ProtocolError,
+    SeekControl,
+    SessionInfo,
+    SpeedControl,
+    StepControl,
+    control_from,
+)
+from app.session.session import (
+    Session,
+    SessionBusy,
+    SessionConflict,
+    SessionLimit,
+    SessionManager,
+    SessionNotFound,
+)
+from app.session.tour_sources import (
+    UploadError,
+    UploadTooLarge,
+    live_source,
+    local_source,
+    sample_source,
+    save_upload,
+    upload_name,
+    upload_source,
+)
 from app.settings import Role, Settings
-from app.session.tour_sources import (UploadError, UploadTooLarge, live_source, local_source,
-                              sample_source, save_upload, upload_name, upload_source)
 from core.errors import SemanticMapsError, TourFormatError, UnknownTourError
 from core.tours.format import UtteranceMessage
 
-STATUS = {SessionNotFound: 404, UnknownTourError: 404, exports.UnknownLabel: 404,
-          SessionConflict: 409, exports.EmptyMap: 409, UploadTooLarge: 413,
-          TourFormatError: 422, ProtocolError: 422, UploadError: 422, SessionLimit: 429,
-          SessionBusy: 503}
+STATUS = {
+    SessionNotFound: 404,
+    UnknownTourError: 404,
+    exports.UnknownLabel: 404,
+    SessionConflict: 409,
+    exports.EmptyMap: 409,
+    UploadTooLarge: 413,
+    TourFormatError: 422,
+    ProtocolError: 422,
+    UploadError: 422,
+    SessionLimit: 429,
+    SessionBusy: 503,
+}
 Mode = Literal["semantic", "baseline"]
 log = logging.getLogger(__name__)
-UPLOAD_BODY = {"requestBody": {"required": True, "content": {"application/octet-stream": {
-    "schema": {"type": "string", "format": "binary"}}}}}
+UPLOAD_BODY = {
+    "requestBody": {
+        "required": True,
+        "content": {"application/octet-stream": {"schema": {"type": "string", "format": "binary"}}},
+    }
+}
 
 
 def status_of(error: SemanticMapsError) -> int:
@@ -49,10 +86,10 @@ def status_of(error: SemanticMapsError) -> int:
 def _require(need: Role) -> Callable[[Request], None]:
     def check(request: Request) -> None:
         settings: Settings = request.app.state.settings
-        denied = settings.denial(settings.token_from(request.headers, request.query_params),
-                                 need)
+        denied = settings.denial(settings.token_from(request.headers, request.query_params), need)
         if denied:
             raise HTTPException(status_code=denied[0], detail=denied[1])
+
     return check
 
 
@@ -67,8 +104,9 @@ async def _wait(future: Future, settings: Settings) -> Any:
     return await asyncio.wait_for(asyncio.wrap_future(future), settings.command_timeout_s)
 
 
-def create_app(settings: Settings | None = None,
-               on_start: Callable[[SessionManager], None] | None = None) -> FastAPI:
+def create_app(
+    settings: Settings | None = None, on_start: Callable[[SessionManager], None] | None = None
+) -> FastAPI:
     """The server; ``on_start(manager)`` runs once the manager exists (main_serve's session)."""
     settings = settings or Settings()
 
@@ -80,8 +118,11 @@ def create_app(settings: Settings | None = None,
         yield
         await run_in_threadpool(app.state.manager.close)
 
-    app = FastAPI(title="semantic-maps", lifespan=lifespan, summary=(
-        "Semantic maps from narrated robot tours: sessions, replay control, exports"))
+    app = FastAPI(
+        title="semantic-maps",
+        lifespan=lifespan,
+        summary=("Semantic maps from narrated robot tours: sessions, replay control, exports"),
+    )
     app.state.settings = settings
 
     @app.exception_handler(SemanticMapsError)
@@ -100,21 +141,35 @@ def _rest_routes(app: FastAPI, settings: Settings) -> None:
     @app.post("/api/sessions", status_code=201, dependencies=[Guide], tags=["sessions"])
     async def create_session(request: Request, body: CreateSession) -> SessionInfo:
         """Replay a sample tour (``tour``) or map live input (``header``)."""
-        source = (live_source(body.header) if body.header is not None else
-                  await run_in_threadpool(sample_source, body.tour, settings.tours_dir()))
-        created = _manager(request).create(source, body.particles, body.seed, body.speed,
-                                           body.play, body.baseline)
+        source = (
+            live_source(body.header)
+            if body.header is not None
+            else await run_in_threadpool(sample_source, body.tour, settings.tours_dir())
+        )
+        created = _manager(request).create(
+            source, body.particles, body.seed, body.speed, body.play, body.baseline
+        )
         return created.info()
 
-    @app.post("/api/sessions/upload", status_code=201, dependencies=[Guide], tags=["sessions"],
-              openapi_extra=UPLOAD_BODY)
-    async def upload_session(request: Request, name: str | None = None,
-                             particles: Annotated[int | None, Query(ge=1, le=1000)] = None,
-                             seed: int | None = None, play: bool = False) -> SessionInfo:
+    @app.post(
+        "/api/sessions/upload",
+        status_code=201,
+        dependencies=[Guide],
+        tags=["sessions"],
+        openapi_extra=UPLOAD_BODY,
+    )
+    async def upload_session(
+        request: Request,
+        name: str | None = None,
+        particles: Annotated[int | None, Query(ge=1, le=1000)] = None,
+        seed: int | None = None,
+        play: bool = False,
+    ) -> SessionInfo:
         """A tour file as the raw body (gzip or not); every line is checked first."""
         shown = upload_name(name)
-        path = await save_upload(request.stream(), _manager(request).upload_path(),
-                                 settings.max_upload_bytes)
+        path = await save_upload(
+            request.stream(), _manager(request).upload_path(), settings.max_upload_bytes
+        )
         try:
             source = await run_in_threadpool(upload_source, path, shown)
         except SemanticMapsError:
@@ -130,8 +185,9 @@ def _rest_routes(app: FastAPI, settings: Settings) -> None:
     async def get_session(request: Request, session_id: str) -> SessionInfo:
         return session(request, session_id).info()
 
-    @app.delete("/api/sessions/{session_id}", status_code=204, dependencies=[Guide],
-                tags=["sessions"])
+    @app.delete(
+        "/api/sessions/{session_id}", status_code=204, dependencies=[Guide], tags=["sessions"]
+    )
     async def delete_session(request: Request, session_id: str) -> Response:
         await run_in_threadpool(_manager(request).delete, session_id)
         return Response(status_code=204)
@@ -149,14 +205,16 @@ def _rest_routes(app: FastAPI, settings: Settings) -> None:
         return await control(request, session_id, PauseControl())
 
     @app.post("/api/sessions/{session_id}/replay/step", dependencies=[Guide], tags=["replay"])
-    async def step(request: Request, session_id: str,
-                   nodes: Annotated[int, Query(ge=1, le=100_000)] = 1) -> SessionInfo:
+    async def step(
+        request: Request, session_id: str, nodes: Annotated[int, Query(ge=1, le=100_000)] = 1
+    ) -> SessionInfo:
         """Pause, then map until ``nodes`` more nodes are in the map."""
         return await control(request, session_id, StepControl(nodes=nodes))
 
     @app.post("/api/sessions/{session_id}/replay/seek", dependencies=[Guide], tags=["replay"])
-    async def seek(request: Request, session_id: str, node: int | None = None,
-                   t: float | None = None) -> SessionInfo:
+    async def seek(
+        request: Request, session_id: str, node: int | None = None, t: float | None = None
+    ) -> SessionInfo:
         """Go to node index ``node`` or tour time ``t`` (re-runs from the start if behind)."""
         return await control(request, session_id, control_from(SeekControl, node=node, t=t))
 
@@ -184,37 +242,51 @@ def _export_routes(app: FastAPI, settings: Settings, session) -> None:
         future = await run_in_threadpool(current.query, lambda d: fn(_engine(d, mode), d))
         return await _wait(future, settings)
 
-    @app.get("/api/sessions/{session_id}/export/result.json", dependencies=[Read],
-             tags=["exports"])
+    @app.get("/api/sessions/{session_id}/export/result.json", dependencies=[Read], tags=["exports"])
     async def result(request: Request, session_id: str, mode: Mode = "semantic") -> dict:
         """The ``replay --out`` JSON: tour, mode, config, snapshot, timing, metrics."""
-        return await on_worker(request, session_id, mode, lambda e, d: exports.result_dict(
-            d.source.name, e, d.source.header, d.source.path))
+        return await on_worker(
+            request,
+            session_id,
+            mode,
+            lambda e, d: exports.result_dict(d.source.name, e, d.source.header, d.source.path),
+        )
 
     @app.get("/api/sessions/{session_id}/export/map.pgm", dependencies=[Read], tags=["exports"])
-    async def map_pgm(request: Request, session_id: str, mode: Mode = "semantic",
-                      resolution_m: Annotated[float, Query(ge=0.02, le=1.0)] = 0.1) -> Response:
-        grid = await on_worker(request, session_id, mode,
-                               lambda e, d: exports.top_grid(e, resolution_m))
+    async def map_pgm(
+        request: Request,
+        session_id: str,
+        mode: Mode = "semantic",
+        resolution_m: Annotated[float, Query(ge=0.02, le=1.0)] = 0.1,
+    ) -> Response:
+        grid = await on_worker(
+            request, session_id, mode, lambda e, d: exports.top_grid(e, resolution_m)
+        )
         return Response(exports.pgm_bytes(grid), media_type="image/x-portable-graymap")
 
     @app.get("/api/sessions/{session_id}/export/map.yaml", dependencies=[Read], tags=["exports"])
-    async def map_yaml(request: Request, session_id: str, mode: Mode = "semantic",
-                       resolution_m: Annotated[float, Query(ge=0.02, le=1.0)] = 0.1
-                       ) -> PlainTextResponse:
-        grid = await on_worker(request, session_id, mode,
-                               lambda e, d: exports.top_grid(e, resolution_m))
+    async def map_yaml(
+        request: Request,
+        session_id: str,
+        mode: Mode = "semantic",
+        resolution_m: Annotated[float, Query(ge=0.02, le=1.0)] = 0.1,
+    ) -> PlainTextResponse:
+        grid = await on_worker(
+            request, session_id, mode, lambda e, d: exports.top_grid(e, resolution_m)
+        )
         return PlainTextResponse(exports.map_yaml(grid), media_type="application/yaml")
 
-    @app.get("/api/sessions/{session_id}/export/graph.g2o", dependencies=[Read],
-             tags=["exports"])
-    async def graph(request: Request, session_id: str, mode: Mode = "semantic"
-                    ) -> PlainTextResponse:
-        return PlainTextResponse(await on_worker(request, session_id, mode,
-                                                 lambda e, d: exports.g2o_text(e)))
+    @app.get("/api/sessions/{session_id}/export/graph.g2o", dependencies=[Read], tags=["exports"])
+    async def graph(
+        request: Request, session_id: str, mode: Mode = "semantic"
+    ) -> PlainTextResponse:
+        return PlainTextResponse(
+            await on_worker(request, session_id, mode, lambda e, d: exports.g2o_text(e))
+        )
 
-    @app.get("/api/sessions/{session_id}/export/regions.json", dependencies=[Read],
-             tags=["exports"])
+    @app.get(
+        "/api/sessions/{session_id}/export/regions.json", dependencies=[Read], tags=["exports"]
+    )
     async def regions(request: Request, session_id: str, mode: Mode = "semantic") -> dict:
         return exports.regions(_published(session(request, session_id), mode))
 
@@ -234,8 +306,12 @@ def _published(session: Session, mode: Mode):
     return snapshot
 
 
-def main_serve(tour: str | None = None, host: str | None = None, port: int | None = None,
-               viser_port: int | None = None) -> int:
+def main_serve(
+    tour: str | None = None,
+    host: str | None = None,
+    port: int | None = None,
+    viser_port: int | None = None,
+) -> int:
     """``semantic-maps serve``: the API and the viser viewer, replaying a tour at once."""
     import uvicorn
 
@@ -256,8 +332,12 @@ def main_serve(tour: str | None = None, host: str | None = None, port: int | Non
         _start_viewer(manager, session, settings)
 
     print(f"API: http://{settings.host}:{settings.port}/docs")
-    uvicorn.run(create_app(settings, on_start=start), host=settings.host, port=settings.port,
-                ws_max_size=max(16 * 2**20, 2 * settings.max_message_bytes))
+    uvicorn.run(
+        create_app(settings, on_start=start),
+        host=settings.host,
+        port=settings.port,
+        ws_max_size=max(16 * 2**20, 2 * settings.max_message_bytes),
+    )
     return 0
 
 
@@ -292,8 +372,12 @@ def _viewer_callbacks(manager: SessionManager, session_id: str, callbacks: type)
         if span is not None:
             send(SeekControl(t=span[0] + fraction * (span[1] - span[0])))
 
-    return callbacks(on_utterance=lambda text: send(UtteranceMessage(t=0, text=text)),
-                     on_play=lambda: send(PlayControl()), on_pause=lambda: send(PauseControl()),
-                     on_step=lambda: send(StepControl()), on_seek=seek,
-                     on_speed=lambda factor: send(SpeedControl(factor=max(factor, 0))),
-                     on_select_session=lambda chosen: current.update(id=chosen))
+    return callbacks(
+        on_utterance=lambda text: send(UtteranceMessage(t=0, text=text)),
+        on_play=lambda: send(PlayControl()),
+        on_pause=lambda: send(PauseControl()),
+        on_step=lambda: send(StepControl()),
+        on_seek=seek,
+        on_speed=lambda factor: send(SpeedControl(factor=max(factor, 0))),
+        on_select_session=lambda chosen: current.update(id=chosen),
+    )

@@ -10,20 +10,20 @@ import asyncio
 from fastapi import FastAPI, WebSocket
 from fastapi.concurrency import run_in_threadpool
 
-from app.settings import Role, Settings
 from app.session.events import CLOSED, GONE, _offer
 from app.session.protocol import ErrorEvent, SessionStateEvent, parse_input
+from app.settings import Role, Settings
 from core.errors import SemanticMapsError
 
 SENSOR_TYPES = ("odometry", "scan", "utterance")
 CLOSE_CODES = {401: 4401, 403: 4403, 404: 4404}
 
+
 async def _open(websocket: WebSocket, session_id: str, need: Role):
     """Accept, then check the token and the session; on refusal an error event and a close."""
     settings: Settings = websocket.app.state.settings
     await websocket.accept()
-    denied = settings.denial(settings.token_from(websocket.headers, websocket.query_params),
-                             need)
+    denied = settings.denial(settings.token_from(websocket.headers, websocket.query_params), need)
     session = None
     if denied is None:
         try:
@@ -80,14 +80,16 @@ def websocket_routes(app: FastAPI, settings: Settings) -> None:
             message = await websocket.receive()
             if message["type"] == "websocket.disconnect":
                 break
-            raw = message.get("text") if message.get("text") is not None else message.get(
-                "bytes") or b""
+            raw = (
+                message.get("text")
+                if message.get("text") is not None
+                else message.get("bytes") or b""
+            )
             kind = None
             try:
                 parsed = parse_input(raw, settings.max_message_bytes, session.last_input_t)
                 kind = parsed.type
                 await _take(session, parsed, settings)
-            except (SemanticMapsError, asyncio.TimeoutError) as error:
+            except (TimeoutError, SemanticMapsError) as error:
                 reason = str(error) or "the session did not answer in time"
                 await websocket.send_text(session.error_event(reason, kind).model_dump_json())
-

@@ -18,26 +18,41 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from core.evaluation.metrics import path_in_estimate
-
-from app.session.protocol import (Control, EdgeInfo, EdgesAddedEvent, FinishControl, LabelsChangedEvent,
-                          NodeAddedEvent, NodeLabel, PauseControl, PlayControl, ResampledEvent,
-                          SeekControl, SessionInfo, SpeedControl, StepControl, UtteranceEvent,
-                          _Event, speed_factor)
+from app.session.protocol import (
+    Control,
+    EdgeInfo,
+    EdgesAddedEvent,
+    FinishControl,
+    LabelsChangedEvent,
+    NodeAddedEvent,
+    NodeLabel,
+    PauseControl,
+    PlayControl,
+    ResampledEvent,
+    SeekControl,
+    SessionInfo,
+    SpeedControl,
+    StepControl,
+    UtteranceEvent,
+    _Event,
+    speed_factor,
+)
 from app.session.tour_sources import TourSource
 from core.config import EngineConfig
-from core.mapping.engine import Engine
 from core.errors import SemanticMapsError
+from core.evaluation.metrics import path_in_estimate
+from core.mapping.engine import Engine
 from core.mapping.snapshot import Snapshot
 from core.tours.format import Message, TruePoseMessage, UtteranceMessage
 
 if TYPE_CHECKING:
-    from app.session.session import Session
     from app.session.events import EventHub
+    from app.session.session import Session
 
 MAX_LAG_S = 1.0
-EMPTY_SNAPSHOT = Snapshot(node_count=0, vocabulary=(), particles=(), top_particle=0,
-                          topology_groups=())
+EMPTY_SNAPSHOT = Snapshot(
+    node_count=0, vocabulary=(), particles=(), top_particle=0, topology_groups=()
+)
 
 
 def snapshot_of(engine: Engine) -> Snapshot:
@@ -48,9 +63,16 @@ def snapshot_of(engine: Engine) -> Snapshot:
 class ReplayDriver:
     """Feeds a session's engines and answers its commands (worker thread only)."""
 
-    def __init__(self, session: Session, source: TourSource, config: EngineConfig,
-                 baseline: bool, speed: float | str, play: bool,
-                 snapshot_interval_s: float = 1.0) -> None:
+    def __init__(
+        self,
+        session: Session,
+        source: TourSource,
+        config: EngineConfig,
+        baseline: bool,
+        speed: float | str,
+        play: bool,
+        snapshot_interval_s: float = 1.0,
+    ) -> None:
         self.session, self.source, self.config = session, source, config
         self.snapshot_interval_s, self.with_baseline = snapshot_interval_s, baseline
         self.state = "live" if source.kind == "live" else ("playing" if play else "paused")
@@ -71,19 +93,28 @@ class ReplayDriver:
 
     def info(self) -> SessionInfo:
         return SessionInfo(
-            id=self.session.id, kind=self.source.kind, tour=self.source.name, state=self.state,
+            id=self.session.id,
+            kind=self.source.kind,
+            tour=self.source.name,
+            state=self.state,
             speed="max" if math.isinf(self.speed) else self.speed,
-            particles=self.config.particles, nodes=len(self.engine.nodes) if self.engine else 0,
-            baseline_nodes=len(self.baseline.nodes) if self.baseline else None, t=self.t,
-            message_index=self.index, messages_total=self.source.messages_total,
-            t_span=self.source.t_span, error=self.error)
+            particles=self.config.particles,
+            nodes=len(self.engine.nodes) if self.engine else 0,
+            baseline_nodes=len(self.baseline.nodes) if self.baseline else None,
+            t=self.t,
+            message_index=self.index,
+            messages_total=self.source.messages_total,
+            t_span=self.source.t_span,
+            error=self.error,
+        )
 
     def build(self) -> None:
         """Fresh engines at the start of the tour (the typed utterances merged back in)."""
         self.close()
         self.engine = Engine(self.source.header, self.config)
-        self.baseline = (Engine(self.source.header, self.config.for_baseline())
-                         if self.with_baseline else None)
+        self.baseline = (
+            Engine(self.source.header, self.config.for_baseline()) if self.with_baseline else None
+        )
         self.watcher.reset()
         self._file_stream = self.source.messages()
         self._stream = heapq.merge(self._file_stream, list(self.injected), key=lambda m: m.t)
@@ -155,16 +186,22 @@ class ReplayDriver:
             if self.source.kind != "live":  # typed during a replay: heard now
                 message = message.model_copy(update={"t": max(message.t, self.t or 0.0)})
                 self.injected.append(message)
-            self._emit([self.session.hub.make(UtteranceEvent, node=None, t=message.t,
-                                              text=message.text, status="received")])
+            self._emit(
+                [
+                    self.session.hub.make(
+                        UtteranceEvent, node=None, t=message.t, text=message.text, status="received"
+                    )
+                ]
+            )
         self._feed(message)
         return self.session.info()
 
     def _control(self, control: Control) -> SessionInfo:
         self._anchor = None
         if isinstance(control, PlayControl):
-            self._set_state("playing" if self._pending is not None or
-                            self.state != "finished" else "finished")
+            self._set_state(
+                "playing" if self._pending is not None or self.state != "finished" else "finished"
+            )
         elif isinstance(control, PauseControl):
             self._set_state("paused" if self.state == "playing" else self.state)
         elif isinstance(control, SpeedControl):
@@ -185,15 +222,17 @@ class ReplayDriver:
         self._set_state("paused" if self.state != "finished" else "finished")
 
     def _seek(self, node: int | None, t: float | None) -> None:
-        behind = (len(self.engine.nodes) > node if node is not None
-                  else self.t is not None and t < self.t)
+        behind = (
+            len(self.engine.nodes) > node if node is not None else self.t is not None and t < self.t
+        )
         resume = "playing" if self.state == "playing" else "paused"
         self._quiet = True
         try:
             if behind:
                 self.build()
-            while self._pending is not None and (len(self.engine.nodes) <= node
-                                                 if node is not None else self._pending.t <= t):
+            while self._pending is not None and (
+                len(self.engine.nodes) <= node if node is not None else self._pending.t <= t
+            ):
                 self.advance()
         finally:
             self._quiet = False
@@ -230,8 +269,7 @@ class ReplayDriver:
             return
         old = self.session.published
         snapshot = snapshot_of(self.engine) if self.engine and self._dirty else old.snapshot
-        baseline = (snapshot_of(self.baseline) if self.baseline and self._dirty
-                    else old.baseline)
+        baseline = snapshot_of(self.baseline) if self.baseline and self._dirty else old.baseline
         self._last_publish, self._dirty = now, False
         events, self._events = self._events, []
         self.session.publish(self.info(), snapshot, baseline, events, self._layers(snapshot))
@@ -239,13 +277,16 @@ class ReplayDriver:
     def _layers(self, snapshot: Snapshot) -> dict:
         """What a scene needs beside the snapshots: local maps, true path, robot pose."""
         maps = tuple(node.local_map for node in self.engine.nodes) if self.engine else ()
-        robot = snapshot.top.nodes[-1].pose if snapshot.particles and snapshot.top.nodes \
-            else None
+        robot = snapshot.top.nodes[-1].pose if snapshot.particles and snapshot.top.nodes else None
         info = self.info()
-        return {"local_maps": maps, "baseline_local_maps": maps if self.baseline else None,
-                "true_path_xy": self._true_path_in_estimate(snapshot), "robot_pose": robot,
-                "progress": info.message_index / max(info.messages_total or 1, 1),
-                "playing": self.state == "playing"}
+        return {
+            "local_maps": maps,
+            "baseline_local_maps": maps if self.baseline else None,
+            "true_path_xy": self._true_path_in_estimate(snapshot),
+            "robot_pose": robot,
+            "progress": info.message_index / max(info.messages_total or 1, 1),
+            "playing": self.state == "playing",
+        }
 
     def _true_path_in_estimate(self, snapshot: Snapshot) -> np.ndarray:
         """The true path so far, moved onto the top particle (as the plots do)."""
@@ -274,15 +315,23 @@ class EngineWatcher:
     def after_feed(self, engine, finished: list) -> list[_Event]:
         """Events for the nodes ``engine.feed`` just finished and any new language."""
         events: list[_Event] = []
-        for node, timing in zip(finished, engine.timings[-len(finished):] if finished else ()):
-            events.append(self.hub.make(
-                NodeAddedEvent, node=node.id, t=node.t,
-                T_odom_node=tuple(float(v) for v in node.T_odom_node),
-                points=len(node.local_map), latency_ms=timing.latency_ms,
-                loop_closures=timing.loop_closures, resampled=timing.resampled))
+        for node, timing in zip(finished, engine.timings[-len(finished) :] if finished else ()):
+            events.append(
+                self.hub.make(
+                    NodeAddedEvent,
+                    node=node.id,
+                    t=node.t,
+                    T_odom_node=tuple(float(v) for v in node.T_odom_node),
+                    points=len(node.local_map),
+                    latency_ms=timing.latency_ms,
+                    loop_closures=timing.loop_closures,
+                    resampled=timing.resampled,
+                )
+            )
             if timing.resampled:
-                events.append(self.hub.make(ResampledEvent, node=node.id,
-                                            particles=len(engine.particles)))
+                events.append(
+                    self.hub.make(ResampledEvent, node=node.id, particles=len(engine.particles))
+                )
         if finished:
             events += self._edges_added(engine, finished[-1].id)
             events += self._labels_changed(engine, finished[-1].id)
@@ -290,10 +339,20 @@ class EngineWatcher:
         return events
 
     def language(self, engine) -> list[_Event]:
-        fresh = engine.language[self._language_seen:]
+        fresh = engine.language[self._language_seen :]
         self._language_seen = len(engine.language)
-        return [self.hub.make(UtteranceEvent, node=e.node, t=None, text=e.text, status=e.status,
-                              clauses=list(e.clauses), detail=e.detail) for e in fresh]
+        return [
+            self.hub.make(
+                UtteranceEvent,
+                node=e.node,
+                t=None,
+                text=e.text,
+                status=e.status,
+                clauses=list(e.clauses),
+                detail=e.detail,
+            )
+            for e in fresh
+        ]
 
     def _edges_added(self, engine, node: int) -> list[_Event]:
         now = Counter((e.i, e.j, e.kind) for p in engine.particles for e in p.edges)
@@ -314,5 +373,12 @@ class EngineWatcher:
             if self._labels.get(k) != label:
                 self._labels[k] = label
                 changed.append(NodeLabel(node=k, label=label, probability=float(p[k, best[k]])))
-        return [self.hub.make(LabelsChangedEvent, node=node, vocabulary=list(vocabulary),
-                              labels=changed)] if changed else []
+        return (
+            [
+                self.hub.make(
+                    LabelsChangedEvent, node=node, vocabulary=list(vocabulary), labels=changed
+                )
+            ]
+            if changed
+            else []
+        )

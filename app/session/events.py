@@ -60,4 +60,3 @@ def _offer(queue: asyncio.Queue, event: Any) -> None:
     if queue.full():
         queue.get_nowait()
     queue.put_nowait(event)
-

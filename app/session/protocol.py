@@ -36,6 +36,7 @@ class _Model(BaseModel):
 
 # --- input: control messages (sensor messages are the tour format's own models) ---
 
+
 class PlayControl(_Model):
     """Replay sessions: play the tour at the session's speed."""
 
@@ -85,17 +86,17 @@ class FinishControl(_Model):
     type: Literal["finish"] = "finish"
 
 
-Control = Union[PlayControl, PauseControl, StepControl, SeekControl, SpeedControl,
-                FinishControl]
-InputMessage = Annotated[Union[OdometryMessage, ScanMessage, UtteranceMessage, PlayControl,
-                               PauseControl, StepControl, SeekControl, SpeedControl,
-                               FinishControl], Field(discriminator="type")]
+Control = Union[PlayControl, PauseControl, StepControl, SeekControl, SpeedControl, FinishControl]
+InputMessage = Annotated[
+    OdometryMessage | ScanMessage | UtteranceMessage | PlayControl | PauseControl | StepControl | SeekControl | SpeedControl | FinishControl,
+    Field(discriminator="type"),
+]
 INPUT_ADAPTER: TypeAdapter[InputMessage] = TypeAdapter(InputMessage)
-INPUT_TYPES = ("odometry", "scan", "utterance", "play", "pause", "step", "seek", "speed",
-               "finish")
+INPUT_TYPES = ("odometry", "scan", "utterance", "play", "pause", "step", "seek", "speed", "finish")
 
 
 # --- events ---
+
 
 class SessionInfo(_Model):
     """Where a session is: also the body of REST session responses."""
@@ -111,8 +112,9 @@ class SessionInfo(_Model):
     t: float | None = Field(description="time of the last message fed (s)")
     message_index: int = Field(description="messages fed so far")
     messages_total: int | None = Field(description="messages in the tour file (None: live)")
-    t_span: tuple[float, float] | None = Field(description="first and last message times of "
-                                               "the tour file (s)")
+    t_span: tuple[float, float] | None = Field(
+        description="first and last message times of the tour file (s)"
+    )
     error: str | None = None
 
 
@@ -194,13 +196,15 @@ class SessionStateEvent(_Event):
     reset: bool = False
 
 
-Event = Annotated[Union[NodeAddedEvent, EdgesAddedEvent, LabelsChangedEvent, ResampledEvent,
-                        UtteranceEvent, ErrorEvent, SessionStateEvent],
-                  Field(discriminator="type")]
+Event = Annotated[
+    NodeAddedEvent | EdgesAddedEvent | LabelsChangedEvent | ResampledEvent | UtteranceEvent | ErrorEvent | SessionStateEvent,
+    Field(discriminator="type"),
+]
 EVENT_ADAPTER: TypeAdapter[Event] = TypeAdapter(Event)
 
 
 # --- REST bodies ---
+
 
 class CreateSession(_Model):
     """A session replays a sample tour (``tour``) or maps live input (``header``)."""
@@ -221,6 +225,7 @@ class CreateSession(_Model):
 
 
 # --- parsing ---
+
 
 def _finite(text: str) -> float:
     value = float(text)
@@ -247,8 +252,7 @@ def decode_json(raw: str | bytes, max_bytes: int) -> dict:
     return data
 
 
-def parse_input(raw: str | bytes, max_bytes: int, default_t: float | None = None
-                ) -> InputMessage:
+def parse_input(raw: str | bytes, max_bytes: int, default_t: float | None = None) -> InputMessage:
     """Decode and validate one input message; ProtocolError says what is wrong.
 
     An utterance without ``t`` (a guide typing) is stamped with ``default_t``: the time of
@@ -257,8 +261,9 @@ def parse_input(raw: str | bytes, max_bytes: int, default_t: float | None = None
     data = decode_json(raw, max_bytes)
     kind = data.get("type")
     if kind not in INPUT_TYPES:
-        raise ProtocolError(f"unknown message type {kind!r} (expected one of "
-                            f"{', '.join(INPUT_TYPES)})")
+        raise ProtocolError(
+            f"unknown message type {kind!r} (expected one of {', '.join(INPUT_TYPES)})"
+        )
     if kind == "utterance" and "t" not in data:
         data["t"] = default_t if default_t is not None else 0.0
     try:
@@ -277,8 +282,11 @@ def control_from(model: type[Control], **fields: Any) -> Control:
 
 def protocol_json_schema() -> dict:
     """JSON Schema of the websocket input and of the events."""
-    return {"title": "semantic-maps websocket protocol",
-            "input": INPUT_ADAPTER.json_schema(), "event": EVENT_ADAPTER.json_schema()}
+    return {
+        "title": "semantic-maps websocket protocol",
+        "input": INPUT_ADAPTER.json_schema(),
+        "event": EVENT_ADAPTER.json_schema(),
+    }
 
 
 def write_schema(path: Path = SCHEMA_PATH) -> Path:

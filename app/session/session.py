@@ -23,11 +23,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-from app.session.protocol import Control, ErrorEvent, SessionInfo, SessionStateEvent, _Event
 from app.session.driver import EMPTY_SNAPSHOT, ReplayDriver
 from app.session.events import CLOSED, EventHub
-from app.settings import Settings
+from app.session.protocol import Control, ErrorEvent, SessionInfo, SessionStateEvent, _Event
 from app.session.tour_sources import TourSource
+from app.settings import Settings
 from core.config import EngineConfig
 from core.errors import SemanticMapsError
 from core.mapping.snapshot import Snapshot
@@ -58,15 +58,27 @@ class SceneSink(Protocol):
     ``true_path_xy`` (m, 2) from the tour's ground truth, ``robot_pose`` (newest node, top
     particle). ``frontend.ViewerSink`` is one."""
 
-    def publish(self, session_id: str, snapshot: Snapshot, baseline_snapshot: Snapshot | None,
-                events: Sequence[_Event], **layers: Any) -> None: ...
+    def publish(
+        self,
+        session_id: str,
+        snapshot: Snapshot,
+        baseline_snapshot: Snapshot | None,
+        events: Sequence[_Event],
+        **layers: Any,
+    ) -> None: ...
 
 
 class NullSceneSink:
     """The headless sink: nobody is watching."""
 
-    def publish(self, session_id: str, snapshot: Snapshot, baseline_snapshot: Snapshot | None,
-                events: Sequence[_Event], **layers: Any) -> None:
+    def publish(
+        self,
+        session_id: str,
+        snapshot: Snapshot,
+        baseline_snapshot: Snapshot | None,
+        events: Sequence[_Event],
+        **layers: Any,
+    ) -> None:
         return None
 
 
@@ -89,20 +101,28 @@ class Command:
 class Session:
     """One tour being mapped (replayed from a file, or live from a websocket)."""
 
-    def __init__(self, session_id: str, source: TourSource, config: EngineConfig,
-                 settings: Settings, sinks: Callable[[], Sequence[SceneSink]],
-                 speed: float = 1.0, play: bool = False, baseline: bool = True) -> None:
+    def __init__(
+        self,
+        session_id: str,
+        source: TourSource,
+        config: EngineConfig,
+        settings: Settings,
+        sinks: Callable[[], Sequence[SceneSink]],
+        speed: float = 1.0,
+        play: bool = False,
+        baseline: bool = True,
+    ) -> None:
         self.id, self.source, self.config = session_id, source, config
         self.live = source.kind == "live"
         self.hub = EventHub(session_id)
         self._commands: queue.Queue[Command] = queue.Queue(settings.queue_size)
         self._input_lock, self._last_input_t = threading.Lock(), -math.inf
         self._closing = threading.Event()
-        self.driver = ReplayDriver(self, source, config, baseline, speed, play,
-                                   settings.snapshot_interval_s)
+        self.driver = ReplayDriver(
+            self, source, config, baseline, speed, play, settings.snapshot_interval_s
+        )
         self.published = Published(self.driver.info())
-        self._thread = threading.Thread(target=self._run, name=f"session-{session_id}",
-                                        daemon=True)
+        self._thread = threading.Thread(target=self._run, name=f"session-{session_id}", daemon=True)
         self._sinks = sinks
 
     def info(self) -> SessionInfo:
@@ -121,16 +141,16 @@ class Session:
         try:
             self._commands.put(command, timeout=timeout_s)
         except queue.Full:
-            raise SessionBusy(f"session {self.id} is busy: {self._commands.maxsize} commands "
-                              "are waiting") from None
+            raise SessionBusy(
+                f"session {self.id} is busy: {self._commands.maxsize} commands are waiting"
+            ) from None
         return command.future
 
     def control(self, control: Control) -> Future:
         """Replay control (or ``finish`` for live sessions); the future gives the new info."""
         if self.live != (control.type == "finish"):
             kind = "live" if self.live else "replaying a tour file"
-            raise SessionConflict(f"session {self.id} is {kind}: {control.type!r} does not "
-                                  "apply")
+            raise SessionConflict(f"session {self.id} is {kind}: {control.type!r} does not apply")
         return self.submit("control", control)
 
     def query(self, fn: Callable[[Any], Any]) -> Future:
@@ -140,16 +160,21 @@ class Session:
     def accept_input(self, message: Message) -> Message:
         """Check a sensor message or utterance fits the session, then queue it."""
         if not self.live and not isinstance(message, UtteranceMessage):
-            raise SessionConflict(f"session {self.id} replays a tour file: only utterances "
-                                  f"may be sent, not {message.type}")
+            raise SessionConflict(
+                f"session {self.id} replays a tour file: only utterances "
+                f"may be sent, not {message.type}"
+            )
         with self._input_lock:
             beams = self.source.header.laser.beam_count
             if isinstance(message, ScanMessage) and len(message.ranges) != beams:
-                raise SessionConflict(f"scan: {len(message.ranges)} ranges, the header's laser "
-                                      f"has {beams} beams")
+                raise SessionConflict(
+                    f"scan: {len(message.ranges)} ranges, the header's laser has {beams} beams"
+                )
             if self.live and message.t < self._last_input_t:
-                raise SessionConflict(f"{message.type}: time {message.t} is before the previous"
-                                      f" message's {self._last_input_t}")
+                raise SessionConflict(
+                    f"{message.type}: time {message.t} is before the previous"
+                    f" message's {self._last_input_t}"
+                )
             self.submit("feed", message)
             self._last_input_t = max(self._last_input_t, message.t)
         return message
@@ -181,8 +206,11 @@ class Session:
             if wait_s is None:
                 self._guard(self.driver.publish_if_dirty)
             try:
-                command = self._commands.get(timeout=wait_s) if wait_s != 0 else \
-                    self._commands.get_nowait()
+                command = (
+                    self._commands.get(timeout=wait_s)
+                    if wait_s != 0
+                    else self._commands.get_nowait()
+                )
             except queue.Empty:
                 self._guard(self.driver.advance)
                 continue
@@ -215,12 +243,16 @@ class Session:
             self.hub.publish(event)
 
     def state_event(self, reset: bool = False) -> None:
-        self.hub.publish(self.hub.make(SessionStateEvent, status=self.published.info,
-                                       reset=reset))
+        self.hub.publish(self.hub.make(SessionStateEvent, status=self.published.info, reset=reset))
 
-    def publish(self, info: SessionInfo, snapshot: Snapshot | None = None,
-                baseline: Snapshot | None = None, events: Sequence[_Event] = (),
-                layers: dict | None = None) -> None:
+    def publish(
+        self,
+        info: SessionInfo,
+        snapshot: Snapshot | None = None,
+        baseline: Snapshot | None = None,
+        events: Sequence[_Event] = (),
+        layers: dict | None = None,
+    ) -> None:
         """Swap in what readers see; with a snapshot, hand it to the scene sinks too."""
         if snapshot is None:
             old = self.published
@@ -229,8 +261,9 @@ class Session:
         published = self.published = Published(info, snapshot, baseline)
         for sink in self._sinks():
             try:
-                sink.publish(self.id, published.snapshot, published.baseline, events,
-                             **(layers or {}))
+                sink.publish(
+                    self.id, published.snapshot, published.baseline, events, **(layers or {})
+                )
             except Exception:  # noqa: BLE001 - a viewer bug must not stop the mapping
                 log.exception("scene sink failed for session %s", self.id)
 
@@ -244,8 +277,9 @@ class SessionManager:
         self._sessions: dict[str, Session] = {}
         self._lock = threading.Lock()
         self._own_dir = settings.sessions_dir is None
-        self.sessions_dir = Path(settings.sessions_dir or tempfile.mkdtemp(
-            prefix="semantic-maps-sessions-"))
+        self.sessions_dir = Path(
+            settings.sessions_dir or tempfile.mkdtemp(prefix="semantic-maps-sessions-")
+        )
         (self.sessions_dir / "uploads").mkdir(parents=True, exist_ok=True)
 
     def add_sink(self, sink: SceneSink) -> None:
@@ -259,15 +293,32 @@ class SessionManager:
         """A fresh file inside the sessions folder for an upload to be written to."""
         return self.sessions_dir / "uploads" / f"{uuid.uuid4().hex}.tour"
 
-    def create(self, source: TourSource, particles: int | None = None, seed: int | None = None,
-               speed: float = 1.0, play: bool = False, baseline: bool = True) -> Session:
-        config = EngineConfig(particles=particles or self.settings.particles,
-                              seed=self.settings.seed if seed is None else seed)
+    def create(
+        self,
+        source: TourSource,
+        particles: int | None = None,
+        seed: int | None = None,
+        speed: float = 1.0,
+        play: bool = False,
+        baseline: bool = True,
+    ) -> Session:
+        config = EngineConfig(
+            particles=particles or self.settings.particles,
+            seed=self.settings.seed if seed is None else seed,
+        )
         with self._lock:
             if len(self._sessions) >= self.settings.max_sessions:
                 raise SessionLimit(f"at most {self.settings.max_sessions} sessions; delete one")
-            session = Session(uuid.uuid4().hex[:12], source, config, self.settings,
-                              self.sinks, speed, play, baseline)
+            session = Session(
+                uuid.uuid4().hex[:12],
+                source,
+                config,
+                self.settings,
+                self.sinks,
+                speed,
+                play,
+                baseline,
+            )
             self._sessions[session.id] = session
         return session.start()
 

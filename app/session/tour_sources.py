@@ -15,9 +15,9 @@ from pathlib import Path
 from typing import Literal
 
 from core.errors import SemanticMapsError, TourFormatError, UnknownTourError
-from core.tours.samples import TOUR_SUFFIX
 from core.tours.format import Message, TourHeader
 from core.tours.io import TourReader
+from core.tours.samples import TOUR_SUFFIX
 
 SAMPLE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,127}")
 UPLOAD_NAME = re.compile(r"[A-Za-z0-9._-]{1,128}")
@@ -55,12 +55,15 @@ def sample_tour_path(name: str, tours_dir: Path) -> Path:
     """The file of a sample tour, resolved only inside ``tours_dir``; UnknownTourError if none."""
     known = sorted(p.name[: -len(TOUR_SUFFIX)] for p in tours_dir.glob(f"*{TOUR_SUFFIX}"))
     if not SAMPLE_NAME.fullmatch(name):
-        raise UnknownTourError(f"{name!r} is not a sample tour name (letters, digits, _ and -; "
-                               f"sample tours: {', '.join(known) or 'none'})")
+        raise UnknownTourError(
+            f"{name!r} is not a sample tour name (letters, digits, _ and -; "
+            f"sample tours: {', '.join(known) or 'none'})"
+        )
     path = (tours_dir / f"{name}{TOUR_SUFFIX}").resolve()
     if path.parent != tours_dir.resolve() or not path.is_file():
-        raise UnknownTourError(f"no sample tour named {name!r} (sample tours: "
-                               f"{', '.join(known) or 'none'})")
+        raise UnknownTourError(
+            f"no sample tour named {name!r} (sample tours: {', '.join(known) or 'none'})"
+        )
     return path
 
 
@@ -84,8 +87,9 @@ def upload_name(filename: str | None) -> str:
     """The name an upload is shown by: a plain file name, never a path."""
     name = filename or "upload.jsonl"
     if not UPLOAD_NAME.fullmatch(name) or name.startswith("."):
-        raise UploadError(f"upload name {name!r} must be a plain file name (letters, digits, "
-                          "'.', '_' and '-')")
+        raise UploadError(
+            f"upload name {name!r} must be a plain file name (letters, digits, '.', '_' and '-')"
+        )
     return name
 
 
@@ -100,8 +104,11 @@ async def save_upload(chunks: AsyncIterator[bytes], path: Path, max_bytes: int) 
             file.write(chunk)
     if size > max_bytes or size == 0:
         path.unlink(missing_ok=True)
-        raise (UploadTooLarge(f"upload exceeds the limit of {max_bytes} bytes") if size else
-               UploadError("the upload is empty: send the tour file as the request body"))
+        raise (
+            UploadTooLarge(f"upload exceeds the limit of {max_bytes} bytes")
+            if size
+            else UploadError("the upload is empty: send the tour file as the request body")
+        )
     return path
 
 

@@ -15,8 +15,7 @@ import numpy as np
 
 from core.language.lexicon import canonical_label
 from core.mapping.nodes import Node
-from core.tours.format import (Message, Region, TourHeader, TruePoseMessage,
-                               TrueRelationMessage)
+from core.tours.format import Message, Region, TourHeader, TruePoseMessage, TrueRelationMessage
 from core.tours.io import TourReader
 
 MATCHABLE_POINTS = 10
@@ -61,11 +60,11 @@ class TruthRecorder:
             self.times.append(message.t)
             self.poses.append((message.x, message.y, message.theta))
         elif isinstance(message, TrueRelationMessage):
-            self.relations.append((message.t1, message.t2,
-                                   np.array([message.dx, message.dy, message.dtheta])))
+            self.relations.append(
+                (message.t1, message.t2, np.array([message.dx, message.dy, message.dtheta]))
+            )
 
-    def ground_truth(self, header: TourHeader, nodes: list[Node], reach_m: float
-                     ) -> GroundTruth:
+    def ground_truth(self, header: TourHeader, nodes: list[Node], reach_m: float) -> GroundTruth:
         """Ground truth for these nodes (true poses may be absent).
 
         ``reach_m``: how far apart two nodes may be and still see common structure (twice
@@ -74,14 +73,17 @@ class TruthRecorder:
         path = np.array(self.poses).reshape(-1, 3)
         node_poses = np.zeros((len(nodes), 3))
         if self.times:
-            index = np.clip(np.searchsorted(self.times, [n.t for n in nodes]), 0,
-                            len(self.times) - 1)
+            index = np.clip(
+                np.searchsorted(self.times, [n.t for n in nodes]), 0, len(self.times) - 1
+            )
             node_poses = path[index]
-        regions = tuple(region_at(header.regions, pose[:2]) if self.times else None
-                        for pose in node_poses)
+        regions = tuple(
+            region_at(header.regions, pose[:2]) if self.times else None for pose in node_poses
+        )
         matchable = np.array([len(n.local_map) >= MATCHABLE_POINTS for n in nodes], dtype=bool)
-        return GroundTruth(header, node_poses, matchable, regions, tuple(self.relations),
-                           path[:, :2], reach_m)
+        return GroundTruth(
+            header, node_poses, matchable, regions, tuple(self.relations), path[:, :2], reach_m
+        )
 
 
 def read_ground_truth(path: str | Path, nodes: list[Node], reach_m: float) -> GroundTruth:

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.evaluation.ground_truth import GroundTruth
-from core.se2 import between, wrap_angle
 from core.mapping.snapshot import ParticleSnapshot, Snapshot
+from core.se2 import between, wrap_angle
 
 REVISIT_RADIUS_M = 3.0
 EDGE_ERROR_M = 2.0
@@ -36,8 +36,13 @@ class RevisitEvent:
     earlier: frozenset[int]
 
 
-def true_revisits(true_xy: np.ndarray, matchable: np.ndarray, min_gap: int,
-                  radius_m: float = REVISIT_RADIUS_M, merge_gap: int = 5) -> list[RevisitEvent]:
+def true_revisits(
+    true_xy: np.ndarray,
+    matchable: np.ndarray,
+    min_gap: int,
+    radius_m: float = REVISIT_RADIUS_M,
+    merge_gap: int = 5,
+) -> list[RevisitEvent]:
     """Revisits among nodes whose local maps can be matched, grouped into events.
 
     A node revisits when it is within ``radius_m`` of a node at least ``min_gap`` nodes
@@ -46,8 +51,9 @@ def true_revisits(true_xy: np.ndarray, matchable: np.ndarray, min_gap: int,
     distances = np.linalg.norm(true_xy[:, None] - true_xy[None, :], axis=2)
     events: list[RevisitEvent] = []
     for b in range(len(true_xy)):
-        near = np.flatnonzero((distances[b, : max(b - min_gap, 0)] <= radius_m)
-                              & matchable[: max(b - min_gap, 0)])
+        near = np.flatnonzero(
+            (distances[b, : max(b - min_gap, 0)] <= radius_m) & matchable[: max(b - min_gap, 0)]
+        )
         if not matchable[b] or near.size == 0:
             continue
         if events and events[-1].later[-1] >= b - merge_gap:
@@ -64,13 +70,16 @@ def false_edge(particle: ParticleSnapshot, truth: GroundTruth, i: int, j: int) -
     if np.linalg.norm(truth.node_xy[i] - truth.node_xy[j]) > truth.reach_m:
         return True
     poses = particle.nodes
-    error = between(between(truth.node_poses[i], truth.node_poses[j]),
-                    between(np.array(poses[i].pose), np.array(poses[j].pose)))
+    error = between(
+        between(truth.node_poses[i], truth.node_poses[j]),
+        between(np.array(poses[i].pose), np.array(poses[j].pose)),
+    )
     return math.hypot(error[0], error[1]) > EDGE_ERROR_M or abs(error[2]) > EDGE_ERROR_RAD
 
 
-def consistent(particle: ParticleSnapshot, truth: GroundTruth, events: list[RevisitEvent],
-               min_gap: int) -> bool:
+def consistent(
+    particle: ParticleSnapshot, truth: GroundTruth, events: list[RevisitEvent], min_gap: int
+) -> bool:
     """Every revisit event closed by a loop edge, and no false edge.
 
     An event is closed by any loop edge from one of its later nodes (or their neighbours in
@@ -82,24 +91,26 @@ def consistent(particle: ParticleSnapshot, truth: GroundTruth, events: list[Revi
     return all(_closed(event, loops, truth.node_xy, min_gap) for event in events)
 
 
-def _closed(event: RevisitEvent, loops: list[tuple[int, int]], true_xy: np.ndarray,
-            min_gap: int) -> bool:
+def _closed(
+    event: RevisitEvent, loops: list[tuple[int, int]], true_xy: np.ndarray, min_gap: int
+) -> bool:
     later = {b + d for b in event.later for d in range(-2, 3)}
     for i, j in loops:
-        if j in later and j - i > min_gap and np.linalg.norm(
-                true_xy[i] - true_xy[j]) <= 2 * REVISIT_RADIUS_M:
+        if (
+            j in later
+            and j - i > min_gap
+            and np.linalg.norm(true_xy[i] - true_xy[j]) <= 2 * REVISIT_RADIUS_M
+        ):
             return True
     return False
 
 
 def topology_mass(snapshot: Snapshot, truth: GroundTruth, min_gap: int) -> float:
     events = true_revisits(truth.node_xy, truth.matchable, min_gap)
-    return float(sum(p.weight for p in snapshot.particles
-                     if consistent(p, truth, events, min_gap)))
+    return float(sum(p.weight for p in snapshot.particles if consistent(p, truth, events, min_gap)))
 
 
-def rigid_alignment(source_xy: np.ndarray, target_xy: np.ndarray) -> tuple[np.ndarray,
-                                                                             np.ndarray]:
+def rigid_alignment(source_xy: np.ndarray, target_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rotation (2, 2) and translation (2,) minimizing |R source + t - target| (Umeyama,
     no scale), for matched point sets of shape (n, 2); identity for fewer than 2 points."""
     if len(source_xy) < 2:
@@ -111,8 +122,9 @@ def rigid_alignment(source_xy: np.ndarray, target_xy: np.ndarray) -> tuple[np.nd
     return rotation, mu_t - rotation @ mu_s
 
 
-def path_in_estimate(path_xy: np.ndarray, true_node_xy: np.ndarray,
-                     estimated_node_xy: np.ndarray) -> np.ndarray:
+def path_in_estimate(
+    path_xy: np.ndarray, true_node_xy: np.ndarray, estimated_node_xy: np.ndarray
+) -> np.ndarray:
     """A true path (m, 2) moved onto an estimate by the rigid alignment of the true node
     positions onto the estimated ones; empty when there is nothing to align."""
     if len(path_xy) < 2 or len(true_node_xy) < 2:
@@ -128,8 +140,9 @@ def ate_rmse(estimated_xy: np.ndarray, true_xy: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((aligned - true_xy) ** 2, axis=1))))
 
 
-def semantic_accuracy(particle: ParticleSnapshot, truth: GroundTruth,
-                      vocabulary: tuple[str, ...]) -> dict[str, float]:
+def semantic_accuracy(
+    particle: ParticleSnapshot, truth: GroundTruth, vocabulary: tuple[str, ...]
+) -> dict[str, float]:
     """Per region type: mean cosine(one-hot true label, node distribution) over labelled nodes."""
     scores: dict[str, list[float]] = {}
     for node, region in zip(particle.nodes, truth.node_regions):
@@ -154,25 +167,34 @@ def all_pairs_path_lengths(xy: np.ndarray, edges: list[tuple[int, int]]) -> np.n
     return lengths
 
 
-def mean_path_lengths(particle: ParticleSnapshot, truth: GroundTruth, min_gap: int,
-                      seed: int = 0) -> tuple[float, float]:
+def mean_path_lengths(
+    particle: ParticleSnapshot, truth: GroundTruth, min_gap: int, seed: int = 0
+) -> tuple[float, float]:
     """Mean shortest path over random node pairs: estimated topology, true topology."""
     n = len(particle.nodes)
     rng = np.random.default_rng(seed)
     pairs = rng.integers(0, n, size=(PATH_PAIRS, 2))
-    estimated = all_pairs_path_lengths(particle.poses()[:, :2],
-                                       [(e.i, e.j) for e in particle.edges])
+    estimated = all_pairs_path_lengths(
+        particle.poses()[:, :2], [(e.i, e.j) for e in particle.edges]
+    )
     true_edges = [(k, k + 1) for k in range(n - 1)]
     for event in true_revisits(truth.node_xy, np.ones(n, dtype=bool), min_gap):
-        true_edges += [(b, a) for b in event.later for a in event.earlier
-                       if np.linalg.norm(truth.node_xy[a] - truth.node_xy[b]) <= REVISIT_RADIUS_M]
+        true_edges += [
+            (b, a)
+            for b in event.later
+            for a in event.earlier
+            if np.linalg.norm(truth.node_xy[a] - truth.node_xy[b]) <= REVISIT_RADIUS_M
+        ]
     true = all_pairs_path_lengths(truth.node_xy, true_edges)
-    return (float(np.mean(estimated[pairs[:, 0], pairs[:, 1]])),
-            float(np.mean(true[pairs[:, 0], pairs[:, 1]])))
+    return (
+        float(np.mean(estimated[pairs[:, 0], pairs[:, 1]])),
+        float(np.mean(true[pairs[:, 0], pairs[:, 1]])),
+    )
 
 
-def relation_error(robot_poses_at: dict[float, np.ndarray],
-                   relations: list[tuple[float, float, np.ndarray]]) -> dict[str, float]:
+def relation_error(
+    robot_poses_at: dict[float, np.ndarray], relations: list[tuple[float, float, np.ndarray]]
+) -> dict[str, float]:
     """Kümmerle et al. 2009: |trans| and |rot| of (estimated relation ⊖ true relation)."""
     trans, rot = [], []
     for t1, t2, true_relation in relations:
@@ -183,6 +205,10 @@ def relation_error(robot_poses_at: dict[float, np.ndarray],
             rot.append(abs(math.degrees(wrap_angle(error[2]))))
     if not trans:
         return {}
-    return {"trans_mean_m": float(np.mean(trans)), "trans_std_m": float(np.std(trans)),
-            "rot_mean_deg": float(np.mean(rot)), "rot_std_deg": float(np.std(rot)),
-            "relations_used": len(trans)}
+    return {
+        "trans_mean_m": float(np.mean(trans)),
+        "trans_std_m": float(np.std(trans)),
+        "rot_mean_deg": float(np.mean(rot)),
+        "rot_std_deg": float(np.std(rot)),
+        "relations_used": len(trans),
+    }

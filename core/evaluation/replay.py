@@ -15,14 +15,19 @@ from pathlib import Path
 
 import numpy as np
 
-from core.mapping.allocentric import Grounding, QueuedDescription
 from core.config import EngineConfig
-from core.mapping.engine import Engine
 from core.evaluation.ground_truth import GroundTruth, TruthRecorder
-from core.evaluation.metrics import (ate_rmse, mean_path_lengths, relation_error, semantic_accuracy,
-                          topology_mass)
-from core.se2 import compose
+from core.evaluation.metrics import (
+    ate_rmse,
+    mean_path_lengths,
+    relation_error,
+    semantic_accuracy,
+    topology_mass,
+)
+from core.mapping.allocentric import Grounding, QueuedDescription
+from core.mapping.engine import Engine
 from core.mapping.snapshot import Snapshot
+from core.se2 import compose
 from core.tours.io import TourReader, count_messages
 
 Progress = Callable[[float], None]
@@ -42,9 +47,14 @@ class ReplayResult:
         values = np.array([t.latency_ms for t in self.engine.timings])
         if not len(values):
             return {}
-        return {"mean": float(values.mean()), "std": float(values.std()),
-                "p50": float(np.percentile(values, 50)), "p95": float(np.percentile(values, 95)),
-                "p99": float(np.percentile(values, 99)), "max": float(values.max())}
+        return {
+            "mean": float(values.mean()),
+            "std": float(values.std()),
+            "p50": float(np.percentile(values, 50)),
+            "p95": float(np.percentile(values, 95)),
+            "p99": float(np.percentile(values, 99)),
+            "max": float(values.max()),
+        }
 
     @cached_property
     def groundings(self) -> list[dict]:
@@ -56,14 +66,17 @@ class ReplayResult:
         and a line per allocentric description of the top particle (``describe``)."""
         top = self.snapshot.top
         kinds = {kind: sum(e.kind == kind for e in top.edges) for kind in ("metric", "semantic")}
-        lines = [f"{self.tour} ({self.config.mode}, {self.config.particles} particles, "
-                 f"seed {self.config.seed}): {len(top.nodes)} nodes, top particle "
-                 f"{top.index} (weight {top.weight:.2f}), loop closures: "
-                 f"{kinds['metric']} metric, {kinds['semantic']} semantic",
-                 f"topologies: {len(self.snapshot.topology_groups)}, heaviest holds "
-                 f"{self.snapshot.topology_groups[0].mass:.2f}" if top.nodes else "no nodes",
-                 "node latency ms: " + ", ".join(f"{k} {v:.1f}"
-                                                 for k, v in self.latency_ms().items())]
+        lines = [
+            f"{self.tour} ({self.config.mode}, {self.config.particles} particles, "
+            f"seed {self.config.seed}): {len(top.nodes)} nodes, top particle "
+            f"{top.index} (weight {top.weight:.2f}), loop closures: "
+            f"{kinds['metric']} metric, {kinds['semantic']} semantic",
+            f"topologies: {len(self.snapshot.topology_groups)}, heaviest holds "
+            f"{self.snapshot.topology_groups[0].mass:.2f}"
+            if top.nodes
+            else "no nodes",
+            "node latency ms: " + ", ".join(f"{k} {v:.1f}" for k, v in self.latency_ms().items()),
+        ]
         for name, value in self.metrics.items():
             if isinstance(value, dict):
                 value = ", ".join(f"{k} {v:.3g}" for k, v in value.items()) or "none"
@@ -73,18 +86,28 @@ class ReplayResult:
         return "\n".join(lines + ["  " + describe(entry) for entry in self.groundings])
 
     def to_dict(self) -> dict:
-        return {"tour": self.tour, "mode": self.config.mode, "config": self.config.model_dump(),
-                "snapshot": self.snapshot.to_dict(),
-                "timing": {"node_latency_ms": self.latency_ms(),
-                           "nodes": len(self.engine.nodes),
-                           "scan_matches": self.engine.verifier.matches_run},
-                "metrics": self.metrics,
-                "language": [vars(event) for event in self.engine.language],
-                "groundings": self.groundings}
+        return {
+            "tour": self.tour,
+            "mode": self.config.mode,
+            "config": self.config.model_dump(),
+            "snapshot": self.snapshot.to_dict(),
+            "timing": {
+                "node_latency_ms": self.latency_ms(),
+                "nodes": len(self.engine.nodes),
+                "scan_matches": self.engine.verifier.matches_run,
+            },
+            "metrics": self.metrics,
+            "language": [vars(event) for event in self.engine.language],
+            "groundings": self.groundings,
+        }
 
 
-def replay(path: str | Path, config: EngineConfig, progress: Progress | None = None,
-           name: str | None = None) -> ReplayResult:
+def replay(
+    path: str | Path,
+    config: EngineConfig,
+    progress: Progress | None = None,
+    name: str | None = None,
+) -> ReplayResult:
     """Run a whole tour through a fresh engine; ``progress`` gets the fraction of time done."""
     recorder = TruthRecorder()
     with TourReader(path) as reader:
@@ -119,16 +142,20 @@ def evaluate(engine: Engine, snapshot: Snapshot, truth: GroundTruth) -> dict:
     metrics: dict = {}
     if truth.has_poses and len(top.nodes) > 2:
         path_length, true_length = mean_path_lengths(top, truth, gap)
-        metrics |= {"topology_mass": topology_mass(snapshot, truth, gap),
-                    "ate_rmse_m": ate_rmse(top.poses()[:, :2], truth.node_xy),
-                    "semantic_accuracy": semantic_accuracy(top, truth, snapshot.vocabulary),
-                    "mean_path_length_m": path_length, "true_mean_path_length_m": true_length}
+        metrics |= {
+            "topology_mass": topology_mass(snapshot, truth, gap),
+            "ate_rmse_m": ate_rmse(top.poses()[:, :2], truth.node_xy),
+            "semantic_accuracy": semantic_accuracy(top, truth, snapshot.vocabulary),
+            "mean_path_length_m": path_length,
+            "true_mean_path_length_m": true_length,
+        }
         summary = grounding_summary(grounding_report(engine, snapshot, truth))
         if summary["descriptions"]:
             metrics["allocentric"] = summary
     if truth.relations:
-        metrics["relation_error"] = relation_error(robot_poses(engine, top.poses()),
-                                                   list(truth.relations))
+        metrics["relation_error"] = relation_error(
+            robot_poses(engine, top.poses()), list(truth.relations)
+        )
     return metrics
 
 
@@ -151,30 +178,49 @@ def grounding_report(engine: Engine, snapshot: Snapshot, truth: GroundTruth) -> 
     return report + [_grounding_entry(engine, truth, d, None) for d in particle.queue]
 
 
-def _grounding_entry(engine: Engine, truth: GroundTruth, description: QueuedDescription,
-                     grounding: Grounding | None) -> dict:
-    entry: dict = {"text": description.text, "said_at_node": description.robot_node,
-                   "applied_at_node": None if grounding is None else grounding.applied_at_node}
+def _grounding_entry(
+    engine: Engine, truth: GroundTruth, description: QueuedDescription, grounding: Grounding | None
+) -> dict:
+    entry: dict = {
+        "text": description.text,
+        "said_at_node": description.robot_node,
+        "applied_at_node": None if grounding is None else grounding.applied_at_node,
+    }
     if grounding is not None:
         best = grounding.best_node
         region = truth.node_regions[best] if truth.has_poses else None
-        entry |= {"likeliest_figure_node": best,
-                  "likelihood": float(grounding.figure_likelihoods[best]),
-                  "figure_region": None if region is None else region.id,
-                  "figure_region_label": None if region is None else region.label}
-    meaning = next((u.meaning for u in engine.nodes[description.robot_node].utterances
-                    if u.text == description.text and u.meaning is not None), None)
+        entry |= {
+            "likeliest_figure_node": best,
+            "likelihood": float(grounding.figure_likelihoods[best]),
+            "figure_region": None if region is None else region.id,
+            "figure_region_label": None if region is None else region.label,
+        }
+    meaning = next(
+        (
+            u.meaning
+            for u in engine.nodes[description.robot_node].utterances
+            if u.text == description.text and u.meaning is not None
+        ),
+        None,
+    )
     if meaning is None or not truth.has_poses:
         return entry
-    in_meant = np.array([r is not None and r.id == meaning.figure_region
-                         for r in truth.node_regions])
-    entry |= {"meant_region": meaning.figure_region, "anticipatory": meaning.anticipatory,
-              "meant_region_first_node": int(np.argmax(in_meant)) if in_meant.any() else None}
+    in_meant = np.array(
+        [r is not None and r.id == meaning.figure_region for r in truth.node_regions]
+    )
+    entry |= {
+        "meant_region": meaning.figure_region,
+        "anticipatory": meaning.anticipatory,
+        "meant_region_first_node": int(np.argmax(in_meant)) if in_meant.any() else None,
+    }
     if grounding is not None:
         deltas = grounding.deltas()
-        entry |= {"correct": entry["figure_region"] == meaning.figure_region,
-                  "share_in_meant_region": float(deltas[in_meant[:len(deltas)]].sum()
-                                                 / max(deltas.sum(), 1e-12))}
+        entry |= {
+            "correct": entry["figure_region"] == meaning.figure_region,
+            "share_in_meant_region": float(
+                deltas[in_meant[: len(deltas)]].sum() / max(deltas.sum(), 1e-12)
+            ),
+        }
     return entry
 
 
@@ -184,12 +230,16 @@ def describe(entry: dict) -> str:
     if entry["applied_at_node"] is None:
         line += "still waiting"
     else:
-        line += (f"applied at node {entry['applied_at_node']}, likeliest figure node "
-                 f"{entry['likeliest_figure_node']} (region {entry['figure_region']})")
+        line += (
+            f"applied at node {entry['applied_at_node']}, likeliest figure node "
+            f"{entry['likeliest_figure_node']} (region {entry['figure_region']})"
+        )
     if "meant_region" in entry:
         first = entry["meant_region_first_node"]
-        line += (f"; meant {entry['meant_region']}, first reached at node "
-                 f"{'never' if first is None else first}")
+        line += (
+            f"; meant {entry['meant_region']}, first reached at node "
+            f"{'never' if first is None else first}"
+        )
         if "share_in_meant_region" in entry:
             line += f", {entry['share_in_meant_region']:.0%} of the update there"
     return line
@@ -201,14 +251,20 @@ def grounding_summary(report: list[dict]) -> dict:
     meant = [e for e in report if "meant_region" in e]
     applied = [e for e in meant if e["applied_at_node"] is not None]
     anticipatory = [e for e in meant if e["anticipatory"]]
-    summary = {"descriptions": len(meant), "applied": len(applied),
-               "correct": sum(e["correct"] for e in applied),
-               "anticipatory": len(anticipatory),
-               "anticipatory_applied_after_visit": sum(
-                   e["applied_at_node"] is not None and e["meant_region_first_node"] is not None
-                   and e["applied_at_node"] >= e["meant_region_first_node"]
-                   for e in anticipatory)}
+    summary = {
+        "descriptions": len(meant),
+        "applied": len(applied),
+        "correct": sum(e["correct"] for e in applied),
+        "anticipatory": len(anticipatory),
+        "anticipatory_applied_after_visit": sum(
+            e["applied_at_node"] is not None
+            and e["meant_region_first_node"] is not None
+            and e["applied_at_node"] >= e["meant_region_first_node"]
+            for e in anticipatory
+        ),
+    }
     if applied:
-        summary["mean_share_in_meant_region"] = float(np.mean(
-            [e["share_in_meant_region"] for e in applied]))
+        summary["mean_share_in_meant_region"] = float(
+            np.mean([e["share_in_meant_region"] for e in applied])
+        )
     return summary

@@ -30,12 +30,31 @@ from core.language.grounding_features import (
     shortest_path_tree,
 )
 
-RELATIONS: tuple[str, ...] = ("down", "through", "near", "across", "past", "beyond",
-                              "next to", "away from", "at the end of")
-_ALIASES = {"down from": "down", "along": "down", "close to": "near", "by": "near",
-            "beside": "next to", "adjacent to": "next to", "far from": "away from",
-            "on the other side of": "across", "after": "past", "behind": "beyond",
-            "end of": "at the end of", "at the end": "at the end of"}
+RELATIONS: tuple[str, ...] = (
+    "down",
+    "through",
+    "near",
+    "across",
+    "past",
+    "beyond",
+    "next to",
+    "away from",
+    "at the end of",
+)
+_ALIASES = {
+    "down from": "down",
+    "along": "down",
+    "close to": "near",
+    "by": "near",
+    "beside": "next to",
+    "adjacent to": "next to",
+    "far from": "away from",
+    "on the other side of": "across",
+    "after": "past",
+    "behind": "beyond",
+    "end of": "at the end of",
+    "at the end": "at the end of",
+}
 DEFAULT_WEIGHTS = Path(__file__).parent / "training" / "grounding_weights.json"
 WEIGHTS_FORMAT = "semantic-maps-grounding-weights"
 WEIGHTS_VERSION = 2  # 2: weights over the quadratic terms
@@ -55,8 +74,9 @@ def canonical_relation(relation: str) -> str:
     phrase = " ".join(relation.lower().split())
     phrase = _ALIASES.get(phrase, phrase)
     if phrase not in RELATIONS:
-        raise GroundingError(f"unknown spatial relation {relation!r}; known: "
-                             + ", ".join(RELATIONS))
+        raise GroundingError(
+            f"unknown spatial relation {relation!r}; known: " + ", ".join(RELATIONS)
+        )
     return phrase
 
 
@@ -88,12 +108,13 @@ class GroundingModel:
 
     def __post_init__(self) -> None:
         if tuple(self.feature_names) != FEATURE_NAMES:
-            raise GroundingError("grounding weights were trained on other features "
-                                 f"({len(self.feature_names)} names); retrain them")
+            raise GroundingError(
+                "grounding weights were trained on other features "
+                f"({len(self.feature_names)} names); retrain them"
+            )
         for relation, w in self.weights.items():
             if np.shape(w) != (N_TERMS,) or not np.all(np.isfinite(w)):
-                raise GroundingError(f"weights for {relation!r} must be "
-                                     f"{N_TERMS} finite numbers")
+                raise GroundingError(f"weights for {relation!r} must be {N_TERMS} finite numbers")
 
     def probability(self, relation: str, features: np.ndarray) -> np.ndarray:
         """p(φ=T | s) for feature rows ``features (m, N_FEATURES)``."""
@@ -102,9 +123,14 @@ class GroundingModel:
             raise GroundingError(f"no weights for relation {relation!r}")
         return _sigmoid(terms(features) @ self.weights[relation])
 
-    def figure_likelihoods(self, relation: str, graph: GroundingGraph, robot_node: int,
-                           robot_heading_rad: float | None,
-                           p_landmark: np.ndarray) -> np.ndarray:
+    def figure_likelihoods(
+        self,
+        relation: str,
+        graph: GroundingGraph,
+        robot_node: int,
+        robot_heading_rad: float | None,
+        p_landmark: np.ndarray,
+    ) -> np.ndarray:
         """p(f_j) (n,) in [0, 1] for every node as the figure (eq. 19).
 
         ``p_landmark (n,)`` are landmark likelihoods (normalized label distributions; they
@@ -138,23 +164,26 @@ class GroundingModel:
 
     def save(self, path: str | Path) -> None:
         """Write the versioned JSON weights file."""
-        data = {"format": WEIGHTS_FORMAT, "version": WEIGHTS_VERSION,
-                "feature_names": list(self.feature_names),
-                "weights": {r: [round(float(x), 6) for x in w]
-                            for r, w in self.weights.items()},
-                "provenance": self.provenance}
+        data = {
+            "format": WEIGHTS_FORMAT,
+            "version": WEIGHTS_VERSION,
+            "feature_names": list(self.feature_names),
+            "weights": {r: [round(float(x), 6) for x in w] for r, w in self.weights.items()},
+            "provenance": self.provenance,
+        }
         Path(path).write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
 
     @classmethod
-    def load(cls, path: str | Path) -> "GroundingModel":
+    def load(cls, path: str | Path) -> GroundingModel:
         """Read a weights file written by ``save``; GroundingError if it is not one."""
         path = Path(path)
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
             if data.get("format") != WEIGHTS_FORMAT or data.get("version") != WEIGHTS_VERSION:
                 raise GroundingError(f"not a {WEIGHTS_FORMAT} v{WEIGHTS_VERSION} file")
-            weights = {canonical_relation(r): np.array(w, dtype=float)
-                       for r, w in data["weights"].items()}
+            weights = {
+                canonical_relation(r): np.array(w, dtype=float) for r, w in data["weights"].items()
+            }
             return cls(weights, tuple(data["feature_names"]), dict(data.get("provenance", {})))
         except GroundingError as error:
             raise GroundingError(f"{path}: {error}") from None
@@ -167,8 +196,7 @@ def load_default() -> GroundingModel:
     return GroundingModel.load(DEFAULT_WEIGHTS)
 
 
-def fit_logistic(X: np.ndarray, y: np.ndarray, l2: float = 1.0,
-                 iterations: int = 50) -> np.ndarray:
+def fit_logistic(X: np.ndarray, y: np.ndarray, l2: float = 1.0, iterations: int = 50) -> np.ndarray:
     """Maximum likelihood weights (F,) of sigmoid(X w) for labels y (m,), L2 penalty
     ``l2 / 2 |w|²`` on all but the first (bias) column, by Newton/IRLS."""
     X, y = np.asarray(X, dtype=float), np.asarray(y, dtype=float)
@@ -186,20 +214,20 @@ def fit_logistic(X: np.ndarray, y: np.ndarray, l2: float = 1.0,
     return w
 
 
-def train(examples: "Any", l2: float = 1.0, provenance: dict[str, Any] | None = None
-          ) -> GroundingModel:
+def train(
+    examples: Any, l2: float = 1.0, provenance: dict[str, Any] | None = None
+) -> GroundingModel:
     """One logistic factor per relation from ``examples`` (``grounding_corpus.Examples``)."""
     weights = {}
     for relation in RELATIONS:
         mask = examples.relation == relation
         if np.count_nonzero(mask) == 0:
             continue
-        weights[relation] = fit_logistic(terms(examples.features[mask]),
-                                         examples.label[mask], l2)
+        weights[relation] = fit_logistic(terms(examples.features[mask]), examples.label[mask], l2)
     return GroundingModel(weights, FEATURE_NAMES, dict(provenance or {}))
 
 
-def evaluate(model: GroundingModel, examples: "Any") -> dict[str, float]:
+def evaluate(model: GroundingModel, examples: Any) -> dict[str, float]:
     """Accuracy (p ≥ 0.5 vs label) per relation present in ``examples``, and "all"."""
     correct = np.zeros(len(examples.label), dtype=bool)
     scores = {}

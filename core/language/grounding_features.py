@@ -27,22 +27,22 @@ import numpy as np
 
 FEATURE_NAMES: tuple[str, ...] = (
     "bias",
-    "path_before_landmark_10m",   # robot → landmark path length
-    "path_after_landmark_10m",    # landmark → figure path length
-    "path_after_landmark_log",    # log(1 + length / 2 m): lets a model peak at a distance
-    "figure_landmark_dist_10m",   # straight line
-    "figure_landmark_near",       # exp(-(d / 4 m)^2)
-    "robot_landmark_dist_10m",    # straight line
-    "turn_before_landmark_pi",    # Σ|turn| from the robot's heading up to the landmark
-    "turn_after_landmark_pi",     # Σ|turn| at and after the landmark, up to the figure
-    "continue_cos",               # cos(direction into landmark, direction landmark → figure)
-    "straightness_after",         # straight line / path length, landmark → figure
-    "heading_to_figure_cos",      # cos(robot heading, direction robot → figure)
-    "heading_to_landmark_cos",    # cos(robot heading, direction robot → landmark)
-    "beyond_landmark_10m",        # projection of landmark → figure on robot → landmark
-    "lateral_offset_10m",         # |perpendicular| part of that
-    "detour_10m",                 # d(r,l) + d(l,f) - d(r,f): 0 when the landmark is on the way
-    "away_gain_10m",              # d(l,f) - d(l,r): figure farther from the landmark than robot
+    "path_before_landmark_10m",  # robot → landmark path length
+    "path_after_landmark_10m",  # landmark → figure path length
+    "path_after_landmark_log",  # log(1 + length / 2 m): lets a model peak at a distance
+    "figure_landmark_dist_10m",  # straight line
+    "figure_landmark_near",  # exp(-(d / 4 m)^2)
+    "robot_landmark_dist_10m",  # straight line
+    "turn_before_landmark_pi",  # Σ|turn| from the robot's heading up to the landmark
+    "turn_after_landmark_pi",  # Σ|turn| at and after the landmark, up to the figure
+    "continue_cos",  # cos(direction into landmark, direction landmark → figure)
+    "straightness_after",  # straight line / path length, landmark → figure
+    "heading_to_figure_cos",  # cos(robot heading, direction robot → figure)
+    "heading_to_landmark_cos",  # cos(robot heading, direction robot → landmark)
+    "beyond_landmark_10m",  # projection of landmark → figure on robot → landmark
+    "lateral_offset_10m",  # |perpendicular| part of that
+    "detour_10m",  # d(r,l) + d(l,f) - d(r,f): 0 when the landmark is on the way
+    "away_gain_10m",  # d(l,f) - d(l,r): figure farther from the landmark than robot
     "figure_is_landmark",
     "figure_is_robot",
 )
@@ -63,7 +63,8 @@ class GroundingGraph:
     edges: tuple[tuple[int, int], ...]
     heading_rad: np.ndarray | None = None
     neighbours: tuple[tuple[tuple[int, float, float], ...], ...] = field(
-        init=False, repr=False, compare=False)
+        init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         xy = np.array(self.xy_m, dtype=float).reshape(-1, 2)
@@ -120,8 +121,7 @@ def shortest_path_tree(graph: GroundingGraph, source: int) -> ShortestPathTree:
             first[v] = v if u == source else first[u]
             turn[v] = 0.0 if u == source else turn[u] + abs(_wrap(angle - arrive[u]))
             heapq.heappush(heap, (dist[v], v))
-    return ShortestPathTree(source, np.array(dist), np.array(prev), np.array(first),
-                            np.array(turn))
+    return ShortestPathTree(source, np.array(dist), np.array(prev), np.array(first), np.array(turn))
 
 
 def astar_path(graph: GroundingGraph, start: int, goal: int) -> list[int] | None:
@@ -159,12 +159,21 @@ def _leg(xy: np.ndarray, path: list[int]) -> tuple[float, float, float | None, f
         return 0.0, 0.0, None, None
     angles = np.arctan2(steps[:, 1], steps[:, 0])
     turns = np.abs((np.diff(angles) + np.pi) % (2 * np.pi) - np.pi)
-    return float(np.hypot(steps[:, 0], steps[:, 1]).sum()), float(turns.sum()), \
-        float(angles[0]), float(angles[-1])
+    return (
+        float(np.hypot(steps[:, 0], steps[:, 1]).sum()),
+        float(turns.sum()),
+        float(angles[0]),
+        float(angles[-1]),
+    )
 
 
-def path_features(graph: GroundingGraph, robot_heading_rad: float, path_rl: list[int],
-                  path_lf: list[int], dist_rf_m: float) -> np.ndarray:
+def path_features(
+    graph: GroundingGraph,
+    robot_heading_rad: float,
+    path_rl: list[int],
+    path_lf: list[int],
+    dist_rf_m: float,
+) -> np.ndarray:
     """Features (N_FEATURES,) of explicit legs robot→landmark and landmark→figure (reference)."""
     xy = graph.xy_m
     r, l, f = path_rl[0], path_rl[-1], path_lf[-1]
@@ -174,26 +183,46 @@ def path_features(graph: GroundingGraph, robot_heading_rad: float, path_rl: list
     turn_before = turn_rl + (0.0 if first_rl is None else abs(_wrap(first_rl - robot_heading_rad)))
     turn_after = turn_lf + (0.0 if first_lf is None else abs(_wrap(first_lf - into_l)))
     columns = _assemble(
-        xy[r], robot_heading_rad, xy[l], into_l, xy[[f]], np.array([d_rl]), np.array([d_lf]),
-        np.array([dist_rf_m]), np.array([turn_before]), np.array([turn_after]),
-        np.array([f == l]), np.array([f == r]))
+        xy[r],
+        robot_heading_rad,
+        xy[l],
+        into_l,
+        xy[[f]],
+        np.array([d_rl]),
+        np.array([d_lf]),
+        np.array([dist_rf_m]),
+        np.array([turn_before]),
+        np.array([turn_after]),
+        np.array([f == l]),
+        np.array([f == r]),
+    )
     return columns[0]
 
 
-def batch_features(graph: GroundingGraph, robot_node: int, robot_heading_rad: float,
-                   landmark_tree: ShortestPathTree, robot_dist_m: np.ndarray) -> np.ndarray:
+def batch_features(
+    graph: GroundingGraph,
+    robot_node: int,
+    robot_heading_rad: float,
+    landmark_tree: ShortestPathTree,
+    robot_dist_m: np.ndarray,
+) -> np.ndarray:
     """Features (n, N_FEATURES) for every node as the figure, for one landmark.
 
     ``landmark_tree`` is ``shortest_path_tree(graph, landmark)``; ``robot_dist_m (n,)`` the
     robot tree's distances. Rows of unreachable figures are finite but meaningless.
     """
-    return landmarks_features(graph, robot_node, robot_heading_rad, [landmark_tree],
-                              robot_dist_m)[0]
+    return landmarks_features(graph, robot_node, robot_heading_rad, [landmark_tree], robot_dist_m)[
+        0
+    ]
 
 
-def landmarks_features(graph: GroundingGraph, robot_node: int, robot_heading_rad: float,
-                       landmark_trees: list[ShortestPathTree], robot_dist_m: np.ndarray
-                       ) -> np.ndarray:
+def landmarks_features(
+    graph: GroundingGraph,
+    robot_node: int,
+    robot_heading_rad: float,
+    landmark_trees: list[ShortestPathTree],
+    robot_dist_m: np.ndarray,
+) -> np.ndarray:
     """``batch_features`` for several landmarks at once: (len(landmark_trees), n, N_FEATURES)."""
     xy, r, n = graph.xy_m, robot_node, graph.n_nodes
     legs = [_robot_leg(xy, r, robot_heading_rad, tree) for tree in landmark_trees]
@@ -207,17 +236,25 @@ def landmarks_features(graph: GroundingGraph, robot_node: int, robot_heading_rad
     sources = np.array([tree.source for tree in landmark_trees])
     nodes = np.arange(n)
     rows = _assemble(
-        xy[r], robot_heading_rad, np.repeat(xy[sources], n, axis=0),
-        np.repeat([into for into, _ in legs], n), np.tile(xy, (len(sources), 1)),
+        xy[r],
+        robot_heading_rad,
+        np.repeat(xy[sources], n, axis=0),
+        np.repeat([into for into, _ in legs], n),
+        np.tile(xy, (len(sources), 1)),
         np.repeat([tree.dist_m[r] for tree in landmark_trees], n),
-        np.concatenate([tree.dist_m for tree in landmark_trees]), np.tile(robot_dist_m, len(sources)),
-        np.repeat([turn for _, turn in legs], n), np.concatenate(turn_after),
-        (nodes[None, :] == sources[:, None]).ravel(), np.tile(nodes == r, len(sources)))
+        np.concatenate([tree.dist_m for tree in landmark_trees]),
+        np.tile(robot_dist_m, len(sources)),
+        np.repeat([turn for _, turn in legs], n),
+        np.concatenate(turn_after),
+        (nodes[None, :] == sources[:, None]).ravel(),
+        np.tile(nodes == r, len(sources)),
+    )
     return rows.reshape(len(sources), n, -1)
 
 
-def _robot_leg(xy: np.ndarray, r: int, heading_rad: float, tree: ShortestPathTree
-               ) -> tuple[float, float]:
+def _robot_leg(
+    xy: np.ndarray, r: int, heading_rad: float, tree: ShortestPathTree
+) -> tuple[float, float]:
     """Direction into the landmark and Σ|turn| of the robot→landmark leg, which is the
     landmark tree's path to the robot walked backwards."""
     l = tree.source
@@ -226,7 +263,8 @@ def _robot_leg(xy: np.ndarray, r: int, heading_rad: float, tree: ShortestPathTre
     step_r = xy[tree.prev[r]] - xy[r]
     last = xy[l] - xy[tree.first[r]]
     return math.atan2(last[1], last[0]), float(tree.turn_rad[r]) + abs(
-        _wrap(math.atan2(step_r[1], step_r[0]) - heading_rad))
+        _wrap(math.atan2(step_r[1], step_r[0]) - heading_rad)
+    )
 
 
 def _wrap_array(angle: np.ndarray) -> np.ndarray:
@@ -239,13 +277,24 @@ def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return v / np.maximum(norm, 1e-9)[:, None], norm
 
 
-def _assemble(xy_r: np.ndarray, heading_r: float, xy_l: np.ndarray, into_l: np.ndarray,
-              xy_f: np.ndarray, d_rl: np.ndarray, d_lf: np.ndarray, d_rf: np.ndarray,
-              turn_before: np.ndarray, turn_after: np.ndarray, f_is_l: np.ndarray,
-              f_is_r: np.ndarray) -> np.ndarray:
+def _assemble(
+    xy_r: np.ndarray,
+    heading_r: float,
+    xy_l: np.ndarray,
+    into_l: np.ndarray,
+    xy_f: np.ndarray,
+    d_rl: np.ndarray,
+    d_lf: np.ndarray,
+    d_rf: np.ndarray,
+    turn_before: np.ndarray,
+    turn_after: np.ndarray,
+    f_is_l: np.ndarray,
+    f_is_r: np.ndarray,
+) -> np.ndarray:
     """The feature matrix (m, N_FEATURES) from per-row path quantities (metres, radians):
     the robot's position ``xy_r (2,)`` and heading, and per row the landmark ``xy_l (m, 2)``,
     the direction into it ``into_l (m,)`` and the figure ``xy_f (m, 2)``."""
+
     def length(v: np.ndarray, low: float = 0.0) -> np.ndarray:
         return np.clip(np.nan_to_num(v / _LENGTH_M, posinf=_MAX_SCALED), low, _MAX_SCALED)
 
@@ -267,7 +316,7 @@ def _assemble(xy_r: np.ndarray, heading_r: float, xy_l: np.ndarray, into_l: np.n
         length(d_lf),
         np.log1p(np.minimum(d_lf_finite, 1e3) / 2.0),
         length(lf_norm),
-        np.exp(-(lf_norm / 4.0) ** 2),
+        np.exp(-((lf_norm / 4.0) ** 2)),
         length(np.broadcast_to(rl_norm, len(xy_f))),
         np.clip(turn_before / math.pi, 0.0, 4.0),
         np.clip(turn_after / math.pi, 0.0, 4.0),

@@ -18,21 +18,63 @@ from __future__ import annotations
 
 import re
 
-RELATIONS = ("down", "through", "near", "across", "past", "beyond", "next to", "away from",
-             "at the end of")
+RELATIONS = (
+    "down",
+    "through",
+    "near",
+    "across",
+    "past",
+    "beyond",
+    "next to",
+    "away from",
+    "at the end of",
+)
 
 ARTICLES = frozenset({"the", "a", "an", "our", "some"})
-FILLERS = frozenset({"okay", "ok", "so", "um", "uh", "uhm", "er", "erm", "and", "now", "then",
-                     "alright", "well", "oh", "hey", "also"})
+FILLERS = frozenset(
+    {
+        "okay",
+        "ok",
+        "so",
+        "um",
+        "uh",
+        "uhm",
+        "er",
+        "erm",
+        "and",
+        "now",
+        "then",
+        "alright",
+        "well",
+        "oh",
+        "hey",
+        "also",
+    }
+)
 
 _SYNONYMS = {
     "hallway": ("hall", "hallway", "corridor", "hallways", "halls", "corridors"),
     "lobby": ("lobby", "foyer"),
-    "elevator lobby": ("elevator lobby", "elevator area", "elevators lobby", "elevator bank",
-                       "elevator hall", "elevator lobby area"),
+    "elevator lobby": (
+        "elevator lobby",
+        "elevator area",
+        "elevators lobby",
+        "elevator bank",
+        "elevator hall",
+        "elevator lobby area",
+    ),
     "conference room": ("conference room", "meeting room", "conference area"),
-    "restroom": ("restroom", "bathroom", "washroom", "toilet", "toilets", "restrooms",
-                 "bathrooms", "men's room", "women's room"),
+    "restroom": (
+        "restroom",
+        "bathroom",
+        "washroom",
+        "toilet",
+        "toilets",
+        "restrooms",
+        "bathrooms",
+        "men's room",
+        "women's room",
+    ),
     "cafeteria": ("cafeteria", "cafe", "caf\u00e9", "canteen"),
     "lab": ("lab", "laboratory"),
     "kitchen": ("kitchen", "kitchenette"),
@@ -49,35 +91,96 @@ _SYNONYMS = {
 _CANONICAL = {variant: label for label, variants in _SYNONYMS.items() for variant in variants}
 
 # Type words beyond the synonym table: a label ending in one of these has it as its type.
-_EXTRA_TYPES = ("lecture hall", "classroom", "library", "atrium", "dining room", "copy room",
-                "printer room", "server room", "storage room", "reception", "study area",
-                "workshop", "room", "door", "exit", "intersection", "cubicle", "bridge")
+_EXTRA_TYPES = (
+    "lecture hall",
+    "classroom",
+    "library",
+    "atrium",
+    "dining room",
+    "copy room",
+    "printer room",
+    "server room",
+    "storage room",
+    "reception",
+    "study area",
+    "workshop",
+    "room",
+    "door",
+    "exit",
+    "intersection",
+    "cubicle",
+    "bridge",
+)
 TYPE_WORDS = frozenset(_SYNONYMS) | frozenset(_EXTRA_TYPES)
 
 _RELATION_VARIANTS = {
     "down": ("down", "down from", "up", "further down", "farther down", "along"),
     "through": ("through", "thru", "through from", "via", "straight through"),
     "near": ("near", "near to", "nearby", "by", "close to", "close by", "not far from"),
-    "across": ("across", "across from", "on the other side of", "opposite", "opposite from",
-               "opposite of", "across the way from", "on the opposite side of"),
+    "across": (
+        "across",
+        "across from",
+        "on the other side of",
+        "opposite",
+        "opposite from",
+        "opposite of",
+        "across the way from",
+        "on the opposite side of",
+    ),
     "past": ("past", "after", "just past", "beyond the end of"),
     "beyond": ("beyond", "behind", "further than", "farther than"),
-    "next to": ("next to", "beside", "besides", "adjacent to", "alongside", "to the side of",
-                "right beside", "on the side of"),
+    "next to": (
+        "next to",
+        "beside",
+        "besides",
+        "adjacent to",
+        "alongside",
+        "to the side of",
+        "right beside",
+        "on the side of",
+    ),
     "away from": ("away from", "far from", "far away from"),
-    "at the end of": ("at the end of", "at the far end of", "at the other end of", "the end of",
-                      "end of", "to the end of", "at the very end of", "on the end of",
-                      "the far end of"),
+    "at the end of": (
+        "at the end of",
+        "at the far end of",
+        "at the other end of",
+        "the end of",
+        "end of",
+        "to the end of",
+        "at the very end of",
+        "on the end of",
+        "the far end of",
+    ),
 }
-RELATION_PHRASES: tuple[tuple[tuple[str, ...], str], ...] = tuple(sorted(
-    ((tuple(variant.split()), relation)
-     for relation, variants in _RELATION_VARIANTS.items() for variant in variants),
-    key=lambda entry: -len(entry[0])))
+RELATION_PHRASES: tuple[tuple[tuple[str, ...], str], ...] = tuple(
+    sorted(
+        (
+            (tuple(variant.split()), relation)
+            for relation, variants in _RELATION_VARIANTS.items()
+            for variant in variants
+        ),
+        key=lambda entry: -len(entry[0]),
+    )
+)
 """(tokens, canonical relation), longest first, so "next to" wins over a shorter match."""
 
 # Words that may stand between the copula and the relation: "is located right next to".
-RELATION_MODIFIERS = frozenset({"is", "are", "located", "situated", "found", "just", "right",
-                                "directly", "straight", "also", "actually", "immediately"})
+RELATION_MODIFIERS = frozenset(
+    {
+        "is",
+        "are",
+        "located",
+        "situated",
+        "found",
+        "just",
+        "right",
+        "directly",
+        "straight",
+        "also",
+        "actually",
+        "immediately",
+    }
+)
 _WORD = re.compile(r"[a-z0-9\u00e9]+(?:['-][a-z0-9\u00e9]+)*")
 
 
@@ -115,7 +218,7 @@ def label_type(label: str) -> str:
     "lobby"); a label with no known type word is its own type.
     """
     words = canonical_label(label).split()
-    head = words[:_first_relation_index(words)] or words
+    head = words[: _first_relation_index(words)] or words
     for start in range(len(head)):
         suffix = " ".join(head[start:])
         suffix = _CANONICAL.get(suffix, suffix)
@@ -144,7 +247,7 @@ def canonical_relation(phrase: str) -> str | None:
 def match_relation(words: list[str], start: int) -> tuple[str, int] | None:
     """The longest relation phrase at ``words[start:]``: (canonical relation, its length)."""
     for variant, relation in RELATION_PHRASES:
-        if tuple(words[start:start + len(variant)]) == variant:
+        if tuple(words[start : start + len(variant)]) == variant:
             return relation, len(variant)
     return None
 

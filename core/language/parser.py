@@ -24,27 +24,92 @@ import re
 from dataclasses import dataclass
 from typing import Literal
 
-from core.language.lexicon import (FILLERS, RELATION_MODIFIERS, canonical_label, label_type,
-                          match_relation, tokens)
+from core.language.lexicon import (
+    FILLERS,
+    RELATION_MODIFIERS,
+    canonical_label,
+    label_type,
+    match_relation,
+    tokens,
+)
 
 COPULAS = frozenset({"is", "are", "lies", "sits"})
-PRONOUNS = frozenset({"it", "this", "that", "these", "those", "here", "there", "they", "them",
-                      "you", "we", "us", "me", "one", "where", "what", "which"})
-IMPERATIVES = frozenset({"turn", "go", "walk", "take", "head", "continue", "follow", "enter",
-                         "exit", "pass", "make", "keep", "proceed", "cross", "bear", "face",
-                         "leave", "stop", "move", "drive", "look", "veer", "get"})
-_EGO_SUBJECTS = (("this",), ("here",), ("this", "here"), ("this", "room"), ("this", "place"),
-                 ("this", "area"))
-_CONTRACTIONS = {"this's": ["this", "is"], "here's": ["here", "is"], "there's": ["there", "is"],
-                 "that's": ["that", "is"], "it's": ["it", "is"], "we're": ["we", "are"],
-                 "you're": ["you", "are"], "they're": ["they", "are"]}
+PRONOUNS = frozenset(
+    {
+        "it",
+        "this",
+        "that",
+        "these",
+        "those",
+        "here",
+        "there",
+        "they",
+        "them",
+        "you",
+        "we",
+        "us",
+        "me",
+        "one",
+        "where",
+        "what",
+        "which",
+    }
+)
+IMPERATIVES = frozenset(
+    {
+        "turn",
+        "go",
+        "walk",
+        "take",
+        "head",
+        "continue",
+        "follow",
+        "enter",
+        "exit",
+        "pass",
+        "make",
+        "keep",
+        "proceed",
+        "cross",
+        "bear",
+        "face",
+        "leave",
+        "stop",
+        "move",
+        "drive",
+        "look",
+        "veer",
+        "get",
+    }
+)
+_EGO_SUBJECTS = (
+    ("this",),
+    ("here",),
+    ("this", "here"),
+    ("this", "room"),
+    ("this", "place"),
+    ("this", "area"),
+)
+_CONTRACTIONS = {
+    "this's": ["this", "is"],
+    "here's": ["here", "is"],
+    "there's": ["there", "is"],
+    "that's": ["that", "is"],
+    "it's": ["it", "is"],
+    "we're": ["we", "are"],
+    "you're": ["you", "are"],
+    "they're": ["they", "are"],
+}
 _DISFLUENCIES = frozenset({"um", "uh", "uhm", "er", "erm"})
 _SEGMENT_BREAK = re.compile(r"[.!?;,:()\"]+|\n|--+|\s-\s")
-_RELATIVE = frozenset({"where", "which", "that", "who", "whose", "when", "while", "until",
-                       "because"})
+_RELATIVE = frozenset(
+    {"where", "which", "that", "who", "whose", "when", "while", "until", "because"}
+)
 _SIDE = re.compile(r"\s+(?:on|to)\s+(?:the\s+|your\s+)?(?:left|right)(?:\s+hand)?(?:\s+side)?$")
-_FORMS = ("expected 'this is the X', 'we are in the X', 'the X is <relation> the Y', "
-          "'<relation> the Y is the X' or 'there is a X <relation> the Y'")
+_FORMS = (
+    "expected 'this is the X', 'we are in the X', 'the X is <relation> the Y', "
+    "'<relation> the Y is the X' or 'there is a X <relation> the Y'"
+)
 
 
 @dataclass(frozen=True)
@@ -60,9 +125,15 @@ class Clause:
     anticipatory_hint: bool = False
 
     def to_json(self) -> dict:
-        return {"kind": self.kind, "figure": self.figure, "relation": self.relation,
-                "landmark": self.landmark, "figure_type": self.figure_type,
-                "landmark_type": self.landmark_type, "anticipatory_hint": self.anticipatory_hint}
+        return {
+            "kind": self.kind,
+            "figure": self.figure,
+            "relation": self.relation,
+            "landmark": self.landmark,
+            "figure_type": self.figure_type,
+            "landmark_type": self.landmark_type,
+            "anticipatory_hint": self.anticipatory_hint,
+        }
 
 
 @dataclass(frozen=True)
@@ -75,8 +146,12 @@ class ParseResult:
     clauses: tuple[Clause, ...]
 
     def to_json(self) -> dict:
-        return {"text": self.text, "understood": self.understood, "reason": self.reason,
-                "clauses": [clause.to_json() for clause in self.clauses]}
+        return {
+            "text": self.text,
+            "understood": self.understood,
+            "reason": self.reason,
+            "clauses": [clause.to_json() for clause in self.clauses],
+        }
 
 
 def parse(text: str) -> ParseResult:
@@ -112,7 +187,7 @@ def split_segments(text: str) -> list[list[str]]:
 def read_segment(words: list[str], previous: Clause | None = None) -> Clause | str:
     """One segment's clause, or the reason it cannot be read."""
     if words[:2] == ["welcome", "to"] or words[:3] == ["welcome", "back", "to"]:
-        return _egocentric(words[words.index("to") + 1:])
+        return _egocentric(words[words.index("to") + 1 :])
     copula = next((i for i, word in enumerate(words) if word in COPULAS and i > 0), None)
     if copula is None:
         if previous is not None and previous.kind == "allocentric" and match_relation(words, 0):
@@ -120,7 +195,7 @@ def read_segment(words: list[str], previous: Clause | None = None) -> Clause | s
         if words[0] in IMPERATIVES:
             return "an instruction (imperative), not a description of a place"
         return f"not a place description: {_FORMS}"
-    left, right = words[:copula], words[copula + 1:]
+    left, right = words[:copula], words[copula + 1 :]
     if tuple(left) in _EGO_SUBJECTS:
         return _egocentric(right)
     if left in (["we"], ["you"]):
@@ -130,9 +205,10 @@ def read_segment(words: list[str], previous: Clause | None = None) -> Clause | s
     skip = next((i for i, word in enumerate(left) if word not in RELATION_MODIFIERS), 0)
     inverted = match_relation(left, skip)
     if inverted:
-        landmark, existential = left[skip + inverted[1]:], left[-1:] == ["there"]
-        return _clause(right, inverted[0], landmark[:-1] if existential else landmark,
-                       hint=existential)
+        landmark, existential = left[skip + inverted[1] :], left[-1:] == ["there"]
+        return _clause(
+            right, inverted[0], landmark[:-1] if existential else landmark, hint=existential
+        )
     if left[0] in IMPERATIVES:
         return "an instruction (imperative), not a description of a place"
     return _allocentric(right, left)
@@ -144,9 +220,11 @@ def _allocentric(rest: list[str], figure: list[str] | str, hint: bool = False) -
         start += 1
     relation = match_relation(rest, start)
     if relation is None:
-        return (f"no supported spatial relation in '{' '.join(rest) or '(nothing)'}' "
-                "(down, through, near, across, past, beyond, next to, away from, at the end of)")
-    return _clause(figure, relation[0], rest[start + relation[1]:], hint)
+        return (
+            f"no supported spatial relation in '{' '.join(rest) or '(nothing)'}' "
+            "(down, through, near, across, past, beyond, next to, away from, at the end of)"
+        )
+    return _clause(figure, relation[0], rest[start + relation[1] :], hint)
 
 
 def _existential(rest: list[str]) -> Clause | str:
@@ -156,12 +234,13 @@ def _existential(rest: list[str]) -> Clause | str:
             figure = rest[:index]
             while figure and figure[-1] in RELATION_MODIFIERS:
                 figure = figure[:-1]
-            return _clause(figure, relation[0], rest[index + relation[1]:], hint=True)
+            return _clause(figure, relation[0], rest[index + relation[1] :], hint=True)
     return "'there is' without a relation: expected 'there is a X <relation> the Y'"
 
 
-def _clause(figure: list[str] | str, relation: str, landmark: list[str],
-            hint: bool = False) -> Clause | str:
+def _clause(
+    figure: list[str] | str, relation: str, landmark: list[str], hint: bool = False
+) -> Clause | str:
     figure_label = figure if isinstance(figure, str) else _noun_phrase(figure, "figure")
     landmark_label = _noun_phrase(landmark, "landmark")
     if landmark_label == "!no landmark":
@@ -169,8 +248,15 @@ def _clause(figure: list[str] | str, relation: str, landmark: list[str],
     for label in (figure_label, landmark_label):
         if label.startswith("!"):
             return label[1:]
-    return Clause("allocentric", figure_label, label_type(figure_label), relation,
-                  landmark_label, label_type(landmark_label), hint)
+    return Clause(
+        "allocentric",
+        figure_label,
+        label_type(figure_label),
+        relation,
+        landmark_label,
+        label_type(landmark_label),
+        hint,
+    )
 
 
 def _egocentric(words: list[str]) -> Clause | str:
@@ -249,8 +335,10 @@ def format_result(result: ParseResult) -> str:
             lines.append(f"  egocentric: here is {figure}")
         else:
             hint = ", anticipatory hint" if clause.anticipatory_hint else ""
-            lines.append(f"  allocentric: {figure} {clause.relation} "
-                         f"{clause.landmark} (type {clause.landmark_type}){hint}")
+            lines.append(
+                f"  allocentric: {figure} {clause.relation} "
+                f"{clause.landmark} (type {clause.landmark_type}){hint}"
+            )
     return "\n".join(lines)
 
 

@@ -74,9 +74,15 @@ def _path_through(tree: ShortestPathTree, in_l: np.ndarray) -> tuple[np.ndarray,
     return enter, leave, last
 
 
-def relation_labels(relation: str, graph: GroundingGraph, r: int, heading_rad: float,
-                    landmark_nodes: np.ndarray, hallway: bool,
-                    robot_tree: ShortestPathTree) -> np.ndarray:
+def relation_labels(
+    relation: str,
+    graph: GroundingGraph,
+    r: int,
+    heading_rad: float,
+    landmark_nodes: np.ndarray,
+    hallway: bool,
+    robot_tree: ShortestPathTree,
+) -> np.ndarray:
     """Label (n,) per figure node: 1 positive, 0 negative, -1 left out (module docstring)."""
     xy, n = graph.xy_m, graph.n_nodes
     in_l = np.zeros(n, dtype=bool)
@@ -87,8 +93,9 @@ def relation_labels(relation: str, graph: GroundingGraph, r: int, heading_rad: f
     with np.errstate(invalid="ignore"):
         after, inside = d_r - leave, leave - enter
     c_l = xy[landmark_nodes].mean(axis=0)
-    d_eu = np.min(np.hypot(*(xy[:, None, :] - xy[None, landmark_nodes, :]).transpose(2, 0, 1)),
-                  axis=1)
+    d_eu = np.min(
+        np.hypot(*(xy[:, None, :] - xy[None, landmark_nodes, :]).transpose(2, 0, 1)), axis=1
+    )
     u_head = np.array([math.cos(heading_rad), math.sin(heading_rad)])
     labels = np.full(n, -1)
 
@@ -97,12 +104,19 @@ def relation_labels(relation: str, graph: GroundingGraph, r: int, heading_rad: f
         labels[positive & ~negative] = 1
 
     if relation == "down" and hallway and enter[landmark_nodes].min() <= 4.0:
-        ahead = np.array([(xy[k] - xy[r]) @ u_head / max(np.hypot(*(xy[k] - xy[r])), 1e-9)
-                          if k >= 0 else -1.0 for k in last])
-        put(passes & (inside >= 6) & (after <= 6) & (ahead > 0.3),
-            ~passes | (after > 10) | (inside < 3) | (ahead < 0))
+        ahead = np.array(
+            [
+                (xy[k] - xy[r]) @ u_head / max(np.hypot(*(xy[k] - xy[r])), 1e-9) if k >= 0 else -1.0
+                for k in last
+            ]
+        )
+        put(
+            passes & (inside >= 6) & (after <= 6) & (ahead > 0.3),
+            ~passes | (after > 10) | (inside < 3) | (ahead < 0),
+        )
     elif relation in ("through", "across", "past") and (
-            not in_l[r] or np.hypot(*(xy[r] - c_l)) >= 2.0):
+        not in_l[r] or np.hypot(*(xy[r] - c_l)) >= 2.0
+    ):
         side = _cos(xy[r] - c_l, xy - c_l)
         if in_l[r]:  # said inside L: the far side is the one the robot faces
             side = np.maximum(side, -_cos(u_head, xy - xy[r]))
@@ -126,8 +140,9 @@ def relation_labels(relation: str, graph: GroundingGraph, r: int, heading_rad: f
         if d_l[r] <= 20:
             put(~passes & (d_l >= d_l[r] + 6) & (d_eu >= d_eu[r] + 3), (d_l <= d_l[r]) | passes)
     elif relation == "at the end of" and hallway and d_eu[r] <= 6:
-        end = landmark_nodes[np.argmax(np.where(np.isfinite(d_r[landmark_nodes]),
-                                                d_r[landmark_nodes], -1))]
+        end = landmark_nodes[
+            np.argmax(np.where(np.isfinite(d_r[landmark_nodes]), d_r[landmark_nodes], -1))
+        ]
         if d_r[end] >= 8 and (xy[end] - xy[r]) @ u_head > 0:
             d_e = shortest_path_tree(graph, int(end)).dist_m
             put((d_e <= 5) & (d_r >= d_r[end] - 0.5), d_e >= 9)

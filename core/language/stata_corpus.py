@@ -28,8 +28,8 @@ purpose, so recall is expected to be low.
 from __future__ import annotations
 
 import re
-import zipfile
 import xml.etree.ElementTree as ET
+import zipfile
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,19 +39,42 @@ from core.language.lexicon import ARTICLES, canonical_label, canonical_relation,
 from core.language.parser import Clause, read_segment, split_segments
 from core.tours.samples import sample_tours_dir
 
+
 def default_corpus_dir() -> Path:
     """The Stata route-direction corpus shipped with the sample tours' sources."""
     return sample_tours_dir() / "sources" / "stata" / "directions"
 
 
 LANDMARK_OVERLAP = 0.5
-_ODS = {"table": "urn:oasis:names:tc:opendocument:xmlns:table:1.0",
-        "text": "urn:oasis:names:tc:opendocument:xmlns:text:1.0"}
+_ODS = {
+    "table": "urn:oasis:names:tc:opendocument:xmlns:table:1.0",
+    "text": "urn:oasis:names:tc:opendocument:xmlns:text:1.0",
+}
 _REPEAT = f"{{{_ODS['table']}}}number-columns-repeated"
 _FIRST_ROUTE_COLUMN = 3  # Timestamp, Which Subject?, Which Floor?, then the routes
 # Not counted in the landmark overlap: they say where, not which place ("on the right").
-_FUNCTION_WORDS = frozenset({"on", "in", "of", "to", "at", "with", "for", "from", "and", "or",
-                             "your", "my", "this", "that", "left", "right", "hand", "side"})
+_FUNCTION_WORDS = frozenset(
+    {
+        "on",
+        "in",
+        "of",
+        "to",
+        "at",
+        "with",
+        "for",
+        "from",
+        "and",
+        "or",
+        "your",
+        "my",
+        "this",
+        "that",
+        "left",
+        "right",
+        "hand",
+        "side",
+    }
+)
 _SENTENCE = re.compile(r"[^.!?\n]+[.!?]*")
 
 Span = tuple[int, int]
@@ -65,17 +88,17 @@ class CorpusError(SemanticMapsError):
 class AnnotatedSDC:
     """One hand-annotated SDC and the direction text it was annotated in."""
 
-    source: str          # spreadsheet file name
-    subject: int         # 0-based subject row
-    route: str           # route column header, e.g. "R17 to R5"
-    text: str            # the whole direction (one spreadsheet cell)
+    source: str  # spreadsheet file name
+    subject: int  # 0-based subject row
+    route: str  # route column header, e.g. "R17 to R5"
+    text: str  # the whole direction (one spreadsheet cell)
     relation_span: Span
     landmark_span: Span
     figure_span: Span
     verb_span: Span
 
     def span_text(self, span: Span) -> str:
-        return self.text[span[0]:span[1]]
+        return self.text[span[0] : span[1]]
 
     @property
     def relation(self) -> str:
@@ -94,12 +117,12 @@ class AnnotatedSDC:
 class ParserScores:
     """How well the parser recovers annotated relations and landmarks."""
 
-    sdcs: int                  # all annotated SDCs read
-    evaluated: int             # those whose relation is supported
-    with_landmark: int         # evaluated SDCs with an annotated landmark
-    sentences: int             # sentences holding an evaluated SDC
+    sdcs: int  # all annotated SDCs read
+    evaluated: int  # those whose relation is supported
+    with_landmark: int  # evaluated SDCs with an annotated landmark
+    sentences: int  # sentences holding an evaluated SDC
     sentences_with_clauses: int
-    predicted: int             # allocentric clauses the parser produced in those sentences
+    predicted: int  # allocentric clauses the parser produced in those sentences
     relation_hits: int
     landmark_hits: int
     gold_relations: tuple[tuple[str, int], ...]
@@ -151,11 +174,22 @@ def _read_sheet(sheet: Path) -> list[AnnotatedSDC]:
         for column, instruction in enumerate(instructions):
             text = cells[_FIRST_ROUTE_COLUMN + column]
             for annotation in instruction.findall("annotation"):
-                spans = {slot: _span(annotation, slot, text, path)
-                         for slot in ("spatialRelation", "landmark", "figure", "verb")}
-                sdcs.append(AnnotatedSDC(sheet.name, row, routes[column], text,
-                                         spans["spatialRelation"], spans["landmark"],
-                                         spans["figure"], spans["verb"]))
+                spans = {
+                    slot: _span(annotation, slot, text, path)
+                    for slot in ("spatialRelation", "landmark", "figure", "verb")
+                }
+                sdcs.append(
+                    AnnotatedSDC(
+                        sheet.name,
+                        row,
+                        routes[column],
+                        text,
+                        spans["spatialRelation"],
+                        spans["landmark"],
+                        spans["figure"],
+                        spans["verb"],
+                    )
+                )
     return sdcs
 
 
@@ -202,9 +236,17 @@ def evaluate_parser(sdcs: list[AnnotatedSDC]) -> ParserScores:
         relation_hits += _relation_hits(clauses, gold)
         landmark_hits += _landmark_hits(clauses, [sdc for sdc in gold if sdc.landmark.strip()])
     counts = Counter(canonical_relation(sdc.relation) for sdc in scored)
-    return ParserScores(len(sdcs), len(scored), sum(1 for s in scored if s.landmark.strip()),
-                        len(by_sentence), with_clauses, predicted, relation_hits, landmark_hits,
-                        tuple(sorted(counts.items(), key=lambda item: -item[1])))
+    return ParserScores(
+        len(sdcs),
+        len(scored),
+        sum(1 for s in scored if s.landmark.strip()),
+        len(by_sentence),
+        with_clauses,
+        predicted,
+        relation_hits,
+        landmark_hits,
+        tuple(sorted(counts.items(), key=lambda item: -item[1])),
+    )
 
 
 def read_leniently(sentence: str) -> list[Clause]:
@@ -268,18 +310,20 @@ def _f1(precision: float, recall: float) -> float:
 def format_scores(scores: ParserScores) -> str:
     """The scores, one fact a line."""
     relations = ", ".join(f"{relation} {count}" for relation, count in scores.gold_relations)
-    return "\n".join([
-        f"annotated SDCs: {scores.sdcs}",
-        f"evaluated (supported relation): {scores.evaluated} ({relations})",
-        f"sentences: {scores.sentences}, with a parsed clause: {scores.sentences_with_clauses}",
-        f"predicted allocentric clauses: {scores.predicted}",
-        f"relation: precision {scores.relation_precision:.3f} recall "
-        f"{scores.relation_recall:.3f} F1 {scores.relation_f1:.3f} "
-        f"({scores.relation_hits} hits)",
-        f"landmark: precision {scores.landmark_precision:.3f} recall "
-        f"{scores.landmark_recall:.3f} F1 {scores.landmark_f1:.3f} "
-        f"({scores.landmark_hits} hits of {scores.with_landmark} annotated landmarks)",
-    ])
+    return "\n".join(
+        [
+            f"annotated SDCs: {scores.sdcs}",
+            f"evaluated (supported relation): {scores.evaluated} ({relations})",
+            f"sentences: {scores.sentences}, with a parsed clause: {scores.sentences_with_clauses}",
+            f"predicted allocentric clauses: {scores.predicted}",
+            f"relation: precision {scores.relation_precision:.3f} recall "
+            f"{scores.relation_recall:.3f} F1 {scores.relation_f1:.3f} "
+            f"({scores.relation_hits} hits)",
+            f"landmark: precision {scores.landmark_precision:.3f} recall "
+            f"{scores.landmark_recall:.3f} F1 {scores.landmark_f1:.3f} "
+            f"({scores.landmark_hits} hits of {scores.with_landmark} annotated landmarks)",
+        ]
+    )
 
 
 def main_eval(folder: Path | None) -> tuple[int, str]:
@@ -290,5 +334,9 @@ def main_eval(folder: Path | None) -> tuple[int, str]:
     from core.language.stata_phrases import evaluate_phrases
 
     sdcs = read_corpus(folder)
-    return 0, (f"corpus: {folder}\nsentence level:\n" + format_scores(evaluate_parser(sdcs))
-               + "\n" + evaluate_phrases(sdcs).format())
+    return 0, (
+        f"corpus: {folder}\nsentence level:\n"
+        + format_scores(evaluate_parser(sdcs))
+        + "\n"
+        + evaluate_phrases(sdcs).format()
+    )

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from core.language.stata_corpus import AnnotatedSDC, landmarks_match
 from core.language.lexicon import canonical_relation
 from core.language.parser import parse
+from core.language.stata_corpus import AnnotatedSDC, landmarks_match
 
 FRAME = "the place is "
 
@@ -32,15 +32,17 @@ class PhraseScores:
         precision = hits / self.understood if self.understood else 0.0
         recall = hits / self.evaluated if self.evaluated else 0.0
         f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
-        return (f"{name}: precision {precision:.3f} recall {recall:.3f} F1 {f1:.3f} "
-                f"({hits} hits)")
+        return f"{name}: precision {precision:.3f} recall {recall:.3f} F1 {f1:.3f} ({hits} hits)"
 
     def format(self) -> str:
-        return "\n".join([
-            f"phrase level: {self.evaluated} SDCs with a supported relation and a landmark "
-            f"after it, {self.understood} phrases understood",
-            self.line("  relation", self.relation_hits),
-            self.line("  landmark", self.landmark_hits)])
+        return "\n".join(
+            [
+                f"phrase level: {self.evaluated} SDCs with a supported relation and a landmark "
+                f"after it, {self.understood} phrases understood",
+                self.line("  relation", self.relation_hits),
+                self.line("  landmark", self.landmark_hits),
+            ]
+        )
 
 
 def spatial_phrase(sdc: AnnotatedSDC) -> str | None:

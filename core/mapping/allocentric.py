@@ -34,8 +34,8 @@ import numpy as np
 
 from core.language.grounding import LANDMARK_SCALE_M, GroundingModel
 from core.language.grounding_features import GroundingGraph
-from core.mapping.labels import Vocabulary
 from core.language.parser import Clause
+from core.mapping.labels import Vocabulary
 from core.mapping.particles import Particle
 
 MIN_DELTA = 0.05  # figure likelihoods below this are not written into the labels
@@ -91,8 +91,9 @@ class _Fit:
 class AllocentricGrounder:
     """Grounds queued descriptions of every particle, sharing work across equal topologies."""
 
-    def __init__(self, model: GroundingModel, vocabulary: Vocabulary,
-                 threshold: float = 0.2) -> None:
+    def __init__(
+        self, model: GroundingModel, vocabulary: Vocabulary, threshold: float = 0.2
+    ) -> None:
         self.model = model
         self.vocabulary = vocabulary
         self.threshold = threshold
@@ -107,8 +108,9 @@ class AllocentricGrounder:
                 waiting.append(description)
                 continue
             grounding = Grounding(description, fit.likelihoods, current_node)
-            particle.labels.observe_many(self.vocabulary.index(description.clause.figure),
-                                         grounding.deltas())
+            particle.labels.observe_many(
+                self.vocabulary.index(description.clause.figure), grounding.deltas()
+            )
             applied.append(grounding)
         particle.queue = waiting
         return applied
@@ -119,17 +121,30 @@ class AllocentricGrounder:
         ``SETTLE_NODES``, and none of the newest ``SETTLE_NODES`` fits the words half as
         well as the best (a place still ahead might fit better)."""
         best = fit.likelihoods.max()
-        newest = fit.likelihoods[current_node - SETTLE_NODES + 1:]
-        return (best >= self.threshold and not fit.place[current_node]
-                and current_node - description.robot_node >= SETTLE_NODES
-                and newest.max() < RELATIVE_FLOOR * best)
+        newest = fit.likelihoods[current_node - SETTLE_NODES + 1 :]
+        return (
+            best >= self.threshold
+            and not fit.place[current_node]
+            and current_node - description.robot_node >= SETTLE_NODES
+            and newest.max() < RELATIVE_FLOOR * best
+        )
 
     def _fit(self, particle: Particle, description: QueuedDescription) -> _Fit | None:
         size = len(self.vocabulary)
-        columns = [k for k in (self.vocabulary.find(description.clause.landmark or ""),
-                               self.vocabulary.find(description.clause.figure)) if k is not None]
-        key = (description, particle.pose_graph.poses().round(4).tobytes(),
-               particle.labels.evidence(size)[:, columns].tobytes(), particle.topology_key())
+        columns = [
+            k
+            for k in (
+                self.vocabulary.find(description.clause.landmark or ""),
+                self.vocabulary.find(description.clause.figure),
+            )
+            if k is not None
+        ]
+        key = (
+            description,
+            particle.pose_graph.poses().round(4).tobytes(),
+            particle.labels.evidence(size)[:, columns].tobytes(),
+            particle.topology_key(),
+        )
         if key not in self._cache:
             self._cache[key] = self._ground(particle, description)
         return self._cache[key]
@@ -142,33 +157,40 @@ class AllocentricGrounder:
         # the guide points at a landmark in view: labelled nodes near the robot, nearer ones
         # likelier, or the place the guide stands in ("down the hallway" said in it)
         here = _place_of(poses[:, :2], description.robot_node)
-        labelled = (particle.labels.evidence(size)[:, landmark] > 0 if landmark is not None
-                    else np.zeros(len(poses), dtype=bool))
+        labelled = (
+            particle.labels.evidence(size)[:, landmark] > 0
+            if landmark is not None
+            else np.zeros(len(poses), dtype=bool)
+        )
         candidates = (labelled & (near <= LANDMARK_REACH_M)) | here
-        p_landmark = np.where(candidates, _label_probability(particle, landmark, size)
-                              * np.exp(-near / LANDMARK_SCALE_M), 0.0)
+        p_landmark = np.where(
+            candidates,
+            _label_probability(particle, landmark, size) * np.exp(-near / LANDMARK_SCALE_M),
+            0.0,
+        )
         if not p_landmark.any():
             return None
         p_landmark = p_landmark / p_landmark.sum()
-        graph = GroundingGraph(poses[:, :2], tuple((e.i, e.j) for e in particle.edges),
-                               poses[:, 2])
-        likelihoods = self.model.figure_likelihoods(description.clause.relation, graph,
-                                                    description.robot_node,
-                                                    float(poses[description.robot_node, 2]),
-                                                    p_landmark)
+        graph = GroundingGraph(poses[:, :2], tuple((e.i, e.j) for e in particle.edges), poses[:, 2])
+        likelihoods = self.model.figure_likelihoods(
+            description.clause.relation,
+            graph,
+            description.robot_node,
+            float(poses[description.robot_node, 2]),
+            p_landmark,
+        )
         # the figure is neither the landmark (nodes surely the landmark cannot be it) nor
         # where the robot stands (that would have been said "this is the ...")
         likelihoods = likelihoods * (1.0 - p_landmark / p_landmark.max()) * ~here
         here_node = description.robot_node
-        likelihoods[max(here_node - HERE_NODES, 0): here_node + HERE_NODES + 1] = 0.0
+        likelihoods[max(here_node - HERE_NODES, 0) : here_node + HERE_NODES + 1] = 0.0
         # ... and it is a place within sight of where the words were said
         likelihoods = np.where(near <= FIGURE_REACH_M, likelihoods, 0.0)
         # the figure phrase grounds like the landmark's (G³'s figure factor): among those
         # places, one already named so is likelier the figure than one named otherwise
         if likelihoods.any():
             figure = self.vocabulary.find(description.clause.figure)
-            p_figure = np.where(likelihoods > 0, _label_probability(particle, figure, size),
-                                0.0)
+            p_figure = np.where(likelihoods > 0, _label_probability(particle, figure, size), 0.0)
             likelihoods = likelihoods * p_figure / p_figure.max()
         return _Fit(likelihoods, here)
 

@@ -14,18 +14,33 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.config import EngineConfig
-from core.mapping.labels import NodeLabels, Vocabulary
-from core.mapping.allocentric import AllocentricGrounder, NoAllocentricGrounding
 from core.language.grounding import load_default
+from core.mapping.allocentric import AllocentricGrounder, NoAllocentricGrounding
 from core.mapping.hearing import Heard, LanguageEvent, hear
-from core.mapping.loop_closure import (LoopClosureVerifier, Measurement, log_likelihood,
-                               temporal_measurement)
+from core.mapping.labels import NodeLabels, Vocabulary
+from core.mapping.loop_closure import (
+    LoopClosureVerifier,
+    Measurement,
+    log_likelihood,
+    temporal_measurement,
+)
 from core.mapping.nodes import Node, NodeBuilder
-from core.mapping.particles import (Edge, Particle, effective_sample_size, normalized_weights,
-                            systematic_resample)
+from core.mapping.particles import (
+    Edge,
+    Particle,
+    effective_sample_size,
+    normalized_weights,
+    systematic_resample,
+)
 from core.mapping.pose_graph import Constraint, PoseGraph
-from core.mapping.proposals import (Candidate, distance_probabilities, label_weights, sample_edges,
-                            semantic_probabilities, world_position_covariances)
+from core.mapping.proposals import (
+    Candidate,
+    distance_probabilities,
+    label_weights,
+    sample_edges,
+    semantic_probabilities,
+    world_position_covariances,
+)
 from core.mapping.scan_matching import MatcherConfig, ScanMatcher
 from core.mapping.snapshot import Snapshot, take_snapshot
 from core.tours.format import Message, TourHeader
@@ -48,16 +63,25 @@ class Engine:
         self.config = config
         self.spacing_m = config.node_spacing_m or header.node_spacing_m or DEFAULT_SPACING_M
         self.builder = NodeBuilder(header.laser, self.spacing_m, config.local_map_max_range_m)
-        self.matcher = ScanMatcher(MatcherConfig(
-            resolution_m=config.matcher.resolution_m, sigma_m=config.matcher.sigma_m,
-            max_query_points=config.matcher.max_query_points))
-        self.verifier = LoopClosureVerifier(self.matcher, config.matcher,
-                                            config.proposals.mahalanobis_gate)
+        self.matcher = ScanMatcher(
+            MatcherConfig(
+                resolution_m=config.matcher.resolution_m,
+                sigma_m=config.matcher.sigma_m,
+                max_query_points=config.matcher.max_query_points,
+            )
+        )
+        self.verifier = LoopClosureVerifier(
+            self.matcher, config.matcher, config.proposals.mahalanobis_gate
+        )
         self.rng = np.random.default_rng(config.seed)
         self.vocabulary = Vocabulary()
-        self.grounder = (AllocentricGrounder(load_default(), self.vocabulary,
-                                             config.labels.anticipatory_threshold)
-                         if config.proposals.semantic else NoAllocentricGrounding())
+        self.grounder = (
+            AllocentricGrounder(
+                load_default(), self.vocabulary, config.labels.anticipatory_threshold
+            )
+            if config.proposals.semantic
+            else NoAllocentricGrounding()
+        )
         self.nodes: list[Node] = []
         self.particles: list[Particle] = []
         self.timings: list[NodeTiming] = []
@@ -86,8 +110,9 @@ class Engine:
             self._start(node, heard)
             self._record(node, started, 0, False)
             return
-        temporal = temporal_measurement(self.nodes[-2], node, self.matcher,
-                                        self.config.matcher, self.config.odometry)
+        temporal = temporal_measurement(
+            self.nodes[-2], node, self.matcher, self.config.matcher, self.config.odometry
+        )
         proposed = []
         for particle in self.particles:
             # 1. Propose: the new node with its temporal edge and its words, then loop closures
@@ -96,8 +121,7 @@ class Engine:
         measurements = _distinct(proposed)
         for particle, own in zip(self.particles, proposed):
             # 4. Weight by the new measurements under the pose distribution before them
-            particle.log_weight += sum(log_likelihood(particle.pose_graph, m)
-                                       for m in measurements)
+            particle.log_weight += sum(log_likelihood(particle.pose_graph, m) for m in measurements)
             # 2. Update the metric map with the accepted edges
             particle.pose_graph.add_constraints([m.constraint() for m in own])
             # 3. Update the labels: propagation along new edges, then allocentric language
@@ -113,8 +137,7 @@ class Engine:
             self._hear(particle, node, heard)
             self.particles.append(particle)
 
-    def _extend(self, particle: Particle, node: Node, temporal: Constraint,
-                heard: Heard) -> None:
+    def _extend(self, particle: Particle, node: Node, temporal: Constraint, heard: Heard) -> None:
         particle.pose_graph.add_node(temporal)
         particle.add_edge(Edge.between(temporal.i, temporal.j, "temporal"))
         particle.labels.add_node()
@@ -142,9 +165,15 @@ class Engine:
         graph = particle.pose_graph
         poses = graph.poses()
         covariances = world_position_covariances(
-            poses, graph.marginal_covariances(settings.marginal_refresh_nodes))
-        p = distance_probabilities(poses[node.id, :2], covariances[node.id], poses[:old, :2],
-                                   covariances[:old], settings.gamma)
+            poses, graph.marginal_covariances(settings.marginal_refresh_nodes)
+        )
+        p = distance_probabilities(
+            poses[node.id, :2],
+            covariances[node.id],
+            poses[:old, :2],
+            covariances[:old],
+            settings.gamma,
+        )
         eligible = particle.unconnected(node.id, old)
         chosen = sample_edges(p, eligible, settings.distance_samples, self.rng)
         return [Candidate(node.id, int(j), "metric", float(p[j])) for j in chosen]
@@ -184,9 +213,16 @@ class Engine:
                 if grounding.applied_at_node == node.id:
                     applied.setdefault(grounding.description, []).append(grounding.best_node)
         for description, best in applied.items():
-            self.language.append(LanguageEvent(
-                node.id, description.text, "grounded", (), f"in {len(best)} of "
-                f"{len(self.particles)} particles; likeliest figure node {max(set(best), key=best.count)}"))
+            self.language.append(
+                LanguageEvent(
+                    node.id,
+                    description.text,
+                    "grounded",
+                    (),
+                    f"in {len(best)} of "
+                    f"{len(self.particles)} particles; likeliest figure node {max(set(best), key=best.count)}",
+                )
+            )
 
     def _normalize_and_resample(self) -> bool:
         weights = normalized_weights(np.array([p.log_weight for p in self.particles]))
@@ -206,8 +242,9 @@ class Engine:
 
     def snapshot(self, with_covariance: bool = True) -> Snapshot:
         """The particle set frozen now (empty before the first node)."""
-        return take_snapshot(self.particles, [n.t for n in self.nodes],
-                             self.vocabulary.labels, with_covariance)
+        return take_snapshot(
+            self.particles, [n.t for n in self.nodes], self.vocabulary.labels, with_covariance
+        )
 
 
 def _distinct(proposed: list[list[Measurement]]) -> list[Measurement]:

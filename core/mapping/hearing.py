@@ -11,10 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+from core.language.parser import parse
 from core.mapping.allocentric import QueuedDescription
 from core.mapping.labels import Vocabulary
 from core.mapping.nodes import Node
-from core.language.parser import parse
 
 LanguageStatus = Literal["not_understood", "labelled", "queued", "grounded"]
 
@@ -46,8 +46,11 @@ def hear(node: Node, vocabulary: Vocabulary) -> Heard:
         result = parse(utterance.text)
         clauses = tuple(result.to_json()["clauses"])
         if not result.understood:
-            events.append(LanguageEvent(node.id, utterance.text, "not_understood",
-                                        clauses, result.reason or ""))
+            events.append(
+                LanguageEvent(
+                    node.id, utterance.text, "not_understood", clauses, result.reason or ""
+                )
+            )
             continue
         for clause in result.clauses:
             if clause.kind == "egocentric":

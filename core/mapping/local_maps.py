@@ -59,8 +59,9 @@ class LocalMap:
         """The points in another frame, shape (n, 2), given the node's pose in it."""
         return transform_points(self.points_node, T_other_node)
 
-    def occupied_grid(self, resolution_m: float,
-                      margin_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    def occupied_grid(
+        self, resolution_m: float, margin_m: float = 0.0
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Rasterize: (grid uint8 (rows=y, cols=x), 1 = a point fell in the cell; origin_xy).
 
         ``origin_xy`` (2,) is the node-frame position of the corner of cell [0, 0].
@@ -68,8 +69,9 @@ class LocalMap:
         return rasterize_points(self.points_node, resolution_m, margin_m)
 
 
-def rasterize_points(points_xy: np.ndarray, resolution_m: float,
-                     margin_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def rasterize_points(
+    points_xy: np.ndarray, resolution_m: float, margin_m: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
     """Grid uint8 (rows=y, cols=x) marking the cells hit by points (n, 2), plus origin_xy.
 
     The grid spans the points' bounding box grown by ``margin_m`` on every side; an empty
@@ -83,7 +85,7 @@ def rasterize_points(points_xy: np.ndarray, resolution_m: float,
     origin_xy = points.min(axis=0) - margin_m
     cells = np.floor((points - origin_xy) / resolution_m).astype(np.int64)
     extent = np.floor((points.max(axis=0) + margin_m - origin_xy) / resolution_m)
-    cols, rows = (extent.astype(np.int64) + 1)
+    cols, rows = extent.astype(np.int64) + 1
     grid = np.zeros((rows, cols), dtype=np.uint8)
     grid[cells[:, 1], cells[:, 0]] = 1
     return grid, origin_xy
@@ -104,8 +106,9 @@ def voxel_downsample(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:
     return sums / counts[:, None]
 
 
-def scan_points_base(ranges_m: np.ndarray, beam_angles_rad: np.ndarray,
-                     T_base_laser: PoseLike, max_range_m: float) -> np.ndarray:
+def scan_points_base(
+    ranges_m: np.ndarray, beam_angles_rad: np.ndarray, T_base_laser: PoseLike, max_range_m: float
+) -> np.ndarray:
     """The returns of one scan in the robot base frame, shape (k, 2).
 
     Beams with no return (NaN), non-positive ranges and ranges beyond ``max_range_m``
@@ -122,9 +125,13 @@ def scan_points_base(ranges_m: np.ndarray, beam_angles_rad: np.ndarray,
     return transform_points(points_laser, T_base_laser)
 
 
-def build_local_map(scans: Sequence[tuple[np.ndarray, PoseLike]],
-                    beam_angles_rad: np.ndarray, T_base_laser: PoseLike,
-                    max_range_m: float, voxel_m: float = DEFAULT_VOXEL_M) -> LocalMap:
+def build_local_map(
+    scans: Sequence[tuple[np.ndarray, PoseLike]],
+    beam_angles_rad: np.ndarray,
+    T_base_laser: PoseLike,
+    max_range_m: float,
+    voxel_m: float = DEFAULT_VOXEL_M,
+) -> LocalMap:
     """A node's local map from (ranges_m (beams,), T_node_base (x, y, theta)) pairs.
 
     Every return is mapped into the node frame through T_node_base * T_base_laser and the

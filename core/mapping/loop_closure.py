@@ -69,9 +69,14 @@ class LoopClosureVerifier:
 
     def __init__(self, matcher: ScanMatcher, settings: MatcherSettings, gate: float) -> None:
         self.matcher = matcher
-        self.coarse = ScanMatcher(replace(matcher.config, resolution_m=settings.coarse_resolution_m,
-                                          sigma_m=2 * settings.coarse_resolution_m,
-                                          max_query_points=300))
+        self.coarse = ScanMatcher(
+            replace(
+                matcher.config,
+                resolution_m=settings.coarse_resolution_m,
+                sigma_m=2 * settings.coarse_resolution_m,
+                max_query_points=300,
+            )
+        )
         self.settings = settings
         self.gate = gate
         self._cache: dict[tuple, MatchResult] = {}
@@ -82,17 +87,21 @@ class LoopClosureVerifier:
         """Half-widths (x m, y m, theta rad): ``loop_window_sigmas`` sigmas, clamped."""
         s = self.settings
         k = s.loop_window_sigmas
-        half = np.clip(k * np.sqrt(np.diag(covariance_ref)[:2]), s.loop_window_min_m,
-                       max(limit_m, s.loop_window_min_m))
-        half_theta = min(max(k * math.sqrt(covariance_ref[2, 2]), s.loop_window_min_rad),
-                         math.pi)
+        half = np.clip(
+            k * np.sqrt(np.diag(covariance_ref)[:2]),
+            s.loop_window_min_m,
+            max(limit_m, s.loop_window_min_m),
+        )
+        half_theta = min(max(k * math.sqrt(covariance_ref[2, 2]), s.loop_window_min_rad), math.pi)
         return float(half[0]), float(half[1]), half_theta
 
-    def verify(self, candidate: Candidate, graph: PoseGraph, nodes: list[Node]
-               ) -> Measurement | None:
+    def verify(
+        self, candidate: Candidate, graph: PoseGraph, nodes: list[Node]
+    ) -> Measurement | None:
         """The measurement for a candidate edge, or None when matching or gating rejects it."""
-        if not self.matcher.can_match(nodes[candidate.old].local_map,
-                                      nodes[candidate.new].local_map):
+        if not self.matcher.can_match(
+            nodes[candidate.old].local_map, nodes[candidate.new].local_map
+        ):
             return None
         old, new = nodes[candidate.old], nodes[candidate.new]
         mean, covariance = graph.relative(candidate.old, candidate.new)
@@ -101,9 +110,11 @@ class LoopClosureVerifier:
         if region is None:
             return None
         result = self._match(old, new, *region)
-        if (result.score < self.settings.min_score
-                or np.hypot(*result.pose[:2]) > self.settings.max_loop_length_m
-                or self.violations(old, new, result.pose) > self.settings.max_free_space_violations):
+        if (
+            result.score < self.settings.min_score
+            or np.hypot(*result.pose[:2]) > self.settings.max_loop_length_m
+            or self.violations(old, new, result.pose) > self.settings.max_free_space_violations
+        ):
             return None
         innovation = np.asarray(result.pose, dtype=float) - mean
         innovation[2] = wrap_angle(innovation[2])
@@ -111,16 +122,27 @@ class LoopClosureVerifier:
         distance2 = float(innovation @ np.linalg.solve(combined, innovation))
         if distance2 > self.gate:
             return None
-        return Measurement(candidate, np.asarray(result.pose, dtype=float), result.covariance,
-                           result.score, distance2)
+        return Measurement(
+            candidate,
+            np.asarray(result.pose, dtype=float),
+            result.covariance,
+            result.score,
+            distance2,
+        )
 
     def violations(self, old: Node, new: Node, T_old_new: np.ndarray) -> float:
         """Share of either map's points in space the other saw empty (``map_consistency``)."""
         for node in (old, new):
             if node.id not in self._seen:
                 self._seen[node.id] = seen_space(node.local_map)
-        return violation_share(self._seen[old.id], self._seen[new.id], old.local_map,
-                               new.local_map, T_old_new, self.settings.free_space_clearance_m)
+        return violation_share(
+            self._seen[old.id],
+            self._seen[new.id],
+            old.local_map,
+            new.local_map,
+            T_old_new,
+            self.settings.free_space_clearance_m,
+        )
 
     def _limit(self, candidate: Candidate) -> float:
         """How far from the prior the search may go: a few metres for metric candidates; for
@@ -129,8 +151,9 @@ class LoopClosureVerifier:
             return self.settings.loop_window_max_m
         return self.settings.semantic_window_max_m
 
-    def search_region(self, prior: np.ndarray, window: tuple[float, float, float]
-                      ) -> tuple[np.ndarray, tuple[float, float, float]] | None:
+    def search_region(
+        self, prior: np.ndarray, window: tuple[float, float, float]
+    ) -> tuple[np.ndarray, tuple[float, float, float]] | None:
         """(centre, half-widths) of the box prior ± window cut to |x|, |y| <= the longest
         loop closure accepted: the two places must be near each other, wherever the drifted
         prior puts them. None when the two boxes do not meet."""
@@ -143,18 +166,24 @@ class LoopClosureVerifier:
         half = (high - low) / 2
         return centre, (float(half[0]), float(half[1]), window[2])
 
-    def _match(self, old: Node, new: Node, prior: np.ndarray,
-               window: tuple[float, float, float]) -> MatchResult:
+    def _match(
+        self, old: Node, new: Node, prior: np.ndarray, window: tuple[float, float, float]
+    ) -> MatchResult:
         # coarse keys: particles whose priors differ by centimetres search the same poses
-        key = (old.id, new.id, *np.round(prior / [0.25, 0.25, 0.05]).astype(int),
-               *np.round(np.array(window) / [0.5, 0.5, 0.1]).astype(int))
+        key = (
+            old.id,
+            new.id,
+            *np.round(prior / [0.25, 0.25, 0.05]).astype(int),
+            *np.round(np.array(window) / [0.5, 0.5, 0.1]).astype(int),
+        )
         if key not in self._cache:
             self._cache[key] = self._search(old, new, prior, window)
             self.matches_run += 1
         return self._cache[key]
 
-    def _search(self, old: Node, new: Node, prior: np.ndarray,
-                window: tuple[float, float, float]) -> MatchResult:
+    def _search(
+        self, old: Node, new: Node, prior: np.ndarray, window: tuple[float, float, float]
+    ) -> MatchResult:
         """Wide windows: a coarse grid first (a clear miss stops there), then the fine grid
         around its best pose."""
         if max(window[:2]) <= self.settings.coarse_above_m:
@@ -163,12 +192,21 @@ class LoopClosureVerifier:
         if coarse.score < self.settings.coarse_reject_score:
             return coarse
         step = 2 * self.settings.coarse_resolution_m
-        return self.matcher.match(old.local_map, new.local_map, coarse.pose,
-                                  (step, step, max(2 * coarse.angular_step_rad, 0.02)))
+        return self.matcher.match(
+            old.local_map,
+            new.local_map,
+            coarse.pose,
+            (step, step, max(2 * coarse.angular_step_rad, 0.02)),
+        )
 
 
-def temporal_measurement(previous: Node, node: Node, matcher: ScanMatcher,
-                         settings: MatcherSettings, odometry: OdometryModel) -> Constraint:
+def temporal_measurement(
+    previous: Node,
+    node: Node,
+    matcher: ScanMatcher,
+    settings: MatcherSettings,
+    odometry: OdometryModel,
+) -> Constraint:
     """The edge to the previous node: odometry refined by scan matching when it matches.
 
     Computed once per node and shared by every particle (it depends only on the two
@@ -176,8 +214,7 @@ def temporal_measurement(previous: Node, node: Node, matcher: ScanMatcher,
     """
     T_odom = between(previous.T_odom_node, node.T_odom_node)
     odometry_cov = odometry_covariance(T_odom, odometry)
-    window = (settings.temporal_window_m, settings.temporal_window_m,
-              settings.temporal_window_rad)
+    window = (settings.temporal_window_m, settings.temporal_window_m, settings.temporal_window_rad)
     if not matcher.can_match(previous.local_map, node.local_map):
         return Constraint(previous.id, node.id, T_odom, odometry_cov)
     result = matcher.match(previous.local_map, node.local_map, T_odom, window)
@@ -185,8 +222,9 @@ def temporal_measurement(previous: Node, node: Node, matcher: ScanMatcher,
         return Constraint(previous.id, node.id, T_odom, odometry_cov)
     pose = np.asarray(result.pose, dtype=float)
     floor = np.diag([odometry.floor_var, odometry.floor_var, odometry.floor_var / 10])
-    return Constraint(previous.id, node.id, pose,
-                      to_tangent(result.covariance, float(pose[2])) + floor)
+    return Constraint(
+        previous.id, node.id, pose, to_tangent(result.covariance, float(pose[2])) + floor
+    )
 
 
 def odometry_covariance(T_step: np.ndarray, model: OdometryModel) -> np.ndarray:

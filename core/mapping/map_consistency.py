@@ -34,7 +34,9 @@ class SeenSpace:
         """(points in the seen area far from every wall, points in the seen area)."""
         cells = np.floor((points - self.origin_xy) / self.resolution_m).astype(np.int64)
         rows, cols = self.free.shape
-        inside = (cells[:, 0] >= 0) & (cells[:, 0] < cols) & (cells[:, 1] >= 0) & (cells[:, 1] < rows)
+        inside = (
+            (cells[:, 0] >= 0) & (cells[:, 0] < cols) & (cells[:, 1] >= 0) & (cells[:, 1] < rows)
+        )
         cells = cells[inside]
         seen = self.free[cells[:, 1], cells[:, 0]] > 0
         far = self.distance_m[cells[:, 1], cells[:, 0]] > clearance_m
@@ -57,13 +59,20 @@ def seen_space(local_map: LocalMap, resolution_m: float = RESOLUTION_M) -> SeenS
     return SeenSpace(free, distance, origin, resolution_m)
 
 
-def violation_share(reference: SeenSpace, query: SeenSpace, reference_map: LocalMap,
-                    query_map: LocalMap, T_ref_query: PoseLike, clearance_m: float) -> float:
+def violation_share(
+    reference: SeenSpace,
+    query: SeenSpace,
+    reference_map: LocalMap,
+    query_map: LocalMap,
+    T_ref_query: PoseLike,
+    clearance_m: float,
+) -> float:
     """The larger of the two directions' shares of points in the other's seen free space."""
     shares = []
-    for space, points in ((reference, transform_points(query_map.points_node, T_ref_query)),
-                          (query, transform_points(reference_map.points_node,
-                                                   inverse(T_ref_query)))):
+    for space, points in (
+        (reference, transform_points(query_map.points_node, T_ref_query)),
+        (query, transform_points(reference_map.points_node, inverse(T_ref_query))),
+    ):
         bad, seen = space.violations(points, clearance_m)
         shares.append(bad / seen if seen else 0.0)
     return max(shares)

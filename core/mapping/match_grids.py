@@ -34,11 +34,13 @@ class LikelihoodField:
     resolution_m: float
 
 
-def likelihood_field(points_ref: np.ndarray, resolution_m: float,
-                     sigma_m: float) -> LikelihoodField:
+def likelihood_field(
+    points_ref: np.ndarray, resolution_m: float, sigma_m: float
+) -> LikelihoodField:
     """The quantized likelihood field of reference points (n, 2), reference frame."""
-    occupied, origin_xy = rasterize_points(points_ref, resolution_m,
-                                           margin_m=_MARGIN_SIGMAS * sigma_m)
+    occupied, origin_xy = rasterize_points(
+        points_ref, resolution_m, margin_m=_MARGIN_SIGMAS * sigma_m
+    )
     free = np.where(occupied > 0, 0, 255).astype(np.uint8)
     distance_m = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
     distance_m *= np.float32(resolution_m)  # float32 keeps exp() cheap on big grids
@@ -49,8 +51,12 @@ def likelihood_field(points_ref: np.ndarray, resolution_m: float,
     return LikelihoodField(values, origin_xy, resolution_m)
 
 
-def point_cells(field: LikelihoodField, points_query: np.ndarray, thetas_rad: np.ndarray,
-                t_ref_query_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def point_cells(
+    field: LikelihoodField,
+    points_query: np.ndarray,
+    thetas_rad: np.ndarray,
+    t_ref_query_xy: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """Field cells (rows, cols), each (angles, n) int64, of query points (n, 2) placed
     with rotation thetas_rad (angles,) and translation t_ref_query_xy (2,)."""
     c, s = np.cos(thetas_rad)[:, None], np.sin(thetas_rad)[:, None]
@@ -62,8 +68,9 @@ def point_cells(field: LikelihoodField, points_query: np.ndarray, thetas_rad: np
     return rows, cols
 
 
-def field_sums(field: LikelihoodField, rows: np.ndarray, cols: np.ndarray,
-               offsets_rc: np.ndarray) -> np.ndarray:
+def field_sums(
+    field: LikelihoodField, rows: np.ndarray, cols: np.ndarray, offsets_rc: np.ndarray
+) -> np.ndarray:
     """Plain, bounds-checked scores: for each integer offset (k, 2) [drow, dcol], the sum
     of field values at cells (rows + drow, cols + dcol) of points (n,); 0 off the grid."""
     n_rows, n_cols = field.values.shape
@@ -71,12 +78,12 @@ def field_sums(field: LikelihoodField, rows: np.ndarray, cols: np.ndarray,
     per_chunk = max(1, _CHUNK_ELEMENTS // max(1, rows.size))
     sums = np.zeros(len(offsets_rc), dtype=np.int64)
     for start in range(0, len(offsets_rc), per_chunk):
-        block = offsets_rc[start:start + per_chunk]
+        block = offsets_rc[start : start + per_chunk]
         r = rows[None, :] + block[:, :1]
         c = cols[None, :] + block[:, 1:]
         inside = (r >= 0) & (r < n_rows) & (c >= 0) & (c < n_cols)
         values = np.where(inside, flat[np.where(inside, r * n_cols + c, 0)], 0)
-        sums[start:start + per_chunk] = values.sum(axis=1, dtype=np.int64)
+        sums[start : start + per_chunk] = values.sum(axis=1, dtype=np.int64)
     return sums
 
 
@@ -101,8 +108,7 @@ class PooledPyramid:
         return len(self.levels) - 1
 
 
-def pooled_pyramid(field: LikelihoodField, half_rc: tuple[int, int],
-                   top: int) -> PooledPyramid:
+def pooled_pyramid(field: LikelihoodField, half_rc: tuple[int, int], top: int) -> PooledPyramid:
     """Levels 0..top of the field, padded for offsets within +-half_rc cells.
 
     A point whose reads could touch the field has row in [-(half + 2^top - 1),
@@ -111,16 +117,22 @@ def pooled_pyramid(field: LikelihoodField, half_rc: tuple[int, int],
     """
     (half_r, half_c), size = half_rc, 1 << top
     pad_r, pad_c = 2 * half_r + size, 2 * half_c + size
-    grid = np.pad(np.asarray(field.values, dtype=np.uint8),
-                  ((pad_r, 2 * half_r + 1), (pad_c, 2 * half_c + 1)))
+    grid = np.pad(
+        np.asarray(field.values, dtype=np.uint8), ((pad_r, 2 * half_r + 1), (pad_c, 2 * half_c + 1))
+    )
     levels = [grid]
     for h in range(1, top + 1):
         step, pooled = 1 << (h - 1), levels[-1].copy()
         np.maximum(pooled[:, :-step], pooled[:, step:], out=pooled[:, :-step])
         np.maximum(pooled[:-step, :], pooled[step:, :], out=pooled[:-step, :])
         levels.append(pooled)
-    return PooledPyramid(tuple(level.ravel() for level in levels), field.values.shape,
-                         (half_r, half_c), (pad_r, pad_c), grid.shape[1])
+    return PooledPyramid(
+        tuple(level.ravel() for level in levels),
+        field.values.shape,
+        (half_r, half_c),
+        (pad_r, pad_c),
+        grid.shape[1],
+    )
 
 
 def flat_bases(pyramid: PooledPyramid, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
@@ -131,8 +143,12 @@ def flat_bases(pyramid: PooledPyramid, rows: np.ndarray, cols: np.ndarray) -> np
     """
     (n_rows, n_cols), (half_r, half_c) = pyramid.field_shape, pyramid.half_rc
     reach = (1 << pyramid.top) - 1
-    touches = ((rows >= -(half_r + reach)) & (rows < n_rows + half_r)
-               & (cols >= -(half_c + reach)) & (cols < n_cols + half_c))
+    touches = (
+        (rows >= -(half_r + reach))
+        & (rows < n_rows + half_r)
+        & (cols >= -(half_c + reach))
+        & (cols < n_cols + half_c)
+    )
     rows = np.where(touches, rows, n_rows + half_r)
     cols = np.where(touches, cols, n_cols + half_c)
     base_r = rows + pyramid.pad_rc[0] - half_r
@@ -140,8 +156,13 @@ def flat_bases(pyramid: PooledPyramid, rows: np.ndarray, cols: np.ndarray) -> np
     return (base_r * pyramid.stride + base_c).astype(np.intp)
 
 
-def pooled_sums(pyramid: PooledPyramid, level: int, bases: np.ndarray, angle_index: np.ndarray,
-                offsets_flat: np.ndarray) -> np.ndarray:
+def pooled_sums(
+    pyramid: PooledPyramid,
+    level: int,
+    bases: np.ndarray,
+    angle_index: np.ndarray,
+    offsets_flat: np.ndarray,
+) -> np.ndarray:
     """Per candidate k, the sum over points of level values: bases (angles, n) from
     ``flat_bases``, angle_index (k,) and offsets_flat (k,) = dr' * stride + dc' with
     dr' = dr + half_r >= 0; returns (k,) int64."""

@@ -77,8 +77,11 @@ class NodeBuilder:
             yield from self._scan(message)
 
     def _scan(self, scan: ScanMessage) -> Iterator[Node]:
-        odom = (np.array([scan.odom.x, scan.odom.y, scan.odom.theta]) if scan.odom
-                else self._latest_odom)
+        odom = (
+            np.array([scan.odom.x, scan.odom.y, scan.odom.theta])
+            if scan.odom
+            else self._latest_odom
+        )
         if odom is None:
             return  # no odometry yet: the scan cannot be placed
         if self._last_xy is not None:
@@ -88,23 +91,29 @@ class NodeBuilder:
             finished = self._close(t_due=scan.t)
             if finished is not None:
                 yield finished
-            self._open = _OpenNode(scan.t, odom, self._travelled_m,
-                                   utterances=self._pending)
+            self._open = _OpenNode(scan.t, odom, self._travelled_m, utterances=self._pending)
             self._pending = []
-        self._open.scans.append((scan.ranges_m(self.laser.range_max), between(
-            self._open.T_odom_node, odom)))
+        self._open.scans.append(
+            (scan.ranges_m(self.laser.range_max), between(self._open.T_odom_node, odom))
+        )
         self._open.scan_t.append(scan.t)
 
     def _close(self, t_due: float) -> Node | None:
         if self._open is None:
             return None
         node = Node(
-            id=self._next_id, t=self._open.t, t_due=t_due, T_odom_node=self._open.T_odom_node,
-            local_map=build_local_map(self._open.scans, self._angles, self._mount,
-                                      self.max_range_m),
-            utterances=tuple(self._open.utterances), travelled_m=self._open.travelled_m,
+            id=self._next_id,
+            t=self._open.t,
+            t_due=t_due,
+            T_odom_node=self._open.T_odom_node,
+            local_map=build_local_map(
+                self._open.scans, self._angles, self._mount, self.max_range_m
+            ),
+            utterances=tuple(self._open.utterances),
+            travelled_m=self._open.travelled_m,
             scan_t=tuple(self._open.scan_t),
-            T_node_scans=np.array([T for _, T in self._open.scans]).reshape(-1, 3))
+            T_node_scans=np.array([T for _, T in self._open.scans]).reshape(-1, 3),
+        )
         self._next_id += 1
         self._open = None
         return node

@@ -40,15 +40,19 @@ def _free_polygon(points_node: np.ndarray) -> np.ndarray:
     return np.vstack([[0.0, 0.0], points_node[np.argsort(bearings)]])
 
 
-def occupancy_grid(T_world_nodes: np.ndarray, local_maps: Sequence[LocalMap],
-                   resolution_m: float = 0.1, margin_m: float = 1.0) -> OccupancyGrid:
+def occupancy_grid(
+    T_world_nodes: np.ndarray,
+    local_maps: Sequence[LocalMap],
+    resolution_m: float = 0.1,
+    margin_m: float = 1.0,
+) -> OccupancyGrid:
     """Grid of a whole map from node poses (n, 3) and the nodes' local maps."""
-    world_points = [transform_points(m.points_node, T) for T, m in zip(T_world_nodes,
-                                                                     local_maps)]
+    world_points = [transform_points(m.points_node, T) for T, m in zip(T_world_nodes, local_maps)]
     everything = np.vstack([T_world_nodes[:, :2], *world_points])
     origin = everything.min(axis=0) - margin_m
-    cols, rows = (np.ceil((everything.max(axis=0) + margin_m - origin) / resolution_m)
-                  .astype(int) + 1)
+    cols, rows = (
+        np.ceil((everything.max(axis=0) + margin_m - origin) / resolution_m).astype(int) + 1
+    )
     seen = np.zeros((rows, cols), dtype=np.uint8)
     hits = np.zeros((rows, cols), dtype=np.uint8)
     for T, local_map, points in zip(T_world_nodes, local_maps, world_points):

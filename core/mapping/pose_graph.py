@@ -49,8 +49,11 @@ class PoseGraph:
         self._stale_since: int | None = None  # node count when a loop closure made them stale
         if T_world_first is not None:
             graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
-            graph.add(gtsam.PriorFactorPose2(0, _pose(T_world_first),
-                                              gtsam.noiseModel.Diagonal.Sigmas(PRIOR_SIGMAS)))
+            graph.add(
+                gtsam.PriorFactorPose2(
+                    0, _pose(T_world_first), gtsam.noiseModel.Diagonal.Sigmas(PRIOR_SIGMAS)
+                )
+            )
             values.insert(0, _pose(T_world_first))
             self._update(graph, values)
 
@@ -61,8 +64,9 @@ class PoseGraph:
     def add_node(self, temporal: Constraint, extra: Sequence[Constraint] = ()) -> None:
         """Add node ``temporal.j`` (= node_count) from its temporal edge, plus loop closures."""
         if temporal.j != self.node_count or temporal.i >= temporal.j:
-            raise ValueError(f"new node must be {self.node_count}, got edge "
-                             f"{temporal.i}->{temporal.j}")
+            raise ValueError(
+                f"new node must be {self.node_count}, got edge {temporal.i}->{temporal.j}"
+            )
         values = gtsam.Values()
         guess = _pose(self._poses[temporal.i]).compose(_pose(temporal.T_i_j))
         values.insert(temporal.j, guess)
@@ -112,8 +116,10 @@ class PoseGraph:
         nodes after a loop closure: until then they are a little too large, which errs
         towards proposing (distance-based proposals are their only use).
         """
-        if self._stale_since is not None and \
-                self.node_count - self._stale_since >= refresh_every - 1:
+        if (
+            self._stale_since is not None
+            and self.node_count - self._stale_since >= refresh_every - 1
+        ):
             self._marginals, self._stale_since = self._marginals[:0], None
         known = len(self._marginals)
         if known < self.node_count:

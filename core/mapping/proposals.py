@@ -40,8 +40,9 @@ def world_position_covariances(poses: np.ndarray, covariances: np.ndarray) -> np
     return rotations @ covariances[:, :2, :2] @ np.swapaxes(rotations, -1, -2)
 
 
-def distance_probabilities(xy_new: np.ndarray, cov_new: np.ndarray, xy_old: np.ndarray,
-                           cov_old: np.ndarray, gamma: float) -> np.ndarray:
+def distance_probabilities(
+    xy_new: np.ndarray, cov_new: np.ndarray, xy_old: np.ndarray, cov_old: np.ndarray, gamma: float
+) -> np.ndarray:
     """Eq. 6c–8 for each old node: E[1/(1+γd²)], d the distance between the positions.
 
     ``xy_*`` are world positions ((2,) and (n,2)); ``cov_*`` world xy covariances. The two
@@ -50,8 +51,9 @@ def distance_probabilities(xy_new: np.ndarray, cov_new: np.ndarray, xy_old: np.n
     """
     delta = xy_old - xy_new
     mu = np.linalg.norm(delta, axis=1)
-    direction = np.divide(delta, mu[:, None], out=np.tile([1.0, 0.0], (len(mu), 1)),
-                          where=mu[:, None] > 1e-9)
+    direction = np.divide(
+        delta, mu[:, None], out=np.tile([1.0, 0.0], (len(mu), 1)), where=mu[:, None] > 1e-9
+    )
     combined = cov_old + cov_new
     sigma = np.sqrt(np.einsum("ni,nij,nj->n", direction, combined, direction))
     d = mu[:, None] + sigma[:, None] * _NORMAL_X[None, :]
@@ -86,8 +88,9 @@ def semantic_probabilities(evidence: np.ndarray, node: int, weights: np.ndarray)
     return np.clip(scores * strength * strength[node], 0.0, 1.0)
 
 
-def sample_edges(probabilities: np.ndarray, eligible: np.ndarray, limit: int,
-                 rng: np.random.Generator) -> np.ndarray:
+def sample_edges(
+    probabilities: np.ndarray, eligible: np.ndarray, limit: int, rng: np.random.Generator
+) -> np.ndarray:
     """Independent Bernoulli draws per eligible node; at most ``limit``, likeliest first."""
     draws = rng.random(len(probabilities)) < probabilities
     chosen = np.flatnonzero(draws & eligible)

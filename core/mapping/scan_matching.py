@@ -21,9 +21,17 @@ import numpy as np
 
 from core.errors import SemanticMapsError
 from core.mapping.local_maps import LocalMap, voxel_downsample
-from core.mapping.match_grids import (FIELD_SCALE, LikelihoodField, PooledPyramid, field_sums,
-                              flat_bases, likelihood_field, point_cells, pooled_pyramid,
-                              pooled_sums)
+from core.mapping.match_grids import (
+    FIELD_SCALE,
+    LikelihoodField,
+    PooledPyramid,
+    field_sums,
+    flat_bases,
+    likelihood_field,
+    point_cells,
+    pooled_pyramid,
+    pooled_sums,
+)
 from core.se2 import PoseLike, as_pose, wrap_angle
 
 
@@ -53,11 +61,17 @@ class MatcherConfig:
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ScanMatchingError(f"MatcherConfig.{name} must be positive")
-        counts = (self.levels, self.min_points, self.covariance_points,
-                  self.max_query_points or self.min_points)
+        counts = (
+            self.levels,
+            self.min_points,
+            self.covariance_points,
+            self.max_query_points or self.min_points,
+        )
         if min(counts) < 1 or (self.max_query_points or self.min_points) < self.min_points:
-            raise ScanMatchingError("MatcherConfig: levels, point counts must be >= 1 and "
-                                    "max_query_points >= min_points")
+            raise ScanMatchingError(
+                "MatcherConfig: levels, point counts must be >= 1 and "
+                "max_query_points >= min_points"
+            )
         if self.angular_step_rad is not None and not self.angular_step_rad > 0.0:
             raise ScanMatchingError("MatcherConfig.angular_step_rad must be positive")
 
@@ -96,11 +110,15 @@ class ScanMatcher:
         self.config = config or MatcherConfig()
         self._memo = _MapMemo(self.config)
 
-    def match(self, reference: LocalMap, query: LocalMap, prior: PoseLike,
-              window: tuple[float, float, float]) -> MatchResult:
+    def match(
+        self,
+        reference: LocalMap,
+        query: LocalMap,
+        prior: PoseLike,
+        window: tuple[float, float, float],
+    ) -> MatchResult:
         """Best T_ref_query within prior +- window (half_x_m, half_y_m, half_theta_rad)."""
-        field, search, points = _prepare(reference, query, prior, window, self.config,
-                                         self._memo)
+        field, search, points = _prepare(reference, query, prior, window, self.config, self._memo)
         rows, cols = point_cells(field, points, search.thetas, search.t_xy)
         found = _branch_and_bound(field, rows, cols, search.half_rc, self.config.levels - 1)
         return _result(field, points, search, found, self.config)
@@ -110,30 +128,42 @@ class ScanMatcher:
         needed = self.config.min_points
         return len(reference) >= needed and len(query) >= needed and query.max_range_m > 0
 
-    def exhaustive_match(self, reference: LocalMap, query: LocalMap, prior: PoseLike,
-                         window: tuple[float, float, float]) -> MatchResult:
+    def exhaustive_match(
+        self,
+        reference: LocalMap,
+        query: LocalMap,
+        prior: PoseLike,
+        window: tuple[float, float, float],
+    ) -> MatchResult:
         """The same search as ``match``, scoring every pose (slow; the reference)."""
         return exhaustive_match(reference, query, prior, window, self.config)
 
 
-def exhaustive_match(reference: LocalMap, query: LocalMap, prior: PoseLike,
-                     window: tuple[float, float, float],
-                     config: MatcherConfig | None = None) -> MatchResult:
+def exhaustive_match(
+    reference: LocalMap,
+    query: LocalMap,
+    prior: PoseLike,
+    window: tuple[float, float, float],
+    config: MatcherConfig | None = None,
+) -> MatchResult:
     """Score every pose of the discretized window with plain bounds-checked lookups."""
     config = config or MatcherConfig()
     field, search, points = _prepare(reference, query, prior, window, config)
     rows, cols = point_cells(field, points, search.thetas, search.t_xy)
     (half_r, half_c) = search.half_rc
-    grid_r, grid_c = np.meshgrid(np.arange(-half_r, half_r + 1), np.arange(-half_c, half_c + 1),
-                                 indexing="ij")
+    grid_r, grid_c = np.meshgrid(
+        np.arange(-half_r, half_r + 1), np.arange(-half_c, half_c + 1), indexing="ij"
+    )
     offsets_rc = np.stack([grid_r.ravel(), grid_c.ravel()], axis=1)
-    sums = np.stack([field_sums(field, rows[a], cols[a], offsets_rc)
-                     for a in range(len(search.thetas))])
+    sums = np.stack(
+        [field_sums(field, rows[a], cols[a], offsets_rc) for a in range(len(search.thetas))]
+    )
     best = int(np.argmax(sums))  # the first maximum: lowest (angle, row, col)
     angle, cell = divmod(best, len(offsets_rc))
     row, col = divmod(cell, 2 * half_c + 1)
-    return _result(field, points, search, (angle, row, col, int(sums.flat[best]), sums.size),
-                   config)
+    return _result(
+        field, points, search, (angle, row, col, int(sums.flat[best]), sums.size), config
+    )
 
 
 class _MapMemo:
@@ -148,12 +178,16 @@ class _MapMemo:
         self._points: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     def field(self, local_map: LocalMap) -> LikelihoodField:
-        return self._get(self._fields, local_map, lambda points: likelihood_field(
-            points, self.config.resolution_m, self.config.sigma_m))
+        return self._get(
+            self._fields,
+            local_map,
+            lambda points: likelihood_field(points, self.config.resolution_m, self.config.sigma_m),
+        )
 
     def points(self, local_map: LocalMap) -> np.ndarray:
-        return self._get(self._points, local_map,
-                         lambda points: _matching_points(points, self.config))
+        return self._get(
+            self._points, local_map, lambda points: _matching_points(points, self.config)
+        )
 
     def _get(self, memo: dict, local_map: LocalMap, make):
         key = id(local_map.points_node)
@@ -165,26 +199,36 @@ class _MapMemo:
         return hit[1]
 
 
-def _prepare(reference: LocalMap, query: LocalMap, prior: PoseLike,
-             window: tuple[float, float, float], config: MatcherConfig,
-             memo: _MapMemo | None = None) -> tuple[LikelihoodField, _Window, np.ndarray]:
+def _prepare(
+    reference: LocalMap,
+    query: LocalMap,
+    prior: PoseLike,
+    window: tuple[float, float, float],
+    config: MatcherConfig,
+    memo: _MapMemo | None = None,
+) -> tuple[LikelihoodField, _Window, np.ndarray]:
     """The reference's field, the discretized window and the query points to score."""
     for name, local_map in (("reference", reference), ("query", query)):
         if len(local_map) < config.min_points:
-            raise ScanMatchingError(f"{name} local map has {len(local_map)} points; scan "
-                                    f"matching needs at least {config.min_points}")
+            raise ScanMatchingError(
+                f"{name} local map has {len(local_map)} points; scan "
+                f"matching needs at least {config.min_points}"
+            )
     half_x, half_y, half_theta = (float(v) for v in window)
     if min(half_x, half_y, half_theta) < 0.0 or not np.all(np.isfinite(window)):
         raise ScanMatchingError(f"search window half sizes must be finite and >= 0: {window}")
     if config.angular_step_rad is None and query.max_range_m <= 0.0:
         raise ScanMatchingError("query points all lie at the origin: no angular resolution")
     prior_pose = as_pose(prior)
-    step = config.angular_step_rad or max(config.min_angular_step_rad,
-                                          math.atan(config.resolution_m / query.max_range_m))
+    step = config.angular_step_rad or max(
+        config.min_angular_step_rad, math.atan(config.resolution_m / query.max_range_m)
+    )
     memo = memo or _MapMemo(config)
     field = memo.field(reference)
-    half_cells = (int(half_y / config.resolution_m + 1e-9),
-                  int(half_x / config.resolution_m + 1e-9))
+    half_cells = (
+        int(half_y / config.resolution_m + 1e-9),
+        int(half_x / config.resolution_m + 1e-9),
+    )
     search = _Window(_angles(prior_pose[2], half_theta, step), half_cells, prior_pose[:2], step)
     return field, search, memo.points(query)
 
@@ -207,36 +251,57 @@ def _angles(center_rad: float, half_rad: float, step_rad: float) -> np.ndarray:
     return center_rad + k * step_rad
 
 
-def _result(field: LikelihoodField, points_query: np.ndarray, search: _Window,
-            found: tuple[int, int, int, int, int], config: MatcherConfig) -> MatchResult:
+def _result(
+    field: LikelihoodField,
+    points_query: np.ndarray,
+    search: _Window,
+    found: tuple[int, int, int, int, int],
+    config: MatcherConfig,
+) -> MatchResult:
     angle, row, col, best_sum, evaluated = found
     pose = search.pose(angle, row, col, config.resolution_m)
     score = best_sum / (FIELD_SCALE * len(points_query))
     covariance = _covariance(field, points_query, pose, search.angle_step, config)
     pose.flags.writeable = False
     covariance.flags.writeable = False
-    return MatchResult(pose, float(score), covariance, int(evaluated),
-                       bool(score >= config.min_score), search.angle_step)
+    return MatchResult(
+        pose,
+        float(score),
+        covariance,
+        int(evaluated),
+        bool(score >= config.min_score),
+        search.angle_step,
+    )
 
 
-def _covariance(field: LikelihoodField, points_query: np.ndarray, pose: np.ndarray,
-                angle_step: float, config: MatcherConfig) -> np.ndarray:
+def _covariance(
+    field: LikelihoodField,
+    points_query: np.ndarray,
+    pose: np.ndarray,
+    angle_step: float,
+    config: MatcherConfig,
+) -> np.ndarray:
     """Olson-style moments of exp((score - best) / T) over a grid of poses around pose."""
     res = config.resolution_m
     stride_t = max(1, round(config.covariance_half_m / res / 4))
     stride_a = max(1, round(config.covariance_half_rad / angle_step / 3))
     cells = stride_t * np.arange(-4, 5)
     d_theta = stride_a * angle_step * np.arange(-3, 4)
-    points = points_query[::max(1, len(points_query) // config.covariance_points)]
+    points = points_query[:: max(1, len(points_query) // config.covariance_points)]
     rows, cols = point_cells(field, points, pose[2] + d_theta, pose[:2])
     grid_r, grid_c = np.meshgrid(cells, cells, indexing="ij")
     offsets_rc = np.stack([grid_r.ravel(), grid_c.ravel()], axis=1)
-    scores = np.stack([field_sums(field, rows[a], cols[a], offsets_rc)
-                       for a in range(len(d_theta))]) / (FIELD_SCALE * len(points))
+    scores = np.stack(
+        [field_sums(field, rows[a], cols[a], offsets_rc) for a in range(len(d_theta))]
+    ) / (FIELD_SCALE * len(points))
     weights = np.exp((scores - scores.max()) / config.covariance_temperature).ravel()
-    samples = np.column_stack([np.tile(offsets_rc[:, 1] * res, len(d_theta)),
-                               np.tile(offsets_rc[:, 0] * res, len(d_theta)),
-                               np.repeat(d_theta, len(offsets_rc))])
+    samples = np.column_stack(
+        [
+            np.tile(offsets_rc[:, 1] * res, len(d_theta)),
+            np.tile(offsets_rc[:, 0] * res, len(d_theta)),
+            np.repeat(d_theta, len(offsets_rc)),
+        ]
+    )
     mean = weights @ samples / weights.sum()
     centred = samples - mean
     spread = (centred * weights[:, None]).T @ centred / weights.sum()
@@ -299,13 +364,22 @@ def _beats(sums: np.ndarray, keys: np.ndarray, best_sum: int, best_key: int) -> 
 def _roots(n_angles: int, shape: tuple[int, int], top: int) -> np.ndarray:
     """Nodes (k, 3) tiling every angle's window with top-level 2^top x 2^top squares."""
     size = 1 << top
-    grid = np.meshgrid(np.arange(n_angles), np.arange(0, shape[0], size),
-                       np.arange(0, shape[1], size), indexing="ij")
+    grid = np.meshgrid(
+        np.arange(n_angles),
+        np.arange(0, shape[0], size),
+        np.arange(0, shape[1], size),
+        indexing="ij",
+    )
     return np.stack([g.ravel() for g in grid], axis=1)
 
 
-def _branch_and_bound(field: LikelihoodField, rows: np.ndarray, cols: np.ndarray,
-                      half_rc: tuple[int, int], max_level: int) -> tuple[int, ...]:
+def _branch_and_bound(
+    field: LikelihoodField,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    half_rc: tuple[int, int],
+    max_level: int,
+) -> tuple[int, ...]:
     """(angle, row, col, sum, evaluated) of the exhaustive search's optimum.
 
     Level by level, every node whose bound could still beat the incumbent is expanded in
@@ -331,5 +405,4 @@ def _branch_and_bound(field: LikelihoodField, rows: np.ndarray, cols: np.ndarray
             break
         nodes = search.children(level, nodes[_beats(sums, keys, best_sum, best_key)])
         sums, keys = search.bound(level - 1, nodes)
-    return (int(best_leaf[0]), int(best_leaf[1]), int(best_leaf[2]), best_sum,
-            search.evaluated)
+    return (int(best_leaf[0]), int(best_leaf[1]), int(best_leaf[2]), best_sum, search.evaluated)

@@ -50,8 +50,10 @@ class ParticleSnapshot:
 
     def most_likely_labels(self) -> list[str | None]:
         """Per node the likeliest label, or None while its distribution is uniform."""
-        return [max(node.labels, key=node.labels.get) if node.informative else None
-                for node in self.nodes]
+        return [
+            max(node.labels, key=node.labels.get) if node.informative else None
+            for node in self.nodes
+        ]
 
 
 @dataclass(frozen=True)
@@ -78,38 +80,66 @@ class Snapshot:
         return asdict(self)
 
 
-def _node_snapshots(particle: Particle, times: list[float], vocabulary: tuple[str, ...],
-                    with_covariance: bool) -> tuple[NodeSnapshot, ...]:
+def _node_snapshots(
+    particle: Particle, times: list[float], vocabulary: tuple[str, ...], with_covariance: bool
+) -> tuple[NodeSnapshot, ...]:
     poses = particle.pose_graph.poses()
     distributions = particle.labels.distributions(len(vocabulary))
     evidence = particle.labels.evidence(len(vocabulary))
-    covariances = (particle.pose_graph.marginal_covariances() if with_covariance
-                   else np.full((len(poses), 3, 3), np.nan))
+    covariances = (
+        particle.pose_graph.marginal_covariances()
+        if with_covariance
+        else np.full((len(poses), 3, 3), np.nan)
+    )
     nodes = []
     for k, (pose, covariance) in enumerate(zip(poses, covariances)):
-        nodes.append(NodeSnapshot(
-            id=k, t=times[k], pose=tuple(float(v) for v in pose),
-            covariance=tuple(tuple(float(v) for v in row) for row in covariance),
-            labels={label: float(p) for label, p in zip(vocabulary, distributions[k])},
-            label_counts={label: float(c) for label, c in zip(vocabulary, evidence[k]) if c}))
+        nodes.append(
+            NodeSnapshot(
+                id=k,
+                t=times[k],
+                pose=tuple(float(v) for v in pose),
+                covariance=tuple(tuple(float(v) for v in row) for row in covariance),
+                labels={label: float(p) for label, p in zip(vocabulary, distributions[k])},
+                label_counts={label: float(c) for label, c in zip(vocabulary, evidence[k]) if c},
+            )
+        )
     return tuple(nodes)
 
 
-def take_snapshot(particles: list[Particle], times: list[float], vocabulary: tuple[str, ...],
-                  with_covariance: bool = True) -> Snapshot:
+def take_snapshot(
+    particles: list[Particle],
+    times: list[float],
+    vocabulary: tuple[str, ...],
+    with_covariance: bool = True,
+) -> Snapshot:
     """Freeze the particle set; covariances come from each pose graph's marginal cache."""
     weights = normalized_weights(np.array([p.log_weight for p in particles]))
-    snapshots = tuple(ParticleSnapshot(
-        index=i, weight=float(weights[i]),
-        nodes=_node_snapshots(p, times, vocabulary, with_covariance),
-        edges=tuple(EdgeSnapshot(e.i, e.j, e.kind) for e in p.edges),
-        queued=tuple(str(item) for item in p.queue)) for i, p in enumerate(particles))
+    snapshots = tuple(
+        ParticleSnapshot(
+            index=i,
+            weight=float(weights[i]),
+            nodes=_node_snapshots(p, times, vocabulary, with_covariance),
+            edges=tuple(EdgeSnapshot(e.i, e.j, e.kind) for e in p.edges),
+            queued=tuple(str(item) for item in p.queue),
+        )
+        for i, p in enumerate(particles)
+    )
     groups: dict[frozenset, list[int]] = {}
     for i, particle in enumerate(particles):
         groups.setdefault(particle.topology_key(), []).append(i)
-    topology = sorted((TopologyGroup(tuple(members), float(weights[members].sum()), len(key))
-                       for key, members in groups.items()), key=lambda g: -g.mass)
+    topology = sorted(
+        (
+            TopologyGroup(tuple(members), float(weights[members].sum()), len(key))
+            for key, members in groups.items()
+        ),
+        key=lambda g: -g.mass,
+    )
     heaviest = topology[0].particles if topology else (0,)
     top = max(heaviest, key=lambda i: (weights[i], -i))
-    return Snapshot(node_count=len(times), vocabulary=vocabulary, particles=snapshots,
-                    top_particle=int(top), topology_groups=tuple(topology))
+    return Snapshot(
+        node_count=len(times),
+        vocabulary=vocabulary,
+        particles=snapshots,
+        top_particle=int(top),
+        topology_groups=tuple(topology),
+    )

@@ -12,7 +12,7 @@ a reading the sensor flagged invalid) is written as ``null``.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, field_validator
@@ -81,7 +81,7 @@ class Region(_Value):
     """A named region of the ground-truth region map, polygon in world metres."""
 
     id: str
-    label: str = Field(description="what people call it, e.g. \"Carrie's office\"")
+    label: str = Field(description='what people call it, e.g. "Carrie\'s office"')
     type: str = Field(description="its kind, e.g. 'office'")
     polygon: list[tuple[float, float]] = Field(min_length=3)
     outdoor: bool = False
@@ -191,7 +191,7 @@ class TrueRelationMessage(_Message):
 
 
 Message = Annotated[
-    Union[OdometryMessage, ScanMessage, UtteranceMessage, TruePoseMessage, TrueRelationMessage],
+    OdometryMessage | ScanMessage | UtteranceMessage | TruePoseMessage | TrueRelationMessage,
     Field(discriminator="type"),
 ]
 MESSAGE_ADAPTER: TypeAdapter[Message] = TypeAdapter(Message)
@@ -200,7 +200,7 @@ MESSAGE_TYPES: tuple[str, ...] = ("odometry", "scan", "utterance", "true_pose", 
 
 def tour_json_schema() -> dict:
     """JSON Schema of one tour line: the header or any message."""
-    line = TypeAdapter(Annotated[Union[TourHeader, Message], Field(discriminator="type")])
+    line = TypeAdapter(Annotated[TourHeader | Message, Field(discriminator="type")])
     schema = line.json_schema()
     schema["title"] = f"{FORMAT_NAME} v{FORMAT_VERSION} line"
     schema["description"] = (

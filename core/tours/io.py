@@ -52,8 +52,11 @@ def parse_header(line: str, path: str | Path | None = None, line_number: int = 1
     """Parse and validate a header line; raises TourFormatError naming file and line."""
     data = _decode(line, path, line_number)
     if data.get("type") != "header":
-        raise TourFormatError(path, line_number, "the first line must be a header "
-                              f"(type 'header'), got type {data.get('type')!r}")
+        raise TourFormatError(
+            path,
+            line_number,
+            f"the first line must be a header (type 'header'), got type {data.get('type')!r}",
+        )
     try:
         return TourHeader.model_validate(data)
     except ValidationError as error:
@@ -75,8 +78,9 @@ def _decode(line: str, path: str | Path | None, line_number: int) -> dict:
     try:
         data = json.loads(line)
     except json.JSONDecodeError as error:
-        raise TourFormatError(path, line_number, f"not valid JSON ({error.msg} at column "
-                              f"{error.colno})")
+        raise TourFormatError(
+            path, line_number, f"not valid JSON ({error.msg} at column {error.colno})"
+        )
     if not isinstance(data, dict):
         raise TourFormatError(path, line_number, "a line must be a JSON object")
     return data
@@ -118,11 +122,17 @@ class TourReader:
                 continue
             message = parse_message(line, self.path, self._line_number)
             if message.t < last_t:
-                raise TourFormatError(self.path, self._line_number, f"{message.type}: time "
-                                      f"{message.t} is before the previous message's {last_t}")
+                raise TourFormatError(
+                    self.path,
+                    self._line_number,
+                    f"{message.type}: time {message.t} is before the previous message's {last_t}",
+                )
             if isinstance(message, ScanMessage) and len(message.ranges) != beams:
-                raise TourFormatError(self.path, self._line_number, f"scan: {len(message.ranges)}"
-                                      f" ranges, the header's laser has {beams} beams")
+                raise TourFormatError(
+                    self.path,
+                    self._line_number,
+                    f"scan: {len(message.ranges)} ranges, the header's laser has {beams} beams",
+                )
             last_t = message.t
             yield message
 
@@ -132,8 +142,12 @@ class TourReader:
     def __enter__(self) -> TourReader:
         return self
 
-    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
-                 traceback: TracebackType | None) -> None:
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        value: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
         self.close()
 
 
@@ -163,8 +177,12 @@ class TourWriter:
 
     def write(self, message: Message) -> None:
         if message.t < self._last_t:
-            raise TourFormatError(self.path, self._count + 1, f"{message.type} at t={message.t}"
-                                  f" would precede the previous message at t={self._last_t}")
+            raise TourFormatError(
+                self.path,
+                self._count + 1,
+                f"{message.type} at t={message.t}"
+                f" would precede the previous message at t={self._last_t}",
+            )
         self._file.write(encode_line(message) + "\n")
         self._last_t = message.t
         self._count += 1
@@ -180,8 +198,12 @@ class TourWriter:
     def __enter__(self) -> TourWriter:
         return self
 
-    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
-                 traceback: TracebackType | None) -> None:
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        value: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
         self.close()
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
@@ -54,15 +54,18 @@ class GridWorldSpec(_Spec):
     map_file: str
     tag_file: str | None = None
     tagged_regions: dict[str, TaggedRegionLabel] = Field(
-        default={}, description="tag name -> label/type; tags not listed are not regions")
+        default={}, description="tag name -> label/type; tags not listed are not regions"
+    )
     regions: list[RegionSpec] = []
     occupied_threshold: float = Field(default=0.5, description="cells above are walls")
     unknown_is_occupied: bool = Field(default=False, description="how to treat -1 cells")
     padding_m: float = Field(default=0.0, ge=0.0, description="free margin added around")
     outdoor: list[list[Point]] = Field(
-        default=[], description="polygons cleared of obstacles: the laser sees nothing there")
+        default=[], description="polygons cleared of obstacles: the laser sees nothing there"
+    )
     walls: list[tuple[float, float, float, float]] = Field(
-        default=[], description="extra wall segments (x1, y1, x2, y2) drawn into the grid")
+        default=[], description="extra wall segments (x1, y1, x2, y2) drawn into the grid"
+    )
     source: str = ""
     license: str = ""
 
@@ -81,7 +84,7 @@ class VectorWorldSpec(_Spec):
     license: str = "CC0-1.0"
 
 
-WorldSpec = Annotated[Union[GridWorldSpec, VectorWorldSpec], Field(discriminator="kind")]
+WorldSpec = Annotated[GridWorldSpec | VectorWorldSpec, Field(discriminator="kind")]
 
 
 class RouteSpec(_Spec):
@@ -156,14 +159,17 @@ class ConvertedRecipe(_Spec):
     relations: str | None = None
     narration: str | None = None
     decimate: int = Field(default=1, ge=1, description="keep every k-th scan")
-    range_max_m: float | None = Field(default=None, gt=0, description=(
-        "readings at or above are no return (e.g. 49.99 for ACES, which logs 50.00)"))
+    range_max_m: float | None = Field(
+        default=None,
+        gt=0,
+        description=("readings at or above are no return (e.g. 49.99 for ACES, which logs 50.00)"),
+    )
     node_spacing_m: float = 2.0
     license: str
     attribution: str
 
 
-Recipe = Annotated[Union[SimulatedRecipe, ConvertedRecipe], Field(discriminator="kind")]
+Recipe = Annotated[SimulatedRecipe | ConvertedRecipe, Field(discriminator="kind")]
 
 
 def load_spec(path: str | Path, model: Any) -> Any:

@@ -88,8 +88,12 @@ def _align_odometry(trajectory: Trajectory) -> np.ndarray:
     return aligned
 
 
-def find_revisits(trajectory: Trajectory, radius_m: float = 2.0,
-                  min_separation_m: float = 30.0, every_m: float = 25.0) -> list[Revisit]:
+def find_revisits(
+    trajectory: Trajectory,
+    radius_m: float = 2.0,
+    min_separation_m: float = 30.0,
+    every_m: float = 25.0,
+) -> list[Revisit]:
     """Returns to earlier places, in time order.
 
     Consecutive scans that revisit earlier places form a run (it ends when the robot has
@@ -108,9 +112,11 @@ def find_revisits(trajectory: Trajectory, radius_m: float = 2.0,
             k = int(np.argmin(gaps))
             if gaps[k] < radius_m:
                 best[i] = (float(gaps[k]), int(earlier[k]))
-    return [_revisit(trajectory, aligned, i, *best[i][::-1])
-            for run in _runs(sorted(best), travelled, radius_m)
-            for i in _spaced(run, travelled, every_m)]
+    return [
+        _revisit(trajectory, aligned, i, *best[i][::-1])
+        for run in _runs(sorted(best), travelled, radius_m)
+        for i in _spaced(run, travelled, every_m)
+    ]
 
 
 def _runs(indices: list[int], travelled: np.ndarray, gap_m: float) -> list[list[int]]:
@@ -134,14 +140,16 @@ def _spaced(run: list[int], travelled: np.ndarray, every_m: float) -> list[int]:
     return chosen
 
 
-def _revisit(trajectory: Trajectory, aligned: np.ndarray, i: int, j: int,
-             gap_m: float) -> Revisit:
+def _revisit(trajectory: Trajectory, aligned: np.ndarray, i: int, j: int, gap_m: float) -> Revisit:
     error = _relative(trajectory.odom_poses, i, j) - _relative(trajectory.true_poses, i, j)
     return Revisit(
-        earlier_scan=j, later_scan=i, earlier_t=float(trajectory.t[j]),
+        earlier_scan=j,
+        later_scan=i,
+        earlier_t=float(trajectory.t[j]),
         later_t=float(trajectory.t[i]),
         travelled_m=float(trajectory.travelled_m[i] - trajectory.travelled_m[j]),
-        true_gap_m=gap_m, relative_error_m=float(np.hypot(error[0], error[1])),
+        true_gap_m=gap_m,
+        relative_error_m=float(np.hypot(error[0], error[1])),
         relative_error_deg=abs(math.degrees(math.remainder(error[2], math.tau))),
         absolute_error_m=float(np.linalg.norm(aligned[i, :2] - trajectory.true_poses[i, :2])),
     )
@@ -151,10 +159,14 @@ def format_revisits(revisits: list[Revisit]) -> str:
     """A table: one revisit a line."""
     if not revisits:
         return "no revisits: the true path never returns to an earlier place"
-    lines = ["earlier scan  later scan  t_later[s]  travelled[m]  dead-reckoning error "
-             "between visits [m, deg]  absolute error [m]"]
+    lines = [
+        "earlier scan  later scan  t_later[s]  travelled[m]  dead-reckoning error "
+        "between visits [m, deg]  absolute error [m]"
+    ]
     for r in revisits:
-        lines.append(f"{r.earlier_scan:12d} {r.later_scan:11d} {r.later_t:11.1f} "
-                     f"{r.travelled_m:13.1f}  {r.relative_error_m:10.2f} m "
-                     f"{r.relative_error_deg:8.1f} deg {r.absolute_error_m:22.2f}")
+        lines.append(
+            f"{r.earlier_scan:12d} {r.later_scan:11d} {r.later_t:11.1f} "
+            f"{r.travelled_m:13.1f}  {r.relative_error_m:10.2f} m "
+            f"{r.relative_error_deg:8.1f} deg {r.absolute_error_m:22.2f}"
+        )
     return "\n".join(lines)

@@ -35,8 +35,12 @@ class TourSummary:
 
     @property
     def has_ground_truth(self) -> bool:
-        return bool(self.counts["true_pose"] or self.counts["true_relation"]
-                    or self.header.regions or self.utterances_with_meaning)
+        return bool(
+            self.counts["true_pose"]
+            or self.counts["true_relation"]
+            or self.header.regions
+            or self.utterances_with_meaning
+        )
 
     def ground_truth_parts(self) -> list[str]:
         """Which kinds of ground truth the tour carries, in words."""
@@ -95,16 +99,26 @@ def summarize_tour(path: str | Path) -> TourSummary:
         header = reader.header
     distance = odometry.metres if counts["odometry"] else scan_odometry.metres
     return TourSummary(
-        path=str(path), header=header, counts=dict(counts),
+        path=str(path),
+        header=header,
+        counts=dict(counts),
         duration_s=0.0 if first_t is None else last_t - first_t,
-        distance_m=distance, true_distance_m=truth.metres,
-        utterances_with_meaning=with_meaning, anticipatory_utterances=anticipatory,
-        file_bytes=Path(path).stat().st_size, first_utterances=tuple(samples),
+        distance_m=distance,
+        true_distance_m=truth.metres,
+        utterances_with_meaning=with_meaning,
+        anticipatory_utterances=anticipatory,
+        file_bytes=Path(path).stat().st_size,
+        first_utterances=tuple(samples),
     )
 
 
-_PLURAL = {"odometry": "odometry", "scan": "scans", "utterance": "utterances",
-           "true_pose": "true_poses", "true_relation": "true_relations"}
+_PLURAL = {
+    "odometry": "odometry",
+    "scan": "scans",
+    "utterance": "utterances",
+    "true_pose": "true_poses",
+    "true_relation": "true_relations",
+}
 
 
 def format_summary(summary: TourSummary) -> str:

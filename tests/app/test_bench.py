@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.bench.run import MODES, QUICK_PARTICLES, QUICK_TOURS, main_bench, node_delays_s, spread
 from app.bench.report import not_better
+from app.bench.run import MODES, QUICK_PARTICLES, QUICK_TOURS, main_bench, node_delays_s, spread
 
 SPREAD_KEYS = {"mean", "std", "min", "max"}
 LATENCY_KEYS = {"mean", "std", "p50", "p95", "p99", "max"}
@@ -39,8 +39,12 @@ def test_machine_and_effective_config_are_recorded(bench) -> None:
     assert data["machine"]["versions"]["numpy"] == np.__version__
     assert data["config"]["particles"] == QUICK_PARTICLES and data["config"]["mode"] == "semantic"
     assert data["bench"] | {"elapsed_s": 0} == {
-        "quick": True, "particles": QUICK_PARTICLES, "seeds": 1, "elapsed_s": 0,
-        "tour_messages": QUICK_TOURS}
+        "quick": True,
+        "particles": QUICK_PARTICLES,
+        "seeds": 1,
+        "elapsed_s": 0,
+        "tour_messages": QUICK_TOURS,
+    }
 
 
 def test_every_quick_tour_has_both_modes_with_metrics_and_timing(bench) -> None:
@@ -51,8 +55,14 @@ def test_every_quick_tour_has_both_modes_with_metrics_and_timing(bench) -> None:
         for mode in MODES:
             assert block[mode]["seeds"] == [0]
             timing = block[mode]["timing"]
-            assert set(timing) == {"node_latency_ms", "node_delay_s", "replay_speed", "wall_s",
-                                   "tour_duration_s", "nodes"}
+            assert set(timing) == {
+                "node_latency_ms",
+                "node_delay_s",
+                "replay_speed",
+                "wall_s",
+                "tour_duration_s",
+                "nodes",
+            }
             assert set(timing["node_latency_ms"]) == LATENCY_KEYS
             assert set(timing["node_delay_s"]) == {"mean", "std", "max"}
             assert timing["nodes"]["mean"] > 2
@@ -61,8 +71,13 @@ def test_every_quick_tour_has_both_modes_with_metrics_and_timing(bench) -> None:
 
 def test_metric_keys_match_replay_out(bench) -> None:
     tours = bench[0]["tours"]
-    simulated = {"topology_mass", "ate_rmse_m", "semantic_accuracy", "mean_path_length_m",
-                 "true_mean_path_length_m"}
+    simulated = {
+        "topology_mass",
+        "ate_rmse_m",
+        "semantic_accuracy",
+        "mean_path_length_m",
+        "true_mean_path_length_m",
+    }
     for mode in MODES:
         assert set(tours["stata_floor1"][mode]["metrics"]) == simulated
         # the corridors guide speaks allocentrically; the baseline does not listen
@@ -70,15 +85,24 @@ def test_metric_keys_match_replay_out(bench) -> None:
         assert set(tours["corridors"][mode]["metrics"]) == simulated | allocentric
         assert set(tours["aces"][mode]["metrics"]) == {"relation_error"}
         assert {"trans_mean_m", "rot_mean_deg", "relations_used"} <= set(
-            tours["aces"][mode]["metrics"]["relation_error"])
+            tours["aces"][mode]["metrics"]["relation_error"]
+        )
     assert tours["stata_floor1"]["semantic"]["metrics"]["semantic_accuracy"]
 
 
 def test_report_has_the_tables_and_its_figures_exist(bench) -> None:
     _, text, report, _ = bench
-    for heading in ("## Replay speed", "## Table 2", "## Table 3", "## Allocentric", "## Table 4",
-                    "## Topology mass", "## Relation error", "## Where semantic is not better",
-                    "## Machine and configuration"):
+    for heading in (
+        "## Replay speed",
+        "## Table 2",
+        "## Table 3",
+        "## Allocentric",
+        "## Table 4",
+        "## Topology mass",
+        "## Relation error",
+        "## Where semantic is not better",
+        "## Machine and configuration",
+    ):
         assert heading in text
     allocentric = text.split("## Allocentric")[1].split("\n## ")[0]
     assert "| corridors |" in allocentric and "| stata_floor1 |" not in allocentric
@@ -103,8 +127,9 @@ def test_summary_text_has_a_line_per_tour_and_mode(bench) -> None:
 
 def test_spread_nests_dicts_and_skips_missing_keys() -> None:
     stats = spread([{"a": 1.0, "b": {"c": 2.0}}, {"a": 3.0, "b": {"c": 2.0}}, {"a": 5.0}])
-    assert stats["a"] == pytest.approx({"mean": 3.0, "std": np.std([1, 3, 5]), "min": 1.0,
-                                        "max": 5.0})
+    assert stats["a"] == pytest.approx(
+        {"mean": 3.0, "std": np.std([1, 3, 5]), "min": 1.0, "max": 5.0}
+    )
     assert stats["b"] == {"c": {"mean": 2.0, "std": 0.0, "min": 2.0, "max": 2.0}}
     assert spread([]) == {}
 
@@ -119,11 +144,29 @@ def test_not_better_compares_means_in_each_metrics_direction() -> None:
     def s(value: float) -> dict:
         return {"mean": value, "std": 0.0, "min": value, "max": value}
 
-    tours = {"t": {"semantic": {"metrics": {
-        "topology_mass": s(0.9), "ate_rmse_m": s(2.0), "mean_path_length_m": s(30.0),
-        "true_mean_path_length_m": s(31.0), "semantic_accuracy": {"gym": s(0.5)}}},
-        "baseline": {"metrics": {
-            "topology_mass": s(0.1), "ate_rmse_m": s(1.0), "mean_path_length_m": s(40.0),
-            "true_mean_path_length_m": s(31.0), "semantic_accuracy": {"gym": s(0.5)}}}}}
-    assert not_better(tours) == ["t: ate_rmse_m semantic worse than baseline",
-                                 "t: semantic_accuracy[gym] semantic equal to baseline"]
+    tours = {
+        "t": {
+            "semantic": {
+                "metrics": {
+                    "topology_mass": s(0.9),
+                    "ate_rmse_m": s(2.0),
+                    "mean_path_length_m": s(30.0),
+                    "true_mean_path_length_m": s(31.0),
+                    "semantic_accuracy": {"gym": s(0.5)},
+                }
+            },
+            "baseline": {
+                "metrics": {
+                    "topology_mass": s(0.1),
+                    "ate_rmse_m": s(1.0),
+                    "mean_path_length_m": s(40.0),
+                    "true_mean_path_length_m": s(31.0),
+                    "semantic_accuracy": {"gym": s(0.5)},
+                }
+            },
+        }
+    }
+    assert not_better(tours) == [
+        "t: ate_rmse_m semantic worse than baseline",
+        "t: semantic_accuracy[gym] semantic equal to baseline",
+    ]

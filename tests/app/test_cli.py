@@ -23,16 +23,20 @@ def test_unknown_tour_is_one_line_and_exit_2(capsys: pytest.CaptureFixture) -> N
     assert err.startswith("semantic-maps: error: no tour file or sample tour named 'no_such_tour'")
 
 
-def test_malformed_tour_error_names_the_line(tmp_path: Path, square_tour: Path,
-                                             capsys: pytest.CaptureFixture) -> None:
+def test_malformed_tour_error_names_the_line(
+    tmp_path: Path, square_tour: Path, capsys: pytest.CaptureFixture
+) -> None:
     import gzip
+
     lines = gzip.open(square_tour, "rt").read().splitlines()
     index = [i for i, line in enumerate(lines) if '"type":"odometry"' in line][2]
     lines[index] = lines[index].replace('"x":', '"x":"oops","_":')
     bad = tmp_path / "bad.jsonl"
     bad.write_text("\n".join(lines) + "\n")
     assert main(["tour", "info", str(bad)]) == 2
-    assert f"{bad}:{index + 1}: odometry: x: Input should be a valid number" in capsys.readouterr().err
+    assert (
+        f"{bad}:{index + 1}: odometry: x: Input should be a valid number" in capsys.readouterr().err
+    )
 
 
 def test_schema_to_stdout(capsys: pytest.CaptureFixture) -> None:
@@ -57,5 +61,6 @@ def test_convert_bad_log_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixtu
     bad = tmp_path / "bad.clf"
     bad.write_text("FLASER 3 1 2\n")
     assert main(["convert", str(bad), str(tmp_path / "out.jsonl")]) == 2
-    assert capsys.readouterr().err == (f"semantic-maps: error: {bad}:1: FLASER: 4 tokens, "
-                                       "expected 14 for 3 ranges\n")
+    assert capsys.readouterr().err == (
+        f"semantic-maps: error: {bad}:1: FLASER: 4 tokens, expected 14 for 3 ranges\n"
+    )

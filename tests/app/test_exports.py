@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import cv2
 import gtsam
 import numpy as np
@@ -25,8 +23,10 @@ def mapped(tmp_path_factory: pytest.TempPathFactory):
     settings = Settings(particles=3, sessions_dir=folder / "sessions", snapshot_interval_s=0)
     with TestClient(create_app(settings)) as client:
         sid = client.post("/api/sessions", json={"tour": "stata_floor1"}).json()["id"]
-        assert client.post(f"/api/sessions/{sid}/replay/step", params={"nodes": NODES}
-                           ).json()["nodes"] == NODES
+        assert (
+            client.post(f"/api/sessions/{sid}/replay/step", params={"nodes": NODES}).json()["nodes"]
+            == NODES
+        )
         yield client, f"/api/sessions/{sid}", folder
 
 
@@ -44,8 +44,13 @@ def test_map_pair_is_readable_by_map_server_conventions(mapped) -> None:
     pgm = client.get(f"{base}/export/map.pgm")
     yaml_text = client.get(f"{base}/export/map.yaml").text
     assert pgm.status_code == 200 and pgm.headers["content-type"] == "image/x-portable-graymap"
-    for line in ["image: map.pgm", "resolution: 0.1", "negate: 0", "occupied_thresh: 0.65",
-                 "free_thresh: 0.196"]:
+    for line in [
+        "image: map.pgm",
+        "resolution: 0.1",
+        "negate: 0",
+        "occupied_thresh: 0.65",
+        "free_thresh: 0.196",
+    ]:
         assert line in yaml_text
     grid = read_map(yaml_text, pgm.content)
     assert (grid.cells == 100).sum() > 100 and (grid.cells == 0).sum() > (grid.cells == 100).sum()

@@ -11,8 +11,14 @@ import cv2
 import numpy as np
 import pytest
 
-from app.plots import (DPI, FIGURE_SIZE_IN, label_colours, plot_map, plot_side_by_side,
-                       true_path_in_estimate)
+from app.plots import (
+    DPI,
+    FIGURE_SIZE_IN,
+    label_colours,
+    plot_map,
+    plot_side_by_side,
+    true_path_in_estimate,
+)
 from core.config import EngineConfig
 from core.evaluation.metrics import rigid_alignment
 from core.evaluation.replay import ReplayResult, replay
@@ -34,8 +40,10 @@ def short_tour(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def results(short_tour: Path) -> dict[str, ReplayResult]:
     config = EngineConfig(particles=2)
-    return {"semantic": replay(short_tour, config),
-            "baseline": replay(short_tour, config.for_baseline())}
+    return {
+        "semantic": replay(short_tour, config),
+        "baseline": replay(short_tour, config.for_baseline()),
+    }
 
 
 def _read_png(path: Path) -> np.ndarray:
@@ -64,8 +72,7 @@ def test_short_replay_has_nodes_and_truth(results: dict[str, ReplayResult]) -> N
     assert any(result.snapshot.top.most_likely_labels())
 
 
-def test_plot_map_writes_a_non_blank_png(results: dict[str, ReplayResult],
-                                         tmp_path: Path) -> None:
+def test_plot_map_writes_a_non_blank_png(results: dict[str, ReplayResult], tmp_path: Path) -> None:
     path = plot_map(results["semantic"], tmp_path / "map.png")
     image = _read_png(path)
     side = round(FIGURE_SIZE_IN * DPI)
@@ -78,8 +85,7 @@ def test_plot_map_writes_a_non_blank_png(results: dict[str, ReplayResult],
     assert np.all(np.abs(image.astype(int) - 216) <= 1, axis=2).sum() > 1000
 
 
-def test_side_by_side_is_two_panels_wide(results: dict[str, ReplayResult],
-                                         tmp_path: Path) -> None:
+def test_side_by_side_is_two_panels_wide(results: dict[str, ReplayResult], tmp_path: Path) -> None:
     path = plot_side_by_side(results["baseline"], results["semantic"], tmp_path / "side.png")
     image = _read_png(path)
     side = round(FIGURE_SIZE_IN * DPI)

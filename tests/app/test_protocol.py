@@ -8,9 +8,17 @@ from pathlib import Path
 
 import pytest
 
-from app.session.protocol import (EVENT_ADAPTER, INPUT_TYPES, SCHEMA_PATH, CreateSession,
-                          ProtocolError, SeekControl, SpeedControl, parse_input,
-                          protocol_json_schema)
+from app.session.protocol import (
+    EVENT_ADAPTER,
+    INPUT_TYPES,
+    SCHEMA_PATH,
+    CreateSession,
+    ProtocolError,
+    SeekControl,
+    SpeedControl,
+    parse_input,
+    protocol_json_schema,
+)
 from core.tours.format import OdometryMessage, UtteranceMessage
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "protocol.md"
@@ -18,7 +26,8 @@ DOC = Path(__file__).resolve().parents[2] / "docs" / "protocol.md"
 
 def test_schema_file_is_generated_from_the_models() -> None:
     assert json.loads(SCHEMA_PATH.read_text()) == protocol_json_schema(), (
-        "docs/protocol.schema.json is stale: run python -m app.session.protocol")
+        "docs/protocol.schema.json is stale: run python -m app.session.protocol"
+    )
 
 
 def test_doc_names_every_message_and_event_type() -> None:
@@ -34,25 +43,29 @@ def test_sensor_messages_are_the_tour_format_models() -> None:
 
 
 def test_an_utterance_without_time_takes_the_last_message_time() -> None:
-    assert parse_input('{"type":"utterance","text":"This is the gym"}', 1000, 7.5) == \
-        UtteranceMessage(t=7.5, text="This is the gym")
+    assert parse_input(
+        '{"type":"utterance","text":"This is the gym"}', 1000, 7.5
+    ) == UtteranceMessage(t=7.5, text="This is the gym")
 
 
-@pytest.mark.parametrize("raw, reason", [
-    ('{"type":"odometry","t":NaN,"x":0,"y":0,"theta":0}', "NaN is not a valid number"),
-    ('{"type":"odometry","t":0,"x":-Infinity,"y":0,"theta":0}', "-Infinity is not a valid"),
-    ('{"type":"odometry","t":1e400,"x":0,"y":0,"theta":0}', "1e400 is out of range"),
-    ('{"type":"scan","t":0,"ranges":[-1.0]}', "ranges must be >= 0"),
-    ('{"type":"odometry","t":0,"x":0,"y":0}', "odometry: theta: Field required"),
-    ('{"type":"odometry","t":0,"x":0,"y":0,"theta":0,"z":1}', "z: Extra inputs"),
-    ('"odometry"', "must be a JSON object"),
-    ("{}", "unknown message type None"),
-    ('{"type":"true_pose","t":0,"x":0,"y":0,"theta":0}', "unknown message type 'true_pose'"),
-    ('{"type":"step","nodes":0}', "step: nodes: Input should be greater than or equal to 1"),
-    ('{"type":"seek","node":1,"t":2}', "give exactly one of node and t"),
-    ('{"type":"speed","factor":-1}', "greater than or equal to 0"),
-    (b"\xff\xfe", "not valid JSON"),
-])
+@pytest.mark.parametrize(
+    "raw, reason",
+    [
+        ('{"type":"odometry","t":NaN,"x":0,"y":0,"theta":0}', "NaN is not a valid number"),
+        ('{"type":"odometry","t":0,"x":-Infinity,"y":0,"theta":0}', "-Infinity is not a valid"),
+        ('{"type":"odometry","t":1e400,"x":0,"y":0,"theta":0}', "1e400 is out of range"),
+        ('{"type":"scan","t":0,"ranges":[-1.0]}', "ranges must be >= 0"),
+        ('{"type":"odometry","t":0,"x":0,"y":0}', "odometry: theta: Field required"),
+        ('{"type":"odometry","t":0,"x":0,"y":0,"theta":0,"z":1}', "z: Extra inputs"),
+        ('"odometry"', "must be a JSON object"),
+        ("{}", "unknown message type None"),
+        ('{"type":"true_pose","t":0,"x":0,"y":0,"theta":0}', "unknown message type 'true_pose'"),
+        ('{"type":"step","nodes":0}', "step: nodes: Input should be greater than or equal to 1"),
+        ('{"type":"seek","node":1,"t":2}', "give exactly one of node and t"),
+        ('{"type":"speed","factor":-1}', "greater than or equal to 0"),
+        (b"\xff\xfe", "not valid JSON"),
+    ],
+)
 def test_refusals_say_why(raw: str | bytes, reason: str) -> None:
     with pytest.raises(ProtocolError, match=re.escape(reason)):
         parse_input(raw, 1000)

@@ -22,15 +22,20 @@ def stata_lines(count: int) -> tuple[dict, list[str]]:
     """The header and the first ``count`` sensor messages (no ground truth) of stata_floor1."""
     with gzip.open(STATA, "rt") as file:
         header = json.loads(next(file))
-        sensor = (line for line in file if json.loads(line)["type"] in
-                  ("odometry", "scan", "utterance"))
+        sensor = (
+            line for line in file if json.loads(line)["type"] in ("odometry", "scan", "utterance")
+        )
         return header, list(itertools.islice(sensor, count))
 
 
 @pytest.fixture
 def client(tmp_path: Path):
-    settings = Settings(particles=3, sessions_dir=tmp_path / "sessions", snapshot_interval_s=0,
-                        max_message_bytes=64_000)
+    settings = Settings(
+        particles=3,
+        sessions_dir=tmp_path / "sessions",
+        snapshot_interval_s=0,
+        max_message_bytes=64_000,
+    )
     with TestClient(create_app(settings)) as test_client:
         yield test_client
 
@@ -40,7 +45,11 @@ def test_session_lifecycle(client: TestClient) -> None:
     assert created.status_code == 201, created.text
     info = created.json()
     assert (info["kind"], info["state"], info["nodes"], info["particles"]) == (
-        "sample", "paused", 0, 3)
+        "sample",
+        "paused",
+        0,
+        3,
+    )
     assert info["messages_total"] == 8099 and info["t_span"] == [0.0, 269.75]
     assert [s["id"] for s in client.get("/api/sessions").json()] == [info["id"]]
     assert client.get(f"/api/sessions/{info['id']}").json()["tour"] == "stata_floor1"
@@ -49,8 +58,9 @@ def test_session_lifecycle(client: TestClient) -> None:
     assert missing.status_code == 404 and info["id"] in missing.json()["detail"]
 
 
-@pytest.mark.parametrize("name", ["../stata_floor1", "recipes/stata_floor1", "/etc/passwd",
-                                  "..", "no_such_tour"])
+@pytest.mark.parametrize(
+    "name", ["../stata_floor1", "recipes/stata_floor1", "/etc/passwd", "..", "no_such_tour"]
+)
 def test_tour_names_stay_inside_the_tours_folder(client: TestClient, name: str) -> None:
     response = client.post("/api/sessions", json={"tour": name})
     assert response.status_code == 404
@@ -69,8 +79,13 @@ def test_replay_control_steps_seeks_and_snapshots(client: TestClient) -> None:
     stepped = client.post(f"/api/sessions/{sid}/replay/step", params={"nodes": 4}).json()
     assert (stepped["nodes"], stepped["baseline_nodes"], stepped["state"]) == (4, 4, "paused")
     snapshot = client.get(f"/api/sessions/{sid}/snapshot").json()
-    assert set(snapshot) == {"node_count", "vocabulary", "particles", "top_particle",
-                             "topology_groups"}
+    assert set(snapshot) == {
+        "node_count",
+        "vocabulary",
+        "particles",
+        "top_particle",
+        "topology_groups",
+    }
     assert snapshot["node_count"] == 4 and len(snapshot["particles"]) == 3
     assert "elevator lobby" in snapshot["vocabulary"]
     baseline = client.get(f"/api/sessions/{sid}/snapshot", params={"mode": "baseline"}).json()
@@ -79,10 +94,14 @@ def test_replay_control_steps_seeks_and_snapshots(client: TestClient) -> None:
     assert back["nodes"] == 2  # node index 1 is the newest in the map
     ahead = client.post(f"/api/sessions/{sid}/replay/seek", params={"t": 20.0}).json()
     assert 20.0 - 1.0 < ahead["t"] <= 20.0
-    assert client.post(f"/api/sessions/{sid}/replay/speed", params={"factor": "max"}).json()[
-        "speed"] == "max"
-    assert client.post(f"/api/sessions/{sid}/replay/speed", params={"factor": "fast"}
-                       ).status_code == 422
+    assert (
+        client.post(f"/api/sessions/{sid}/replay/speed", params={"factor": "max"}).json()["speed"]
+        == "max"
+    )
+    assert (
+        client.post(f"/api/sessions/{sid}/replay/speed", params={"factor": "fast"}).status_code
+        == 422
+    )
     assert client.post(f"/api/sessions/{sid}/replay/seek").status_code == 422
     assert client.post(f"/api/sessions/{sid}/replay/play").json()["state"] == "playing"
     assert client.post(f"/api/sessions/{sid}/replay/pause").json()["state"] == "paused"
@@ -109,8 +128,10 @@ def test_live_input_maps_and_reports_utterances(client: TestClient) -> None:
     info = client.post("/api/sessions", json={"header": header}).json()
     assert info["state"] == "live"
     sid = info["id"]
-    with client.websocket_connect(f"/ws/sessions/{sid}/events") as events, \
-            client.websocket_connect(f"/ws/sessions/{sid}/input") as robot:
+    with (
+        client.websocket_connect(f"/ws/sessions/{sid}/events") as events,
+        client.websocket_connect(f"/ws/sessions/{sid}/input") as robot,
+    ):
         hello = events.receive_json()
         assert hello["type"] == "session_state" and hello["status"]["state"] == "live"
         for line in lines[:400]:
@@ -118,8 +139,14 @@ def test_live_input_maps_and_reports_utterances(client: TestClient) -> None:
         robot.send_text(json.dumps({"type": "utterance", "text": "This is the gym"}))
         for line in lines[400:]:
             robot.send_text(line)
-        seen = receive_until(events, lambda e: e["type"] == "utterance"
-                             and e["text"] == "This is the gym" and e["status"] != "received")
+        seen = receive_until(
+            events,
+            lambda e: (
+                e["type"] == "utterance"
+                and e["text"] == "This is the gym"
+                and e["status"] != "received"
+            ),
+        )
     kinds = {e["type"] for e in seen}
     assert {"node_added", "edges_added", "labels_changed", "utterance"} <= kinds
     gym = [e for e in seen if e["type"] == "utterance" and e["text"] == "This is the gym"]
@@ -134,17 +161,21 @@ def test_live_input_maps_and_reports_utterances(client: TestClient) -> None:
 NAN_ODOMETRY = '{"type":"odometry","t":NaN,"x":0,"y":0,"theta":0}'
 
 
-@pytest.mark.parametrize("raw, reason", [
-    ("{not json", "not valid JSON"),
-    ('{"type":"teleport","t":1}', "unknown message type 'teleport'"),
-    (NAN_ODOMETRY, "NaN is not a valid number"),
-    ('{"type":"odometry","t":1,"x":"east","y":0,"theta":0}', "odometry: x:"),
-    ('{"type":"scan","t":1,"ranges":[1.0]}', "1 ranges, the header's laser has 360 beams"),
-    ('{"type":"scan","t":1,"ranges":[' + ",".join(["1.0"] * 20000) + "]}", "exceeds the limit"),
-    ('{"type":"play"}', "is live"),
-])
+@pytest.mark.parametrize(
+    "raw, reason",
+    [
+        ("{not json", "not valid JSON"),
+        ('{"type":"teleport","t":1}', "unknown message type 'teleport'"),
+        (NAN_ODOMETRY, "NaN is not a valid number"),
+        ('{"type":"odometry","t":1,"x":"east","y":0,"theta":0}', "odometry: x:"),
+        ('{"type":"scan","t":1,"ranges":[1.0]}', "1 ranges, the header's laser has 360 beams"),
+        ('{"type":"scan","t":1,"ranges":[' + ",".join(["1.0"] * 20000) + "]}", "exceeds the limit"),
+        ('{"type":"play"}', "is live"),
+    ],
+)
 def test_malformed_input_is_an_error_event_and_the_session_goes_on(
-        client: TestClient, raw: str, reason: str) -> None:
+    client: TestClient, raw: str, reason: str
+) -> None:
     header, lines = stata_lines(300)
     sid = client.post("/api/sessions", json={"header": header}).json()["id"]
     with client.websocket_connect(f"/ws/sessions/{sid}/input") as robot:
@@ -160,6 +191,7 @@ def test_malformed_input_is_an_error_event_and_the_session_goes_on(
             if client.get(f"/api/sessions/{sid}").json()["state"] == "finished":
                 break
             import time
+
             time.sleep(0.05)
     info = client.get(f"/api/sessions/{sid}").json()
     assert info["state"] == "finished" and info["error"] is None
@@ -177,8 +209,9 @@ def test_time_going_backwards_is_refused(client: TestClient) -> None:
 
 @pytest.fixture
 def secured(tmp_path: Path):
-    settings = Settings(particles=3, sessions_dir=tmp_path / "s", guide_token="g-secret",
-                        reviewer_token="r-secret")
+    settings = Settings(
+        particles=3, sessions_dir=tmp_path / "s", guide_token="g-secret", reviewer_token="r-secret"
+    )
     with TestClient(create_app(settings)) as test_client:
         yield test_client
 
@@ -188,11 +221,13 @@ def test_tokens_and_roles_over_rest(secured: TestClient) -> None:
     assert "token is required" in secured.get("/api/sessions").json()["detail"]
     assert secured.get("/api/sessions", params={"token": "wrong"}).status_code == 401
     assert secured.get("/api/sessions", params={"token": "r-secret"}).json() == []
-    refused = secured.post("/api/sessions", json={"tour": "stata_floor1"},
-                           headers={"Authorization": "Bearer r-secret"})
+    refused = secured.post(
+        "/api/sessions", json={"tour": "stata_floor1"}, headers={"Authorization": "Bearer r-secret"}
+    )
     assert refused.status_code == 403 and "guide token" in refused.json()["detail"]
-    created = secured.post("/api/sessions", json={"tour": "stata_floor1"},
-                           headers={"Authorization": "Bearer g-secret"})
+    created = secured.post(
+        "/api/sessions", json={"tour": "stata_floor1"}, headers={"Authorization": "Bearer g-secret"}
+    )
     assert created.status_code == 201
     sid = created.json()["id"]
     assert secured.post(f"/api/sessions/{sid}/replay/step?token=r-secret").status_code == 403
@@ -220,16 +255,21 @@ def test_reviewer_cannot_send_input(secured: TestClient) -> None:
         assert "unknown message type None" in ws.receive_json()["reason"]
 
 
-def test_upload_is_validated_before_the_session_starts(client: TestClient, square_tour: Path,
-                                                       tmp_path: Path) -> None:
-    good = client.post("/api/sessions/upload", params={"name": "square.jsonl.gz"},
-                       content=square_tour.read_bytes())
+def test_upload_is_validated_before_the_session_starts(
+    client: TestClient, square_tour: Path, tmp_path: Path
+) -> None:
+    good = client.post(
+        "/api/sessions/upload", params={"name": "square.jsonl.gz"}, content=square_tour.read_bytes()
+    )
     assert good.status_code == 201, good.text
     assert good.json()["kind"] == "upload" and good.json()["messages_total"] == 125
     lines = gzip.open(square_tour, "rt").read().splitlines()
     lines[5] = lines[5].replace('"x":', '"x":"oops","_":', 1) if '"x":' in lines[5] else "{]"
-    bad = client.post("/api/sessions/upload", params={"name": "bad.jsonl"},
-                      content=("\n".join(lines) + "\n").encode())
+    bad = client.post(
+        "/api/sessions/upload",
+        params={"name": "bad.jsonl"},
+        content=("\n".join(lines) + "\n").encode(),
+    )
     assert bad.status_code == 422 and bad.json()["detail"].startswith("bad.jsonl:6: ")
     assert len(client.get("/api/sessions").json()) == 1
     uploads = list((tmp_path / "sessions" / "uploads").iterdir())
@@ -248,9 +288,14 @@ def test_upload_size_limit(tmp_path: Path, square_tour: Path) -> None:
 
 def test_openapi_documents_the_api(client: TestClient) -> None:
     paths = client.get("/openapi.json").json()["paths"]
-    for path in ["/api/sessions", "/api/sessions/upload", "/api/sessions/{session_id}",
-                 "/api/sessions/{session_id}/replay/seek", "/api/sessions/{session_id}/route",
-                 "/api/sessions/{session_id}/export/graph.g2o"]:
+    for path in [
+        "/api/sessions",
+        "/api/sessions/upload",
+        "/api/sessions/{session_id}",
+        "/api/sessions/{session_id}/replay/seek",
+        "/api/sessions/{session_id}/route",
+        "/api/sessions/{session_id}/export/graph.g2o",
+    ]:
         assert path in paths
 
 
@@ -276,7 +321,9 @@ def test_stream_tour_plays_a_file_into_a_live_session(tmp_path: Path, square_tou
             time.sleep(0.02)
         code, text = main_stream(str(square_tour), f"ws://127.0.0.1:{port}", speed=0)
         assert code == 0, text
-        assert text.startswith("streamed 84 messages to ws://127.0.0.1:")  # 41 odometry, 41 scans, 2 utterances
+        assert text.startswith(
+            "streamed 84 messages to ws://127.0.0.1:"
+        )  # 41 odometry, 41 scans, 2 utterances
         (session,) = app.state.manager.list()
         for _ in range(200):
             if session.info().state == "finished":

@@ -11,8 +11,8 @@ import pytest
 
 from app.session.protocol import FinishControl, PlayControl, SeekControl, SpeedControl, StepControl
 from app.session.session import NullSceneSink, SessionBusy, SessionConflict, SessionManager
-from app.settings import Settings
 from app.session.tour_sources import sample_source, upload_source
+from app.settings import Settings
 from core.tours.format import OdometryMessage, UtteranceMessage
 
 TIMEOUT_S = 60
@@ -34,8 +34,16 @@ class RecordingSink(NullSceneSink):
         self.calls: list[tuple] = []
 
     def publish(self, session_id, snapshot, baseline_snapshot, events, **layers) -> None:
-        self.calls.append((session_id, snapshot, baseline_snapshot, list(events), layers,
-                           threading.current_thread().name))
+        self.calls.append(
+            (
+                session_id,
+                snapshot,
+                baseline_snapshot,
+                list(events),
+                layers,
+                threading.current_thread().name,
+            )
+        )
 
 
 def test_sinks_get_snapshots_and_layers_on_the_worker_thread(manager: SessionManager) -> None:
@@ -97,7 +105,8 @@ def test_play_at_full_speed_to_the_end(manager: SessionManager, square_tour: Pat
 
 
 def test_an_utterance_typed_during_a_replay_is_heard_now_and_after_a_seek(
-        manager: SessionManager) -> None:
+    manager: SessionManager,
+) -> None:
     session = stata(manager)
     session.control(StepControl(nodes=3)).result(TIMEOUT_S)
     session.accept_input(UtteranceMessage(t=0.0, text="This is the music room"))
@@ -113,8 +122,10 @@ def test_queries_run_on_the_worker_and_the_queue_is_bounded(tmp_path: Path) -> N
     manager = SessionManager(Settings(particles=1, sessions_dir=tmp_path, queue_size=1))
     try:
         session = stata(manager, baseline=False)
-        assert session.query(lambda driver: threading.current_thread().name).result(
-            TIMEOUT_S) == f"session-{session.id}"
+        assert (
+            session.query(lambda driver: threading.current_thread().name).result(TIMEOUT_S)
+            == f"session-{session.id}"
+        )
         release = threading.Event()
         blocking = session.query(lambda driver: release.wait(TIMEOUT_S))
         while session._commands.qsize():  # the worker has taken the blocking query

@@ -33,16 +33,49 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = ("--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
-                 "--enable-unsafe-swiftshader", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run")
-PLACES = ("kitchen", "library", "copy room", "conference room", "cafeteria", "lounge",
-          "mail room", "office", "server room", "auditorium", "classroom", "workshop",
-          "storage room", "reception", "bathroom", "stairwell", "atrium", "printer room",
-          "reading room", "study room", "break room", "lecture hall", "coat room",
-          "music room", "seminar room")
-TEMPLATES = ("This is the {}", "The {} is down the hallway", "We are in the {}",
-             "The {} is across the lobby")  # egocentric and allocentric, alternating
+CHROMIUM_ARGS = (
+    "--no-sandbox",
+    "--disable-gpu",
+    "--use-gl=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+)
+PLACES = (
+    "kitchen",
+    "library",
+    "copy room",
+    "conference room",
+    "cafeteria",
+    "lounge",
+    "mail room",
+    "office",
+    "server room",
+    "auditorium",
+    "classroom",
+    "workshop",
+    "storage room",
+    "reception",
+    "bathroom",
+    "stairwell",
+    "atrium",
+    "printer room",
+    "reading room",
+    "study room",
+    "break room",
+    "lecture hall",
+    "coat room",
+    "music room",
+    "seminar room",
+)
+TEMPLATES = (
+    "This is the {}",
+    "The {} is down the hallway",
+    "We are in the {}",
+    "The {} is across the lobby",
+)  # egocentric and allocentric, alternating
 
 
 def free_port(host: str = "127.0.0.1") -> int:
@@ -82,8 +115,9 @@ class ServedTour:
     def control(self, action: str, **query: object) -> dict:
         """POST ``/replay/{action}`` (play, pause, step, seek, speed) with query parameters."""
         params = "&".join(f"{k}={v}" for k, v in query.items())
-        return http_json("POST", f"{self.session_url}/replay/{action}" +
-                         (f"?{params}" if params else ""))
+        return http_json(
+            "POST", f"{self.session_url}/replay/{action}" + (f"?{params}" if params else "")
+        )
 
     def log_tail(self, lines: int = 30) -> str:
         text = self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
@@ -91,8 +125,12 @@ class ServedTour:
 
 
 @contextmanager
-def serve_tour(tour: str = "stata_floor1", particles: int | None = None,
-               log_path: Path | None = None, startup_s: float = 60.0) -> Iterator[ServedTour]:
+def serve_tour(
+    tour: str = "stata_floor1",
+    particles: int | None = None,
+    log_path: Path | None = None,
+    startup_s: float = 60.0,
+) -> Iterator[ServedTour]:
     """``semantic-maps serve --tour TOUR`` in a subprocess on free ports, stopped on exit.
 
     ``particles`` goes in as ``SEMANTIC_MAPS_PARTICLES`` (None: the server's default).
@@ -103,11 +141,22 @@ def serve_tour(tour: str = "stata_floor1", particles: int | None = None,
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     if particles is not None:
         env["SEMANTIC_MAPS_PARTICLES"] = str(particles)
-    command = [sys.executable, "-m", "app.cli.main", "serve", "--tour", tour, "--host", host,
-               "--port", str(port), "--viser-port", str(viser_port)]
+    command = [
+        sys.executable,
+        "-m",
+        "app.cli.main",
+        "serve",
+        "--tour",
+        tour,
+        "--host",
+        host,
+        "--port",
+        str(port),
+        "--viser-port",
+        str(viser_port),
+    ]
     with open(log_path, "wb") as log:
-        process = subprocess.Popen(command, cwd=ROOT, env=env, stdout=log,
-                                   stderr=subprocess.STDOUT)
+        process = subprocess.Popen(command, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
     served = None
     try:
         served = _wait_until_up(process, host, port, viser_port, log_path, startup_s)
@@ -121,13 +170,20 @@ def serve_tour(tour: str = "stata_floor1", particles: int | None = None,
             process.wait(5)
 
 
-def _wait_until_up(process: subprocess.Popen, host: str, port: int, viser_port: int,
-                   log_path: Path, startup_s: float) -> ServedTour:
+def _wait_until_up(
+    process: subprocess.Popen,
+    host: str,
+    port: int,
+    viser_port: int,
+    log_path: Path,
+    startup_s: float,
+) -> ServedTour:
     api, deadline = f"http://{host}:{port}", time.monotonic() + startup_s
     while time.monotonic() < deadline:
         if process.poll() is not None:
-            raise RuntimeError(f"serve exited with {process.returncode}:\n"
-                               f"{log_path.read_text(errors='replace')}")
+            raise RuntimeError(
+                f"serve exited with {process.returncode}:\n{log_path.read_text(errors='replace')}"
+            )
         try:
             sessions = http_json("GET", f"{api}/api/sessions", timeout_s=2)
             urllib.request.urlopen(f"http://{host}:{viser_port}", timeout=2).close()
@@ -137,18 +193,22 @@ def _wait_until_up(process: subprocess.Popen, host: str, port: int, viser_port: 
         if sessions:
             return ServedTour(api, f"http://{host}:{viser_port}", sessions[0]["id"], log_path)
         time.sleep(0.2)
-    raise RuntimeError(f"serve did not come up in {startup_s:.0f} s:\n"
-                       f"{log_path.read_text(errors='replace')}")
+    raise RuntimeError(
+        f"serve did not come up in {startup_s:.0f} s:\n{log_path.read_text(errors='replace')}"
+    )
 
 
 def utterance_texts(count: int) -> list[str]:
     """Distinct guide texts, egocentric and allocentric in turn (unique up to 100)."""
-    return [TEMPLATES[i % len(TEMPLATES)].format(PLACES[(i // len(TEMPLATES)) % len(PLACES)])
-            for i in range(count)]
+    return [
+        TEMPLATES[i % len(TEMPLATES)].format(PLACES[(i // len(TEMPLATES)) % len(PLACES)])
+        for i in range(count)
+    ]
 
 
-async def measure_utterances(served: ServedTour, texts: Sequence[str], spacing_s: float,
-                             timeout_s: float = 60.0) -> tuple[list[float], dict]:
+async def measure_utterances(
+    served: ServedTour, texts: Sequence[str], spacing_s: float, timeout_s: float = 60.0
+) -> tuple[list[float], dict]:
     """Send ``texts`` on the input socket; ms from each send to its first utterance event.
 
     Also returns counts of the other events seen meanwhile (node_added, outcomes).
@@ -158,8 +218,10 @@ async def measure_utterances(served: ServedTour, texts: Sequence[str], spacing_s
     sent: dict[str, list[float]] = {}
     latencies_ms: list[float] = []
     seen = {"node_added": 0, "outcomes": 0}
-    async with websockets.connect(served.socket_url("events"), max_size=None) as events, \
-            websockets.connect(served.socket_url("input"), max_size=None) as guide:
+    async with (
+        websockets.connect(served.socket_url("events"), max_size=None) as events,
+        websockets.connect(served.socket_url("input"), max_size=None) as guide,
+    ):
         await events.recv()  # the session_state greeting: subscribed from here on
 
         async def listen() -> None:
@@ -192,11 +254,16 @@ async def count_scene_frames(viser_url: str, window_s: float, ready: asyncio.Eve
 
     frames: list[tuple[float, int]] = []
     async with async_playwright() as p:
-        browser = await p.chromium.launch(executable_path=str(CHROMIUM),
-                                          args=list(CHROMIUM_ARGS), headless=True)
+        browser = await p.chromium.launch(
+            executable_path=str(CHROMIUM), args=list(CHROMIUM_ARGS), headless=True
+        )
         page = await browser.new_page(viewport={"width": 1280, "height": 800})
-        page.on("websocket", lambda ws: ws.on("framereceived", lambda payload: frames.append(
-            (time.perf_counter(), len(payload)))))
+        page.on(
+            "websocket",
+            lambda ws: ws.on(
+                "framereceived", lambda payload: frames.append((time.perf_counter(), len(payload)))
+            ),
+        )
         await page.goto(viser_url)
         await page.wait_for_selector("canvas", timeout=30_000)
         await asyncio.sleep(1.0)  # the initial scene arrives in a burst; measure after it
@@ -221,34 +288,44 @@ async def _run(served: ServedTour, args: argparse.Namespace) -> None:
     if CHROMIUM.exists() and not args.no_browser:
         try:
             import playwright  # noqa: F401 - the dev extra
+
             rate = asyncio.create_task(count_scene_frames(served.viser, args.window, ready))
         except ImportError:
-            print("scene update rate: skipped (playwright is not installed: pip install "
-                  "-e '.[dev]')")
+            print(
+                "scene update rate: skipped (playwright is not installed: pip install -e '.[dev]')"
+            )
     if rate is not None:
         await asyncio.wait_for(ready.wait(), 60)
     before = served.info()
     texts = utterance_texts(args.utterances)
     latencies, seen = await measure_utterances(served, texts, args.spacing)
     after = served.info()
-    print(f"{before['tour']}, {before['particles']} particles, {args.speed:g}x: tour time "
-          f"{before['t'] or 0:.1f} -> {after['t'] or 0:.1f} s, nodes {before['nodes']} -> "
-          f"{after['nodes']} ({seen['node_added']} node_added events), state {after['state']}")
-    print(f"utterance send -> first event ({len(texts)} sent, {args.spacing:g} s apart): "
-          f"{summary_ms(latencies)}; later events for them (labelled, queued, grounded, ...): "
-          f"{seen['outcomes']}")
+    print(
+        f"{before['tour']}, {before['particles']} particles, {args.speed:g}x: tour time "
+        f"{before['t'] or 0:.1f} -> {after['t'] or 0:.1f} s, nodes {before['nodes']} -> "
+        f"{after['nodes']} ({seen['node_added']} node_added events), state {after['state']}"
+    )
+    print(
+        f"utterance send -> first event ({len(texts)} sent, {args.spacing:g} s apart): "
+        f"{summary_ms(latencies)}; later events for them (labelled, queued, grounded, ...): "
+        f"{seen['outcomes']}"
+    )
     if rate is not None:
         measured = await rate
-        print(f"scene updates seen by the browser over {args.window:g} s: "
-              f"{measured['frames_per_s']:.1f} websocket frames/s, "
-              f"{measured['kb_per_s']:.1f} kB/s")
+        print(
+            f"scene updates seen by the browser over {args.window:g} s: "
+            f"{measured['frames_per_s']:.1f} websocket frames/s, "
+            f"{measured['kb_per_s']:.1f} kB/s"
+        )
     else:
         print("scene update rate: skipped (no browser)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m tests.benchmarks.latency_bench", description=(
-        "utterance latency and scene update rate of the served viewer"))
+    parser = argparse.ArgumentParser(
+        prog="python -m tests.benchmarks.latency_bench",
+        description=("utterance latency and scene update rate of the served viewer"),
+    )
     parser.add_argument("--utterances", type=int, default=100)
     parser.add_argument("--speed", type=float, default=10.0, help="replay x real time")
     parser.add_argument("--spacing", type=float, default=0.2, help="s between utterances")
@@ -258,8 +335,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--no-browser", action="store_true", help="skip the update rate")
     args = parser.parse_args(argv)
     with serve_tour(args.tour, args.particles) as served:
-        print(f"serving {args.tour}: API {served.api}, viser {served.viser}, log "
-              f"{served.log_path}")
+        print(f"serving {args.tour}: API {served.api}, viser {served.viser}, log {served.log_path}")
         asyncio.run(_run(served, args))
     return 0
 

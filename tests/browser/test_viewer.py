@@ -18,10 +18,13 @@ import pytest
 
 from tests.benchmarks.latency_bench import CHROMIUM, CHROMIUM_ARGS, ServedTour, serve_tour
 
-pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason=(
-    f"{CHROMIUM} is missing: the browser test needs Chromium (apt-get install chromium)"))
-playwright = pytest.importorskip("playwright.sync_api", reason=(
-    "playwright is missing: pip install -e '.[dev]'"))
+pytestmark = pytest.mark.skipif(
+    not CHROMIUM.exists(),
+    reason=(f"{CHROMIUM} is missing: the browser test needs Chromium (apt-get install chromium)"),
+)
+playwright = pytest.importorskip(
+    "playwright.sync_api", reason=("playwright is missing: pip install -e '.[dev]'")
+)
 cv2 = pytest.importorskip("cv2")
 
 TEXT = "This is the gym"
@@ -36,8 +39,9 @@ def wait_for(predicate, timeout_s: float, what: str, served: ServedTour, step_s:
         if value:
             return value
         time.sleep(step_s)
-    raise AssertionError(f"timed out after {timeout_s:.0f} s waiting for {what}; server log:\n"
-                         f"{served.log_tail()}")
+    raise AssertionError(
+        f"timed out after {timeout_s:.0f} s waiting for {what}; server log:\n{served.log_tail()}"
+    )
 
 
 def decoded(png: bytes) -> np.ndarray:
@@ -67,7 +71,8 @@ def dismiss_notifications(page) -> None:
 def say_box(page):
     """The guide panel's "Say" text input (viser's label is not tied to the input's id)."""
     row = page.locator("div.mantine-Flex-root").filter(
-        has=page.locator("label", has_text=re.compile(r"^\s*Say\s*$")))
+        has=page.locator("label", has_text=re.compile(r"^\s*Say\s*$"))
+    )
     return row.locator("input.mantine-TextInput-input").first
 
 
@@ -83,7 +88,10 @@ def first_utterance(events_url: str, text: str, timeout_s: float) -> dict | None
             except TimeoutError:
                 return None
             if (event["type"], event.get("text"), event.get("status")) == (
-                    "utterance", text, "received"):
+                "utterance",
+                text,
+                "received",
+            ):
                 return event
     return None
 
@@ -118,14 +126,17 @@ def history_rows(page, text: str) -> int:
 def test_scene_fills_in_and_typed_words_reach_the_engine(tmp_path: Path) -> None:
     from concurrent.futures import ThreadPoolExecutor
 
-    with serve_tour("stata_floor1", particles=3, log_path=tmp_path / "serve.log") as served, \
-            playwright.sync_playwright() as p:
+    with (
+        serve_tour("stata_floor1", particles=3, log_path=tmp_path / "serve.log") as served,
+        playwright.sync_playwright() as p,
+    ):
         # Back to before the tour's first message: nothing mapped, an empty scene.
         served.control("pause")
         start_t = served.info()["t_span"][0]
         assert served.control("seek", t=start_t - 1.0)["nodes"] == 0
-        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=list(CHROMIUM_ARGS),
-                                    headless=True)
+        browser = p.chromium.launch(
+            executable_path=str(CHROMIUM), args=list(CHROMIUM_ARGS), headless=True
+        )
         page = browser.new_page(viewport=VIEWPORT)
         page.goto(served.viser)
         page.wait_for_selector("canvas", timeout=30_000)
@@ -152,8 +163,9 @@ def test_scene_fills_in_and_typed_words_reach_the_engine(tmp_path: Path) -> None
             page.wait_for_timeout(300)  # viser sends the box's value before the click
             page.get_by_role("button", name="Send", exact=True).click()
             event = heard.result()
-        assert event is not None, f"no 'received' utterance event for {TEXT!r}:\n" \
-                                  f"{served.log_tail()}"
+        assert event is not None, (
+            f"no 'received' utterance event for {TEXT!r}:\n{served.log_tail()}"
+        )
         assert event["session"] == served.session_id and event["t"] >= 0
         playwright.expect(box).to_have_value("", timeout=5_000)  # the panel took the words
         # The round trip: the words come back to the browser in the history panel.

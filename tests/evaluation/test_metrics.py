@@ -7,8 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from core.evaluation.metrics import (all_pairs_path_lengths, ate_rmse, relation_error, rigid_alignment,
-                          true_revisits)
+from core.evaluation.metrics import (
+    all_pairs_path_lengths,
+    ate_rmse,
+    relation_error,
+    rigid_alignment,
+    true_revisits,
+)
 
 
 def test_ate_ignores_a_rigid_motion_and_measures_the_rest() -> None:
@@ -24,8 +29,9 @@ def test_ate_ignores_a_rigid_motion_and_measures_the_rest() -> None:
 
 
 def test_revisits_group_into_events() -> None:
-    out_and_back = np.array([[x, 0.0] for x in range(0, 40, 2)] + [[x, 1.0] for x in
-                                                                   range(38, -2, -2)])
+    out_and_back = np.array(
+        [[x, 0.0] for x in range(0, 40, 2)] + [[x, 1.0] for x in range(38, -2, -2)]
+    )
     events = true_revisits(out_and_back, np.ones(len(out_and_back), dtype=bool), min_gap=8)
     assert len(events) == 1  # the whole way back is one return
     assert events[0].later[0] > 20 and 0 in events[0].earlier

@@ -10,16 +10,18 @@ import pytest
 
 from core.config import EngineConfig
 from core.evaluation.replay import replay
-from core.tours.samples import list_sample_tours, resolve_tour
 from core.tours.io import TourReader, write_tour
+from core.tours.samples import list_sample_tours, resolve_tour
 
 
 @pytest.fixture(scope="module")
 def stata_floor1() -> dict:
     config = EngineConfig(particles=10)
     path = resolve_tour("stata_floor1")
-    return {"semantic": replay(path, config, name="stata_floor1"),
-            "baseline": replay(path, config.for_baseline(), name="stata_floor1")}
+    return {
+        "semantic": replay(path, config, name="stata_floor1"),
+        "baseline": replay(path, config.for_baseline(), name="stata_floor1"),
+    }
 
 
 def test_language_closes_the_loops_the_baseline_misses(stata_floor1: dict) -> None:
@@ -36,8 +38,13 @@ def test_result_json_has_the_documented_keys(stata_floor1: dict, tmp_path: Path)
     data = json.loads(json.dumps(stata_floor1["semantic"].to_dict()))
     assert {"tour", "mode", "config", "snapshot", "timing", "metrics"} <= set(data)
     assert set(data["timing"]["node_latency_ms"]) >= {"mean", "p50", "p95", "p99", "max"}
-    assert set(data["metrics"]) >= {"topology_mass", "ate_rmse_m", "semantic_accuracy",
-                                    "mean_path_length_m", "true_mean_path_length_m"}
+    assert set(data["metrics"]) >= {
+        "topology_mass",
+        "ate_rmse_m",
+        "semantic_accuracy",
+        "mean_path_length_m",
+        "true_mean_path_length_m",
+    }
     assert data["mode"] == "semantic" and data["config"]["particles"] == 10
     assert data["metrics"]["semantic_accuracy"]["gym"] > 0.8
 
@@ -62,8 +69,12 @@ def test_short_replay_of_every_sample_tour(name: str, tmp_path: Path) -> None:
     if result.truth.relations:
         error = result.metrics["relation_error"]
         assert error["relations_used"] > 10 and error["trans_mean_m"] < 0.5
-    heard = {clause["figure"] for event in result.engine.language
-             for clause in event.clauses if clause["kind"] == "egocentric"}
+    heard = {
+        clause["figure"]
+        for event in result.engine.language
+        for clause in event.clauses
+        if clause["kind"] == "egocentric"
+    }
     assert heard <= set(result.snapshot.vocabulary)
 
 
@@ -73,8 +84,9 @@ def test_anticipatory_descriptions_wait_for_the_places_they_describe() -> None:
     visited = [g for g in report if g["anticipatory"] and g["meant_region_first_node"] is not None]
     assert len(visited) == 5
     # said before the robot got there, applied only once it had been there ...
-    assert all(g["said_at_node"] < g["meant_region_first_node"] <= g["applied_at_node"]
-               for g in visited)
+    assert all(
+        g["said_at_node"] < g["meant_region_first_node"] <= g["applied_at_node"] for g in visited
+    )
     # ... and, for most, to the place the guide meant
     assert sum(g["correct"] for g in visited) >= 3
     summary = result.metrics["allocentric"]
@@ -86,6 +98,9 @@ def test_anticipatory_descriptions_wait_for_the_places_they_describe() -> None:
     first = report[0]
     assert lines[0].startswith(f"{first['text']!r} said at node {first['said_at_node']}: ")
     assert "meant conf32, first reached at node never" in lines[0]
-    assert any(f"applied at node {g['applied_at_node']}, likeliest figure node "
-               f"{g['likeliest_figure_node']} (region {g['meant_region']})" in line
-               for g, line in zip(report, lines) if g["correct"])
+    assert any(
+        f"applied at node {g['applied_at_node']}, likeliest figure node "
+        f"{g['likeliest_figure_node']} (region {g['meant_region']})" in line
+        for g, line in zip(report, lines)
+        if g["correct"]
+    )

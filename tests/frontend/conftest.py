@@ -9,8 +9,8 @@ import pytest
 
 from core.config import EngineConfig
 from core.evaluation.replay import ReplayResult, replay
-from core.tours.samples import resolve_tour
 from core.tours.io import TourReader, write_tour
+from core.tours.samples import resolve_tour
 
 
 def _prefix(tmp_path_factory, messages: int) -> ReplayResult:

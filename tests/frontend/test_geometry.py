@@ -1,8 +1,15 @@
 import numpy as np
 import pytest
 
-from frontend.geometry import (dashed_segments, ellipse_axes, ellipse_segments, pie_wedges,
-                               polyline_segments, world_covariance_xy, yaw_wxyz)
+from frontend.geometry import (
+    dashed_segments,
+    ellipse_axes,
+    ellipse_segments,
+    pie_wedges,
+    polyline_segments,
+    world_covariance_xy,
+    yaw_wxyz,
+)
 
 
 def _rotated(sigma_major: float, sigma_minor: float, angle: float) -> np.ndarray:

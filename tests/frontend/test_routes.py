@@ -26,14 +26,19 @@ def test_dijkstra_unreachable_and_trivial():
 
 def _node(k: int, labels: dict, counts: dict) -> NodeSnapshot:
     x, y = SQUARE[k]
-    return NodeSnapshot(k, float(k), (x, y, 0.0), tuple(tuple(r) for r in np.eye(3)), labels,
-                        counts)
+    return NodeSnapshot(
+        k, float(k), (x, y, 0.0), tuple(tuple(r) for r in np.eye(3)), labels, counts
+    )
 
 
 def test_route_to_label_runs_from_the_newest_node_to_the_likeliest():
     prior = {"gym": 0.5, "lab": 0.5}
-    nodes = (_node(0, {"gym": 0.8, "lab": 0.2}, {"gym": 1.0}), _node(1, prior, {}),
-             _node(2, {"gym": 0.6, "lab": 0.4}, {"gym": 0.5}), _node(3, prior, {}))
+    nodes = (
+        _node(0, {"gym": 0.8, "lab": 0.2}, {"gym": 1.0}),
+        _node(1, prior, {}),
+        _node(2, {"gym": 0.6, "lab": 0.4}, {"gym": 0.5}),
+        _node(3, prior, {}),
+    )
     edges = tuple(EdgeSnapshot(i, j, "temporal") for i, j in [(0, 1), (1, 2), (2, 3)])
     particle = ParticleSnapshot(0, 1.0, nodes, edges)
     assert likeliest_node(particle, "gym") == 0

@@ -57,8 +57,10 @@ def test_pies_only_above_nodes_language_touched(server, later):
     assert set(scene.pies.items) == informative
     for k in informative:
         wedge_colours = {tuple(w.color) for w in scene.pies.items[k].wedges}
-        assert scene.colours.colour(max(top.nodes[k].labels, key=top.nodes[k].labels.get)) \
+        assert (
+            scene.colours.colour(max(top.nodes[k].labels, key=top.nodes[k].labels.get))
             in wedge_colours
+        )
 
 
 def test_nodes_are_coloured_by_their_likeliest_label_and_stay_so(server, early, later):
@@ -70,8 +72,9 @@ def test_nodes_are_coloured_by_their_likeliest_label_and_stay_so(server, early, 
     for node, label in zip(later.snapshot.top.nodes, later.snapshot.top.most_likely_labels()):
         expected = palette.UNLABELLED if label is None else scene.colours.colour(label)
         assert tuple(scene.nodes.items[node.id].marker.color) == expected
-    assert set(scene.registry()["regions"]) == {label for label in
-                                                later.snapshot.top.most_likely_labels() if label}
+    assert set(scene.registry()["regions"]) == {
+        label for label in later.snapshot.top.most_likely_labels() if label
+    }
 
 
 def test_ellipses_are_the_node_frame_covariance_under_the_heading(server, later):

@@ -55,8 +55,13 @@ def test_baseline_switch_and_particle_choice(sink, early, later):
 
 
 def test_history_keeps_one_row_per_utterance(sink, later):
-    received = {"type": "utterance", "seq": 1, "node": None, "text": "The lab is down the hall",
-                "status": "received"}
+    received = {
+        "type": "utterance",
+        "seq": 1,
+        "node": None,
+        "text": "The lab is down the hall",
+        "status": "received",
+    }
     queued = {**received, "seq": 2, "node": 7, "status": "queued"}
     grounded = {**received, "seq": 5, "node": 12, "status": "grounded", "detail": "in 3 of 3"}
     other = {"type": "node_added", "seq": 3, "node": 7}
@@ -67,8 +72,7 @@ def test_history_keeps_one_row_per_utterance(sink, later):
     assert (row["status"], row["node"], row["detail"]) == ("grounded", 7, "in 3 of 3")
     sink.render_now()
     assert "grounded" in sink.guide.history.content
-    sink.publish("tour", later.snapshot, None, [{"type": "session_state", "seq": 9,
-                                                  "reset": True}])
+    sink.publish("tour", later.snapshot, None, [{"type": "session_state", "seq": 9, "reset": True}])
     assert sink.sessions["tour"].events == []
 
 
@@ -118,7 +122,8 @@ def test_start_viewer_serves_on_the_port():
 
 
 def test_publish_takes_progress_and_ignores_layers_it_does_not_know(sink, later):
-    sink.publish("tour", later.snapshot, None, [], progress=0.25, playing=False,
-                 some_future_layer=object())
+    sink.publish(
+        "tour", later.snapshot, None, [], progress=0.25, playing=False, some_future_layer=object()
+    )
     assert sink.replay.seek.value == pytest.approx(0.25)
     assert "paused" in sink.replay.status.content

@@ -78,8 +78,12 @@ def random_graph(seed: int, n: int = 60) -> GroundingGraph:
     side = int(math.sqrt(n))
     grid = np.array([(i % side, i // side) for i in range(side * side)], dtype=float) * 2.0
     xy = grid + rng.normal(0.0, 0.3, grid.shape)
-    edges = [(i, j) for i in range(len(xy)) for j in range(i + 1, len(xy))
-             if np.hypot(*(grid[i] - grid[j])) < 2.9 and rng.random() < 0.7]
+    edges = [
+        (i, j)
+        for i in range(len(xy))
+        for j in range(i + 1, len(xy))
+        if np.hypot(*(grid[i] - grid[j])) < 2.9 and rng.random() < 0.7
+    ]
     return GroundingGraph(xy, tuple(edges))
 
 
@@ -127,8 +131,7 @@ def test_through_favours_the_far_side_of_the_room(model: GroundingModel) -> None
     # robot 0 → door 1 → room 2-4 → far door 5 → figure 6; a side office 7 off door 1
     xy = np.array([[0, 0], [4, 0], [6, 0], [8, 0], [10, 0], [12, 0], [14, 0], [4, 4]], float)
     edges = ((0, 1), (1, 2), (2, 3), (3, 4), (4, 5), (5, 6), (1, 7))
-    p = model.figure_likelihoods("through", GroundingGraph(xy, edges), 0, 0.0,
-                                 one_hot(8, 2, 3, 4))
+    p = model.figure_likelihoods("through", GroundingGraph(xy, edges), 0, 0.0, one_hot(8, 2, 3, 4))
     assert p[6] > 0.6 and p[6] > p[7] + 0.3
 
 
@@ -136,11 +139,13 @@ def test_across_favours_the_opposite_side_of_the_lobby(model: GroundingModel) ->
     # a 3x3 lobby (nodes 0-8, spacing 3 m) centred at (3, 3); robot west, doors east and south-west
     lobby = [(3.0 * (i % 3), 3.0 * (i // 3)) for i in range(9)]
     xy = np.array(lobby + [(-4.0, 3.0), (10.0, 3.0), (0.0, -4.0)])
-    edges = [(i, j) for i in range(9) for j in range(i + 1, 9)
-             if math.dist(lobby[i], lobby[j]) < 3.1]
+    edges = [
+        (i, j) for i in range(9) for j in range(i + 1, 9) if math.dist(lobby[i], lobby[j]) < 3.1
+    ]
     edges += [(9, 3), (5, 10), (0, 11)]
-    p = model.figure_likelihoods("across", GroundingGraph(xy, tuple(edges)), 9, 0.0,
-                                 one_hot(12, *range(9)))
+    p = model.figure_likelihoods(
+        "across", GroundingGraph(xy, tuple(edges)), 9, 0.0, one_hot(12, *range(9))
+    )
     assert p[10] > 0.5 and p[10] > p[11] + 0.2
 
 
@@ -214,5 +219,5 @@ def test_terms_are_the_features_then_their_pairwise_products() -> None:
     x = np.arange(1.0, len(FEATURE_NAMES) + 1)  # bias column 1.0, then 2, 3, ...
     t = terms(x)[0]
     assert t.shape == (N_TERMS,) and N_TERMS == len(x) + (len(x) - 1) * len(x) // 2
-    np.testing.assert_array_equal(t[:len(x)], x)
+    np.testing.assert_array_equal(t[: len(x)], x)
     assert t[len(x)] == 2.0 * 2.0 and t[len(x) + 1] == 2.0 * 3.0 and t[-1] == x[-1] ** 2

@@ -15,8 +15,9 @@ ROBOT = 4
 
 
 def labels(relation: str, heading_rad: float = 0.0) -> np.ndarray:
-    return relation_labels(relation, GRAPH, ROBOT, heading_rad, HALLWAY, True,
-                           shortest_path_tree(GRAPH, ROBOT))
+    return relation_labels(
+        relation, GRAPH, ROBOT, heading_rad, HALLWAY, True, shortest_path_tree(GRAPH, ROBOT)
+    )
 
 
 def test_down_the_hallway_is_just_past_its_end_ahead_of_the_robot() -> None:

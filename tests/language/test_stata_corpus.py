@@ -8,10 +8,18 @@ from pathlib import Path
 
 import pytest
 
-from core.language.stata_corpus import (default_corpus_dir, AnnotatedSDC, CorpusError, evaluate_parser,
-                                    format_scores, landmarks_match, main_eval, read_corpus,
-                                    read_leniently)
 from core.errors import SemanticMapsError
+from core.language.stata_corpus import (
+    AnnotatedSDC,
+    CorpusError,
+    default_corpus_dir,
+    evaluate_parser,
+    format_scores,
+    landmarks_match,
+    main_eval,
+    read_corpus,
+    read_leniently,
+)
 
 FLOOR8 = "Direction understanding subjects Floor 8 (Final).ods"
 FLOOR1 = "Direction understanding subjects Floor 1 (Final).ods"
@@ -24,21 +32,31 @@ def corpus() -> list[AnnotatedSDC]:
 
 def test_counts_per_floor(corpus: list[AnnotatedSDC]) -> None:
     sdcs = Counter(sdc.source for sdc in corpus)
-    directions = Counter(source for source, _, _ in {(s.source, s.subject, s.route)
-                                                     for s in corpus})
+    directions = Counter(
+        source for source, _, _ in {(s.source, s.subject, s.route) for s in corpus}
+    )
     assert sdcs == {FLOOR8: 1533, FLOOR1: 1057}
     assert directions == {FLOOR8: 150, FLOOR1: 150}
     assert {sdc.subject for sdc in corpus} == set(range(15))
 
 
 def test_first_direction_spans(corpus: list[AnnotatedSDC]) -> None:
-    first = [sdc for sdc in corpus if sdc.source == FLOOR8 and sdc.subject == 0
-             and sdc.route == "R17 to R5"]
+    first = [
+        sdc
+        for sdc in corpus
+        if sdc.source == FLOOR8 and sdc.subject == 0 and sdc.route == "R17 to R5"
+    ]
     assert first[0].text.startswith("With your back to the windows, walk straight through")
     assert (first[0].relation, first[0].landmark, first[0].figure) == (
-        "With your back to", "the windows", "")
+        "With your back to",
+        "the windows",
+        "",
+    )
     assert (first[1].span_text(first[1].verb_span), first[1].relation, first[1].landmark) == (
-        "walk straight", "through", "the door near the elevators")
+        "walk straight",
+        "through",
+        "the door near the elevators",
+    )
 
 
 def test_spans_fall_inside_their_text(corpus: list[AnnotatedSDC]) -> None:
@@ -57,8 +75,14 @@ def test_evaluation_scores(corpus: list[AnnotatedSDC]) -> None:
     assert 500 < scores.evaluated < scores.sdcs
     assert scores.with_landmark <= scores.evaluated
     assert scores.predicted > 0 and scores.relation_hits > 0
-    for value in (scores.relation_precision, scores.relation_recall, scores.relation_f1,
-                  scores.landmark_precision, scores.landmark_recall, scores.landmark_f1):
+    for value in (
+        scores.relation_precision,
+        scores.relation_recall,
+        scores.relation_f1,
+        scores.landmark_precision,
+        scores.landmark_recall,
+        scores.landmark_f1,
+    ):
         assert 0.0 <= value <= 1.0
     # Route directions are imperative; the parser refuses those, so recall stays low.
     assert scores.relation_recall < 0.2
@@ -92,11 +116,16 @@ def test_lenient_reading_keeps_only_readable_segments() -> None:
     assert [(c.figure, c.relation, c.landmark) for c in clauses] == [("kitchen", "past", "lab")]
 
 
-@pytest.mark.parametrize(("predicted", "annotated", "same"), [
-    ("hallway", "the hall", True), ("walls", "the walls on the right", True),
-    ("door near the elevators", "the door near the elevators", True),
-    ("door", "the door near the elevators", False), ("kitchen", "the lab", False),
-    ("", "", False),
-])
+@pytest.mark.parametrize(
+    ("predicted", "annotated", "same"),
+    [
+        ("hallway", "the hall", True),
+        ("walls", "the walls on the right", True),
+        ("door near the elevators", "the door near the elevators", True),
+        ("door", "the door near the elevators", False),
+        ("kitchen", "the lab", False),
+        ("", "", False),
+    ],
+)
 def test_landmark_matching(predicted: str, annotated: str, same: bool) -> None:
     assert landmarks_match(predicted, annotated) is same

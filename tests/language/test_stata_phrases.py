@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from core.language.stata_phrases import evaluate_phrases, spatial_phrase
 from core.language.stata_corpus import default_corpus_dir, read_corpus
+from core.language.stata_phrases import evaluate_phrases, spatial_phrase
 
 
 def test_spatial_phrases_are_read_into_relation_and_landmark() -> None:
@@ -16,7 +16,10 @@ def test_spatial_phrases_are_read_into_relation_and_landmark() -> None:
 
 
 def test_phrase_runs_from_relation_to_landmark() -> None:
-    sdc = next(s for s in read_corpus(default_corpus_dir())
-               if s.relation.strip().lower() == "through" and s.landmark.strip())
+    sdc = next(
+        s
+        for s in read_corpus(default_corpus_dir())
+        if s.relation.strip().lower() == "through" and s.landmark.strip()
+    )
     phrase = spatial_phrase(sdc)
     assert phrase.lower().startswith("through") and phrase.endswith(sdc.landmark.strip())

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.mapping.allocentric import (AllocentricGrounder, NoAllocentricGrounding, QueuedDescription,
-                              _place_of)
 from core.language.grounding import load_default
-from core.mapping.labels import NodeLabels, Vocabulary
 from core.language.parser import parse
+from core.mapping.allocentric import (
+    AllocentricGrounder,
+    NoAllocentricGrounding,
+    QueuedDescription,
+    _place_of,
+)
+from core.mapping.labels import NodeLabels, Vocabulary
 from core.mapping.particles import Edge, Particle
 from core.mapping.pose_graph import Constraint, PoseGraph
 
@@ -38,11 +42,14 @@ def describe(text: str, node: int) -> QueuedDescription:
     return QueuedDescription(clause, text, node)
 
 
-def walk(grounder: AllocentricGrounder, particle: Particle, steps: list[np.ndarray]
-         ) -> list[tuple[int, list]]:
+def walk(
+    grounder: AllocentricGrounder, particle: Particle, steps: list[np.ndarray]
+) -> list[tuple[int, list]]:
     """Extend the map step by step, retrying the queue at every new node."""
-    return [(node, grounder.retry(particle, node))
-            for node in (extend(particle, step) for step in steps)]
+    return [
+        (node, grounder.retry(particle, node))
+        for node in (extend(particle, step) for step in steps)
+    ]
 
 
 def test_anticipatory_description_waits_until_the_robot_has_passed_the_place() -> None:

@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import itertools
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from core.config import EngineConfig
 from core.mapping.engine import Engine
-from core.tours.samples import resolve_tour
 from core.tours.io import TourReader
+from core.tours.samples import resolve_tour
 
 
 def run(messages: int, **config) -> Engine:

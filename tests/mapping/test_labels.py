@@ -32,7 +32,7 @@ def test_new_label_widens_every_node() -> None:
     labels.add_node()
     labels.observe(1, 4, 2.0)  # the fifth label heard
     alphas = labels.alphas(5)
-    np.testing.assert_allclose(alphas, [[1.2, .2, .2, .2, .2], [.2, .2, .2, .2, 2.2]])
+    np.testing.assert_allclose(alphas, [[1.2, 0.2, 0.2, 0.2, 0.2], [0.2, 0.2, 0.2, 0.2, 2.2]])
 
 
 def test_propagation_along_a_new_edge_uses_half() -> None:
@@ -68,5 +68,6 @@ def test_copy_is_independent() -> None:
 def test_cosine_similarity() -> None:
     p = np.array([0.75, 0.125, 0.125])
     q = np.array([[0.75, 0.125, 0.125], [0.125, 0.75, 0.125], [0.0, 0.0, 0.0]])
-    np.testing.assert_allclose(cosine_similarity(p, q), [1.0, (0.09375 * 2 + 0.015625) / (
-        0.75**2 + 2 * 0.125**2), 0.0])
+    np.testing.assert_allclose(
+        cosine_similarity(p, q), [1.0, (0.09375 * 2 + 0.015625) / (0.75**2 + 2 * 0.125**2), 0.0]
+    )

@@ -9,8 +9,13 @@ import numpy as np
 import pytest
 
 from core.errors import SemanticMapsError
-from core.mapping.local_maps import (LocalMap, LocalMapError, build_local_map, rasterize_points,
-                             voxel_downsample)
+from core.mapping.local_maps import (
+    LocalMap,
+    LocalMapError,
+    build_local_map,
+    rasterize_points,
+    voxel_downsample,
+)
 
 BEAMS_RAD = np.radians(np.arange(-90.0, 91.0, 1.0))
 
@@ -18,8 +23,12 @@ BEAMS_RAD = np.radians(np.arange(-90.0, 91.0, 1.0))
 def test_a_beam_lands_through_mount_and_node_pose() -> None:
     ranges = np.full(3, np.nan)
     ranges[1] = 2.0  # the straight-ahead beam
-    local_map = build_local_map([(ranges, (1.0, 0.0, math.pi / 2))], np.array([-0.1, 0.0, 0.1]),
-                                T_base_laser=(0.1, 0.0, 0.0), max_range_m=10.0)
+    local_map = build_local_map(
+        [(ranges, (1.0, 0.0, math.pi / 2))],
+        np.array([-0.1, 0.0, 0.1]),
+        T_base_laser=(0.1, 0.0, 0.0),
+        max_range_m=10.0,
+    )
     assert local_map.points_node.shape == (1, 2)
     # laser 0.1 m ahead of the base, base at (1, 0) facing +y: the return is at (1, 2.1)
     assert local_map.points_node[0] == pytest.approx([1.0, 2.1], abs=0.026)
@@ -28,8 +37,9 @@ def test_a_beam_lands_through_mount_and_node_pose() -> None:
 def test_missing_short_and_far_returns_are_dropped() -> None:
     ranges = np.array([np.nan, 0.0, 5.0, 30.0, 29.9])
     angles = np.zeros(5)
-    local_map = build_local_map([(ranges, (0.0, 0.0, 0.0))], angles, (0.0, 0.0, 0.0),
-                                max_range_m=30.0, voxel_m=0.01)
+    local_map = build_local_map(
+        [(ranges, (0.0, 0.0, 0.0))], angles, (0.0, 0.0, 0.0), max_range_m=30.0, voxel_m=0.01
+    )
     assert sorted(np.round(local_map.points_node[:, 0], 1)) == [5.0, 29.9]
 
 
@@ -47,8 +57,7 @@ def test_many_scans_of_one_wall_stay_one_voxel_thick() -> None:
 
 def test_voxel_downsample_keeps_one_centroid_per_voxel() -> None:
     points = np.array([[0.01, 0.01], [0.03, 0.03], [0.12, 0.01]])
-    assert voxel_downsample(points, 0.05) == pytest.approx(np.array([[0.02, 0.02],
-                                                                     [0.12, 0.01]]))
+    assert voxel_downsample(points, 0.05) == pytest.approx(np.array([[0.02, 0.02], [0.12, 0.01]]))
 
 
 def test_mismatched_beams_and_bad_parameters_raise_project_errors() -> None:

@@ -27,8 +27,13 @@ def corridor_points(doors_every_m: float = 4.0, half_length_m: float = 10.0) -> 
 
 
 def node(node_id: int, points: np.ndarray) -> Node:
-    return Node(id=node_id, t=float(node_id), t_due=float(node_id), T_odom_node=np.zeros(3),
-                local_map=LocalMap(points))
+    return Node(
+        id=node_id,
+        t=float(node_id),
+        t_due=float(node_id),
+        T_odom_node=np.zeros(3),
+        local_map=LocalMap(points),
+    )
 
 
 class AliasedMatcher(ScanMatcher):
@@ -71,8 +76,10 @@ def test_real_matcher_finds_the_true_offset_inside_its_window() -> None:
 
 
 def test_free_space_check_flags_a_wrong_alignment() -> None:
-    room = np.vstack([np.column_stack([np.arange(-4, 4, 0.05), np.full(160, y)]) for y in (-3, 3)]
-                     + [np.column_stack([np.full(120, x), np.arange(-3, 3, 0.05)]) for x in (-4, 4)])
+    room = np.vstack(
+        [np.column_stack([np.arange(-4, 4, 0.05), np.full(160, y)]) for y in (-3, 3)]
+        + [np.column_stack([np.full(120, x), np.arange(-3, 3, 0.05)]) for x in (-4, 4)]
+    )
     a = b = LocalMap(room)
     spaces = seen_space(a), seen_space(b)
     assert violation_share(*spaces, a, b, np.zeros(3), 0.3) < 0.01
@@ -81,7 +88,8 @@ def test_free_space_check_flags_a_wrong_alignment() -> None:
 
 def test_covariance_frames_round_trip() -> None:
     covariance = np.array([[0.5, 0.1, 0.01], [0.1, 0.2, 0.0], [0.01, 0.0, 0.05]])
-    np.testing.assert_allclose(to_tangent(to_reference(covariance, 0.7), 0.7), covariance,
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        to_tangent(to_reference(covariance, 0.7), 0.7), covariance, atol=1e-15
+    )
     rotated = to_reference(np.diag([4.0, 1.0, 0.1]), math.pi / 2)
     np.testing.assert_allclose(rotated, np.diag([1.0, 4.0, 0.1]), atol=1e-12)

@@ -6,8 +6,13 @@ import numpy as np
 import pytest
 
 from core.mapping.labels import NodeLabels
-from core.mapping.particles import (Edge, Particle, effective_sample_size, normalized_weights,
-                            systematic_resample)
+from core.mapping.particles import (
+    Edge,
+    Particle,
+    effective_sample_size,
+    normalized_weights,
+    systematic_resample,
+)
 from core.mapping.pose_graph import Constraint, PoseGraph
 
 

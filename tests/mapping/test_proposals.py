@@ -5,8 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.mapping.proposals import (distance_probabilities, label_weights, sample_edges,
-                            semantic_probabilities, world_position_covariances)
+from core.mapping.proposals import (
+    distance_probabilities,
+    label_weights,
+    sample_edges,
+    semantic_probabilities,
+    world_position_covariances,
+)
 
 TIGHT = np.eye(2) * 1e-10
 
@@ -34,8 +39,9 @@ def test_covariances_rotate_into_the_world() -> None:
 
 
 def test_semantic_similarity_and_the_frequent_label_penalty() -> None:
-    evidence = np.array([[1.0, 0, 0], [0.5, 0, 0], [0, 1.0, 0], [0, 0, 0], [0, 1.0, 0],
-                         [0, 1.0, 0], [0, 1.0, 0]])  # label 1 (hallway) on four nodes
+    evidence = np.array(
+        [[1.0, 0, 0], [0.5, 0, 0], [0, 1.0, 0], [0, 0, 0], [0, 1.0, 0], [0, 1.0, 0], [0, 1.0, 0]]
+    )  # label 1 (hallway) on four nodes
     flat = np.ones(3)
     # same label: cosine 1, times the evidence strength of each node (node 1 heard half)
     np.testing.assert_allclose(semantic_probabilities(evidence, 0, flat)[:4], [1, 0.5, 0, 0])

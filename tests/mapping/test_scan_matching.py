@@ -13,20 +13,35 @@ from hypothesis import strategies as st
 
 from core.errors import SemanticMapsError
 from core.mapping.local_maps import LocalMap, build_local_map
-from core.mapping.scan_matching import MatcherConfig, ScanMatcher, ScanMatchingError, exhaustive_match
+from core.mapping.scan_matching import (
+    MatcherConfig,
+    ScanMatcher,
+    ScanMatchingError,
+    exhaustive_match,
+)
 from core.se2 import between, compose, wrap_angle
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 BEAMS_RAD = np.radians(np.arange(-90.0, 90.5, 0.5))
 # an L-shaped room (10 x 8 m with a 5 x 4 m corner cut out) and a pillar, as wall segments
-L_ROOM = [((0, 0), (10, 0)), ((10, 0), (10, 4)), ((10, 4), (5, 4)), ((5, 4), (5, 8)),
-          ((5, 8), (0, 8)), ((0, 8), (0, 0)), ((2, 2), (2.6, 2)), ((2.6, 2), (2.6, 2.6)),
-          ((2.6, 2.6), (2, 2.6)), ((2, 2.6), (2, 2))]
+L_ROOM = [
+    ((0, 0), (10, 0)),
+    ((10, 0), (10, 4)),
+    ((10, 4), (5, 4)),
+    ((5, 4), (5, 8)),
+    ((5, 8), (0, 8)),
+    ((0, 8), (0, 0)),
+    ((2, 2), (2.6, 2)),
+    ((2.6, 2), (2.6, 2.6)),
+    ((2.6, 2.6), (2, 2.6)),
+    ((2, 2.6), (2, 2)),
+]
 CORRIDOR = [((-30, -1), (30, -1)), ((-30, 1), (30, 1))]
 
 
-def cast(segments: list, T_world_base: np.ndarray, noise_m: float,
-         rng: np.random.Generator) -> np.ndarray:
+def cast(
+    segments: list, T_world_base: np.ndarray, noise_m: float, rng: np.random.Generator
+) -> np.ndarray:
     """A tiny ray caster: ranges (beams,) from a base pose to the nearest wall, NaN if none."""
     x, y, theta = T_world_base
     d = np.stack([np.cos(theta + BEAMS_RAD), np.sin(theta + BEAMS_RAD)], axis=1)
@@ -44,8 +59,9 @@ def cast(segments: list, T_world_base: np.ndarray, noise_m: float,
     return np.where(np.isfinite(best) & (best < 25.0), ranges, np.nan)
 
 
-def node_map(segments: list, T_world_node: np.ndarray, rng: np.random.Generator,
-             noise_m: float = 0.01) -> LocalMap:
+def node_map(
+    segments: list, T_world_node: np.ndarray, rng: np.random.Generator, noise_m: float = 0.01
+) -> LocalMap:
     """Scans from three poses around a node, in the node frame."""
     scans = []
     for T_node_base in ([0.0, 0.0, 0.0], [0.4, 0.1, 0.2], [-0.3, -0.2, -0.3]):
@@ -55,20 +71,24 @@ def node_map(segments: list, T_world_node: np.ndarray, rng: np.random.Generator,
 
 
 def pose_error(actual: np.ndarray, expected: np.ndarray) -> tuple[float, float]:
-    return (float(np.hypot(*(actual[:2] - expected[:2]))),
-            abs(float(wrap_angle(actual[2] - expected[2]))))
+    return (
+        float(np.hypot(*(actual[:2] - expected[:2]))),
+        abs(float(wrap_angle(actual[2] - expected[2]))),
+    )
 
 
 @pytest.fixture(scope="module")
 def l_room_pair() -> tuple[LocalMap, LocalMap, np.ndarray]:
     rng = np.random.default_rng(7)
     T_world_a, T_world_b = np.array([3.0, 1.5, 0.3]), np.array([4.1, 2.2, 0.75])
-    return (node_map(L_ROOM, T_world_a, rng), node_map(L_ROOM, T_world_b, rng),
-            between(T_world_a, T_world_b))
+    return (
+        node_map(L_ROOM, T_world_a, rng),
+        node_map(L_ROOM, T_world_b, rng),
+        between(T_world_a, T_world_b),
+    )
 
 
-@pytest.mark.parametrize("prior_error", [(0.0, 0.0, 0.0), (0.35, -0.4, 0.12),
-                                         (-0.6, 0.5, -0.2)])
+@pytest.mark.parametrize("prior_error", [(0.0, 0.0, 0.0), (0.35, -0.4, 0.12), (-0.6, 0.5, -0.2)])
 def test_recovers_a_known_transform(l_room_pair, prior_error) -> None:
     reference, query, T_a_b = l_room_pair
     prior = T_a_b + np.array(prior_error)
@@ -103,8 +123,9 @@ def test_branch_and_bound_equals_exhaustive_search(points, offset, levels_seed, 
     query_points = (reference_points - offset[:2]) @ np.array([[c, -s], [s, c]])
     query_points += rng.normal(0.0, 0.03, query_points.shape)
     reference, query = LocalMap(reference_points), LocalMap(query_points)
-    config = MatcherConfig(angular_step_rad=0.05, levels=levels, min_points=1,
-                           max_query_points=None)
+    config = MatcherConfig(
+        angular_step_rad=0.05, levels=levels, min_points=1, max_query_points=None
+    )
     window = (0.35, 0.25, 0.15)
     fast = ScanMatcher(config).match(reference, query, (0.0, 0.0, 0.0), window)
     slow = exhaustive_match(reference, query, (0.0, 0.0, 0.0), window, config)
@@ -116,8 +137,7 @@ def test_covariance_is_positive_definite_and_long_along_a_corridor() -> None:
     rng = np.random.default_rng(3)
     T_world_a, T_world_b = np.array([0.0, 0.0, 0.0]), np.array([1.0, 0.1, 0.05])
     reference, query = node_map(CORRIDOR, T_world_a, rng), node_map(CORRIDOR, T_world_b, rng)
-    result = ScanMatcher().match(reference, query, between(T_world_a, T_world_b),
-                                 (0.5, 0.5, 0.1))
+    result = ScanMatcher().match(reference, query, between(T_world_a, T_world_b), (0.5, 0.5, 0.1))
     covariance = result.covariance
     assert np.allclose(covariance, covariance.T)
     assert np.linalg.eigvalsh(covariance).min() > 0.0
@@ -171,8 +191,8 @@ def read_flaser(path: Path) -> dict[float, tuple[np.ndarray, np.ndarray]]:
         tokens = line.split()
         if tokens[:1] == ["FLASER"]:
             n = int(tokens[1])
-            odom = np.array(tokens[n + 5:n + 8], dtype=float)
-            scans[round(float(tokens[n + 8]), 6)] = (np.array(tokens[2:2 + n], float), odom)
+            odom = np.array(tokens[n + 5 : n + 8], dtype=float)
+            scans[round(float(tokens[n + 8]), 6)] = (np.array(tokens[2 : 2 + n], float), odom)
     return scans
 
 
@@ -187,8 +207,10 @@ def test_real_aces_scans_match_the_ground_truth_relations() -> None:
         if round(t1, 6) not in scans or round(t2, 6) not in scans:
             continue
         (ranges_1, odom_1), (ranges_2, odom_2) = scans[round(t1, 6)], scans[round(t2, 6)]
-        maps = [build_local_map([(r, (0, 0, 0))], beams_rad, (0, 0, 0), max_range_m=49.0)
-                for r in (ranges_1, ranges_2)]
+        maps = [
+            build_local_map([(r, (0, 0, 0))], beams_rad, (0, 0, 0), max_range_m=49.0)
+            for r in (ranges_1, ranges_2)
+        ]
         odom_delta = between(odom_1, odom_2)
         result = matcher.match(maps[0], maps[1], odom_delta, (0.5, 0.5, 0.2))
         match_errors.append(pose_error(result.pose, np.array([dx, dy, dyaw])))

@@ -22,13 +22,13 @@ def test_docs_schema_is_generated_from_the_models() -> None:
 
 def test_schema_names_every_line_type() -> None:
     mapping = tour_json_schema()["discriminator"]["mapping"]
-    assert set(mapping) == {"header", "odometry", "scan", "utterance", "true_pose",
-                            "true_relation"}
+    assert set(mapping) == {"header", "odometry", "scan", "utterance", "true_pose", "true_relation"}
 
 
 def test_beam_angles_follow_the_geometry() -> None:
-    laser = LaserGeometry(angle_min=-math.pi / 2, angle_increment=math.pi / 180,
-                          beam_count=180, range_max=30)
+    laser = LaserGeometry(
+        angle_min=-math.pi / 2, angle_increment=math.pi / 180, beam_count=180, range_max=30
+    )
     angles = laser.beam_angles_rad()
     assert angles.shape == (180,)
     assert angles[0] == pytest.approx(-math.pi / 2)

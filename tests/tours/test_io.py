@@ -35,29 +35,53 @@ text = st.text(max_size=40)
 
 def make_header(beams: int = BEAMS, **changes) -> TourHeader:
     fields = dict(
-        name="test tour", description="unit test",
-        laser=LaserGeometry(mount=Pose2(x=0.1, y=0.0, theta=0.0), angle_min=-math.pi / 2,
-                            angle_increment=math.pi / beams, beam_count=beams, range_max=30.0),
-        provenance=Provenance(source="test", generator="pytest"), license="CC0-1.0",
-        regions=[Region(id="R1", label="Carrie's office", type="office",
-                        polygon=[(0, 0), (4, 0), (4, 3)])],
+        name="test tour",
+        description="unit test",
+        laser=LaserGeometry(
+            mount=Pose2(x=0.1, y=0.0, theta=0.0),
+            angle_min=-math.pi / 2,
+            angle_increment=math.pi / beams,
+            beam_count=beams,
+            range_max=30.0,
+        ),
+        provenance=Provenance(source="test", generator="pytest"),
+        license="CC0-1.0",
+        regions=[
+            Region(
+                id="R1", label="Carrie's office", type="office", polygon=[(0, 0), (4, 0), (4, 3)]
+            )
+        ],
     )
     return TourHeader(**(fields | changes))
 
 
-meanings = st.builds(UtteranceMeaning, kind=st.sampled_from(["egocentric", "allocentric"]),
-                     figure_region=text, relation=st.none() | text,
-                     landmark_region=st.none() | text, anticipatory=st.booleans())
+meanings = st.builds(
+    UtteranceMeaning,
+    kind=st.sampled_from(["egocentric", "allocentric"]),
+    figure_region=text,
+    relation=st.none() | text,
+    landmark_region=st.none() | text,
+    anticipatory=st.booleans(),
+)
 message_bodies = st.one_of(
     st.builds(OdometryMessage, t=st.just(0.0), x=finite, y=finite, theta=finite),
-    st.builds(ScanMessage, t=st.just(0.0),
-              ranges=st.lists(st.none() | st.floats(0, 1e4), min_size=BEAMS, max_size=BEAMS),
-              odom=st.none() | st.builds(Pose2, x=finite, y=finite, theta=finite)),
-    st.builds(UtteranceMessage, t=st.just(0.0), text=text,
-              source=st.sampled_from(["typed", "speech"]), meaning=st.none() | meanings),
+    st.builds(
+        ScanMessage,
+        t=st.just(0.0),
+        ranges=st.lists(st.none() | st.floats(0, 1e4), min_size=BEAMS, max_size=BEAMS),
+        odom=st.none() | st.builds(Pose2, x=finite, y=finite, theta=finite),
+    ),
+    st.builds(
+        UtteranceMessage,
+        t=st.just(0.0),
+        text=text,
+        source=st.sampled_from(["typed", "speech"]),
+        meaning=st.none() | meanings,
+    ),
     st.builds(TruePoseMessage, t=st.just(0.0), x=finite, y=finite, theta=finite),
-    st.builds(TrueRelationMessage, t=st.just(0.0), t1=small, t2=small, dx=finite, dy=finite,
-              dtheta=finite),
+    st.builds(
+        TrueRelationMessage, t=st.just(0.0), t1=small, t2=small, dx=finite, dy=finite, dtheta=finite
+    ),
 )
 
 
@@ -68,7 +92,9 @@ def tours(draw) -> list:
     return [body.model_copy(update={"t": t}) for body, t in zip(bodies, times)]
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(messages=tours(), compressed=st.booleans())
 def test_round_trip_is_exact(tmp_path: Path, messages: list, compressed: bool) -> None:
     path = tmp_path / ("tour.jsonl.gz" if compressed else "tour.jsonl")
@@ -101,8 +127,9 @@ def test_missing_returns_are_null_and_nan(tmp_path: Path) -> None:
 
 def test_reading_streams_lazily(tmp_path: Path) -> None:
     path = tmp_path / "tour.jsonl"
-    write_tour(path, make_header(), [OdometryMessage(t=float(i), x=i, y=0, theta=0)
-                                      for i in range(5)])
+    write_tour(
+        path, make_header(), [OdometryMessage(t=float(i), x=i, y=0, theta=0) for i in range(5)]
+    )
     with path.open("a") as file:
         file.write("this is not json\n")
     with TourReader(path) as reader:
@@ -117,18 +144,21 @@ def write_lines(path: Path, lines: list[str]) -> Path:
     return path
 
 
-@pytest.mark.parametrize(("line", "reason"), [
-    ('{"type": "odometry", "t": 0, "x": 1', "not valid JSON"),
-    ('[1, 2, 3]', "must be a JSON object"),
-    ('{"type": "laser", "t": 0}', "does not match any of the expected tags"),
-    ('{"type": "odometry", "t": 0, "x": 1, "y": 2}', "odometry: theta: Field required"),
-    ('{"type": "odometry", "t": 0, "x": "one", "y": 2, "theta": 0}', "odometry: x:"),
-    ('{"type": "odometry", "t": NaN, "x": 1, "y": 2, "theta": 0}', "odometry: t:"),
-    ('{"type": "scan", "t": 0, "ranges": [1, 2, 3]}', "3 ranges, the header's laser has 5"),
-    ('{"type": "scan", "t": 0, "ranges": [1, -2, 3, 4, 5]}', "ranges must be >= 0"),
-    ('{"type": "utterance", "t": 0, "text": "hi", "source": "shouted"}', "utterance: source"),
-    ('{"type": "odometry", "t": 0, "x": 1, "y": 2, "theta": 0, "z": 3}', "z: Extra inputs"),
-])
+@pytest.mark.parametrize(
+    ("line", "reason"),
+    [
+        ('{"type": "odometry", "t": 0, "x": 1', "not valid JSON"),
+        ("[1, 2, 3]", "must be a JSON object"),
+        ('{"type": "laser", "t": 0}', "does not match any of the expected tags"),
+        ('{"type": "odometry", "t": 0, "x": 1, "y": 2}', "odometry: theta: Field required"),
+        ('{"type": "odometry", "t": 0, "x": "one", "y": 2, "theta": 0}', "odometry: x:"),
+        ('{"type": "odometry", "t": NaN, "x": 1, "y": 2, "theta": 0}', "odometry: t:"),
+        ('{"type": "scan", "t": 0, "ranges": [1, 2, 3]}', "3 ranges, the header's laser has 5"),
+        ('{"type": "scan", "t": 0, "ranges": [1, -2, 3, 4, 5]}', "ranges must be >= 0"),
+        ('{"type": "utterance", "t": 0, "text": "hi", "source": "shouted"}', "utterance: source"),
+        ('{"type": "odometry", "t": 0, "x": 1, "y": 2, "theta": 0, "z": 3}', "z: Extra inputs"),
+    ],
+)
 def test_malformed_line_names_file_line_and_reason(tmp_path: Path, line: str, reason: str) -> None:
     good = '{"type": "odometry", "t": 0, "x": 0, "y": 0, "theta": 0}'
     path = write_lines(tmp_path / "bad.jsonl", [good, line])
@@ -140,22 +170,34 @@ def test_malformed_line_names_file_line_and_reason(tmp_path: Path, line: str, re
 
 
 def test_time_going_backwards_is_an_error(tmp_path: Path) -> None:
-    lines = ['{"type": "odometry", "t": 5, "x": 0, "y": 0, "theta": 0}',
-             '{"type": "odometry", "t": 4, "x": 0, "y": 0, "theta": 0}']
-    with pytest.raises(TourFormatError, match=r":3: odometry: time 4.0 is before"), \
-            TourReader(write_lines(tmp_path / "t.jsonl", lines)) as reader:
+    lines = [
+        '{"type": "odometry", "t": 5, "x": 0, "y": 0, "theta": 0}',
+        '{"type": "odometry", "t": 4, "x": 0, "y": 0, "theta": 0}',
+    ]
+    with (
+        pytest.raises(TourFormatError, match=r":3: odometry: time 4.0 is before"),
+        TourReader(write_lines(tmp_path / "t.jsonl", lines)) as reader,
+    ):
         list(reader)
-    with pytest.raises(TourFormatError, match="would precede"), \
-            TourWriter(tmp_path / "w.jsonl", make_header()) as writer:
+    with (
+        pytest.raises(TourFormatError, match="would precede"),
+        TourWriter(tmp_path / "w.jsonl", make_header()) as writer,
+    ):
         writer.write(OdometryMessage(t=5, x=0, y=0, theta=0))
         writer.write(OdometryMessage(t=4, x=0, y=0, theta=0))
 
 
-@pytest.mark.parametrize(("content", "reason"), [
-    ("", ":1: empty file"),
-    ('{"type": "odometry", "t": 0, "x": 0, "y": 0, "theta": 0}\n', ":1: the first line must be"),
-    ('{"type": "header", "name": "x"}\n', ":1: header: laser: Field required"),
-])
+@pytest.mark.parametrize(
+    ("content", "reason"),
+    [
+        ("", ":1: empty file"),
+        (
+            '{"type": "odometry", "t": 0, "x": 0, "y": 0, "theta": 0}\n',
+            ":1: the first line must be",
+        ),
+        ('{"type": "header", "name": "x"}\n', ":1: header: laser: Field required"),
+    ],
+)
 def test_bad_header(tmp_path: Path, content: str, reason: str) -> None:
     path = tmp_path / "h.jsonl"
     path.write_text(content)

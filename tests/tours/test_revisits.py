@@ -18,8 +18,13 @@ def square_laps(laps: int, side_m: float = 10.0, step_m: float = 0.5) -> np.ndar
         leg, along = divmod(s % (4 * side_m), side_m)
         corners = [(0, 0), (side_m, 0), (side_m, side_m), (0, side_m)]
         (x0, y0), (x1, y1) = corners[int(leg)], corners[(int(leg) + 1) % 4]
-        poses.append((x0 + (x1 - x0) * along / side_m, y0 + (y1 - y0) * along / side_m,
-                      math.pi / 2 * int(leg)))
+        poses.append(
+            (
+                x0 + (x1 - x0) * along / side_m,
+                y0 + (y1 - y0) * along / side_m,
+                math.pi / 2 * int(leg),
+            )
+        )
     return np.array(poses)
 
 
@@ -32,8 +37,15 @@ def dead_reckon(true_poses: np.ndarray, heading_bias_per_m: float) -> np.ndarray
         heading_error += heading_bias_per_m * step
         direction = math.atan2(b[1] - a[1], b[0] - a[0]) + heading_error
         last = odom[-1]
-        odom.append(np.array([last[0] + step * math.cos(direction),
-                              last[1] + step * math.sin(direction), b[2] + heading_error]))
+        odom.append(
+            np.array(
+                [
+                    last[0] + step * math.cos(direction),
+                    last[1] + step * math.sin(direction),
+                    b[2] + heading_error,
+                ]
+            )
+        )
     return np.array(odom)
 
 

@@ -7,12 +7,28 @@ from pathlib import Path
 import pytest
 
 from core.errors import UnknownTourError
-from core.tours.samples import (CATALOG_BEGIN, catalog_table, list_sample_tours, load_recipe,
-                               make_tour, recipe_paths, resolve_tour, sample_tours_dir)
+from core.tours.samples import (
+    CATALOG_BEGIN,
+    catalog_table,
+    list_sample_tours,
+    load_recipe,
+    make_tour,
+    recipe_paths,
+    resolve_tour,
+    sample_tours_dir,
+)
 from core.tours.summary import summarize_tour
 
-EXPECTED = {"stata_floor1", "stata_floor1_allocentric", "stata_floor8", "campus_large",
-            "offices", "corridors", "killian_court", "aces"}
+EXPECTED = {
+    "stata_floor1",
+    "stata_floor1_allocentric",
+    "stata_floor8",
+    "campus_large",
+    "offices",
+    "corridors",
+    "killian_court",
+    "aces",
+}
 
 
 def test_every_recipe_has_its_tour() -> None:

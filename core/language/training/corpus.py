@@ -34,8 +34,8 @@ from core.language.grounding_features import (
     batch_features,
     shortest_path_tree,
 )
-from core.tours.recipes import NarrationSpec, RouteSpec, WorldSpec, load_spec
 from core.language.relation_geometry import relation_labels
+from core.tours.recipes import NarrationSpec, RouteSpec, WorldSpec, load_spec
 from core.tours.samples import sample_tours_dir
 from core.tours.simulation.world import World, point_in_polygon, world_from_spec
 
@@ -60,8 +60,11 @@ class TourWorld:
 
     def nodes_of(self, region_id: str) -> np.ndarray:
         ids = [r.id for r in self.regions]
-        return np.flatnonzero(self.region == ids.index(region_id)) if region_id in ids \
+        return (
+            np.flatnonzero(self.region == ids.index(region_id))
+            if region_id in ids
             else np.array([], dtype=int)
+        )
 
 
 @dataclass(frozen=True)
@@ -78,13 +81,14 @@ class Examples:
     def __len__(self) -> int:
         return len(self.label)
 
-    def where(self, mask: np.ndarray) -> "Examples":
+    def where(self, mask: np.ndarray) -> Examples:
         return Examples(*(getattr(self, k)[mask] for k in self.__dataclass_fields__))
 
     @staticmethod
-    def concat(parts: list["Examples"]) -> "Examples":
-        return Examples(*(np.concatenate([getattr(p, k) for p in parts])
-                          for k in Examples.__dataclass_fields__))
+    def concat(parts: list[Examples]) -> Examples:
+        return Examples(
+            *(np.concatenate([getattr(p, k) for p in parts]) for k in Examples.__dataclass_fields__)
+        )
 
 
 @dataclass(frozen=True)
@@ -95,8 +99,9 @@ class Corpus:
     held_out_world: str
 
 
-def route_graph(world: World, waypoints_m: list[tuple[float, float]]
-                ) -> tuple[GroundingGraph, tuple[int, ...]]:
+def route_graph(
+    world: World, waypoints_m: list[tuple[float, float]]
+) -> tuple[GroundingGraph, tuple[int, ...]]:
     """Nodes every NODE_SPACING_M along the route, temporal and free revisit edges."""
     points = np.asarray(waypoints_m, dtype=float)
     seg = np.hypot(*np.diff(points, axis=0).T)
@@ -117,8 +122,9 @@ def route_graph(world: World, waypoints_m: list[tuple[float, float]]
     return GroundingGraph(xy, tuple(edges), heading), waypoint_node
 
 
-def load_tour_worlds(sources: Path | None = None, only: set[str] | None = None
-                     ) -> list[tuple[TourWorld, list]]:
+def load_tour_worlds(
+    sources: Path | None = None, only: set[str] | None = None
+) -> list[tuple[TourWorld, list]]:
     """Every simulated sample tour world (or those named in ``only``) with its allocentric
     narration entries."""
     sources = sources or sample_tours_dir() / "sources"
@@ -130,15 +136,30 @@ def load_tour_worlds(sources: Path | None = None, only: set[str] | None = None
         world = world_from_spec(load_spec(world_path, WorldSpec), folder)
         route = load_spec(folder / "route.json", RouteSpec)
         graph, waypoint_node = route_graph(world, route.waypoints)
-        region = np.array([next((k for k, r in enumerate(world.regions)
-                                 if point_in_polygon(tuple(p), r.polygon)), -1)
-                           for p in graph.xy_m])
-        entries = [e for n in sorted(folder.glob("narration*.json"))
-                   for e in load_spec(n, NarrationSpec).entries
-                   if e.meaning is not None and e.meaning.kind == "allocentric"
-                   and e.at_waypoint is not None]
-        result.append((TourWorld(folder.name, graph, region, world.regions, waypoint_node),
-                       entries))
+        region = np.array(
+            [
+                next(
+                    (
+                        k
+                        for k, r in enumerate(world.regions)
+                        if point_in_polygon(tuple(p), r.polygon)
+                    ),
+                    -1,
+                )
+                for p in graph.xy_m
+            ]
+        )
+        entries = [
+            e
+            for n in sorted(folder.glob("narration*.json"))
+            for e in load_spec(n, NarrationSpec).entries
+            if e.meaning is not None
+            and e.meaning.kind == "allocentric"
+            and e.at_waypoint is not None
+        ]
+        result.append(
+            (TourWorld(folder.name, graph, region, world.regions, waypoint_node), entries)
+        )
     return result
 
 
@@ -157,26 +178,39 @@ class _Featurizer:
         return batch_features(self.tw.graph, r, heading_rad, self.tree(l), self.tree(r).dist_m)
 
 
-def _group(feat: _Featurizer, rng: np.random.Generator, relation: str, r: int,
-           heading: float, landmark_nodes: np.ndarray, positives: np.ndarray,
-           negatives: np.ndarray, human: bool, k: int = PAIRS_PER_GROUP) -> list[tuple]:
+def _group(
+    feat: _Featurizer,
+    rng: np.random.Generator,
+    relation: str,
+    r: int,
+    heading: float,
+    landmark_nodes: np.ndarray,
+    positives: np.ndarray,
+    negatives: np.ndarray,
+    human: bool,
+    k: int = PAIRS_PER_GROUP,
+) -> list[tuple]:
     """Up to k positive and as many negative (relation, features, label, ...) rows."""
     k = min(k, len(positives), len(negatives))
     rows = []
     xy = feat.tw.graph.xy_m
-    for figures, label in ((rng.choice(positives, k, replace=False), True),
-                           (_hard_first(xy, landmark_nodes, negatives, k, rng), False)):
+    for figures, label in (
+        (rng.choice(positives, k, replace=False), True),
+        (_hard_first(xy, landmark_nodes, negatives, k, rng), False),
+    ):
         for f in figures:
             l = _landmark_node(xy, r, landmark_nodes[landmark_nodes != f], rng)
             l = int(f) if l is None else l  # a one-node region: "the figure is not the landmark"
             x = feat.rows(r, heading, l)[f]
-            rows.append((relation, x, label, float(np.hypot(*(xy[f] - xy[l]))), human,
-                         feat.tw.name))
+            rows.append(
+                (relation, x, label, float(np.hypot(*(xy[f] - xy[l]))), human, feat.tw.name)
+            )
     return rows
 
 
-def _landmark_node(xy: np.ndarray, r: int, nodes: np.ndarray, rng: np.random.Generator
-                   ) -> int | None:
+def _landmark_node(
+    xy: np.ndarray, r: int, nodes: np.ndarray, rng: np.random.Generator
+) -> int | None:
     """A node of the landmark region as the engine would pick it: nearer the robot likelier
     (``LANDMARK_SCALE_M``); None if the region has no node left."""
     if len(nodes) == 0:
@@ -185,11 +219,17 @@ def _landmark_node(xy: np.ndarray, r: int, nodes: np.ndarray, rng: np.random.Gen
     return int(rng.choice(nodes, p=weight / weight.sum()))
 
 
-def _hard_first(xy: np.ndarray, landmark_nodes: np.ndarray, negatives: np.ndarray, k: int,
-                rng: np.random.Generator) -> np.ndarray:
+def _hard_first(
+    xy: np.ndarray,
+    landmark_nodes: np.ndarray,
+    negatives: np.ndarray,
+    k: int,
+    rng: np.random.Generator,
+) -> np.ndarray:
     """k negatives, half of them from the third nearest to the landmark (hard negatives)."""
-    gap = np.min(np.hypot(*(xy[negatives, None, :] - xy[None, landmark_nodes, :])
-                          .transpose(2, 0, 1)), axis=1)
+    gap = np.min(
+        np.hypot(*(xy[negatives, None, :] - xy[None, landmark_nodes, :]).transpose(2, 0, 1)), axis=1
+    )
     near = negatives[np.argsort(gap, kind="stable")[: max(1, len(negatives) // 3)]]
     hard = rng.choice(near, min(k // 2, len(near)), replace=False)
     rest = np.setdiff1d(negatives, hard)
@@ -207,8 +247,9 @@ def geometric_examples(tw: TourWorld, rng: np.random.Generator) -> list[tuple]:
     """Examples from the geometric relation definitions at random robot nodes."""
     feat, rows = _Featurizer(tw), []
     region_ids = [k for k in range(len(tw.regions)) if np.any(tw.region == k)]
-    robots = rng.choice(tw.graph.n_nodes, min(ROBOT_NODES_PER_WORLD, tw.graph.n_nodes),
-                        replace=False)
+    robots = rng.choice(
+        tw.graph.n_nodes, min(ROBOT_NODES_PER_WORLD, tw.graph.n_nodes), replace=False
+    )
     for r in map(int, robots):
         heading, robot_tree = float(tw.graph.heading_rad[r]), feat.tree(r)
         for relation in RELATIONS:
@@ -219,14 +260,22 @@ def geometric_examples(tw: TourWorld, rng: np.random.Generator) -> list[tuple]:
             for k in own + [k for k in rng.permutation(region_ids) if k not in own]:
                 nodes = np.flatnonzero(tw.region == k)
                 hallway = any(w in tw.regions[k].type for w in _HALLWAY_WORDS)
-                labels = relation_labels(relation, tw.graph, r, heading, nodes, hallway,
-                                         robot_tree)
+                labels = relation_labels(relation, tw.graph, r, heading, nodes, hallway, robot_tree)
                 in_l = tw.region == k
                 positives = np.flatnonzero(labels == 1)
                 if len(positives) == 0:
                     continue
-                rows += _group(feat, rng, relation, r, heading, nodes, positives,
-                               _negatives(labels, in_l, rng), human=False)
+                rows += _group(
+                    feat,
+                    rng,
+                    relation,
+                    r,
+                    heading,
+                    nodes,
+                    positives,
+                    _negatives(labels, in_l, rng),
+                    human=False,
+                )
                 groups += 1
                 if groups == LANDMARKS_PER_RELATION:
                     break
@@ -239,28 +288,45 @@ def human_examples(tw: TourWorld, entries: list, rng: np.random.Generator) -> li
     xy = tw.graph.xy_m
     for entry in entries:
         meaning = entry.meaning
-        figure, landmark = tw.nodes_of(meaning.figure_region), \
-            tw.nodes_of(meaning.landmark_region)
+        figure, landmark = tw.nodes_of(meaning.figure_region), tw.nodes_of(meaning.landmark_region)
         if len(figure) == 0 or len(landmark) == 0:
             continue
         r = min(tw.waypoint_node[entry.at_waypoint], tw.graph.n_nodes - 1)
-        gap = np.min(np.hypot(*(xy[:, None, :] - xy[None, figure, :]).transpose(2, 0, 1)),
-                     axis=1)
+        gap = np.min(np.hypot(*(xy[:, None, :] - xy[None, figure, :]).transpose(2, 0, 1)), axis=1)
         far = np.flatnonzero((gap >= 6.0) & ~np.isin(np.arange(len(xy)), landmark))
-        rows += _group(feat, rng, canonical_relation(meaning.relation), r,
-                       float(tw.graph.heading_rad[r]), landmark, figure[figure != r], far,
-                       human=True, k=6)
+        rows += _group(
+            feat,
+            rng,
+            canonical_relation(meaning.relation),
+            r,
+            float(tw.graph.heading_rad[r]),
+            landmark,
+            figure[figure != r],
+            far,
+            human=True,
+            k=6,
+        )
     return rows
 
 
 def _as_examples(rows: list[tuple]) -> Examples:
     relation, x, label, d, human, world = zip(*rows)
-    return Examples(np.array(relation), np.stack(x), np.array(label, dtype=bool),
-                    np.array(d), np.array(human, dtype=bool), np.array(world))
+    return Examples(
+        np.array(relation),
+        np.stack(x),
+        np.array(label, dtype=bool),
+        np.array(d),
+        np.array(human, dtype=bool),
+        np.array(world),
+    )
 
 
-def build_corpus(seed: int = 0, held_out_world: str = HELD_OUT_WORLD,
-                 sources: Path | None = None, only: set[str] | None = None) -> Corpus:
+def build_corpus(
+    seed: int = 0,
+    held_out_world: str = HELD_OUT_WORLD,
+    sources: Path | None = None,
+    only: set[str] | None = None,
+) -> Corpus:
     """Seeded corpus over the sample tour worlds (or ``only`` those); ``held_out_world`` is
     kept for testing."""
     rng = np.random.default_rng(seed)

@@ -6,10 +6,23 @@ tour; each reader module's docstring says what it reads, skips and assumes.
 """
 
 from core.tours.log_readers.carmen import CarmenLog
-from core.tours.log_readers.conversion import (ConversionReport, convert_log, convert_recipe,
-                                         open_log, read_log)
+from core.tours.log_readers.conversion import (
+    ConversionReport,
+    convert_log,
+    convert_recipe,
+    open_log,
+    read_log,
+)
 from core.tours.log_readers.mrpt_rawlog import MrptRawlog
 from core.tours.log_readers.reorder_buffer import ReorderBuffer
 
-__all__ = ["CarmenLog", "ConversionReport", "MrptRawlog", "ReorderBuffer", "convert_log",
-           "convert_recipe", "open_log", "read_log"]
+__all__ = [
+    "CarmenLog",
+    "ConversionReport",
+    "MrptRawlog",
+    "ReorderBuffer",
+    "convert_log",
+    "convert_recipe",
+    "open_log",
+    "read_log",
+]

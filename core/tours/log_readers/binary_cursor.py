@@ -71,8 +71,12 @@ class ByteCursor:
         (first,) = self.unpack("<B")
         found = self._header_at(first)
         if found != (name, version):
-            raise TourFormatError(self.path, start, f"expected nested {name} v{version}, found "
-                                  f"{found[0]} v{found[1]}", unit="byte offset")
+            raise TourFormatError(
+                self.path,
+                start,
+                f"expected nested {name} v{version}, found {found[0]} v{found[1]}",
+                unit="byte offset",
+            )
 
     def expect_end(self, name: str) -> None:
         """Read an object's end byte; anything but 0x88 means the layout was misread."""

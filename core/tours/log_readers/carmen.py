@@ -35,17 +35,26 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from core.errors import TourFormatError
-from core.tours.log_readers.carmen_lines import (FLASER_RANGE_MAX_M, LASER_PARSERS, SKIPPED_TYPES,
-                                           LaserLine, MalformedLine, carmen_beam_increment,
-                                           number, parse_odom)
+from core.tours.format import LaserGeometry, Pose2, ScanMessage
+from core.tours.log_readers.carmen_lines import (
+    FLASER_RANGE_MAX_M,
+    LASER_PARSERS,
+    LaserLine,
+    MalformedLine,
+    carmen_beam_increment,
+    number,
+    parse_odom,
+)
 from core.tours.log_readers.records import LogRecord, ReadStats
 from core.tours.log_readers.reorder_buffer import DEFAULT_WINDOW_S, ordered_records
 from core.tours.log_readers.source_files import open_text
-from core.tours.format import LaserGeometry, Pose2, ScanMessage
 
 RANGE_MAX_PARAMS = ("robot_front_laser_max", "laser_front_laser_max_range")
-MOUNT_PARAMS = ("robot_frontlaser_offset", "robot_frontlaser_side_offset",
-                "robot_frontlaser_angular_offset")
+MOUNT_PARAMS = (
+    "robot_frontlaser_offset",
+    "robot_frontlaser_side_offset",
+    "robot_frontlaser_angular_offset",
+)
 
 
 class CarmenLog:
@@ -56,8 +65,14 @@ class CarmenLog:
 
     source = "converted from CARMEN log"
 
-    def __init__(self, path: str | Path, *, range_max_m: float | None = None,
-                 reorder_window_s: float = DEFAULT_WINDOW_S, skip_malformed: bool = False) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        range_max_m: float | None = None,
+        reorder_window_s: float = DEFAULT_WINDOW_S,
+        skip_malformed: bool = False,
+    ) -> None:
         self.path = Path(path)
         self.reorder_window_s = reorder_window_s
         self.skip_malformed = skip_malformed
@@ -96,8 +111,9 @@ class CarmenLog:
                     return LASER_PARSERS[kind](tokens)
                 except MalformedLine as error:
                     self._fail(line_number, str(error))
-        raise TourFormatError(self.path, None, "no FLASER or ROBOTLASER1 line, so the laser "
-                              "geometry is unknown")
+        raise TourFormatError(
+            self.path, None, "no FLASER or ROBOTLASER1 line, so the laser geometry is unknown"
+        )
 
     def _param(self, names: tuple[str, ...], default: float | None) -> float | None:
         for name in names:
@@ -111,19 +127,28 @@ class CarmenLog:
     def _geometry(self, first: LaserLine, range_max_m: float | None) -> LaserGeometry:
         """Beam layout from the first laser line, mount and range limit from PARAMs."""
         n = len(first.ranges_m)
-        mount = first.mount or Pose2(x=self._param(MOUNT_PARAMS[:1], 0.0),
-                                     y=self._param(MOUNT_PARAMS[1:2], 0.0),
-                                     theta=self._param(MOUNT_PARAMS[2:], 0.0))
-        limit = range_max_m or first.range_max_m or self._param(RANGE_MAX_PARAMS,
-                                                                FLASER_RANGE_MAX_M)
-        return LaserGeometry(mount=mount, angle_min=first.angle_min,
-                             angle_increment=first.angle_increment or carmen_beam_increment(n),
-                             beam_count=n, range_max=limit)
+        mount = first.mount or Pose2(
+            x=self._param(MOUNT_PARAMS[:1], 0.0),
+            y=self._param(MOUNT_PARAMS[1:2], 0.0),
+            theta=self._param(MOUNT_PARAMS[2:], 0.0),
+        )
+        limit = (
+            range_max_m or first.range_max_m or self._param(RANGE_MAX_PARAMS, FLASER_RANGE_MAX_M)
+        )
+        return LaserGeometry(
+            mount=mount,
+            angle_min=first.angle_min,
+            angle_increment=first.angle_increment or carmen_beam_increment(n),
+            beam_count=n,
+            range_max=limit,
+        )
 
     def _scan(self, line: LaserLine) -> ScanMessage:
         if len(line.ranges_m) != self.laser.beam_count:
-            raise MalformedLine(f"{line.kind}: {len(line.ranges_m)} ranges, the first laser "
-                                f"line had {self.laser.beam_count}")
+            raise MalformedLine(
+                f"{line.kind}: {len(line.ranges_m)} ranges, the first laser "
+                f"line had {self.laser.beam_count}"
+            )
         limit = self.laser.range_max
         ranges = [None if r >= limit else r for r in line.ranges_m]
         return ScanMessage(t=line.logger_t, ranges=ranges, odom=line.odom)

@@ -85,12 +85,16 @@ def parse_flaser(tokens: list[str]) -> LaserLine:
         raise MalformedLine("FLASER: no beam count")
     n = _count(tokens[1], "FLASER beam count")
     if len(tokens) != n + FLASER_EXTRA_TOKENS:
-        raise MalformedLine(f"FLASER: {len(tokens)} tokens, expected {n + FLASER_EXTRA_TOKENS}"
-                            f" for {n} ranges")
-    return LaserLine("FLASER", _ranges(tokens[2:2 + n], "FLASER"),
-                     odom=_pose(tokens[n + 5:n + 8], "FLASER odom pose"),
-                     ipc_t=number(tokens[-3], "FLASER ipc timestamp"),
-                     logger_t=number(tokens[-1], "FLASER logger timestamp"))
+        raise MalformedLine(
+            f"FLASER: {len(tokens)} tokens, expected {n + FLASER_EXTRA_TOKENS} for {n} ranges"
+        )
+    return LaserLine(
+        "FLASER",
+        _ranges(tokens[2 : 2 + n], "FLASER"),
+        odom=_pose(tokens[n + 5 : n + 8], "FLASER odom pose"),
+        ipc_t=number(tokens[-3], "FLASER ipc timestamp"),
+        logger_t=number(tokens[-1], "FLASER logger timestamp"),
+    )
 
 
 def _mount(laser: Pose2, robot: Pose2) -> Pose2:
@@ -110,17 +114,25 @@ def parse_robotlaser1(tokens: list[str]) -> LaserLine:
     if len(tokens) < 10 + n:
         raise MalformedLine(f"ROBOTLASER1: {len(tokens)} tokens, too few for {n} ranges")
     remissions = _count(tokens[9 + n], "ROBOTLASER1 remission count")
-    tail = tokens[10 + n + remissions:]
+    tail = tokens[10 + n + remissions :]
     if len(tail) != ROBOTLASER1_TAIL_TOKENS:
         expected = 10 + n + remissions + ROBOTLASER1_TAIL_TOKENS
-        raise MalformedLine(f"ROBOTLASER1: {len(tokens)} tokens, expected {expected} for {n}"
-                            f" ranges and {remissions} remissions")
+        raise MalformedLine(
+            f"ROBOTLASER1: {len(tokens)} tokens, expected {expected} for {n}"
+            f" ranges and {remissions} remissions"
+        )
     laser, robot = _pose(tail[0:3], "ROBOTLASER1 laser pose"), _pose(tail[3:6], "robot pose")
-    return LaserLine("ROBOTLASER1", _ranges(tokens[9:9 + n], "ROBOTLASER1"), odom=robot,
-                     ipc_t=number(tail[-3], "ROBOTLASER1 ipc timestamp"),
-                     logger_t=number(tail[-1], "ROBOTLASER1 logger timestamp"),
-                     angle_min=start, angle_increment=resolution, range_max_m=range_max,
-                     mount=_mount(laser, robot))
+    return LaserLine(
+        "ROBOTLASER1",
+        _ranges(tokens[9 : 9 + n], "ROBOTLASER1"),
+        odom=robot,
+        ipc_t=number(tail[-3], "ROBOTLASER1 ipc timestamp"),
+        logger_t=number(tail[-1], "ROBOTLASER1 logger timestamp"),
+        angle_min=start,
+        angle_increment=resolution,
+        range_max_m=range_max,
+        mount=_mount(laser, robot),
+    )
 
 
 def parse_odom(tokens: list[str]) -> OdometryMessage:
@@ -128,8 +140,9 @@ def parse_odom(tokens: list[str]) -> OdometryMessage:
     if len(tokens) != ODOM_TOKENS:
         raise MalformedLine(f"ODOM: {len(tokens)} tokens, expected {ODOM_TOKENS}")
     pose = _pose(tokens[1:4], "ODOM pose")
-    return OdometryMessage(t=number(tokens[-1], "ODOM logger timestamp"),
-                           x=pose.x, y=pose.y, theta=pose.theta)
+    return OdometryMessage(
+        t=number(tokens[-1], "ODOM logger timestamp"), x=pose.x, y=pose.y, theta=pose.theta
+    )
 
 
 LASER_PARSERS = {"FLASER": parse_flaser, "ROBOTLASER1": parse_robotlaser1}

@@ -32,12 +32,12 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import TourFormatError
+from core.tours.format import LaserGeometry, OdometryMessage, Pose2, ScanMessage
 from core.tours.log_readers.binary_cursor import ByteCursor
 from core.tours.log_readers.carmen_lines import carmen_beam_increment
 from core.tours.log_readers.records import LogRecord, ReadStats
 from core.tours.log_readers.reorder_buffer import DEFAULT_WINDOW_S, ordered_records
 from core.tours.log_readers.source_files import open_binary
-from core.tours.format import LaserGeometry, OdometryMessage, Pose2, ScanMessage
 
 ODOMETRY_CLASS = "mrpt::obs::CObservationOdometry"
 SCAN_CLASS = "mrpt::obs::CObservation2DRangeScan"
@@ -93,8 +93,13 @@ class MrptRawlog:
 
     source = "converted from MRPT rawlog"
 
-    def __init__(self, path: str | Path, *, nominal_rate_hz: float | None = None,
-                 reorder_window_s: float = DEFAULT_WINDOW_S) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        nominal_rate_hz: float | None = None,
+        reorder_window_s: float = DEFAULT_WINDOW_S,
+    ) -> None:
         if nominal_rate_hz is not None and nominal_rate_hz <= 0.0:
             raise ValueError("nominal_rate_hz must be > 0")
         self.path = Path(path)
@@ -105,9 +110,12 @@ class MrptRawlog:
 
     @property
     def notes(self) -> str:
-        timing = (f"times synthesized at {self.nominal_rate_hz} Hz per scan"
-                  if self.nominal_rate_hz else "times are the rawlog's (synthetic) timestamps "
-                  "relative to the first object; only their order is meaningful")
+        timing = (
+            f"times synthesized at {self.nominal_rate_hz} Hz per scan"
+            if self.nominal_rate_hz
+            else "times are the rawlog's (synthetic) timestamps "
+            "relative to the first object; only their order is meaningful"
+        )
         return f"MRPT rawlog; {timing}; ranges rounded to 1 mm"
 
     def _objects(self) -> Iterator[tuple[str, tuple]]:
@@ -127,16 +135,24 @@ class MrptRawlog:
         for name, fields in self._objects():
             if name == SCAN_CLASS:
                 ranges, range_max, mount, _ = fields
-                return LaserGeometry(mount=mount, angle_min=-math.pi / 2, beam_count=len(ranges),
-                                     angle_increment=carmen_beam_increment(len(ranges)),
-                                     range_max=range_max)
-        raise TourFormatError(self.path, None, "no CObservation2DRangeScan object, so the "
-                              "laser geometry is unknown")
+                return LaserGeometry(
+                    mount=mount,
+                    angle_min=-math.pi / 2,
+                    beam_count=len(ranges),
+                    angle_increment=carmen_beam_increment(len(ranges)),
+                    range_max=range_max,
+                )
+        raise TourFormatError(
+            self.path, None, "no CObservation2DRangeScan object, so the laser geometry is unknown"
+        )
 
     def _scan(self, t_s: float, ranges: np.ndarray, odom: Pose2 | None) -> ScanMessage:
         if len(ranges) != self.laser.beam_count:
-            raise TourFormatError(self.path, None, f"a scan has {len(ranges)} beams, the first "
-                                  f"had {self.laser.beam_count}")
+            raise TourFormatError(
+                self.path,
+                None,
+                f"a scan has {len(ranges)} beams, the first had {self.laser.beam_count}",
+            )
         ranges = np.where(ranges >= self.laser.range_max, np.nan, ranges.round(3))
         values = [None if math.isnan(r) else r for r in ranges.tolist()]
         return ScanMessage(t=t_s, ranges=values, odom=odom)
@@ -146,12 +162,19 @@ class MrptRawlog:
         for name, fields in self._objects():
             ticks = fields[-1]
             first_ticks = ticks if first_ticks is None else first_ticks
-            t_s = ((ticks - first_ticks) / TICKS_PER_S if self.nominal_rate_hz is None
-                   else scans / self.nominal_rate_hz)
+            t_s = (
+                (ticks - first_ticks) / TICKS_PER_S
+                if self.nominal_rate_hz is None
+                else scans / self.nominal_rate_hz
+            )
             if name == ODOMETRY_CLASS:
                 odom_pose, odom_ticks = fields
-                yield t_s, LogRecord(OdometryMessage(t=t_s, x=odom_pose.x, y=odom_pose.y,
-                                                     theta=odom_pose.theta))
+                yield (
+                    t_s,
+                    LogRecord(
+                        OdometryMessage(t=t_s, x=odom_pose.x, y=odom_pose.y, theta=odom_pose.theta)
+                    ),
+                )
             else:
                 odom = odom_pose if odom_ticks == ticks else None
                 yield t_s, LogRecord(self._scan(t_s, fields[0], odom), scans)
@@ -164,6 +187,9 @@ class MrptRawlog:
 
     def scan_times(self, wanted: set[float]) -> tuple[dict[float, float], set[float]]:
         """Like ``CarmenLog.scan_times``; a rawlog has no ipc times, so only tour times match."""
-        found = {record.message.t for record in self.records()
-                 if record.scan_index is not None and record.message.t in wanted}
+        found = {
+            record.message.t
+            for record in self.records()
+            if record.scan_index is not None and record.message.t in wanted
+        }
         return {}, found

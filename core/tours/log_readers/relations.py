@@ -20,10 +20,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from core.errors import TourFormatError
+from core.tours.format import TrueRelationMessage
 from core.tours.log_readers.carmen_lines import MalformedLine, number
 from core.tours.log_readers.records import LogRecord
 from core.tours.log_readers.source_files import open_text
-from core.tours.format import TrueRelationMessage
 
 RELATION_TOKENS = 8
 
@@ -43,8 +43,10 @@ class Relation:
 def parse_relation(tokens: list[str]) -> tuple[float, float, float, float, float]:
     """(t1, t2, dx, dy, dyaw) of one line's tokens; MalformedLine if it is not 8 numbers."""
     if len(tokens) != RELATION_TOKENS:
-        raise MalformedLine(f"relation: {len(tokens)} tokens, expected {RELATION_TOKENS} "
-                            "(t1 t2 dx dy dz droll dpitch dyaw)")
+        raise MalformedLine(
+            f"relation: {len(tokens)} tokens, expected {RELATION_TOKENS} "
+            "(t1 t2 dx dy dz droll dpitch dyaw)"
+        )
     values = [number(token, f"relation field {k + 1}") for k, token in enumerate(tokens)]
     return values[0], values[1], values[2], values[3], values[7]
 
@@ -69,9 +71,13 @@ def relation_times(relations: Iterable[Relation]) -> set[float]:
     return {t for relation in relations for t in (relation.t1, relation.t2)}
 
 
-def to_tour_time(relations: Iterable[Relation], ipc_to_tour: Mapping[float, float],
-                 tour_scan_times: set[float] = frozenset()) -> tuple[list[TrueRelationMessage], int]:
+def to_tour_time(
+    relations: Iterable[Relation],
+    ipc_to_tour: Mapping[float, float],
+    tour_scan_times: set[float] = frozenset(),
+) -> tuple[list[TrueRelationMessage], int]:
     """Relations as messages in tour time, sorted by ``t``; and how many were unmatched."""
+
     def tour_time(t: float) -> float | None:
         if t in ipc_to_tour:
             return ipc_to_tour[t]
@@ -83,14 +89,18 @@ def to_tour_time(relations: Iterable[Relation], ipc_to_tour: Mapping[float, floa
         if t1 is None or t2 is None:
             unmatched += 1
             continue
-        messages.append(TrueRelationMessage(t=max(t1, t2), t1=t1, t2=t2, dx=relation.dx,
-                                            dy=relation.dy, dtheta=relation.dtheta))
+        messages.append(
+            TrueRelationMessage(
+                t=max(t1, t2), t1=t1, t2=t2, dx=relation.dx, dy=relation.dy, dtheta=relation.dtheta
+            )
+        )
     messages.sort(key=lambda message: message.t)
     return messages, unmatched
 
 
-def merge_relations(records: Iterable[LogRecord],
-                    relations: list[TrueRelationMessage]) -> Iterator[LogRecord]:
+def merge_relations(
+    records: Iterable[LogRecord], relations: list[TrueRelationMessage]
+) -> Iterator[LogRecord]:
     """The records with the (time-sorted) relations merged in; a relation at time t comes
     after every record with time <= t."""
     pending = iter(relations)

@@ -68,8 +68,9 @@ class ReorderBuffer(Generic[T]):
         yield from self.flush()
 
 
-def ordered_records(unordered: Iterable[tuple[float, LogRecord]], window_s: float,
-                    stats: ReadStats) -> Iterator[LogRecord]:
+def ordered_records(
+    unordered: Iterable[tuple[float, LogRecord]], window_s: float, stats: ReadStats
+) -> Iterator[LogRecord]:
     """A reader's (time, record) pairs in time order, counted into ``stats``."""
     buffer: ReorderBuffer[LogRecord] = ReorderBuffer(window_s)
     for t_s, record in buffer.ordered(unordered):

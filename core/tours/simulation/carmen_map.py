@@ -74,9 +74,10 @@ def _skip_text_header(data: bytes, path: Path) -> int:
             raise ConfigError(f"{path}: comment header never ends (no newline)")
         offset = end + 1
     if not data.startswith(MAGIC, offset):
-        found = data[offset:offset + len(MAGIC)]
-        raise ConfigError(f"{path}: byte {offset}: not a CARMEN map: expected "
-                          f"{MAGIC.decode()!r}, found {found!r}")
+        found = data[offset : offset + len(MAGIC)]
+        raise ConfigError(
+            f"{path}: byte {offset}: not a CARMEN map: expected {MAGIC.decode()!r}, found {found!r}"
+        )
     return offset + len(MAGIC)
 
 
@@ -86,14 +87,17 @@ def _parse_gridmap(data: bytes, offset: int, size: int, path: Path) -> CarmenGri
         raise ConfigError(f"{path}: byte {offset}: GRIDMAP chunk too short ({size} bytes)")
     size_x, size_y, resolution = _GRID_HEAD.unpack_from(data, offset)
     if size_x <= 0 or size_y <= 0 or not resolution > 0.0:
-        raise ConfigError(f"{path}: byte {offset}: bad GRIDMAP header: size {size_x} x "
-                          f"{size_y}, resolution {resolution}")
+        raise ConfigError(
+            f"{path}: byte {offset}: bad GRIDMAP header: size {size_x} x "
+            f"{size_y}, resolution {resolution}"
+        )
     needed = _GRID_HEAD.size + 4 * size_x * size_y
     if size < needed:
-        raise ConfigError(f"{path}: byte {offset}: GRIDMAP of {size_x} x {size_y} cells "
-                          f"needs {needed} bytes, chunk has {size}")
-    cells = np.frombuffer(data, dtype="<f4", count=size_x * size_y,
-                          offset=offset + _GRID_HEAD.size)
+        raise ConfigError(
+            f"{path}: byte {offset}: GRIDMAP of {size_x} x {size_y} cells "
+            f"needs {needed} bytes, chunk has {size}"
+        )
+    cells = np.frombuffer(data, dtype="<f4", count=size_x * size_y, offset=offset + _GRID_HEAD.size)
     occupancy = cells.reshape(size_x, size_y).astype(np.float32)
     occupancy.setflags(write=False)
     # float32 0.1 is 0.10000000149: keep the decimal the map's author wrote
@@ -115,8 +119,10 @@ def read_carmen_map(path: str | Path) -> CarmenGridMap:
         kind, size, _label = _CHUNK_HEAD.unpack_from(data, offset)
         body = offset + _CHUNK_HEAD.size
         if size < 10 or offset + 5 + size > len(data):
-            raise ConfigError(f"{path}: byte {offset}: chunk type {kind:#04x} claims {size} "
-                              f"bytes, file has {len(data) - offset - 5} left")
+            raise ConfigError(
+                f"{path}: byte {offset}: chunk type {kind:#04x} claims {size} "
+                f"bytes, file has {len(data) - offset - 5} left"
+            )
         if kind == GRIDMAP_CHUNK:
             return _parse_gridmap(data, body, size - 10, path)
         offset += 5 + size
@@ -127,7 +133,7 @@ def _parse_tag_line(line: str, resolution_m: float, where: str) -> CarmenTag:
     fields = line.strip().split(" ", 1)
     if len(fields) != 2 or not fields[0].startswith("tag:"):
         raise ConfigError(f"{where}: expected 'tag:NAME polygon:...' or 'tag:NAME point:...'")
-    name = fields[0][len("tag:"):]
+    name = fields[0][len("tag:") :]
     kind, _, rest = fields[1].partition(":")
     if kind not in ("polygon", "point"):
         raise ConfigError(f"{where}: tag {name!r}: unknown shape {kind!r}")
@@ -148,5 +154,8 @@ def read_carmen_tags(path: str | Path, resolution_m: float) -> list[CarmenTag]:
         lines = path.read_text(encoding="utf-8").splitlines()
     except (OSError, UnicodeDecodeError) as error:
         raise ConfigError(f"{path}: cannot read tag file ({error})")
-    return [_parse_tag_line(line, resolution_m, f"{path}:{number}")
-            for number, line in enumerate(lines, start=1) if line.strip()]
+    return [
+        _parse_tag_line(line, resolution_m, f"{path}:{number}")
+        for number, line in enumerate(lines, start=1)
+        if line.strip()
+    ]

@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.errors import SemanticMapsError
+from core.tours.format import Message
 from core.tours.simulation.odometry_drift import wrap_angle
 from core.tours.simulation.route import interpolate_poses
-from core.tours.format import Message
 
 
 @dataclass(frozen=True)
@@ -52,8 +52,14 @@ def _pose_track(messages: Iterable[Message], kind: str) -> tuple[np.ndarray, np.
 def _compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a * b for one pose ``a`` (3,) and poses ``b`` (N, 3)."""
     c, s = math.cos(a[2]), math.sin(a[2])
-    return np.stack([a[0] + c * b[:, 0] - s * b[:, 1], a[1] + s * b[:, 0] + c * b[:, 1],
-                     wrap_angle(a[2] + b[:, 2])], axis=1)
+    return np.stack(
+        [
+            a[0] + c * b[:, 0] - s * b[:, 1],
+            a[1] + s * b[:, 0] + c * b[:, 1],
+            wrap_angle(a[2] + b[:, 2]),
+        ],
+        axis=1,
+    )
 
 
 def _inverse(p: np.ndarray) -> np.ndarray:
@@ -69,8 +75,10 @@ def dead_reckoning_error(messages: list[Message], at_times_s: Iterable[float]) -
     odom_t, odom = _pose_track(messages, "odometry")
     true_t, true = _pose_track(messages, "true_pose")
     t0 = max(odom_t[0], true_t[0])
-    T_world_odom = _compose(interpolate_poses(np.array([t0]), true_t, true)[0],
-                            _inverse(interpolate_poses(np.array([t0]), odom_t, odom)[0])[None])[0]
+    T_world_odom = _compose(
+        interpolate_poses(np.array([t0]), true_t, true)[0],
+        _inverse(interpolate_poses(np.array([t0]), odom_t, odom)[0])[None],
+    )[0]
     times = np.asarray(list(at_times_s), dtype=float)
     estimated = _compose(T_world_odom, interpolate_poses(times, odom_t, odom))
     truth = interpolate_poses(times, true_t, true)
@@ -82,11 +90,15 @@ def dead_reckoning_error(messages: list[Message], at_times_s: Iterable[float]) -
 def simulation_report(messages: list[Message]) -> SimulationReport:
     """Counts, duration, true path length and the drift at the last true pose."""
     true_t, true = _pose_track(messages, "true_pose")
-    counts = {kind: sum(1 for m in messages if m.type == kind)
-              for kind in ("scan", "odometry", "utterance")}
+    counts = {
+        kind: sum(1 for m in messages if m.type == kind)
+        for kind in ("scan", "odometry", "utterance")
+    }
     return SimulationReport(
         duration_s=float(messages[-1].t - messages[0].t) if messages else 0.0,
         path_length_m=float(np.sum(np.hypot(*np.diff(true[:, :2], axis=0).T))),
-        scan_count=counts["scan"], odometry_count=counts["odometry"],
+        scan_count=counts["scan"],
+        odometry_count=counts["odometry"],
         utterance_count=counts["utterance"],
-        final_drift=dead_reckoning_error(messages, [true_t[-1]])[0])
+        final_drift=dead_reckoning_error(messages, [true_t[-1]])[0],
+    )

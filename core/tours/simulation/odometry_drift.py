@@ -39,22 +39,26 @@ def wrap_angle(angle_rad: np.ndarray | float) -> np.ndarray | float:
 def true_increments(T_world_base: np.ndarray) -> MotionIncrements:
     """Motion between consecutive true poses (N, 3: x, y, theta) -> N-1 increments."""
     step = np.diff(T_world_base[:, :2], axis=0)
-    return MotionIncrements(dtrans_m=np.hypot(step[:, 0], step[:, 1]),
-                            drot_rad=wrap_angle(np.diff(T_world_base[:, 2])))
+    return MotionIncrements(
+        dtrans_m=np.hypot(step[:, 0], step[:, 1]), drot_rad=wrap_angle(np.diff(T_world_base[:, 2]))
+    )
 
 
-def measured_increments(true: MotionIncrements, spec: OdometrySpec,
-                        rng: np.random.Generator) -> MotionIncrements:
+def measured_increments(
+    true: MotionIncrements, spec: OdometrySpec, rng: np.random.Generator
+) -> MotionIncrements:
     """What the odometry measures for the true increments: biased and noisy."""
     dtrans, drot = true.dtrans_m, true.drot_rad
     n_trans = rng.standard_normal(dtrans.shape)
     n_rot = rng.standard_normal(dtrans.shape)
     trans_std = spec.trans_noise_per_sqrt_m * np.sqrt(dtrans)
-    rot_std = np.sqrt(spec.rot_noise_per_sqrt_m ** 2 * dtrans
-                      + spec.rot_noise_per_sqrt_rad ** 2 * np.abs(drot))
+    rot_std = np.sqrt(
+        spec.rot_noise_per_sqrt_m**2 * dtrans + spec.rot_noise_per_sqrt_rad**2 * np.abs(drot)
+    )
     return MotionIncrements(
         dtrans_m=(1.0 + spec.scale_bias) * dtrans + trans_std * n_trans,
-        drot_rad=drot + spec.rot_bias_per_m * dtrans + rot_std * n_rot)
+        drot_rad=drot + spec.rot_bias_per_m * dtrans + rot_std * n_rot,
+    )
 
 
 def integrate(increments: MotionIncrements) -> np.ndarray:
@@ -70,8 +74,9 @@ def integrate(increments: MotionIncrements) -> np.ndarray:
     return np.stack([x, y, wrap_angle(theta)], axis=1)
 
 
-def drifting_odometry(T_world_base: np.ndarray, spec: OdometrySpec,
-                      rng: np.random.Generator) -> np.ndarray:
+def drifting_odometry(
+    T_world_base: np.ndarray, spec: OdometrySpec, rng: np.random.Generator
+) -> np.ndarray:
     """Dead-reckoned poses T_odom_base (N, 3) for true poses T_world_base (N, 3)."""
     return integrate(measured_increments(true_increments(T_world_base), spec, rng))
 
@@ -81,5 +86,4 @@ def align_to_start(T_odom_base: np.ndarray, T_world_start: np.ndarray) -> np.nda
     x0, y0, theta0 = T_world_start
     x, y, theta = T_odom_base[:, 0], T_odom_base[:, 1], T_odom_base[:, 2]
     c, s = np.cos(theta0), np.sin(theta0)
-    return np.stack([x0 + c * x - s * y, y0 + s * x + c * y, wrap_angle(theta + theta0)],
-                    axis=1)
+    return np.stack([x0 + c * x - s * y, y0 + s * x + c * y, wrap_angle(theta + theta0)], axis=1)

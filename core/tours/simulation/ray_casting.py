@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.tours.simulation.world import World
 from core.tours.format import LaserGeometry
+from core.tours.simulation.world import World
 
 _FREE, _WALL, _OUTSIDE = 0, 1, 2
 _SCANS_PER_BATCH = 256
@@ -35,8 +35,9 @@ def _dda_setup(origin: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, .
     return cell, step, t_max, t_delta
 
 
-def _march(codes: np.ndarray, live: np.ndarray, rays: dict[str, np.ndarray],
-           limit_cells: float) -> tuple[np.ndarray, np.ndarray]:
+def _march(
+    codes: np.ndarray, live: np.ndarray, rays: dict[str, np.ndarray], limit_cells: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Step the live rays cell by cell; returns (ray index, distance in cells) of hits.
 
     ``rays`` holds per-ray arrays: ``flat`` cell index, ``tx``/``ty`` distance to the next
@@ -59,8 +60,9 @@ def _march(codes: np.ndarray, live: np.ndarray, rays: dict[str, np.ndarray],
     return np.concatenate(hit_rays or [[]]).astype(int), np.concatenate(hit_cells or [[]])
 
 
-def cast_rays(world: World, origins_m: np.ndarray, angles_rad: np.ndarray,
-              range_max_m: float) -> np.ndarray:
+def cast_rays(
+    world: World, origins_m: np.ndarray, angles_rad: np.ndarray, range_max_m: float
+) -> np.ndarray:
     """Range (m) from each origin (N, 2, world frame) along each world angle (N,).
 
     NaN where nothing is hit within ``range_max_m`` or the ray leaves the grid; 0 for a
@@ -71,17 +73,16 @@ def cast_rays(world: World, origins_m: np.ndarray, angles_rad: np.ndarray,
     codes = _coded_grid(world)
     start = (origins_m - np.asarray(world.origin_m)) / res + 1.0  # +1: the border cell
     direction = np.stack([np.cos(angles_rad), np.sin(angles_rad)], axis=1)
-    (cx, sx, tx, dx), (cy, sy, ty, dy) = (_dda_setup(start[:, k], direction[:, k])
-                                          for k in (0, 1))
+    (cx, sx, tx, dx), (cy, sy, ty, dy) = (_dda_setup(start[:, k], direction[:, k]) for k in (0, 1))
     inside = (cx >= 1) & (cy >= 1) & (cx <= size_x) & (cy <= size_y)
     flat = np.where(inside, cx * (size_y + 2) + cy, 0)
     ranges = np.full(len(angles_rad), np.nan)
     ranges[inside & (codes[flat] == _WALL)] = 0.0
     live = np.flatnonzero(inside & (codes[flat] == _FREE))
-    rays = {"flat": flat, "tx": tx, "ty": ty, "dx": dx, "dy": dy, "sx": sx * (size_y + 2),
-            "sy": sy}
-    hit_rays, hit_cells = _march(codes, live, {k: v[live] for k, v in rays.items()},
-                                 range_max_m / res)
+    rays = {"flat": flat, "tx": tx, "ty": ty, "dx": dx, "dy": dy, "sx": sx * (size_y + 2), "sy": sy}
+    hit_rays, hit_cells = _march(
+        codes, live, {k: v[live] for k, v in rays.items()}, range_max_m / res
+    )
     ranges[hit_rays] = hit_cells * res
     return ranges
 
@@ -90,13 +91,23 @@ def laser_poses(T_world_base: np.ndarray, laser: LaserGeometry) -> np.ndarray:
     """T_world_laser (N, 3: x, y, theta) from base poses (N, 3) and the laser mount."""
     x, y, theta = T_world_base[:, 0], T_world_base[:, 1], T_world_base[:, 2]
     m = laser.mount
-    return np.stack([x + np.cos(theta) * m.x - np.sin(theta) * m.y,
-                     y + np.sin(theta) * m.x + np.cos(theta) * m.y,
-                     theta + m.theta], axis=1)
+    return np.stack(
+        [
+            x + np.cos(theta) * m.x - np.sin(theta) * m.y,
+            y + np.sin(theta) * m.x + np.cos(theta) * m.y,
+            theta + m.theta,
+        ],
+        axis=1,
+    )
 
 
-def simulate_scans(world: World, T_world_base: np.ndarray, laser: LaserGeometry,
-                   range_noise_std_m: float, rng: np.random.Generator) -> np.ndarray:
+def simulate_scans(
+    world: World,
+    T_world_base: np.ndarray,
+    laser: LaserGeometry,
+    range_noise_std_m: float,
+    rng: np.random.Generator,
+) -> np.ndarray:
     """Noisy ranges (N scans, beam_count) in metres, rounded to mm; NaN = no return.
 
     Noise is gaussian with ``range_noise_std_m``; a noisy range is clipped at 0, and
@@ -105,11 +116,11 @@ def simulate_scans(world: World, T_world_base: np.ndarray, laser: LaserGeometry,
     beams = laser.beam_angles_rad()
     out = np.empty((len(T_world_base), laser.beam_count))
     for first in range(0, len(T_world_base), _SCANS_PER_BATCH):
-        poses = laser_poses(T_world_base[first:first + _SCANS_PER_BATCH], laser)
+        poses = laser_poses(T_world_base[first : first + _SCANS_PER_BATCH], laser)
         origins = np.repeat(poses[:, :2], len(beams), axis=0)
         angles = (poses[:, 2:3] + beams[None, :]).ravel()
         ranges = cast_rays(world, origins, angles, laser.range_max).reshape(len(poses), -1)
-        out[first:first + len(poses)] = ranges
+        out[first : first + len(poses)] = ranges
     noisy = np.maximum(out + rng.normal(0.0, range_noise_std_m, out.shape), 0.0)
     noisy = np.round(noisy, 3)
     noisy[(noisy < laser.range_min) | (noisy >= laser.range_max)] = np.nan

@@ -58,9 +58,14 @@ class Trajectory:
 def interpolate_poses(t_query_s: np.ndarray, t_s: np.ndarray, poses: np.ndarray) -> np.ndarray:
     """Poses (N, 3) sampled at ``t_s`` interpolated at ``t_query_s`` (heading unwrapped)."""
     theta = np.unwrap(poses[:, 2])
-    return np.stack([np.interp(t_query_s, t_s, poses[:, 0]),
-                     np.interp(t_query_s, t_s, poses[:, 1]),
-                     wrap_angle(np.interp(t_query_s, t_s, theta))], axis=1)
+    return np.stack(
+        [
+            np.interp(t_query_s, t_s, poses[:, 0]),
+            np.interp(t_query_s, t_s, poses[:, 1]),
+            wrap_angle(np.interp(t_query_s, t_s, theta)),
+        ],
+        axis=1,
+    )
 
 
 @dataclass
@@ -72,13 +77,15 @@ class _Walker:
     theta: float
     v: float = 0.0
 
-    def step(self, goal: tuple[float, float], must_stop: bool, route: RouteSpec,
-             dt: float) -> float:
+    def step(
+        self, goal: tuple[float, float], must_stop: bool, route: RouteSpec, dt: float
+    ) -> float:
         """Advance one sample toward ``goal``; returns the remaining distance (m)."""
         dx, dy = goal[0] - self.x, goal[1] - self.y
         error = float(wrap_angle(math.atan2(dy, dx) - self.theta))
-        turn = float(np.clip(HEADING_GAIN_PER_S * error, -route.max_turn_rate_rps,
-                             route.max_turn_rate_rps))
+        turn = float(
+            np.clip(HEADING_GAIN_PER_S * error, -route.max_turn_rate_rps, route.max_turn_rate_rps)
+        )
         v_cmd = route.speed_mps * max(0.0, math.cos(error)) ** 2
         if must_stop:
             v_cmd = min(v_cmd, math.sqrt(2.0 * BRAKE_MPS2 * math.hypot(dx, dy)))
@@ -96,8 +103,9 @@ def _nominal_duration_s(route: RouteSpec) -> float:
     return length / route.speed_mps + sum(route.pause_s.values())
 
 
-def follow_route(route: RouteSpec, world: World, rate_hz: float,
-                 where: str = "route") -> Trajectory:
+def follow_route(
+    route: RouteSpec, world: World, rate_hz: float, where: str = "route"
+) -> Trajectory:
     """Walk the route at ``rate_hz`` samples per second; ConfigError if it hits a wall."""
     dt = 1.0 / rate_hz
     points = [tuple(map(float, p)) for p in route.waypoints]
@@ -113,16 +121,21 @@ def follow_route(route: RouteSpec, world: World, rate_hz: float,
             samples.append((walker.x, walker.y, walker.theta))
             segments.append(target)
             if len(samples) > budget:
-                raise ConfigError(f"{where}: the robot cannot reach waypoint {target} "
-                                  f"{points[target]} (still {len(samples) * dt:.0f} s in)")
+                raise ConfigError(
+                    f"{where}: the robot cannot reach waypoint {target} "
+                    f"{points[target]} (still {len(samples) * dt:.0f} s in)"
+                )
         samples.append((walker.x, walker.y, walker.theta))
         segments.append(target)
         reached.append((len(samples) - 1) * dt)
         walker.v = 0.0 if must_stop else walker.v
         _pause(samples, segments, route.pause_s.get(target, 0.0), dt, target)
-    trajectory = Trajectory(t_s=np.arange(len(samples)) * dt,
-                            T_world_base=np.array(samples), segment=np.array(segments),
-                            waypoint_times_s=tuple(reached))
+    trajectory = Trajectory(
+        t_s=np.arange(len(samples)) * dt,
+        T_world_base=np.array(samples),
+        segment=np.array(segments),
+        waypoint_times_s=tuple(reached),
+    )
     check_free(trajectory, world, points, where)
     return trajectory
 
@@ -134,8 +147,9 @@ def _pause(samples: list, segments: list, pause_s: float, dt: float, segment: in
         segments.append(segment)
 
 
-def check_free(trajectory: Trajectory, world: World, points: list[tuple[float, float]],
-               where: str) -> None:
+def check_free(
+    trajectory: Trajectory, world: World, points: list[tuple[float, float]], where: str
+) -> None:
     """ConfigError naming the waypoint segment of the first pose inside a wall."""
     poses = trajectory.T_world_base
     blocked = np.flatnonzero(~world.free_mask(poses[:, 0], poses[:, 1]))
@@ -147,4 +161,5 @@ def check_free(trajectory: Trajectory, world: World, points: list[tuple[float, f
     raise ConfigError(
         f"{where}: the route from waypoint {start} {points[start]} to waypoint {to} "
         f"{points[to]} runs into a wall (or off the map) at ({poses[k, 0]:.2f}, "
-        f"{poses[k, 1]:.2f}) m, t = {trajectory.t_s[k]:.2f} s")
+        f"{poses[k, 1]:.2f}) m, t = {trajectory.t_s[k]:.2f} s"
+    )

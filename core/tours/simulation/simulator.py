@@ -25,16 +25,32 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import ConfigError
-from core.tours.recipes import (GridWorldSpec, LaserSpec, NarrationSpec, RouteSpec,
-                          SimulatedRecipe, WorldSpec, load_spec)
+from core.tours.format import (
+    LaserGeometry,
+    Message,
+    OdometryMessage,
+    Pose2,
+    Provenance,
+    Region,
+    ScanMessage,
+    TourHeader,
+    TruePoseMessage,
+    UtteranceMessage,
+)
+from core.tours.recipes import (
+    GridWorldSpec,
+    LaserSpec,
+    NarrationSpec,
+    RouteSpec,
+    SimulatedRecipe,
+    WorldSpec,
+    load_spec,
+)
 from core.tours.simulation.carmen_map import STATA_MAP_ATTRIBUTION
 from core.tours.simulation.odometry_drift import drifting_odometry
 from core.tours.simulation.ray_casting import simulate_scans
 from core.tours.simulation.route import Trajectory, follow_route, interpolate_poses
 from core.tours.simulation.world import world_from_spec
-from core.tours.format import (LaserGeometry, Message, OdometryMessage, Pose2, Provenance,
-                              Region, ScanMessage, TourHeader, TruePoseMessage,
-                              UtteranceMessage)
 
 _ORDER = {"odometry": 0, "true_pose": 1, "scan": 2, "utterance": 3}
 
@@ -42,10 +58,14 @@ _ORDER = {"odometry": 0, "true_pose": 1, "scan": 2, "utterance": 3}
 def laser_geometry(spec: LaserSpec) -> LaserGeometry:
     """Header laser geometry for a LaserSpec (centred-sector convention, see module doc)."""
     increment = math.radians(spec.fov_deg) / spec.beam_count
-    return LaserGeometry(mount=Pose2(x=spec.mount_x_m, y=0.0, theta=0.0),
-                         angle_min=-math.radians(spec.fov_deg) / 2 + increment / 2,
-                         angle_increment=increment, beam_count=spec.beam_count,
-                         range_min=0.0, range_max=spec.range_max_m)
+    return LaserGeometry(
+        mount=Pose2(x=spec.mount_x_m, y=0.0, theta=0.0),
+        angle_min=-math.radians(spec.fov_deg) / 2 + increment / 2,
+        angle_increment=increment,
+        beam_count=spec.beam_count,
+        range_min=0.0,
+        range_max=spec.range_max_m,
+    )
 
 
 def _generator_name() -> str:
@@ -55,8 +75,9 @@ def _generator_name() -> str:
         return "semantic-maps (version unknown)"
 
 
-def _provenance(recipe: SimulatedRecipe, recipe_dir: Path,
-                world_spec: GridWorldSpec | object) -> Provenance:
+def _provenance(
+    recipe: SimulatedRecipe, recipe_dir: Path, world_spec: GridWorldSpec | object
+) -> Provenance:
     """Source files relative to the recipe, and who made the maps."""
     files = [recipe.world, recipe.route, recipe.narration]
     attribution = recipe.attribution
@@ -66,13 +87,18 @@ def _provenance(recipe: SimulatedRecipe, recipe_dir: Path,
         files += [os.path.relpath(world_dir / name, recipe_dir) for name in extra]
         attribution = attribution or world_spec.source or STATA_MAP_ATTRIBUTION
     files = [Path(name).as_posix() for name in files]
-    return Provenance(source="simulated", source_files=files, generator=_generator_name(),
-                      attribution=attribution,
-                      notes=f"mirrors {recipe.mirrors}; seed {recipe.seed}")
+    return Provenance(
+        source="simulated",
+        source_files=files,
+        generator=_generator_name(),
+        attribution=attribution,
+        notes=f"mirrors {recipe.mirrors}; seed {recipe.seed}",
+    )
 
 
-def _utterances(narration: NarrationSpec, trajectory: Trajectory, scan_times_s: np.ndarray,
-                where: str) -> list[UtteranceMessage]:
+def _utterances(
+    narration: NarrationSpec, trajectory: Trajectory, scan_times_s: np.ndarray, where: str
+) -> list[UtteranceMessage]:
     """Utterance messages at the waypoint (or scan) each entry names."""
     messages = []
     for number, entry in enumerate(narration.entries):
@@ -83,25 +109,34 @@ def _utterances(narration: NarrationSpec, trajectory: Trajectory, scan_times_s: 
         else:
             raise ConfigError(f"{where}: entries.{number}: give at_waypoint or at_scan")
         if not 0 <= index < len(times):
-            raise ConfigError(f"{where}: entries.{number}: {what} {index} does not exist "
-                              f"(the tour has {len(times)})")
-        messages.append(UtteranceMessage(t=float(times[index]), text=entry.text,
-                                         source=entry.source, meaning=entry.meaning))
+            raise ConfigError(
+                f"{where}: entries.{number}: {what} {index} does not exist "
+                f"(the tour has {len(times)})"
+            )
+        messages.append(
+            UtteranceMessage(
+                t=float(times[index]), text=entry.text, source=entry.source, meaning=entry.meaning
+            )
+        )
     return messages
 
 
 def _pose_messages(t_s: np.ndarray, poses: np.ndarray, kind: type) -> list[Message]:
-    return [kind(t=float(t), x=float(x), y=float(y), theta=float(th))
-            for t, (x, y, th) in zip(t_s, poses)]
+    return [
+        kind(t=float(t), x=float(x), y=float(y), theta=float(th))
+        for t, (x, y, th) in zip(t_s, poses)
+    ]
 
 
-def _scan_messages(t_s: np.ndarray, ranges_m: np.ndarray,
-                   odom: np.ndarray) -> list[ScanMessage]:
+def _scan_messages(t_s: np.ndarray, ranges_m: np.ndarray, odom: np.ndarray) -> list[ScanMessage]:
     scans = []
     for t, ranges, (x, y, th) in zip(t_s, ranges_m, odom):
         values = [None if math.isnan(r) else r for r in ranges.tolist()]
-        scans.append(ScanMessage(t=float(t), ranges=values,
-                                 odom=Pose2(x=float(x), y=float(y), theta=float(th))))
+        scans.append(
+            ScanMessage(
+                t=float(t), ranges=values, odom=Pose2(x=float(x), y=float(y), theta=float(th))
+            )
+        )
     return scans
 
 
@@ -115,16 +150,16 @@ def simulate(recipe: SimulatedRecipe, recipe_dir: Path) -> tuple[TourHeader, lis
     narration = load_spec(recipe_dir / recipe.narration, NarrationSpec)
     world = world_from_spec(world_spec, world_path.parent)
     # 2. Walk the route at the odometry rate; dead-reckon it with drift.
-    trajectory = follow_route(route, world, recipe.odometry.rate_hz,
-                              where=str(recipe_dir / recipe.route))
+    trajectory = follow_route(
+        route, world, recipe.odometry.rate_hz, where=str(recipe_dir / recipe.route)
+    )
     odometry_rng, laser_rng = np.random.default_rng(recipe.seed).spawn(2)
     T_odom_base = drifting_odometry(trajectory.T_world_base, recipe.odometry, odometry_rng)
     # 3. Scan from the true poses at the laser rate.
     laser = laser_geometry(recipe.laser)
     scan_t = np.arange(0.0, trajectory.duration_s + 1e-9, 1.0 / recipe.laser.rate_hz)
     T_world_scan = trajectory.poses_at(scan_t)
-    ranges = simulate_scans(world, T_world_scan, laser, recipe.laser.range_noise_std_m,
-                            laser_rng)
+    ranges = simulate_scans(world, T_world_scan, laser, recipe.laser.range_noise_std_m, laser_rng)
     odom_at_scan = interpolate_poses(scan_t, trajectory.t_s, T_odom_base)
     # 4. Merge every stream in time order.
     messages: list[Message] = _pose_messages(trajectory.t_s, T_odom_base, OdometryMessage)
@@ -135,12 +170,22 @@ def simulate(recipe: SimulatedRecipe, recipe_dir: Path) -> tuple[TourHeader, lis
     return _header(recipe, recipe_dir, world_spec, laser, world.regions), messages
 
 
-def _header(recipe: SimulatedRecipe, recipe_dir: Path, world_spec: object,
-            laser: LaserGeometry, regions: tuple[Region, ...]) -> TourHeader:
-    return TourHeader(name=recipe.name, description=recipe.description, laser=laser,
-                      provenance=_provenance(recipe, recipe_dir, world_spec),
-                      license=recipe.license, node_spacing_m=recipe.node_spacing_m,
-                      regions=list(regions))
+def _header(
+    recipe: SimulatedRecipe,
+    recipe_dir: Path,
+    world_spec: object,
+    laser: LaserGeometry,
+    regions: tuple[Region, ...],
+) -> TourHeader:
+    return TourHeader(
+        name=recipe.name,
+        description=recipe.description,
+        laser=laser,
+        provenance=_provenance(recipe, recipe_dir, world_spec),
+        license=recipe.license,
+        node_spacing_m=recipe.node_spacing_m,
+        regions=list(regions),
+    )
 
 
 def simulate_recipe_file(recipe_path: str | Path) -> tuple[TourHeader, list[Message]]:

@@ -16,9 +16,9 @@ import cv2
 import numpy as np
 
 from core.errors import ConfigError
+from core.tours.format import Region
 from core.tours.recipes import GridWorldSpec, RegionSpec, VectorWorldSpec
 from core.tours.simulation.carmen_map import read_carmen_map, read_carmen_tags
-from core.tours.format import Region
 
 Point = tuple[float, float]
 _SHIFT = 4  # OpenCV sub-pixel bits: world points are drawn with 1/16-cell precision
@@ -44,8 +44,9 @@ class World:
     def free_mask(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
         """True where a point is inside the grid and not a wall (points outside are not free)."""
         ix, iy = self.cells_of(x_m, y_m)
-        inside = (ix >= 0) & (iy >= 0) & (ix < self.occupied.shape[0]) & \
-            (iy < self.occupied.shape[1])
+        inside = (
+            (ix >= 0) & (iy >= 0) & (ix < self.occupied.shape[0]) & (iy < self.occupied.shape[1])
+        )
         free = np.zeros(ix.shape, dtype=bool)
         free[inside] = ~self.occupied[ix[inside], iy[inside]]
         return free
@@ -92,8 +93,13 @@ def _wall_outline(wall: tuple[float, float, float, float], half_m: float) -> np.
     return np.array([p1 - a - n, p2 + a - n, p2 + a + n, p1 - a + n])
 
 
-def draw_walls(grid: np.ndarray, walls: list[tuple[float, float, float, float]],
-               origin_m: Point, resolution_m: float, thickness_m: float) -> None:
+def draw_walls(
+    grid: np.ndarray,
+    walls: list[tuple[float, float, float, float]],
+    origin_m: Point,
+    resolution_m: float,
+    thickness_m: float,
+) -> None:
     """Rasterize wall segments (x1, y1, x2, y2 in metres) into ``grid`` (uint8, in place).
 
     Walls up to one cell thick are 4-connected lines, so no ray slips diagonally through;
@@ -101,20 +107,28 @@ def draw_walls(grid: np.ndarray, walls: list[tuple[float, float, float, float]],
     """
     for wall in walls:
         if thickness_m <= 1.5 * resolution_m:
-            ends = _cv_points(np.array(wall, dtype=float).reshape(2, 2), origin_m,
-                              resolution_m)
-            cv2.line(grid, tuple(int(c) for c in ends[0]), tuple(int(c) for c in ends[1]), 1,
-                     thickness=1, lineType=cv2.LINE_4, shift=_SHIFT)
+            ends = _cv_points(np.array(wall, dtype=float).reshape(2, 2), origin_m, resolution_m)
+            cv2.line(
+                grid,
+                tuple(int(c) for c in ends[0]),
+                tuple(int(c) for c in ends[1]),
+                1,
+                thickness=1,
+                lineType=cv2.LINE_4,
+                shift=_SHIFT,
+            )
         else:
             # OpenCV fills pixels whose centres touch the outline: shrink by a quarter cell
             half_m = thickness_m / 2 - resolution_m / 4
             outline = _cv_points(_wall_outline(wall, half_m), origin_m, resolution_m)
-            cv2.fillConvexPoly(grid, outline.reshape(-1, 1, 2), 1, lineType=cv2.LINE_8,
-                               shift=_SHIFT)
+            cv2.fillConvexPoly(
+                grid, outline.reshape(-1, 1, 2), 1, lineType=cv2.LINE_8, shift=_SHIFT
+            )
 
 
-def clear_polygons(grid: np.ndarray, polygons: list[list[Point]], origin_m: Point,
-                   resolution_m: float) -> None:
+def clear_polygons(
+    grid: np.ndarray, polygons: list[list[Point]], origin_m: Point, resolution_m: float
+) -> None:
     """Set every cell inside the polygons (world metres) to free (0), in place."""
     for polygon in polygons:
         points = _cv_points(np.asarray(polygon, dtype=float), origin_m, resolution_m)
@@ -122,8 +136,13 @@ def clear_polygons(grid: np.ndarray, polygons: list[list[Point]], origin_m: Poin
 
 
 def _region(spec: RegionSpec) -> Region:
-    return Region(id=spec.id, label=spec.label, type=spec.type,
-                  polygon=[tuple(p) for p in spec.polygon], outdoor=spec.outdoor)
+    return Region(
+        id=spec.id,
+        label=spec.label,
+        type=spec.type,
+        polygon=[tuple(p) for p in spec.polygon],
+        outdoor=spec.outdoor,
+    )
 
 
 def _tagged_regions(spec: GridWorldSpec, spec_dir: Path, resolution_m: float) -> list[Region]:
@@ -138,10 +157,19 @@ def _tagged_regions(spec: GridWorldSpec, spec_dir: Path, resolution_m: float) ->
     for name, label in spec.tagged_regions.items():
         tag = tags.get(name)
         if tag is None or tag.kind != "polygon" or len(tag.points_m) < 3:
-            raise ConfigError(f"{tag_path}: tagged_regions names {name!r}, which is not a "
-                              "polygon of 3 or more points in the tag file")
-        regions.append(Region(id=label.id or name, label=label.label, type=label.type,
-                              polygon=list(tag.points_m), outdoor=label.outdoor))
+            raise ConfigError(
+                f"{tag_path}: tagged_regions names {name!r}, which is not a "
+                "polygon of 3 or more points in the tag file"
+            )
+        regions.append(
+            Region(
+                id=label.id or name,
+                label=label.label,
+                type=label.type,
+                polygon=list(tag.points_m),
+                outdoor=label.outdoor,
+            )
+        )
     return regions
 
 
@@ -150,8 +178,7 @@ def grid_world(spec: GridWorldSpec, spec_dir: Path) -> World:
     gridmap = read_carmen_map(spec_dir / spec.map_file)
     res = gridmap.resolution_m
     known = gridmap.occupancy >= 0.0
-    walls = np.where(known, gridmap.occupancy > spec.occupied_threshold,
-                     spec.unknown_is_occupied)
+    walls = np.where(known, gridmap.occupancy > spec.occupied_threshold, spec.unknown_is_occupied)
     pad = int(np.ceil(spec.padding_m / res))
     grid = np.pad(walls.astype(np.uint8), pad, constant_values=0)
     origin = (-pad * res, -pad * res)
@@ -180,13 +207,24 @@ def vector_world(spec: VectorWorldSpec) -> World:
     return _frozen_world(spec.name, grid, res, origin, regions, spec.outdoor)
 
 
-def _frozen_world(name: str, grid: np.ndarray, res: float, origin: Point,
-                  regions: list[Region], outdoor: list[list[Point]]) -> World:
+def _frozen_world(
+    name: str,
+    grid: np.ndarray,
+    res: float,
+    origin: Point,
+    regions: list[Region],
+    outdoor: list[list[Point]],
+) -> World:
     occupied = grid.astype(bool)
     occupied.setflags(write=False)
-    return World(name=name, occupied=occupied, resolution_m=res, origin_m=origin,
-                 regions=tuple(regions),
-                 outdoor_polygons=tuple(tuple(tuple(p) for p in poly) for poly in outdoor))
+    return World(
+        name=name,
+        occupied=occupied,
+        resolution_m=res,
+        origin_m=origin,
+        regions=tuple(regions),
+        outdoor_polygons=tuple(tuple(tuple(p) for p in poly) for poly in outdoor),
+    )
 
 
 def world_from_spec(spec: GridWorldSpec | VectorWorldSpec, spec_dir: Path) -> World:

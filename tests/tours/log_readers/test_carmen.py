@@ -59,8 +59,9 @@ def test_zero_window_clamps_every_message_behind_the_running_maximum():
 
 
 def test_intel_no_return_readings_become_null():
-    nulls = sum(r.message.ranges.count(None) for r in CarmenLog(INTEL).records()
-                if r.message.type == "scan")
+    nulls = sum(
+        r.message.ranges.count(None) for r in CarmenLog(INTEL).records() if r.message.type == "scan"
+    )
     assert nulls == 2153
 
 
@@ -96,8 +97,9 @@ def test_robotlaser1_geometry_mount_odom_and_skips():
     assert (laser.beam_count, laser.range_max) == (181, 81.9)
     assert laser.angle_min == pytest.approx(-1.570796)
     assert laser.angle_increment == pytest.approx(0.017453)
-    assert (laser.mount.x, laser.mount.y, laser.mount.theta) == pytest.approx((0.22, 0, 0),
-                                                                              abs=1e-5)
+    assert (laser.mount.x, laser.mount.y, laser.mount.theta) == pytest.approx(
+        (0.22, 0, 0), abs=1e-5
+    )
     scans = [r.message for r in records if r.message.type == "scan"]
     assert [s.t for s in scans] == pytest.approx([0.1, 0.3])
     assert scans[1].odom.x == pytest.approx(1.1)
@@ -112,12 +114,22 @@ def _corrupt(tmp_path, line_number: int, edit) -> str:
     return path
 
 
-@pytest.mark.parametrize("line_number, edit, reason", [
-    (15, lambda line: line.rsplit(" ", 4)[0] + " " + line.rsplit(" ", 3)[1] + " nohost 0.11",
-     "FLASER: 190 tokens, expected 191 for 180 ranges"),
-    (15, lambda line: line.replace(" 12.51 ", " abc ", 1), "FLASER range 2: 'abc' is not a number"),
-    (16, lambda line: line + " 7", "ODOM: 11 tokens, expected 10"),
-])
+@pytest.mark.parametrize(
+    "line_number, edit, reason",
+    [
+        (
+            15,
+            lambda line: line.rsplit(" ", 4)[0] + " " + line.rsplit(" ", 3)[1] + " nohost 0.11",
+            "FLASER: 190 tokens, expected 191 for 180 ranges",
+        ),
+        (
+            15,
+            lambda line: line.replace(" 12.51 ", " abc ", 1),
+            "FLASER range 2: 'abc' is not a number",
+        ),
+        (16, lambda line: line + " 7", "ODOM: 11 tokens, expected 10"),
+    ],
+)
 def test_malformed_line_names_file_and_line(tmp_path, line_number, edit, reason):
     path = _corrupt(tmp_path, line_number, edit)
     with pytest.raises(TourFormatError) as caught:

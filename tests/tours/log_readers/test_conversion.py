@@ -6,12 +6,16 @@ from pathlib import Path
 import pytest
 
 from core.errors import ConfigError, TourFormatError
+from core.tours.io import TourReader
 from core.tours.log_readers import convert_log, convert_recipe, read_log
 from core.tours.recipes import ConvertedRecipe, NarrationEntry, NarrationSpec
-from core.tours.io import TourReader
 
 DATA = Path(__file__).resolve().parents[2] / "data"
-ACES, INTEL, KILLIAN = DATA / "aces_head.clf", DATA / "intel_head.clf.gz", DATA / "killian_head.rawlog.gz"
+ACES, INTEL, KILLIAN = (
+    DATA / "aces_head.clf",
+    DATA / "intel_head.clf.gz",
+    DATA / "killian_head.rawlog.gz",
+)
 
 
 def _read(path: Path) -> tuple:
@@ -59,9 +63,13 @@ def test_decimation_keeps_every_kth_scan_and_all_odometry(tmp_path):
 
 def test_narration_is_said_at_its_scans_time_even_if_decimated(tmp_path):
     first_times = [m.t for m in read_log(ACES)[1] if m.type == "scan"]
-    narration = NarrationSpec(entries=[NarrationEntry(at_scan=3, text="This is the lab"),
-                                       NarrationEntry(at_scan=8, text="We are in the hall"),
-                                       NarrationEntry(at_scan=9999, text="never")])
+    narration = NarrationSpec(
+        entries=[
+            NarrationEntry(at_scan=3, text="This is the lab"),
+            NarrationEntry(at_scan=8, text="We are in the hall"),
+            NarrationEntry(at_scan=9999, text="never"),
+        ]
+    )
     report = convert_log(ACES, tmp_path / "t.jsonl", decimate=2, narration=narration)
     _, messages = _read(tmp_path / "t.jsonl")
     said = [(m.t, m.text) for m in messages if m.type == "utterance"]
@@ -78,14 +86,26 @@ def test_narration_entry_without_at_scan_is_a_config_error(tmp_path):
 def test_convert_recipe_resolves_paths_against_base_dir(tmp_path):
     shutil.copy(ACES, tmp_path / "log.clf")
     shutil.copy(DATA / "aces_head.relations", tmp_path / "log.relations")
-    (tmp_path / "narration.json").write_text(json.dumps(
-        {"entries": [{"at_scan": 10, "text": "This is the entrance"}]}))
-    recipe = ConvertedRecipe(name="mini", description="d", mirrors="none", log="log.clf",
-                             relations="log.relations", narration="narration.json",
-                             decimate=2, node_spacing_m=2.5, license="CC-BY-3.0",
-                             attribution="Beeson")
+    (tmp_path / "narration.json").write_text(
+        json.dumps({"entries": [{"at_scan": 10, "text": "This is the entrance"}]})
+    )
+    recipe = ConvertedRecipe(
+        name="mini",
+        description="d",
+        mirrors="none",
+        log="log.clf",
+        relations="log.relations",
+        narration="narration.json",
+        decimate=2,
+        node_spacing_m=2.5,
+        license="CC-BY-3.0",
+        attribution="Beeson",
+    )
     report = convert_recipe(recipe, tmp_path, tmp_path / "out.jsonl")
     header, messages = _read(tmp_path / "out.jsonl")
     assert (header.name, header.node_spacing_m, header.provenance.attribution) == (
-        "mini", 2.5, "Beeson")
+        "mini",
+        2.5,
+        "Beeson",
+    )
     assert (report.scans, report.true_relations, report.utterances) == (87, 8, 1)

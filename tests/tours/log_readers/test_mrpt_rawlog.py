@@ -5,8 +5,8 @@ from pathlib import Path
 import pytest
 
 from core.errors import TourFormatError
-from core.tours.log_readers.mrpt_rawlog import MrptRawlog
 from core.tours.format import Pose2
+from core.tours.log_readers.mrpt_rawlog import MrptRawlog
 
 KILLIAN = Path(__file__).resolve().parents[2] / "data" / "killian_head.rawlog.gz"
 SCAN_NAME = b"mrpt::obs::CObservation2DRangeScan"
@@ -48,8 +48,11 @@ def test_times_are_relative_synthetic_stamps_in_order():
 
 
 def test_nominal_rate_gives_scan_k_time_k_over_rate():
-    scans = [r.message for r in MrptRawlog(KILLIAN, nominal_rate_hz=4.0).records()
-             if r.message.type == "scan"]
+    scans = [
+        r.message
+        for r in MrptRawlog(KILLIAN, nominal_rate_hz=4.0).records()
+        if r.message.type == "scan"
+    ]
     assert [s.t for s in scans[:3]] == [0.0, 0.25, 0.5]
     assert scans[-1].t == pytest.approx(99 / 4.0)
 
@@ -67,18 +70,23 @@ def test_bad_end_byte_names_its_byte_offset(tmp_path):
     data[end_of_first_object] = 0x00
     with pytest.raises(TourFormatError) as caught:
         list(MrptRawlog(_write(tmp_path, bytes(data))).records())
-    assert str(caught.value) == (f"{tmp_path / 'bad.rawlog'}: byte offset {end_of_first_object}:"
-                                 " bad end byte 0x00 after mrpt::obs::CObservationOdometry "
-                                 "(expected 0x88)")
+    assert str(caught.value) == (
+        f"{tmp_path / 'bad.rawlog'}: byte offset {end_of_first_object}:"
+        " bad end byte 0x00 after mrpt::obs::CObservationOdometry "
+        "(expected 0x88)"
+    )
 
 
 def test_unknown_class_names_the_object_offset(tmp_path):
     data = _raw()
     second = data.index(SCAN_NAME) - 1
     name = b"mrpt::obs::CObservationImage"
-    bad = data[:second] + bytes([0x80 | len(name)]) + name + b"\x01" + data[second + 40:]
-    with pytest.raises(TourFormatError, match=rf"byte offset {second}: unsupported class: "
-                                              r"mrpt::obs::CObservationImage v1"):
+    bad = data[:second] + bytes([0x80 | len(name)]) + name + b"\x01" + data[second + 40 :]
+    with pytest.raises(
+        TourFormatError,
+        match=rf"byte offset {second}: unsupported class: "
+        r"mrpt::obs::CObservationImage v1",
+    ):
         list(MrptRawlog(_write(tmp_path, bad)).records())
 
 

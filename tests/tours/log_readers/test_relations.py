@@ -3,11 +3,15 @@ from pathlib import Path
 import pytest
 
 from core.errors import TourFormatError
+from core.tours.format import OdometryMessage
 from core.tours.log_readers.carmen import CarmenLog
 from core.tours.log_readers.records import LogRecord
-from core.tours.log_readers.relations import (merge_relations, read_relations, relation_times,
-                                        to_tour_time)
-from core.tours.format import OdometryMessage
+from core.tours.log_readers.relations import (
+    merge_relations,
+    read_relations,
+    relation_times,
+    to_tour_time,
+)
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 ACES, RELATIONS = DATA / "aces_head.clf", DATA / "aces_head.relations"
@@ -24,7 +28,8 @@ def test_relations_file_is_read_in_full():
     assert len(relations) == 14
     first = relations[0]
     assert (first.t1, first.t2, first.dx, first.dy, first.dtheta) == pytest.approx(
-        (90.239599, 90.719599, 0.42233, -0.00075, 0.01726))
+        (90.239599, 90.719599, 0.42233, -0.00075, 0.01726)
+    )
 
 
 def test_relations_map_ipc_times_to_logger_times():
@@ -61,5 +66,6 @@ def test_malformed_relation_line_names_file_and_line(tmp_path):
     path.write_text(RELATIONS.read_text().splitlines()[0] + "\n1.0 2.0 0.1\n")
     with pytest.raises(TourFormatError) as caught:
         read_relations(path)
-    assert str(caught.value) == (f"{path}:2: relation: 3 tokens, expected 8 "
-                                 "(t1 t2 dx dy dz droll dpitch dyaw)")
+    assert str(caught.value) == (
+        f"{path}:2: relation: 3 tokens, expected 8 (t1 t2 dx dy dz droll dpitch dyaw)"
+    )

@@ -6,15 +6,22 @@ from core.tours.log_readers.reorder_buffer import ReorderBuffer
 def test_items_within_the_window_come_out_sorted_and_stable():
     pairs = [(0.0, "a"), (1.0, "b"), (0.5, "c"), (1.0, "d"), (3.5, "e"), (3.0, "f")]
     buffer: ReorderBuffer[str] = ReorderBuffer(window_s=2.0)
-    assert list(buffer.ordered(pairs)) == [(0.0, "a"), (0.5, "c"), (1.0, "b"), (1.0, "d"),
-                                           (3.0, "f"), (3.5, "e")]
+    assert list(buffer.ordered(pairs)) == [
+        (0.0, "a"),
+        (0.5, "c"),
+        (1.0, "b"),
+        (1.0, "d"),
+        (3.0, "f"),
+        (3.5, "e"),
+    ]
     assert buffer.clamped == 0
 
 
 def test_item_later_than_the_window_is_clamped_to_the_last_released_time():
     buffer: ReorderBuffer[str] = ReorderBuffer(window_s=1.0)
-    out = list(buffer.ordered([(0.0, "a"), (5.0, "b"), (1.0, "in time"), (-1.0, "late"),
-                               (6.0, "c")]))
+    out = list(
+        buffer.ordered([(0.0, "a"), (5.0, "b"), (1.0, "in time"), (-1.0, "late"), (6.0, "c")])
+    )
     assert out == [(0.0, "a"), (1.0, "in time"), (1.0, "late"), (5.0, "b"), (6.0, "c")]
     assert buffer.clamped == 1
 

@@ -2,9 +2,9 @@
 
 from pathlib import Path
 
+from core.tours.io import TourReader
 from core.tours.log_readers import convert_recipe
 from core.tours.recipes import ConvertedRecipe, NarrationSpec, load_spec
-from core.tours.io import TourReader
 
 RECIPES = Path(__file__).resolve().parents[3] / "sample_tours" / "recipes"
 

@@ -10,11 +10,23 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-ROOM_WALLS = [(0.0, 0.0, 10.0, 0.0), (10.0, 0.0, 10.0, 6.0), (10.0, 6.0, 0.0, 6.0),
-              (0.0, 6.0, 0.0, 0.0)]
+ROOM_WALLS = [
+    (0.0, 0.0, 10.0, 0.0),
+    (10.0, 0.0, 10.0, 6.0),
+    (10.0, 6.0, 0.0, 6.0),
+    (0.0, 6.0, 0.0, 0.0),
+]
 # A 40 x 30 m ring corridor, 4 m wide: one lap of its centre line is 124 m.
-RING_WALLS = [(0, 0, 40, 0), (40, 0, 40, 30), (40, 30, 0, 30), (0, 30, 0, 0),
-              (4, 4, 36, 4), (36, 4, 36, 26), (36, 26, 4, 26), (4, 26, 4, 4)]
+RING_WALLS = [
+    (0, 0, 40, 0),
+    (40, 0, 40, 30),
+    (40, 30, 0, 30),
+    (0, 30, 0, 0),
+    (4, 4, 36, 4),
+    (36, 4, 36, 26),
+    (36, 26, 4, 26),
+    (4, 26, 4, 4),
+]
 RING_LAP = [(2, 2), (38, 2), (38, 28), (2, 28), (2, 2)]
 
 
@@ -34,18 +46,38 @@ def write_json(path: Path, data: object) -> Path:
     return path
 
 
-def write_recipe(directory: Path, walls: list, waypoints: list, entries: list | None = None,
-                 **recipe: object) -> Path:
+def write_recipe(
+    directory: Path, walls: list, waypoints: list, entries: list | None = None, **recipe: object
+) -> Path:
     """World, route, narration and recipe files in ``directory``; returns the recipe path."""
-    write_json(directory / "world.json", {
-        "kind": "vector", "name": "test", "walls": walls, "resolution_m": 0.05,
-        "regions": [{"id": "start", "label": "the start", "type": "lobby",
-                     "polygon": [[0, 0], [4, 0], [4, 4], [0, 4]]}]})
+    write_json(
+        directory / "world.json",
+        {
+            "kind": "vector",
+            "name": "test",
+            "walls": walls,
+            "resolution_m": 0.05,
+            "regions": [
+                {
+                    "id": "start",
+                    "label": "the start",
+                    "type": "lobby",
+                    "polygon": [[0, 0], [4, 0], [4, 4], [0, 4]],
+                }
+            ],
+        },
+    )
     write_json(directory / "route.json", {"waypoints": waypoints})
     write_json(directory / "narration.json", {"entries": entries or []})
-    body = {"kind": "simulated", "name": "test-tour", "description": "a test",
-            "mirrors": "none", "world": "world.json", "route": "route.json",
-            "narration": "narration.json"}
+    body = {
+        "kind": "simulated",
+        "name": "test-tour",
+        "description": "a test",
+        "mirrors": "none",
+        "world": "world.json",
+        "route": "route.json",
+        "narration": "narration.json",
+    }
     body.update(recipe)
     return write_json(directory / "recipe.json", body)
 
@@ -53,15 +85,26 @@ def write_recipe(directory: Path, walls: list, waypoints: list, entries: list | 
 @pytest.fixture
 def sim() -> SimpleNamespace:
     """The helpers and constants above (test modules cannot import conftest directly)."""
-    return SimpleNamespace(cmf_bytes=cmf_bytes, write_json=write_json,
-                           write_recipe=write_recipe, ROOM_WALLS=ROOM_WALLS,
-                           RING_WALLS=RING_WALLS, RING_LAP=RING_LAP)
+    return SimpleNamespace(
+        cmf_bytes=cmf_bytes,
+        write_json=write_json,
+        write_recipe=write_recipe,
+        ROOM_WALLS=ROOM_WALLS,
+        RING_WALLS=RING_WALLS,
+        RING_LAP=RING_LAP,
+    )
 
 
 @pytest.fixture
 def ring_recipe(tmp_path: Path) -> Path:
-    entries = [{"at_waypoint": 0, "text": "this is the lobby",
-                "meaning": {"kind": "egocentric", "figure_region": "start"}},
-               {"at_waypoint": 2, "text": "this is the far corner"}]
-    return write_recipe(tmp_path, RING_WALLS, RING_LAP, entries, seed=3,
-                        laser={"beam_count": 90, "rate_hz": 5.0})
+    entries = [
+        {
+            "at_waypoint": 0,
+            "text": "this is the lobby",
+            "meaning": {"kind": "egocentric", "figure_region": "start"},
+        },
+        {"at_waypoint": 2, "text": "this is the far corner"},
+    ]
+    return write_recipe(
+        tmp_path, RING_WALLS, RING_LAP, entries, seed=3, laser={"beam_count": 90, "rate_hz": 5.0}
+    )

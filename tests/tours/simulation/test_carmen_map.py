@@ -23,8 +23,9 @@ def _cells() -> np.ndarray:
 
 
 @pytest.mark.parametrize("header", [True, False])
-def test_reads_grid_x_major_with_or_without_text_header(tmp_path: Path, header: bool,
-                                                           sim: SimpleNamespace) -> None:
+def test_reads_grid_x_major_with_or_without_text_header(
+    tmp_path: Path, header: bool, sim: SimpleNamespace
+) -> None:
     path = tmp_path / "tiny.cmf"
     path.write_bytes(sim.cmf_bytes(_cells(), 0.1, header=header))
     gridmap = read_carmen_map(path)
@@ -55,7 +56,7 @@ def test_wrong_magic_and_missing_gridmap_are_clear_errors(tmp_path: Path) -> Non
 def test_bad_grid_header_is_rejected(tmp_path: Path, sim: SimpleNamespace) -> None:
     data = bytearray(sim.cmf_bytes(_cells(), 0.1, header=False))
     grid_at = data.index(b"GRIDMAP   ") + 10
-    data[grid_at:grid_at + 4] = (-4).to_bytes(4, "little", signed=True)
+    data[grid_at : grid_at + 4] = (-4).to_bytes(4, "little", signed=True)
     path = tmp_path / "neg.cmf"
     path.write_bytes(bytes(data))
     with pytest.raises(ConfigError, match="bad GRIDMAP header: size -4 x 3"):
@@ -66,18 +67,25 @@ def test_tags_become_metres(tmp_path: Path) -> None:
     path = tmp_path / "regions.tag"
     path.write_text("tag:R1 polygon:10.0,20.0:30.0,20.0:30.0,40.0:\n\ntag:door point:5,7:\n")
     polygon, point = read_carmen_tags(path, resolution_m=0.1)
-    assert (polygon.name, polygon.kind, point.name, point.kind) == \
-        ("R1", "polygon", "door", "point")
+    assert (polygon.name, polygon.kind, point.name, point.kind) == (
+        "R1",
+        "polygon",
+        "door",
+        "point",
+    )
     np.testing.assert_allclose(polygon.points_m, [(1.0, 2.0), (3.0, 2.0), (3.0, 4.0)])
     np.testing.assert_allclose(point.points_m, [(0.5, 0.7)])
 
 
-@pytest.mark.parametrize("line, reason", [
-    ("R1 polygon:1,2:", "expected 'tag:NAME"),
-    ("tag:R1 circle:1,2:", "unknown shape 'circle'"),
-    ("tag:R1 polygon:1,a:2,3:", "must be 'x,y' numbers"),
-    ("tag:R1 polygon:1,2,3:", "must be 'x,y' pairs"),
-])
+@pytest.mark.parametrize(
+    "line, reason",
+    [
+        ("R1 polygon:1,2:", "expected 'tag:NAME"),
+        ("tag:R1 circle:1,2:", "unknown shape 'circle'"),
+        ("tag:R1 polygon:1,a:2,3:", "must be 'x,y' numbers"),
+        ("tag:R1 polygon:1,2,3:", "must be 'x,y' pairs"),
+    ],
+)
 def test_malformed_tag_lines_name_the_line(tmp_path: Path, line: str, reason: str) -> None:
     path = tmp_path / "bad.tag"
     path.write_text("tag:ok point:1,1:\n" + line + "\n")

@@ -10,14 +10,20 @@ import pytest
 from core.tours.recipes import OdometrySpec
 from core.tours.simulation.odometry_drift import align_to_start, drifting_odometry, wrap_angle
 
-PERFECT = OdometrySpec(trans_noise_per_sqrt_m=0.0, rot_noise_per_sqrt_m=0.0,
-                       rot_noise_per_sqrt_rad=0.0, scale_bias=0.0, rot_bias_per_m=0.0)
+PERFECT = OdometrySpec(
+    trans_noise_per_sqrt_m=0.0,
+    rot_noise_per_sqrt_m=0.0,
+    rot_noise_per_sqrt_rad=0.0,
+    scale_bias=0.0,
+    rot_bias_per_m=0.0,
+)
 
 
 def _straight(length_m: float, step_m: float = 0.05) -> np.ndarray:
     s = np.arange(0.0, length_m + 1e-9, step_m)
-    return np.stack([1.0 + s * math.cos(0.3), 2.0 + s * math.sin(0.3), np.full(s.shape, 0.3)],
-                    axis=1)
+    return np.stack(
+        [1.0 + s * math.cos(0.3), 2.0 + s * math.sin(0.3), np.full(s.shape, 0.3)], axis=1
+    )
 
 
 def _square(side_m: float, step_m: float = 0.05, turn_steps: int = 40) -> np.ndarray:
@@ -40,8 +46,9 @@ def _end_errors(truth: np.ndarray, spec: OdometrySpec, seeds: range) -> np.ndarr
     for seed in seeds:
         odom = drifting_odometry(truth, spec, np.random.default_rng(seed))
         end = align_to_start(odom, truth[0])[-1]
-        rows.append((math.hypot(*(end[:2] - truth[-1, :2])),
-                     float(wrap_angle(end[2] - truth[-1, 2]))))
+        rows.append(
+            (math.hypot(*(end[:2] - truth[-1, :2])), float(wrap_angle(end[2] - truth[-1, 2])))
+        )
     return np.array(rows)
 
 
@@ -60,14 +67,14 @@ def test_scale_bias_stretches_a_straight_line() -> None:
     assert math.hypot(*odom[-1, :2]) == pytest.approx(21.0, rel=1e-9)
 
 
-@pytest.mark.parametrize("truth, distance_m", [(_straight(50.0), 50.0),
-                                               (_square(25.0), 100.0)])
+@pytest.mark.parametrize("truth, distance_m", [(_straight(50.0), 50.0), (_square(25.0), 100.0)])
 def test_heading_drift_mean_is_bias_times_distance(truth: np.ndarray, distance_m: float) -> None:
-    spec = OdometrySpec(rot_bias_per_m=0.003, rot_noise_per_sqrt_m=0.01,
-                        rot_noise_per_sqrt_rad=0.02)
+    spec = OdometrySpec(
+        rot_bias_per_m=0.003, rot_noise_per_sqrt_m=0.01, rot_noise_per_sqrt_rad=0.02
+    )
     heading = _end_errors(truth, spec, range(200))[:, 1]
     turned = 2 * math.pi if distance_m == 100.0 else 0.0
-    expected_std = math.sqrt(0.01 ** 2 * distance_m + 0.02 ** 2 * turned)
+    expected_std = math.sqrt(0.01**2 * distance_m + 0.02**2 * turned)
     standard_error = expected_std / math.sqrt(200)
     assert heading.mean() == pytest.approx(0.003 * distance_m, abs=3 * standard_error)
     assert heading.std() == pytest.approx(expected_std, rel=0.15)
@@ -85,7 +92,7 @@ def test_along_track_noise_grows_like_sqrt_distance() -> None:
     spec = PERFECT.model_copy(update={"trans_noise_per_sqrt_m": 0.05})
     errors = _end_errors(_straight(36.0), spec, range(300))[:, 0]
     # |N(0, s^2)| has RMS s: s = 0.05 * sqrt(36) = 0.3 m
-    assert math.sqrt(np.mean(errors ** 2)) == pytest.approx(0.3, rel=0.15)
+    assert math.sqrt(np.mean(errors**2)) == pytest.approx(0.3, rel=0.15)
 
 
 def test_defaults_drift_by_metres_and_tens_of_degrees_on_a_100m_loop() -> None:

@@ -30,8 +30,9 @@ def test_reaches_every_waypoint_at_walking_speed(ring: object, sim: SimpleNamesp
     for k, (x, y) in enumerate(sim.RING_LAP):
         at = trajectory.poses_at(np.array([trajectory.waypoint_times_s[k]]))[0]
         last = k == len(sim.RING_LAP) - 1
-        assert math.hypot(at[0] - x, at[1] - y) <= (STOP_RADIUS_M if last or k == 0
-                                                    else PASS_RADIUS_M)
+        assert math.hypot(at[0] - x, at[1] - y) <= (
+            STOP_RADIUS_M if last or k == 0 else PASS_RADIUS_M
+        )
     assert 120.0 < trajectory.path_length_m() < 126.0
     step_speed = np.hypot(*np.diff(trajectory.T_world_base[:, :2], axis=0).T) * RATE_HZ
     assert step_speed.max() <= 1.2 + 1e-9
@@ -62,6 +63,9 @@ def test_pauses_hold_the_pose(ring: object, sim: SimpleNamespace) -> None:
 
 def test_route_through_a_wall_names_the_segment(ring: object) -> None:
     route = RouteSpec(waypoints=[(2, 2), (38, 2), (20, 15)])
-    with pytest.raises(ConfigError, match=r"route\.json: the route from waypoint 1 "
-                                          r"\(38\.0, 2\.0\) to waypoint 2 \(20\.0, 15\.0\)"):
+    with pytest.raises(
+        ConfigError,
+        match=r"route\.json: the route from waypoint 1 "
+        r"\(38\.0, 2\.0\) to waypoint 2 \(20\.0, 15\.0\)",
+    ):
         follow_route(route, ring, RATE_HZ, where="route.json")

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from core.errors import ConfigError
+from core.tours.io import TourReader, encode_line, write_tour
 from core.tours.recipes import SimulatedRecipe, load_spec
 from core.tours.simulation.ground_truth import dead_reckoning_error, simulation_report
 from core.tours.simulation.simulator import simulate, simulate_recipe_file
-from core.tours.io import TourReader, encode_line, write_tour
 
 
 def _lines(recipe_path: Path) -> list[str]:
@@ -41,8 +41,10 @@ def test_streams_rates_and_time_order(ring_recipe: Path) -> None:
     header, messages = simulate_recipe_file(ring_recipe)
     times = [m.t for m in messages]
     assert times == sorted(times)
-    kinds = {kind: [m for m in messages if m.type == kind]
-             for kind in ("odometry", "scan", "true_pose", "utterance")}
+    kinds = {
+        kind: [m for m in messages if m.type == kind]
+        for kind in ("odometry", "scan", "true_pose", "utterance")
+    }
     duration = times[-1]
     assert len(kinds["odometry"]) == pytest.approx(duration * 20.0, abs=2)
     assert len(kinds["scan"]) == pytest.approx(duration * 5.0, abs=2)
@@ -88,8 +90,13 @@ def test_written_tour_reads_back_identically(ring_recipe: Path, tmp_path: Path) 
 
 
 def test_perfect_odometry_has_no_drift(sim: SimpleNamespace, tmp_path: Path) -> None:
-    perfect = {"trans_noise_per_sqrt_m": 0.0, "rot_noise_per_sqrt_m": 0.0,
-               "rot_noise_per_sqrt_rad": 0.0, "scale_bias": 0.0, "rot_bias_per_m": 0.0}
+    perfect = {
+        "trans_noise_per_sqrt_m": 0.0,
+        "rot_noise_per_sqrt_m": 0.0,
+        "rot_noise_per_sqrt_rad": 0.0,
+        "scale_bias": 0.0,
+        "rot_bias_per_m": 0.0,
+    }
     recipe = sim.write_recipe(tmp_path, sim.RING_WALLS, sim.RING_LAP, odometry=perfect)
     _, messages = simulate_recipe_file(recipe)
     last_truth = [m.t for m in messages if m.type == "true_pose"][-1]
@@ -108,10 +115,10 @@ def test_default_drift_after_a_lap_is_metres_and_degrees(ring_recipe: Path) -> N
     assert report.final_drift.heading_error_deg > 5.0
 
 
-def test_bad_narration_and_walls_are_config_errors(sim: SimpleNamespace,
-                                                   tmp_path: Path) -> None:
-    recipe = sim.write_recipe(tmp_path, sim.RING_WALLS, sim.RING_LAP,
-                              [{"at_waypoint": 9, "text": "nowhere"}])
+def test_bad_narration_and_walls_are_config_errors(sim: SimpleNamespace, tmp_path: Path) -> None:
+    recipe = sim.write_recipe(
+        tmp_path, sim.RING_WALLS, sim.RING_LAP, [{"at_waypoint": 9, "text": "nowhere"}]
+    )
     with pytest.raises(ConfigError, match=r"narration\.json: entries\.0: waypoint 9 does not"):
         simulate_recipe_file(recipe)
     recipe = sim.write_recipe(tmp_path, sim.RING_WALLS, [(2, 2), (20, 15)])
@@ -125,8 +132,9 @@ def test_grid_world_tour_credits_the_map(sim: SimpleNamespace, tmp_path: Path) -
     cells[:, [0, -1]] = 1.0
     (tmp_path / "maps").mkdir()
     (tmp_path / "maps" / "box.cmf").write_bytes(sim.cmf_bytes(cells, 0.1))
-    sim.write_json(tmp_path / "maps" / "world.json",
-                   {"kind": "gridmap", "name": "box", "map_file": "box.cmf"})
+    sim.write_json(
+        tmp_path / "maps" / "world.json", {"kind": "gridmap", "name": "box", "map_file": "box.cmf"}
+    )
     recipe = sim.write_recipe(tmp_path, [], [(1, 1), (5, 1), (5, 3)], world="maps/world.json")
     header, messages = simulate_recipe_file(recipe)
     assert "maps/box.cmf" in header.provenance.source_files

@@ -32,20 +32,30 @@ def test_grid_world_threshold_unknown_and_padding(tmp_path: Path, sim: SimpleNam
     assert world.is_free(4.9, 2.0) and world.is_free(7.75, 2.0)  # unknown counts as free
     assert world.is_free(-0.9, -0.9)  # the padding is free
     assert not world.is_free(-1.1, 2.0)  # off the grid is never free
-    strict = grid_world(GridWorldSpec(name="m", map_file="map.cmf", unknown_is_occupied=True),
-                        directory)
+    strict = grid_world(
+        GridWorldSpec(name="m", map_file="map.cmf", unknown_is_occupied=True), directory
+    )
     assert not strict.is_free(7.75, 2.0)
 
 
-def test_grid_world_outdoor_walls_and_tagged_regions(tmp_path: Path,
-                                                      sim: SimpleNamespace) -> None:
+def test_grid_world_outdoor_walls_and_tagged_regions(tmp_path: Path, sim: SimpleNamespace) -> None:
     spec = GridWorldSpec(
-        name="m", map_file="map.cmf", tag_file="map.tag",
+        name="m",
+        map_file="map.cmf",
+        tag_file="map.tag",
         tagged_regions={"R1": {"label": "Carrie's office", "type": "office"}},
-        regions=[{"id": "yard", "label": "courtyard", "type": "courtyard", "outdoor": True,
-                  "polygon": [[6, 0], [10, 0], [10, 5], [6, 5]]}],
+        regions=[
+            {
+                "id": "yard",
+                "label": "courtyard",
+                "type": "courtyard",
+                "outdoor": True,
+                "polygon": [[6, 0], [10, 0], [10, 5], [6, 5]],
+            }
+        ],
         outdoor=[[[5.0, 0.0], [6.0, 0.0], [6.0, 5.0], [5.0, 5.0]]],
-        walls=[(1.0, 0.0, 1.0, 5.0)])
+        walls=[(1.0, 0.0, 1.0, 5.0)],
+    )
     world = grid_world(spec, _map_dir(tmp_path, sim))
     assert world.is_free(5.25, 2.0)  # the outdoor polygon cleared the wall column
     assert not world.is_free(1.0, 2.0)  # the extra wall
@@ -57,15 +67,20 @@ def test_grid_world_outdoor_walls_and_tagged_regions(tmp_path: Path,
 
 
 def test_tagged_region_must_exist_as_polygon(tmp_path: Path, sim: SimpleNamespace) -> None:
-    spec = GridWorldSpec(name="m", map_file="map.cmf", tag_file="map.tag",
-                         tagged_regions={"x": {"label": "x", "type": "y"}})
+    spec = GridWorldSpec(
+        name="m",
+        map_file="map.cmf",
+        tag_file="map.tag",
+        tagged_regions={"x": {"label": "x", "type": "y"}},
+    )
     with pytest.raises(ConfigError, match=r"map\.tag: tagged_regions names 'x'"):
         grid_world(spec, _map_dir(tmp_path, sim))
 
 
 def test_vector_world_walls_have_their_thickness(sim: SimpleNamespace) -> None:
-    spec = VectorWorldSpec(name="room", walls=sim.ROOM_WALLS, resolution_m=0.05,
-                           wall_thickness_m=0.2)
+    spec = VectorWorldSpec(
+        name="room", walls=sim.ROOM_WALLS, resolution_m=0.05, wall_thickness_m=0.2
+    )
     world = vector_world(spec)
     xs = np.arange(-0.5, 0.5, 0.01)
     blocked = xs[~world.free_mask(xs, np.full(xs.shape, 3.0))]
