@@ -10,8 +10,8 @@ from collections.abc import Callable
 import numpy as np
 
 from core.mapping.snapshot import ParticleSnapshot, Snapshot
+from core.mapping.topology import NoRoute, Route
 from frontend import colours as palette
-from frontend.routes import Route
 
 RUNS = ("semantic", "baseline")
 TOP = "top"
@@ -125,16 +125,16 @@ class ReviewPanel:
     def inspect(self, particle: ParticleSnapshot, node_id: int) -> None:
         self.inspector.content = node_html(particle, node_id)
 
-    def show_route(self, label: str, route: Route | None) -> None:
+    def show_route(self, label: str, route: Route | NoRoute | None) -> None:
+        """The route found to ``label``, or why there is none (the API's words)."""
         if label and not self.route_text.value:
             self.route_text.value = label
         if not label:
             self.route_result.content = ""
-        elif route is None:
+        elif not isinstance(route, Route):
+            reason = str(route) if route is not None else f"no route to “{label}”"
             self.route_result.content = (
-                f"<span style='font-size:0.85em;color:#d62728'>"
-                f"no node labelled “{html.escape(label)}” is "
-                f"reachable</span>"
+                f"<span style='font-size:0.85em;color:#d62728'>{html.escape(reason)}</span>"
             )
         else:
             colour = palette.hex_colour(palette.ROUTE)

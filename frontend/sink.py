@@ -18,10 +18,10 @@ import viser
 
 from core.mapping.local_maps import LocalMap
 from core.mapping.snapshot import ParticleSnapshot, Snapshot
+from core.mapping.topology import NoRoute, Route, find_route
 from frontend.callbacks import ViewerCallbacks
 from frontend.panels import GuidePanel, Legend, ReplayPanel, SessionPicker, event_fields
 from frontend.review_panel import ReviewPanel
-from frontend.routes import route_to_label
 from frontend.scene import MapScene
 
 
@@ -270,8 +270,13 @@ class ViewerSink:
             self.renders += 1
 
     def _draw_route(self, particle: ParticleSnapshot, label: str) -> None:
-        route = route_to_label(particle, label) if label else None
-        self.scene.show_route(route.nodes if route else ())
+        route: Route | NoRoute | None = None
+        if label:
+            try:
+                route = find_route(particle, label)
+            except NoRoute as refusal:
+                route = refusal
+        self.scene.show_route(route.nodes if isinstance(route, Route) else ())
         self.review.show_route(label, route)
 
     def _inspect(self, node_id: int) -> None:

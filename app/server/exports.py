@@ -15,19 +15,18 @@
 
 from __future__ import annotations
 
-import heapq
+import dataclasses
 import re
-from collections import defaultdict
 
 import numpy as np
 
 from core.errors import SemanticMapsError
 from core.evaluation.ground_truth import TruthRecorder, read_ground_truth
 from core.evaluation.replay import ReplayResult, evaluate
-from core.language.lexicon import canonical_label
 from core.mapping.engine import Engine
 from core.mapping.occupancy import FREE, OCCUPIED, OccupancyGrid, occupancy_grid
 from core.mapping.snapshot import ParticleSnapshot, Snapshot
+from core.mapping.topology import NoRoute, find_route, labelled_regions
 from core.se2 import between
 from core.tours.format import TourHeader
 
@@ -141,90 +140,32 @@ def g2o_text(engine: Engine) -> str:
     return "\n".join(lines) + "\n"
 
 
-# --- regions and routes (from a published snapshot) ---
+# --- regions and routes (from a published snapshot; the rules live in core.mapping.topology) ---
 
 
 def regions(snapshot: Snapshot) -> dict:
     """Labelled regions of the top particle: connected nodes sharing their likeliest label."""
     top = _top(snapshot)
-    labels = top.most_likely_labels()
-    parent = list(range(len(labels)))
-
-    def root(k: int) -> int:
-        while parent[k] != k:
-            parent[k] = parent[parent[k]]
-            k = parent[k]
-        return k
-
-    for edge in top.edges:
-        if labels[edge.i] is not None and labels[edge.i] == labels[edge.j]:
-            parent[root(edge.i)] = root(edge.j)
-    groups: dict[int, list[int]] = defaultdict(list)
-    for k, label in enumerate(labels):
-        if label is not None:
-            groups[root(k)].append(k)
-    poses = top.poses()
-    found = []
-    for members in sorted(groups.values()):
-        label = labels[members[0]]
-        probabilities = [top.nodes[k].labels[label] for k in members]
-        found.append(
-            {
-                "label": label,
-                "nodes": members,
-                "centroid_xy": [float(v) for v in poses[members, :2].mean(axis=0)],
-                "probability": float(np.mean(probabilities)),
-                "likeliest_node": members[int(np.argmax(probabilities))],
-            }
-        )
+    found = [dataclasses.asdict(region) for region in labelled_regions(top)]
+    for region in found:
+        region["nodes"], region["centroid_xy"] = list(region["nodes"]), list(region["centroid_xy"])
     return {"vocabulary": list(snapshot.vocabulary), "particle": top.index, "regions": found}
 
 
 def route(snapshot: Snapshot, to_label: str) -> dict:
     """From the robot (newest node) to the likeliest node of ``to_label``, via the topology."""
     top = _top(snapshot)
-    label = canonical_label(to_label)
-    if label not in snapshot.vocabulary:
-        known = ", ".join(snapshot.vocabulary) or "none yet"
-        raise UnknownLabel(f"no place called {to_label!r} has been described (known: {known})")
-    goal = max(range(len(top.nodes)), key=lambda k: (top.nodes[k].labels[label], -k))
-    start, poses = len(top.nodes) - 1, top.poses()
-    path, length_m = _shortest_path(top, poses, start, goal)
+    try:
+        found = find_route(top, to_label)
+    except NoRoute as error:
+        raise UnknownLabel(str(error)) from None
+    poses = top.poses()
     return {
-        "label": label,
-        "from": start,
-        "to": goal,
-        "probability": top.nodes[goal].labels[label],
-        "nodes": path,
-        "poses": [[float(v) for v in poses[k]] for k in path],
-        "length_m": length_m,
+        "label": found.label,
+        "from": found.nodes[0],
+        "to": found.nodes[-1],
+        "probability": found.probability,
+        "nodes": list(found.nodes),
+        "poses": [[float(v) for v in poses[k]] for k in found.nodes],
+        "length_m": found.length_m,
     }
-
-
-def _shortest_path(
-    top: ParticleSnapshot, poses: np.ndarray, start: int, goal: int
-) -> tuple[list[int], float]:
-    """Dijkstra over the particle's edges; metres along the mean poses."""
-    neighbours: dict[int, list[int]] = defaultdict(list)
-    for edge in top.edges:
-        neighbours[edge.i].append(edge.j)
-        neighbours[edge.j].append(edge.i)
-    best, previous = {start: 0.0}, {}
-    frontier = [(0.0, start)]
-    while frontier:
-        cost, node = heapq.heappop(frontier)
-        if node == goal:
-            break
-        if cost > best[node]:
-            continue
-        for other in neighbours[node]:
-            step = float(np.hypot(*(poses[other, :2] - poses[node, :2])))
-            if cost + step < best.get(other, np.inf):
-                best[other], previous[other] = cost + step, node
-                heapq.heappush(frontier, (cost + step, other))
-    if goal not in best:
-        raise UnknownLabel(f"node {goal} is not connected to the robot's node {start}")
-    path = [goal]
-    while path[-1] != start:
-        path.append(previous[path[-1]])
-    return path[::-1], best[goal]
