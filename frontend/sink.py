@@ -16,6 +16,7 @@ from threading import Condition, Lock, Thread
 import numpy as np
 import viser
 
+from app.session.scene import SceneUpdate
 from core.mapping.local_maps import LocalMap
 from core.mapping.snapshot import ParticleSnapshot, Snapshot
 from core.mapping.topology import NoRoute, Route, find_route
@@ -118,43 +119,23 @@ class ViewerSink:
         self._thread = Thread(target=self._loop, name="viewer-render", daemon=True)
         self._thread.start()
 
-    def publish(
-        self,
-        session_id: str,
-        snapshot: Snapshot,
-        baseline_snapshot: Snapshot | None,
-        events: Iterable[object],
-        *,
-        local_maps: Sequence[LocalMap] | None = None,
-        baseline_local_maps: Sequence[LocalMap] | None = None,
-        true_path_xy: np.ndarray | None = None,
-        robot_pose: tuple[float, float, float] | None = None,
-        progress: float | None = None,
-        playing: bool | None = None,
-        **_unknown_layers: object,
-    ) -> None:
-        """Take a session's newest state (any thread; returns at once).
-
-        Layers beside the snapshots are keywords (``SceneSink``): the nodes' local maps
-        for the grid, the true path (m, 2) in the estimate's frame, the robot's pose, and
-        the replay ``progress`` (0..1) and ``playing`` for the replay panel. Layers this
-        viewer does not know are ignored, so a publisher may send more.
-        """
-        if progress is not None and session_id == (self.current or session_id):
-            self.show_replay(progress, playing)
+    def publish(self, update: SceneUpdate) -> None:
+        """Take a session's newest state (any thread; returns at once)."""
+        if update.progress is not None and update.session_id == (self.current or update.session_id):
+            self.show_replay(update.progress, update.playing)
         with self._wake:
-            view = self.sessions.get(session_id)
+            view = self.sessions.get(update.session_id)
             if view is None:
-                view = self.sessions[session_id] = SessionView(snapshot)
-            view.snapshot, view.baseline = snapshot, baseline_snapshot
-            view.add_events(events)
-            view.local_maps = local_maps if local_maps is not None else view.local_maps
-            view.baseline_local_maps = (
-                baseline_local_maps if baseline_local_maps is not None else view.baseline_local_maps
-            )
-            view.true_path_xy = true_path_xy if true_path_xy is not None else view.true_path_xy
-            view.robot_pose = robot_pose
-            self.current = self.current or session_id
+                view = self.sessions[update.session_id] = SessionView(update.snapshot)
+            view.snapshot, view.baseline = update.snapshot, update.baseline
+            view.add_events(update.events)
+            view.local_maps = update.local_maps or view.local_maps
+            if update.baseline_local_maps is not None:
+                view.baseline_local_maps = update.baseline_local_maps
+            if len(update.true_path_xy):
+                view.true_path_xy = update.true_path_xy
+            view.robot_pose = update.robot_pose
+            self.current = self.current or update.session_id
             self._mark_dirty()
 
     def show_replay(self, fraction: float, playing: bool | None = None) -> None:

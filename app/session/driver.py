@@ -37,6 +37,7 @@ from app.session.protocol import (
     _Event,
     speed_factor,
 )
+from app.session.scene import SceneUpdate
 from app.session.tour_sources import TourSource
 from core.config import EngineConfig
 from core.errors import SemanticMapsError
@@ -272,21 +273,27 @@ class ReplayDriver:
         baseline = snapshot_of(self.baseline) if self.baseline and self._dirty else old.baseline
         self._last_publish, self._dirty = now, False
         events, self._events = self._events, []
-        self.session.publish(self.info(), snapshot, baseline, events, self._layers(snapshot))
+        info = self.info()
+        self.session.publish(info, self._scene_update(info, snapshot, baseline, events))
 
-    def _layers(self, snapshot: Snapshot) -> dict:
-        """What a scene needs beside the snapshots: local maps, true path, robot pose."""
+    def _scene_update(
+        self, info: SessionInfo, snapshot: Snapshot, baseline: Snapshot | None, events: list
+    ) -> SceneUpdate:
+        """What a scene needs: the snapshots, new events, local maps, true path, robot pose."""
         maps = tuple(node.local_map for node in self.engine.nodes) if self.engine else ()
         robot = snapshot.top.nodes[-1].pose if snapshot.particles and snapshot.top.nodes else None
-        info = self.info()
-        return {
-            "local_maps": maps,
-            "baseline_local_maps": maps if self.baseline else None,
-            "true_path_xy": self._true_path_in_estimate(snapshot),
-            "robot_pose": robot,
-            "progress": info.message_index / max(info.messages_total or 1, 1),
-            "playing": self.state == "playing",
-        }
+        return SceneUpdate(
+            session_id=self.session.id,
+            snapshot=snapshot,
+            baseline=baseline,
+            events=tuple(events),
+            local_maps=maps,
+            baseline_local_maps=maps if self.baseline else None,
+            true_path_xy=self._true_path_in_estimate(snapshot),
+            robot_pose=robot,
+            progress=info.message_index / max(info.messages_total or 1, 1),
+            playing=self.state == "playing",
+        )
 
     def _true_path_in_estimate(self, snapshot: Snapshot) -> np.ndarray:
         """The true path so far, moved onto the top particle (as the plots do)."""

@@ -88,7 +88,15 @@ class FinishControl(_Model):
 
 Control = Union[PlayControl, PauseControl, StepControl, SeekControl, SpeedControl, FinishControl]
 InputMessage = Annotated[
-    OdometryMessage | ScanMessage | UtteranceMessage | PlayControl | PauseControl | StepControl | SeekControl | SpeedControl | FinishControl,
+    OdometryMessage
+    | ScanMessage
+    | UtteranceMessage
+    | PlayControl
+    | PauseControl
+    | StepControl
+    | SeekControl
+    | SpeedControl
+    | FinishControl,
     Field(discriminator="type"),
 ]
 INPUT_ADAPTER: TypeAdapter[InputMessage] = TypeAdapter(InputMessage)
@@ -197,7 +205,13 @@ class SessionStateEvent(_Event):
 
 
 Event = Annotated[
-    NodeAddedEvent | EdgesAddedEvent | LabelsChangedEvent | ResampledEvent | UtteranceEvent | ErrorEvent | SessionStateEvent,
+    NodeAddedEvent
+    | EdgesAddedEvent
+    | LabelsChangedEvent
+    | ResampledEvent
+    | UtteranceEvent
+    | ErrorEvent
+    | SessionStateEvent,
     Field(discriminator="type"),
 ]
 EVENT_ADAPTER: TypeAdapter[Event] = TypeAdapter(Event)

@@ -21,11 +21,12 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 from app.session.driver import EMPTY_SNAPSHOT, ReplayDriver
 from app.session.events import CLOSED, EventHub
 from app.session.protocol import Control, ErrorEvent, SessionInfo, SessionStateEvent, _Event
+from app.session.scene import SceneSink, SceneUpdate
 from app.session.tour_sources import TourSource
 from app.settings import Settings
 from core.config import EngineConfig
@@ -50,36 +51,6 @@ class SessionBusy(SemanticMapsError):
 
 class SessionLimit(SemanticMapsError):
     pass
-
-
-class SceneSink(Protocol):
-    """Receives every snapshot a session publishes, on that session's worker thread: return
-    at once. Keyword layers: ``local_maps`` and ``baseline_local_maps`` (per node, values),
-    ``true_path_xy`` (m, 2) from the tour's ground truth, ``robot_pose`` (newest node, top
-    particle). ``frontend.ViewerSink`` is one."""
-
-    def publish(
-        self,
-        session_id: str,
-        snapshot: Snapshot,
-        baseline_snapshot: Snapshot | None,
-        events: Sequence[_Event],
-        **layers: Any,
-    ) -> None: ...
-
-
-class NullSceneSink:
-    """The headless sink: nobody is watching."""
-
-    def publish(
-        self,
-        session_id: str,
-        snapshot: Snapshot,
-        baseline_snapshot: Snapshot | None,
-        events: Sequence[_Event],
-        **layers: Any,
-    ) -> None:
-        return None
 
 
 @dataclass(frozen=True)
@@ -245,25 +216,16 @@ class Session:
     def state_event(self, reset: bool = False) -> None:
         self.hub.publish(self.hub.make(SessionStateEvent, status=self.published.info, reset=reset))
 
-    def publish(
-        self,
-        info: SessionInfo,
-        snapshot: Snapshot | None = None,
-        baseline: Snapshot | None = None,
-        events: Sequence[_Event] = (),
-        layers: dict | None = None,
-    ) -> None:
-        """Swap in what readers see; with a snapshot, hand it to the scene sinks too."""
-        if snapshot is None:
+    def publish(self, info: SessionInfo, update: SceneUpdate | None = None) -> None:
+        """Swap in what readers see; with a scene update, hand it to the scene sinks too."""
+        if update is None:
             old = self.published
             self.published = Published(info, old.snapshot, old.baseline)
             return
-        published = self.published = Published(info, snapshot, baseline)
+        self.published = Published(info, update.snapshot, update.baseline)
         for sink in self._sinks():
             try:
-                sink.publish(
-                    self.id, published.snapshot, published.baseline, events, **(layers or {})
-                )
+                sink.publish(update)
             except Exception:  # noqa: BLE001 - a viewer bug must not stop the mapping
                 log.exception("scene sink failed for session %s", self.id)
 

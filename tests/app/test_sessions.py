@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from app.session.protocol import FinishControl, PlayControl, SeekControl, SpeedControl, StepControl
-from app.session.session import NullSceneSink, SessionBusy, SessionConflict, SessionManager
+from app.session.scene import NullSceneSink, SceneUpdate
+from app.session.session import SessionBusy, SessionConflict, SessionManager
 from app.session.tour_sources import sample_source, upload_source
 from app.settings import Settings
 from core.tours.format import OdometryMessage, UtteranceMessage
@@ -33,17 +34,8 @@ class RecordingSink(NullSceneSink):
     def __init__(self) -> None:
         self.calls: list[tuple] = []
 
-    def publish(self, session_id, snapshot, baseline_snapshot, events, **layers) -> None:
-        self.calls.append(
-            (
-                session_id,
-                snapshot,
-                baseline_snapshot,
-                list(events),
-                layers,
-                threading.current_thread().name,
-            )
-        )
+    def publish(self, update: SceneUpdate) -> None:
+        self.calls.append((update, threading.current_thread().name))
 
 
 def test_sinks_get_snapshots_and_layers_on_the_worker_thread(manager: SessionManager) -> None:
@@ -51,12 +43,12 @@ def test_sinks_get_snapshots_and_layers_on_the_worker_thread(manager: SessionMan
     manager.add_sink(sink)
     session = stata(manager)
     session.control(StepControl(nodes=3)).result(TIMEOUT_S)
-    session_id, snapshot, baseline, events, layers, thread = sink.calls[-1]
-    assert session_id == session.id and thread == f"session-{session.id}"
-    assert snapshot.node_count == 3 and baseline.node_count == 3
-    assert len(layers["local_maps"]) == 3 and layers["true_path_xy"].shape[1] == 2
-    assert layers["robot_pose"] == snapshot.top.nodes[-1].pose
-    published = [e for call in sink.calls for e in call[3]]
+    update, thread = sink.calls[-1]
+    assert update.session_id == session.id and thread == f"session-{session.id}"
+    assert update.snapshot.node_count == 3 and update.baseline.node_count == 3
+    assert len(update.local_maps) == 3 and update.true_path_xy.shape[1] == 2
+    assert update.robot_pose == update.snapshot.top.nodes[-1].pose
+    published = [e for call, _ in sink.calls for e in call.events]
     assert [e.node for e in published if e.type == "node_added"] == [0, 1, 2]
 
 

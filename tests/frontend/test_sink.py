@@ -5,6 +5,7 @@ import time
 
 import pytest
 
+from app.session.scene import SceneUpdate
 from frontend import ViewerCallbacks, ViewerSink, start_viewer
 from tests.frontend.conftest import free_port, local_maps
 
@@ -29,7 +30,9 @@ def test_publishing_from_a_worker_is_throttled_and_ends_on_the_newest(sink, earl
     def worker():
         for k in range(30):
             result = early if k < 29 else later
-            sink.publish("tour", result.snapshot, None, [], local_maps=local_maps(result))
+            sink.publish(
+                SceneUpdate("tour", result.snapshot, None, tuple([]), local_maps=local_maps(result))
+            )
             time.sleep(0.01)
 
     thread = threading.Thread(target=worker)
@@ -42,7 +45,9 @@ def test_publishing_from_a_worker_is_throttled_and_ends_on_the_newest(sink, earl
 
 
 def test_baseline_switch_and_particle_choice(sink, early, later):
-    sink.publish("tour", later.snapshot, early.snapshot, [], local_maps=local_maps(later))
+    sink.publish(
+        SceneUpdate("tour", later.snapshot, early.snapshot, tuple([]), local_maps=local_maps(later))
+    )
     sink.render_now()
     assert sink.scene.registry()["nodes"] == len(later.snapshot.top.nodes)
     sink._set_run("baseline")
@@ -65,19 +70,26 @@ def test_history_keeps_one_row_per_utterance(sink, later):
     queued = {**received, "seq": 2, "node": 7, "status": "queued"}
     grounded = {**received, "seq": 5, "node": 12, "status": "grounded", "detail": "in 3 of 3"}
     other = {"type": "node_added", "seq": 3, "node": 7}
-    sink.publish("tour", later.snapshot, None, [received])
-    sink.publish("tour", later.snapshot, None, [received, queued, other])
-    sink.publish("tour", later.snapshot, None, [grounded])
+    sink.publish(SceneUpdate("tour", later.snapshot, None, tuple([received])))
+    sink.publish(SceneUpdate("tour", later.snapshot, None, tuple([received, queued, other])))
+    sink.publish(SceneUpdate("tour", later.snapshot, None, tuple([grounded])))
     [row] = sink.sessions["tour"].events
     assert (row["status"], row["node"], row["detail"]) == ("grounded", 7, "in 3 of 3")
     sink.render_now()
     assert "grounded" in sink.guide.history.content
-    sink.publish("tour", later.snapshot, None, [{"type": "session_state", "seq": 9, "reset": True}])
+    sink.publish(
+        SceneUpdate(
+            "tour",
+            later.snapshot,
+            None,
+            tuple([{"type": "session_state", "seq": 9, "reset": True}]),
+        )
+    )
     assert sink.sessions["tour"].events == []
 
 
 def test_route_to_a_label(sink, later):
-    sink.publish("tour", later.snapshot, None, [], local_maps=local_maps(later))
+    sink.publish(SceneUpdate("tour", later.snapshot, None, tuple([]), local_maps=local_maps(later)))
     sink._set_route("gym")
     sink.render_now()
     top = later.snapshot.top
@@ -102,8 +114,8 @@ def test_callbacks_reach_the_owner_and_programmatic_values_do_not(server, later)
 
 
 def test_sessions_are_listed_and_chosen(sink, early, later):
-    sink.publish("a", early.snapshot, None, [])
-    sink.publish("b", later.snapshot, None, [])
+    sink.publish(SceneUpdate("a", early.snapshot, None, tuple([])))
+    sink.publish(SceneUpdate("b", later.snapshot, None, tuple([])))
     sink.render_now()
     assert sink.picker.dropdown.options == ("a", "b") and sink.current == "a"
     sink.show_session("b")
@@ -121,9 +133,7 @@ def test_start_viewer_serves_on_the_port():
         sink.server.stop()
 
 
-def test_publish_takes_progress_and_ignores_layers_it_does_not_know(sink, later):
-    sink.publish(
-        "tour", later.snapshot, None, [], progress=0.25, playing=False, some_future_layer=object()
-    )
+def test_publish_takes_progress(sink, later):
+    sink.publish(SceneUpdate("tour", later.snapshot, None, tuple([]), progress=0.25, playing=False))
     assert sink.replay.seek.value == pytest.approx(0.25)
     assert "paused" in sink.replay.status.content
