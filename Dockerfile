@@ -8,15 +8,15 @@ WORKDIR /srv/semantic-maps
 RUN apt-get update && apt-get install -y --no-install-recommends libglib2.0-0 \
     && rm -rf /var/lib/apt/lists/*
 
-COPY pyproject.toml README.md ./
+COPY pyproject.toml README.md LICENSE ./
 COPY core ./core
 COPY app ./app
 COPY frontend ./frontend
 COPY sample_tours ./sample_tours
 COPY docs ./docs
-RUN pip install -e .
-
-ENV SEMANTIC_MAPS_TOURS=/srv/semantic-maps/sample_tours
+# A regular (non-editable) install, as from the wheel: the sample tours go to
+# /usr/local/share/semantic-maps/sample_tours, where core.tours.samples finds them.
+RUN pip install . && rm -rf build
 EXPOSE 8000 8080
 # The main job (the README's first command, without the venv), reachable from outside.
 CMD ["semantic-maps", "serve", "--host", "0.0.0.0", "--port", "8000", "--viser-port", "8080"]
