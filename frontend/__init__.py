@@ -1,4 +1,4 @@
-"""Viser viewer for guides and reviewers; imports ``core``, never ``app``.
+"""Viser viewer for guides and reviewers; imports ``core`` and ``app.session``, never the server.
 
 ``start_viewer(port, callbacks)`` starts a viser server with the map scene and panels and
 returns the ``ViewerSink`` a server publishes snapshots to.

@@ -84,4 +84,5 @@ class LabelColours:
 
 
 def edge_colour(kind: str) -> RGB:
+    """The colour of an edge kind (temporal, metric, semantic)."""
     return EDGE_COLOURS.get(kind, EDGE_FALLBACK)

@@ -8,11 +8,14 @@ handles are made once and removed only when their content disappears.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
+import viser
 
 from core.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
-from core.mapping.snapshot import EdgeSnapshot, NodeSnapshot
+from core.mapping.snapshot import EdgeSnapshot, ParticleSnapshot
+from core.mapping.topology import Region, labelled_regions
 from frontend import colours as palette
 from frontend.geometry import (
     arrow_mesh,
@@ -24,7 +27,7 @@ from frontend.geometry import (
 
 EDGE_Z_M, TRUTH_Z_M, ROUTE_Z_M = 0.08, 0.04, 0.12
 EDGE_PIXELS = {"temporal": 2.0, "metric": 3.5, "semantic": 3.5}
-REGION_GAP_M = 8.0  # nodes of one label closer than this form one region
+REGION_GAP_M = 8.0  # regions of one label with nodes closer than this get one name
 REGION_LABEL_Y_M = 3.2  # region names sit above their pies
 
 
@@ -40,13 +43,14 @@ def grid_image(grid: OccupancyGrid) -> np.ndarray:
 class GridLayer:
     """The occupancy grid as one image lying on z = 0; clicks report the ground point."""
 
-    def __init__(self, scene, on_click_xy: Callable[[float, float], None]) -> None:
+    def __init__(self, scene: viser.SceneApi, on_click_xy: Callable[[float, float], None]) -> None:
         self.scene, self.on_click_xy = scene, on_click_xy
-        self.handle = None
+        self.handle: viser.ImageHandle | None = None
         self.extent: tuple[float, float, float, float] | None = None
         self.created = 0
 
     def update(self, grid: OccupancyGrid) -> None:
+        """Lay the grid's image over its extent (one handle, changed in place)."""
         x0, x1, y0, y1 = self.extent = grid.extent
         image = grid_image(grid)
         centre = ((x0 + x1) / 2, (y0 + y1) / 2, 0.0)
@@ -68,7 +72,7 @@ class GridLayer:
         self.handle.render_width, self.handle.render_height = x1 - x0, y1 - y0
         self.handle.position = centre
 
-    def _clicked(self, event) -> None:
+    def _clicked(self, event: viser.SceneNodePointerEvent) -> None:
         origin, direction = np.asarray(event.ray_origin), np.asarray(event.ray_direction)
         if abs(direction[2]) < 1e-9:
             return
@@ -79,14 +83,15 @@ class GridLayer:
 class EdgeLayer:
     """One line-segments handle per edge kind; ``keys`` holds the edges drawn."""
 
-    def __init__(self, scene) -> None:
+    def __init__(self, scene: viser.SceneApi) -> None:
         self.scene = scene
-        self.handles: dict[str, object] = {}
+        self.handles: dict[str, viser.LineSegmentsHandle] = {}
         self.keys: dict[str, set[tuple[int, int]]] = {}
         self.created = self.removed = 0
         self._drawn: dict[str, np.ndarray] = {}
 
     def update(self, positions_xy: np.ndarray, edges: tuple[EdgeSnapshot, ...]) -> None:
+        """Draw ``edges`` between nodes at ``positions_xy`` (n, 2) m; drop kinds now absent."""
         by_kind: dict[str, list[tuple[int, int]]] = {}
         for edge in edges:
             by_kind.setdefault(edge.kind, []).append((edge.i, edge.j))
@@ -127,12 +132,15 @@ class EdgeLayer:
 class LineLayer:
     """One optional line-segments handle (the dashed true path, the highlighted route)."""
 
-    def __init__(self, scene, name: str, colour, pixels: float) -> None:
+    def __init__(
+        self, scene: viser.SceneApi, name: str, colour: palette.RGB, pixels: float
+    ) -> None:
         self.scene, self.name, self.colour, self.pixels = scene, name, colour, pixels
-        self.handle = None
+        self.handle: viser.LineSegmentsHandle | None = None
         self._drawn: np.ndarray | None = None
 
     def show(self, segments: np.ndarray | None) -> None:
+        """Draw ``segments`` (k, 2, 3) m; None or none at all removes the handle."""
         if segments is None or not len(segments):
             if self.handle is not None:
                 self.handle.remove()
@@ -154,16 +162,19 @@ class LineLayer:
 
 
 def truth_segments(true_path_xy: np.ndarray | None) -> np.ndarray | None:
+    """The true path (m, 2) as dashes, or None without one."""
     return None if true_path_xy is None else dashed_segments(true_path_xy, z_m=TRUTH_Z_M)
 
 
 def route_segments(positions_xy: np.ndarray, route_nodes: tuple[int, ...]) -> np.ndarray | None:
+    """The route through node ids ``route_nodes`` as a polyline; None for fewer than two."""
     if len(route_nodes) < 2:
         return None
     return polyline_segments(positions_xy[list(route_nodes)], z_m=ROUTE_Z_M)
 
 
 def ring_segments(xy: tuple[float, float] | None, radius_m: float = 0.8) -> np.ndarray | None:
+    """A circle around ``xy`` (the selected node), or None without a selection."""
     if xy is None:
         return None
     segments = ellipse_segments(np.eye(2) * radius_m**2, z_m=0.2, segments=32)
@@ -174,11 +185,12 @@ def ring_segments(xy: tuple[float, float] | None, radius_m: float = 0.8) -> np.n
 class RobotLayer:
     """The robot's pose as a red chevron (made at the first pose, removed without one)."""
 
-    def __init__(self, scene, length_m: float = 2.4) -> None:
+    def __init__(self, scene: viser.SceneApi, length_m: float = 2.4) -> None:
         self.scene, self.length_m = scene, length_m
-        self.frame = None
+        self.frame: viser.FrameHandle | None = None
 
     def update(self, pose: tuple[float, float, float] | None) -> None:
+        """Put the chevron at ``pose`` (x m, y m, theta rad); None removes it."""
         if pose is None:
             if self.frame is not None:
                 self.frame.remove()
@@ -198,47 +210,60 @@ class RobotLayer:
         self.frame.wxyz = yaw_wxyz(pose[2])
 
 
-def regions(
-    nodes: tuple[NodeSnapshot, ...], labels: list[str | None]
-) -> list[tuple[str, np.ndarray]]:
-    """(label, centroid xy) per cluster of nodes sharing a likeliest label, by first node."""
-    found = []
-    for label in dict.fromkeys(label for label in labels if label is not None):
-        xy = np.array([n.pose[:2] for n, own in zip(nodes, labels) if own == label])
-        cluster = np.full(len(xy), -1)
-        for seed in range(len(xy)):
-            if cluster[seed] < 0:
-                _grow(xy, cluster, seed, cluster.max() + 1)
-        found += [(label, xy[cluster == c].mean(axis=0)) for c in range(cluster.max() + 1)]
-    return found
+@dataclass(frozen=True)
+class RegionName:
+    """Where the screen names a place: one name over nearby regions of one label."""
+
+    label: str
+    xy: tuple[float, float]  # mean position of the regions' nodes (m)
+    regions: tuple[Region, ...]
 
 
-def _grow(xy: np.ndarray, cluster: np.ndarray, seed: int, index: int) -> None:
-    stack = [seed]
-    cluster[seed] = index
-    while stack:
-        k = stack.pop()
-        near = np.flatnonzero((np.linalg.norm(xy - xy[k], axis=1) < REGION_GAP_M) & (cluster < 0))
-        cluster[near] = index
-        stack.extend(near.tolist())
+def region_names(particle: ParticleSnapshot) -> list[RegionName]:
+    """Display layout over ``labelled_regions``: one name per group of same-label regions
+    whose nodes come within ``REGION_GAP_M`` of each other, ordered by their first node.
+
+    ``labelled_regions`` splits a room until the graph joins its parts (two passes through
+    it, no edge between them yet); named per region, the screen would show the same name
+    twice a few metres apart.
+    """
+    positions_xy = particle.poses()[:, :2]
+    groups: list[list[Region]] = []
+    for region in labelled_regions(particle):
+        near = [g for g in groups if g[0].label == region.label and _near(g, region, positions_xy)]
+        groups = [g for g in groups if not any(g is other for other in near)]
+        groups.append([r for g in near for r in g] + [region])
+    groups.sort(key=lambda g: min(r.nodes[0] for r in g))
+    names = []
+    for group in groups:
+        xy = positions_xy[[k for r in group for k in r.nodes]].mean(axis=0)
+        names.append(RegionName(group[0].label, (float(xy[0]), float(xy[1])), tuple(group)))
+    return names
+
+
+def _near(group: list[Region], region: Region, positions_xy: np.ndarray) -> bool:
+    a = positions_xy[[k for r in group for k in r.nodes]]
+    b = positions_xy[list(region.nodes)]
+    return bool((np.linalg.norm(a[:, None] - b[None], axis=2) < REGION_GAP_M).any())
 
 
 class RegionLabelLayer:
-    """The name of every labelled region as screen-space text above its nodes."""
+    """Screen-space region names above their nodes, one per ``region_names`` entry."""
 
-    def __init__(self, scene) -> None:
+    def __init__(self, scene: viser.SceneApi) -> None:
         self.scene = scene
-        self.handles: dict[str, object] = {}
+        self.handles: dict[str, viser.LabelHandle] = {}
         self._placed: dict[str, tuple[str, tuple[float, float, float]]] = {}
         self._serial = 0
 
-    def update(self, nodes: tuple[NodeSnapshot, ...], labels: list[str | None]) -> None:
-        wanted = {}
-        for label, xy in regions(nodes, labels):
-            count = sum(1 for key in wanted if wanted[key][0] == label)
-            wanted[f"{label}#{count}"] = (
-                label,
-                (float(xy[0]), float(xy[1]) + REGION_LABEL_Y_M, 1.0),
+    def update(self, particle: ParticleSnapshot) -> None:
+        """Name the particle's regions (``region_names``); move or drop the old names."""
+        wanted: dict[str, tuple[str, tuple[float, float, float]]] = {}
+        for name in region_names(particle):
+            count = sum(1 for key in wanted if wanted[key][0] == name.label)
+            wanted[f"{name.label}#{count}"] = (
+                name.label,
+                (name.xy[0], name.xy[1] + REGION_LABEL_Y_M, 1.0),
             )
         for key, (text, position) in wanted.items():
             if self._placed.get(key) == (text, position):

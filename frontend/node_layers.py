@@ -11,6 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import viser
 
 from core.mapping.snapshot import NodeSnapshot
 from frontend import colours as palette
@@ -41,7 +42,9 @@ def _sigmas(covariance: tuple[tuple[float, ...], ...]) -> tuple[float, float, fl
     return None if not np.isfinite(xy).all() else ellipse_axes(xy)
 
 
-def _sigmas_changed(old, new) -> bool:
+def _sigmas_changed(
+    old: tuple[float, float, float] | None, new: tuple[float, float, float] | None
+) -> bool:
     if old is None or new is None:
         return old is not new
     scale = max(old[0], 1e-3)
@@ -54,9 +57,9 @@ def _sigmas_changed(old, new) -> bool:
 
 @dataclass
 class NodeItem:
-    frame: object
-    marker: object
-    ellipse: object | None = None
+    frame: viser.FrameHandle
+    marker: viser.IcosphereHandle
+    ellipse: viser.LineSegmentsHandle | None = None
     pose: tuple[float, float, float] | None = None
     colour: tuple[int, int, int] | None = None
     sigmas: tuple[float, float, float] | None = None
@@ -65,7 +68,7 @@ class NodeItem:
 class NodeLayer:
     """A frame per node at its mean pose; a marker coloured by label and its ellipse."""
 
-    def __init__(self, scene, on_click: Callable[[int], None]) -> None:
+    def __init__(self, scene: viser.SceneApi, on_click: Callable[[int], None]) -> None:
         self.scene, self.on_click = scene, on_click
         self.items: dict[int, NodeItem] = {}
         self.created = self.removed = 0
@@ -76,6 +79,7 @@ class NodeLayer:
         labels: list[str | None],
         colours: palette.LabelColours,
     ) -> None:
+        """Place, colour and outline every node (``labels``: its likeliest); drop the gone."""
         for node, label in zip(nodes, labels):
             item = self.items.get(node.id) or self._add(node.id)
             self._place(item, node.pose)
@@ -139,8 +143,8 @@ class NodeLayer:
 
 @dataclass
 class PieItem:
-    frame: object
-    wedges: list = field(default_factory=list)
+    frame: viser.FrameHandle
+    wedges: list[viser.MeshHandle] = field(default_factory=list)
     shares: dict[str, float] = field(default_factory=dict)
     xy: tuple[float, float] | None = None
 
@@ -148,12 +152,13 @@ class PieItem:
 class PieLayer:
     """A pie chart of the label distribution above every node language contributed to."""
 
-    def __init__(self, scene) -> None:
+    def __init__(self, scene: viser.SceneApi) -> None:
         self.scene = scene
         self.items: dict[int, PieItem] = {}
         self.created = self.removed = 0
 
     def update(self, nodes: tuple[NodeSnapshot, ...], colours: palette.LabelColours) -> None:
+        """A pie per informative node, redrawn when its shares move; drop the others."""
         informative = [node for node in nodes if node.informative]
         for node in informative:
             item = self.items.get(node.id) or self._add(node.id)

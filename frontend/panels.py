@@ -9,10 +9,12 @@ position does not seek.
 from __future__ import annotations
 
 import html
-from collections.abc import Callable, Iterable
-from dataclasses import asdict, is_dataclass
+from collections.abc import Callable, Iterable, Sequence
+
+import viser
 
 from frontend import colours as palette
+from frontend.history import HistoryRow
 
 HISTORY_LENGTH = 25
 STATUS_STYLES = {  # status: (shown as, colour)
@@ -25,29 +27,17 @@ STATUS_STYLES = {  # status: (shown as, colour)
 NO_SESSION = "(no session yet)"
 
 
-def event_fields(event: object) -> dict:
-    """A language event as a dict (accepts dicts, dataclasses and plain objects)."""
-    if isinstance(event, dict):
-        return event
-    if hasattr(event, "model_dump"):  # pydantic models (the server's typed events)
-        return event.model_dump()
-    if is_dataclass(event):
-        return asdict(event)
-    return dict(vars(event))
-
-
-def history_html(events: list[dict]) -> str:
+def history_html(history: Sequence[HistoryRow]) -> str:
     """The newest utterances first, each with its node and what became of it."""
-    if not events:
+    if not history:
         return "<p style='font-size:0.85em;color:#888'>Nothing said yet.</p>"
     rows = []
-    for event in reversed(events[-HISTORY_LENGTH:]):
-        status = str(event.get("status", ""))
-        shown, colour = STATUS_STYLES.get(status, (status, "#555"))
-        detail = html.escape(str(event.get("detail") or ""))
+    for row in reversed(history[-HISTORY_LENGTH:]):
+        shown, colour = STATUS_STYLES.get(row.status, (row.status, "#555"))
+        detail = html.escape(row.detail)
         rows.append(
-            f"<div style='margin:2px 0;font-size:0.85em'><b>node {event.get('node', '?')}</b> "
-            f"“{html.escape(str(event.get('text', '')))}” "
+            f"<div style='margin:2px 0;font-size:0.85em'><b>node {row.node}</b> "
+            f"“{html.escape(row.text)}” "
             f"<span style='color:{colour};font-weight:600'>{shown}</span>"
             + (f"<br><span style='color:#777'>{detail}</span>" if detail else "")
             + "</div>"
@@ -58,7 +48,7 @@ def history_html(events: list[dict]) -> str:
 class GuidePanel:
     """A text box and Send button for the guide, and the history of what was said."""
 
-    def __init__(self, gui, on_utterance: Callable[[str], None]) -> None:
+    def __init__(self, gui: viser.GuiApi, on_utterance: Callable[[str], None]) -> None:
         self.text = gui.add_text("Say", initial_value="", hint="e.g. “this is the gym”")
         self.send = gui.add_button("Send")
         gui.add_markdown("**What was said**")
@@ -72,14 +62,23 @@ class GuidePanel:
             self.text.value = ""
             self._on_utterance(text)
 
-    def show_history(self, events: list[dict]) -> None:
-        self.history.content = history_html(events)
+    def show_history(self, history: Sequence[HistoryRow]) -> None:
+        """Show the rows, newest first."""
+        self.history.content = history_html(history)
 
 
 class ReplayPanel:
     """Play, pause, step, speed and seek; all forwarded to the owner."""
 
-    def __init__(self, gui, on_play, on_pause, on_step, on_seek, on_speed) -> None:
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        on_play: Callable[[], None],
+        on_pause: Callable[[], None],
+        on_step: Callable[[], None],
+        on_seek: Callable[[float], None],
+        on_speed: Callable[[float], None],
+    ) -> None:
         self.buttons = gui.add_button_group("Replay", ("Play", "Pause", "Step"))
         actions = {"Play": on_play, "Pause": on_pause, "Step": on_step}
         self.buttons.on_click(lambda event: actions[event.target.value]())
@@ -96,7 +95,7 @@ class ReplayPanel:
             self.status.content = "▶ playing" if playing else "⏸ paused"
 
 
-def _from_user(event, callback: Callable[[float], None], value: float) -> None:
+def _from_user(event: viser.GuiEvent, callback: Callable[[float], None], value: float) -> None:
     if event.client is not None:
         callback(value)
 
@@ -104,16 +103,17 @@ def _from_user(event, callback: Callable[[float], None], value: float) -> None:
 class SessionPicker:
     """A dropdown of the sessions seen so far; choosing one calls back with its id."""
 
-    def __init__(self, gui, on_select: Callable[[str], None]) -> None:
+    def __init__(self, gui: viser.GuiApi, on_select: Callable[[str], None]) -> None:
         self.dropdown = gui.add_dropdown("Session", (NO_SESSION,))
         self.dropdown.on_update(lambda event: self._chosen(event, on_select))
         self.sessions: tuple[str, ...] = ()
 
-    def _chosen(self, event, on_select: Callable[[str], None]) -> None:
+    def _chosen(self, event: viser.GuiEvent, on_select: Callable[[str], None]) -> None:
         if event.client is not None and self.dropdown.value in self.sessions:
             on_select(self.dropdown.value)
 
     def show(self, sessions: Iterable[str], current: str | None) -> None:
+        """List ``sessions`` (only when they changed) and select ``current``."""
         sessions = tuple(sessions)
         if sessions != self.sessions:
             self.sessions = sessions
@@ -148,11 +148,14 @@ def legend_html(labels: list[tuple[str, palette.RGB]]) -> str:
 
 
 class Legend:
-    def __init__(self, gui) -> None:
+    """The label colours met so far and the map's other marks."""
+
+    def __init__(self, gui: viser.GuiApi) -> None:
         self.html = gui.add_html(legend_html([]))
-        self._shown: list = []
+        self._shown: list[tuple[str, palette.RGB]] = []
 
     def show(self, labels: list[tuple[str, palette.RGB]]) -> None:
+        """Redraw the legend when the labels changed."""
         if labels != self._shown:
             self._shown = list(labels)
             self.html.content = legend_html(labels)

@@ -8,6 +8,7 @@ import html
 from collections.abc import Callable
 
 import numpy as np
+import viser
 
 from core.mapping.snapshot import ParticleSnapshot, Snapshot
 from core.mapping.topology import NoRoute, Route
@@ -25,13 +26,14 @@ def particles_html(snapshot: Snapshot, shown: int) -> str:
     for particle in sorted(snapshot.particles, key=lambda p: (-p.weight, p.index)):
         colour = TOP_BAR_COLOUR if particle.index == snapshot.top_particle else BAR_COLOUR
         mark = " ◀" if particle.index == shown else ""
+        group = group_of.get(particle.index, "?")
         rows.append(
             "<div style='display:flex;align-items:center;font-size:0.8em;margin:1px 0'>"
             f"<span style='width:2.6em'>#{particle.index}</span>"
             "<span style='flex:1;background:#eee;height:9px;margin-right:6px'>"
             f"<span style='display:block;height:9px;width:{100 * particle.weight:.1f}%;"
             f"background:{colour}'></span></span>"
-            f"<span style='width:6.5em;white-space:nowrap'>{particle.weight:.3f} g{group_of.get(particle.index, '?')}"
+            f"<span style='width:6.5em;white-space:nowrap'>{particle.weight:.3f} g{group}"
             f"{mark}</span></div>"
         )
     return "".join(rows)
@@ -90,7 +92,7 @@ class ReviewPanel:
 
     def __init__(
         self,
-        gui,
+        gui: viser.GuiApi,
         on_run: Callable[[str], None],
         on_particle: Callable[[int | None], None],
         on_route: Callable[[str], None],
@@ -116,6 +118,7 @@ class ReviewPanel:
         self.route_button.on_click(lambda _event: on_route(self.route_text.value.strip()))
 
     def show(self, snapshot: Snapshot, shown: int) -> None:
+        """The particle choices, weights and topology groups of ``snapshot``."""
         options = (TOP, *(str(k) for k in range(len(snapshot.particles))))
         if tuple(self.particle.options) != options:
             self.particle.options = options
@@ -123,6 +126,7 @@ class ReviewPanel:
         self.groups.content = groups_html(snapshot)
 
     def inspect(self, particle: ParticleSnapshot, node_id: int) -> None:
+        """Describe node ``node_id`` of ``particle`` in the inspector."""
         self.inspector.content = node_html(particle, node_id)
 
     def show_route(self, label: str, route: Route | NoRoute | None) -> None:

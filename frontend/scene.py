@@ -94,7 +94,7 @@ class MapScene:
             self.nodes.update(particle.nodes, labels, self.colours)
             self.edges.update(poses[:, :2], particle.edges)
             self.pies.update(particle.nodes, self.colours)
-            self.regions.update(particle.nodes, labels)
+            self.regions.update(particle)
             self.truth.show(truth_segments(true_path_xy))
             newest = tuple(poses[-1]) if len(poses) else None
             self.robot.update(robot_pose if robot_pose is not None else newest)

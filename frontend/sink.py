@@ -8,8 +8,9 @@ route, clicked node, session) are viewer state under the same lock.
 
 from __future__ import annotations
 
+import logging
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from threading import Condition, Lock, Thread
 
@@ -21,9 +22,12 @@ from core.mapping.local_maps import LocalMap
 from core.mapping.snapshot import ParticleSnapshot, Snapshot
 from core.mapping.topology import NoRoute, Route, find_route
 from frontend.callbacks import ViewerCallbacks
-from frontend.panels import GuidePanel, Legend, ReplayPanel, SessionPicker, event_fields
+from frontend.history import HistoryRow, UtteranceHistory
+from frontend.panels import GuidePanel, Legend, ReplayPanel, SessionPicker
 from frontend.review_panel import ReviewPanel
 from frontend.scene import MapScene
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -32,52 +36,11 @@ class SessionView:
 
     snapshot: Snapshot
     baseline: Snapshot | None = None
-    events: list[dict] = field(default_factory=list)
+    history: UtteranceHistory = field(default_factory=UtteranceHistory)
     local_maps: Sequence[LocalMap] | None = None
     baseline_local_maps: Sequence[LocalMap] | None = None
     true_path_xy: np.ndarray | None = None
     robot_pose: tuple[float, float, float] | None = None
-    _seen: set = field(default_factory=set)
-
-    def add_events(self, events: Iterable[object]) -> None:
-        """Fold events into the utterance history, one row per utterance, newest status.
-
-        Publishers may send the whole history or only new events: events are deduplicated
-        (by ``seq`` when they have one). Only events with a ``text`` are utterances; an
-        outcome replaces the pending ("received"/"queued") row of the same words; a
-        ``session_state`` event with ``reset`` (a seek re-ran the tour) clears the history.
-        """
-        for event in map(event_fields, events):
-            if event.get("type") == "session_state" and event.get("reset"):
-                self.events.clear()
-                self._seen.clear()
-            key = _event_key(event)
-            if "text" not in event or key in self._seen:
-                continue
-            self._seen.add(key)
-            pending = next(
-                (
-                    row
-                    for row in reversed(self.events)
-                    if row.get("text") == event["text"] and row.get("status") in PENDING
-                ),
-                None,
-            )
-            if pending is not None and event.get("status") not in ("received",):
-                heard_at = pending.get("node")
-                pending.update(event)
-                pending["node"] = heard_at if heard_at is not None else event.get("node")
-            else:
-                self.events.append(dict(event))
-
-
-PENDING = ("received", "queued")
-
-
-def _event_key(event: dict) -> tuple:
-    if event.get("seq") is not None:
-        return ("seq", event["seq"])
-    return tuple(str(event.get(k)) for k in ("node", "text", "status", "detail"))
 
 
 @dataclass(frozen=True)
@@ -91,7 +54,7 @@ class Frame:
     particle_index: int | None = None
     true_path_xy: np.ndarray | None = None
     robot_pose: tuple[float, float, float] | None = None
-    events: list[dict] = field(default_factory=list)
+    history: tuple[HistoryRow, ...] = ()
     route_label: str = ""
 
 
@@ -109,7 +72,8 @@ class ViewerSink:
         self.scene = MapScene(server)
         self.sessions: dict[str, SessionView] = {}
         self.current: str | None = None
-        self.run, self.particle_index, self.route_label = "semantic", None, ""
+        self.run, self.route_label = "semantic", ""
+        self.particle_index: int | None = None
         self.renders = 0
         self._wake = Condition()  # guards sessions and GUI choices; publish only waits on it
         self._render_lock = Lock()  # one frame drawn at a time
@@ -128,7 +92,7 @@ class ViewerSink:
             if view is None:
                 view = self.sessions[update.session_id] = SessionView(update.snapshot)
             view.snapshot, view.baseline = update.snapshot, update.baseline
-            view.add_events(update.events)
+            view.history.add(update.events)
             view.local_maps = update.local_maps or view.local_maps
             if update.baseline_local_maps is not None:
                 view.baseline_local_maps = update.baseline_local_maps
@@ -143,6 +107,7 @@ class ViewerSink:
         self.replay.show_progress(fraction, playing)
 
     def show_session(self, session_id: str) -> None:
+        """Show ``session_id`` from the next frame on."""
         with self._wake:
             self.current = session_id
             self._mark_dirty()
@@ -155,6 +120,7 @@ class ViewerSink:
         self._draw(frame)
 
     def close(self) -> None:
+        """Stop the render thread (the viser server keeps running)."""
         with self._wake:
             self._closed = True
             self._wake.notify_all()
@@ -187,8 +153,8 @@ class ViewerSink:
             # Drawn outside the lock: publish never waits for the browser.
             try:
                 self._draw(frame) if frame is not None else self.scene.flush()
-            except Exception as error:  # a bad frame must not stop the viewer
-                print(f"viewer: render failed: {error!r}")
+            except Exception:  # a bad frame must not stop the viewer
+                log.exception("viewer: render failed")
 
     def _next_frame(self) -> Frame | None:
         """Wait (lock held) until a frame is due; None after a quiet second (grid flush)."""
@@ -210,7 +176,7 @@ class ViewerSink:
         if view is None:
             return Frame(tuple(self.sessions), self.current, None)
         baseline = self.run == "baseline" and view.baseline is not None
-        snapshot = view.baseline if baseline else view.snapshot
+        snapshot = view.baseline if baseline and view.baseline is not None else view.snapshot
         local_maps = view.local_maps
         if baseline and view.baseline_local_maps is not None:
             local_maps = view.baseline_local_maps
@@ -225,7 +191,7 @@ class ViewerSink:
             index,
             view.true_path_xy,
             view.robot_pose,
-            [dict(e) for e in view.events],
+            tuple(view.history.rows),
             self.route_label,
         )
 
@@ -242,9 +208,10 @@ class ViewerSink:
                 frame.robot_pose,
             )
             particle = self.scene.particle
+            assert particle is not None  # update() just set it
             self.legend.show(self.scene.colours.items())
             self.review.show(frame.snapshot, particle.index)
-            self.guide.show_history(frame.events)
+            self.guide.show_history(frame.history)
             self._draw_route(particle, frame.route_label)
             if self.scene.selected is not None:
                 self.review.inspect(particle, self.scene.selected)

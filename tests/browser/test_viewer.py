@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.benchmarks.latency_bench import CHROMIUM, CHROMIUM_ARGS, ServedTour, serve_tour
+from tests.benchmarks.served_tour import CHROMIUM, CHROMIUM_ARGS, ServedTour, serve_tour
 
 pytestmark = pytest.mark.skipif(
     not CHROMIUM.exists(),

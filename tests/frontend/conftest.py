@@ -1,4 +1,4 @@
-"""Snapshots of a short stata_floor1 prefix, and a viser server on a free port."""
+"""Snapshots of a short stata_floor1 prefix, a viser server on a free port, typed events."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import socket
 
 import pytest
 
+from app.session.protocol import SessionInfo, SessionStateEvent, UtteranceEvent
 from core.config import EngineConfig
 from core.evaluation.replay import ReplayResult, replay
 from core.tours.io import TourReader, write_tour
@@ -50,3 +51,34 @@ def server():
     server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     yield server
     server.stop()
+
+
+TEXT = "The lab is down the hall"
+
+
+def said(
+    seq: int, status: str, node: int | None, text: str = TEXT, detail: str = ""
+) -> UtteranceEvent:
+    """An utterance event of session "tour", as the session worker sends it."""
+    return UtteranceEvent(
+        session="tour", seq=seq, node=node, t=1.0, text=text, status=status, detail=detail
+    )
+
+
+def state(seq: int, reset: bool) -> SessionStateEvent:
+    """A session_state event of session "tour" (``reset``: a seek re-ran the tour)."""
+    info = SessionInfo(
+        id="tour",
+        kind="sample",
+        tour="stata_floor1",
+        state="playing",
+        speed=1.0,
+        particles=3,
+        nodes=12,
+        baseline_nodes=None,
+        t=1.0,
+        message_index=40,
+        messages_total=100,
+        t_span=(0.0, 10.0),
+    )
+    return SessionStateEvent(session="tour", seq=seq, status=info, reset=reset)

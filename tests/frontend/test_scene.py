@@ -1,11 +1,14 @@
 """MapScene on a real (short) tour: what it draws and that updates reuse handles."""
 
 import numpy as np
+import pytest
 
 from core.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
+from core.mapping.snapshot import EdgeSnapshot, NodeSnapshot, ParticleSnapshot
+from core.mapping.topology import labelled_regions
 from frontend import colours as palette
 from frontend.geometry import ellipse_segments
-from frontend.map_layers import grid_image, regions
+from frontend.map_layers import grid_image, region_names
 from frontend.scene import MapScene, top_down_camera
 from tests.frontend.conftest import local_maps
 
@@ -122,12 +125,41 @@ def test_grid_image_shades_and_orientation():
     assert tuple(image[0, 1]) == palette.GRID_FREE
 
 
-def test_regions_cluster_nodes_of_one_label(later):
-    nodes = later.snapshot.top.nodes
-    labels = ["gym" if k in (0, 1, 2) else None for k in range(len(nodes))]
-    found = regions(nodes, labels)
-    assert [label for label, _ in found] == ["gym"]
-    assert np.allclose(found[0][1], np.mean([n.pose[:2] for n in nodes[:3]], axis=0))
+def _node(k: int, x_m: float, label: str | None) -> NodeSnapshot:
+    counts = {label: 1.0} if label else {}
+    shares = {"gym": 0.5, "hall": 0.5} if label is None else {label: 0.8}
+    return NodeSnapshot(k, float(k), (x_m, 0.0, 0.0), ((0.0,) * 3,) * 3, shares, counts)
+
+
+def test_region_names_join_nearby_regions_of_one_label():
+    # gym, hall, gym along a corridor (one region each: the hall node splits them), then a
+    # hall and a gym 15 m apart: labelled_regions finds three gyms, the screen names two.
+    xs = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 20.0, 35.0)
+    labels = ("gym", "gym", "gym", "hall", "gym", "gym", "hall", "gym")
+    nodes = tuple(_node(k, x, label) for k, (x, label) in enumerate(zip(xs, labels)))
+    edges = tuple(EdgeSnapshot(k, k + 1, "temporal") for k in range(len(nodes) - 1))
+    particle = ParticleSnapshot(0, 1.0, nodes, edges)
+    assert [r.label for r in labelled_regions(particle)] == ["gym", "hall", "gym", "hall", "gym"]
+    names = region_names(particle)
+    assert [(name.label, len(name.regions)) for name in names] == [
+        ("gym", 2),
+        ("hall", 1),
+        ("hall", 1),
+        ("gym", 1),
+    ]
+    assert names[0].xy == pytest.approx((np.mean([0, 1, 2, 4, 5]), 0.0))
+    assert names[3].xy == pytest.approx((35.0, 0.0))
+
+
+def test_region_names_cover_every_labelled_region_once(later):
+    top = later.snapshot.top
+    regions = labelled_regions(top)
+    names = region_names(top)
+    assert sorted(r.nodes for name in names for r in name.regions) == [r.nodes for r in regions]
+    for name in names:
+        members = [k for r in name.regions for k in r.nodes]
+        assert name.xy == pytest.approx(tuple(top.poses()[members, :2].mean(axis=0)))
+        assert {r.label for r in name.regions} == {name.label}
 
 
 def test_camera_looks_down_at_the_map():

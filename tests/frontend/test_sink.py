@@ -7,7 +7,8 @@ import pytest
 
 from app.session.scene import SceneUpdate
 from frontend import ViewerCallbacks, ViewerSink, start_viewer
-from tests.frontend.conftest import free_port, local_maps
+from frontend.history import HistoryRow
+from tests.frontend.conftest import free_port, local_maps, said, state
 
 
 def _wait(predicate, timeout_s: float = 5.0) -> bool:
@@ -60,32 +61,21 @@ def test_baseline_switch_and_particle_choice(sink, early, later):
 
 
 def test_history_keeps_one_row_per_utterance(sink, later):
-    received = {
-        "type": "utterance",
-        "seq": 1,
-        "node": None,
-        "text": "The lab is down the hall",
-        "status": "received",
-    }
-    queued = {**received, "seq": 2, "node": 7, "status": "queued"}
-    grounded = {**received, "seq": 5, "node": 12, "status": "grounded", "detail": "in 3 of 3"}
-    other = {"type": "node_added", "seq": 3, "node": 7}
-    sink.publish(SceneUpdate("tour", later.snapshot, None, tuple([received])))
-    sink.publish(SceneUpdate("tour", later.snapshot, None, tuple([received, queued, other])))
-    sink.publish(SceneUpdate("tour", later.snapshot, None, tuple([grounded])))
-    [row] = sink.sessions["tour"].events
-    assert (row["status"], row["node"], row["detail"]) == ("grounded", 7, "in 3 of 3")
+    received = said(1, "received", None)
+    queued = said(2, "queued", 7)
+    grounded = said(5, "grounded", 12, detail="in 3 of 3")
+    sink.publish(SceneUpdate("tour", later.snapshot, None, (received,)))
+    sink.publish(SceneUpdate("tour", later.snapshot, None, (received, queued)))
+    sink.publish(SceneUpdate("tour", later.snapshot, None, (grounded,)))
+    assert sink.sessions["tour"].history.rows == [
+        HistoryRow("The lab is down the hall", "grounded", 7, "in 3 of 3")
+    ]
     sink.render_now()
-    assert "grounded" in sink.guide.history.content
-    sink.publish(
-        SceneUpdate(
-            "tour",
-            later.snapshot,
-            None,
-            tuple([{"type": "session_state", "seq": 9, "reset": True}]),
-        )
-    )
-    assert sink.sessions["tour"].events == []
+    assert "grounded" in sink.guide.history.content and "in 3 of 3" in sink.guide.history.content
+    sink.publish(SceneUpdate("tour", later.snapshot, None, (state(9, reset=True),)))
+    assert sink.sessions["tour"].history.rows == []
+    sink.render_now()
+    assert "Nothing said yet" in sink.guide.history.content
 
 
 def test_route_to_a_label(sink, later):
