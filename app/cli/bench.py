@@ -3,19 +3,29 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 
 def _bench(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
     from app.bench.run import main_bench
 
-    code, text = main_bench(
-        args.quick,
-        args.particles,
-        args.seeds,
-        Path(args.out) if args.out else None,
-        Path(args.report) if args.report else None,
-    )
+    with tqdm(desc="bench", unit="run", disable=not sys.stderr.isatty()) as bar:
+
+        def progress(done: int, total: int) -> None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+        code, text = main_bench(
+            args.quick,
+            args.particles,
+            args.seeds,
+            Path(args.out) if args.out else None,
+            Path(args.report) if args.report else None,
+            progress=progress,
+        )
     print(text)
     return code
 

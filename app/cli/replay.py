@@ -1,10 +1,63 @@
-"""Mapping a tour: ``replay``."""
+"""Mapping a tour: ``replay``, and the text it prints about the result."""
 
 from __future__ import annotations
 
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from core.evaluation.groundings import GroundingEntry
+    from core.evaluation.replay import ReplayResult
+
+
+def format_result(result: ReplayResult) -> str:
+    """Map size, loop closures, timing, metrics, and a line per allocentric description of
+    the top particle (``describe``)."""
+    snapshot, config = result.snapshot, result.config
+    top = snapshot.top
+    kinds = {kind: sum(e.kind == kind for e in top.edges) for kind in ("metric", "semantic")}
+    lines = [
+        f"{result.tour} ({config.mode}, {config.particles} particles, "
+        f"seed {config.seed}): {len(top.nodes)} nodes, top particle "
+        f"{top.index} (weight {top.weight:.2f}), loop closures: "
+        f"{kinds['metric']} metric, {kinds['semantic']} semantic",
+        f"topologies: {len(snapshot.topology_groups)}, heaviest holds "
+        f"{snapshot.topology_groups[0].mass:.2f}"
+        if top.nodes
+        else "no nodes",
+        "node latency ms: " + ", ".join(f"{k} {v:.1f}" for k, v in result.latency_ms().items()),
+    ]
+    lines += [f"{name}: {_metric_text(value)}" for name, value in result.metrics.items()]
+    return "\n".join(lines + ["  " + describe(entry) for entry in result.groundings])
+
+
+def _metric_text(value: float | dict) -> str:
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {v:.3g}" for k, v in value.items()) or "none"
+    return f"{value:.3f}"
+
+
+def describe(entry: GroundingEntry) -> str:
+    """One groundings entry in words: when said and applied, and where."""
+    line = f"{entry['text']!r} said at node {entry['said_at_node']}: "
+    if entry["applied_at_node"] is None:
+        line += "still waiting"
+    else:
+        line += (
+            f"applied at node {entry['applied_at_node']}, likeliest figure node "
+            f"{entry['likeliest_figure_node']} (region {entry['figure_region']})"
+        )
+    if "meant_region" in entry:
+        first = entry["meant_region_first_node"]
+        line += (
+            f"; meant {entry['meant_region']}, first reached at node "
+            f"{'never' if first is None else first}"
+        )
+        if "share_in_meant_region" in entry:
+            line += f", {entry['share_in_meant_region']:.0%} of the update there"
+    return line
 
 
 def _replay(args: argparse.Namespace) -> int:
@@ -26,7 +79,7 @@ def _replay(args: argparse.Namespace) -> int:
         result = replay(
             path, config, progress=lambda f: bar.update(100 * f - bar.n), name=args.tour
         )
-    print(result.summary())
+    print(format_result(result))
     if args.out:
         Path(args.out).write_text(json.dumps(result.to_dict(), indent=1) + "\n")
         print(f"wrote {args.out}")

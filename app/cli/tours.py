@@ -1,19 +1,76 @@
-"""Tour files: inspect, convert real logs, regenerate the sample tours, the schema."""
+"""Tour files: inspect, convert real logs, regenerate the sample tours, the schemas."""
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
 import json
+import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from core.tours.revisits import Revisit
+    from core.tours.summary import TourSummary
 
 SCHEMA_PATH = Path("docs") / "tour_format.schema.json"
+PROTOCOL_SCHEMA_PATH = Path("docs") / "protocol.schema.json"
+_PLURAL = {
+    "odometry": "odometry",
+    "scan": "scans",
+    "utterance": "utterances",
+    "true_pose": "true_poses",
+    "true_relation": "true_relations",
+}
+
+
+def format_summary(summary: TourSummary) -> str:
+    """What ``tour info`` prints: one fact a line (``scans: 7374``)."""
+    from core.tours.format import MESSAGE_TYPES
+
+    header = summary.header
+    laser = header.laser
+    lines = [
+        f"tour: {header.name}",
+        f"file: {summary.path} ({summary.file_bytes / 1e6:.2f} MB)",
+        f"description: {header.description}" if header.description else None,
+        f"source: {header.provenance.source}; license: {header.license}",
+        f"duration: {summary.duration_s:.1f} s ({summary.duration_s / 60:.1f} min)",
+        f"distance travelled: {summary.distance_m:.1f} m (odometry)",
+        f"true distance: {summary.true_distance_m:.1f} m" if summary.counts["true_pose"] else None,
+        f"laser: {laser.beam_count} beams from {math.degrees(laser.angle_min):.1f} deg, "
+        f"{math.degrees(laser.angle_increment):.3f} deg apart, range_max {laser.range_max:g} m",
+        f"node spacing: {header.node_spacing_m:g} m" if header.node_spacing_m else None,
+    ]
+    lines += [f"{_PLURAL[name]}: {summary.counts[name]}" for name in MESSAGE_TYPES]
+    if summary.anticipatory_utterances:
+        lines.append(f"anticipatory utterances: {summary.anticipatory_utterances}")
+    parts = summary.ground_truth_parts()
+    lines.append(f"ground truth: {'yes (' + ', '.join(parts) + ')' if parts else 'no'}")
+    return "\n".join(line for line in lines if line is not None)
+
+
+def format_revisits(revisits: list[Revisit]) -> str:
+    """What ``tour drift`` prints: a table, one revisit a line."""
+    if not revisits:
+        return "no revisits: the true path never returns to an earlier place"
+    lines = [
+        "earlier scan  later scan  t_later[s]  travelled[m]  dead-reckoning error "
+        "between visits [m, deg]  absolute error [m]"
+    ]
+    for r in revisits:
+        lines.append(
+            f"{r.earlier_scan:12d} {r.later_scan:11d} {r.later_t:11.1f} "
+            f"{r.travelled_m:13.1f}  {r.relative_error_m:10.2f} m "
+            f"{r.relative_error_deg:8.1f} deg {r.absolute_error_m:22.2f}"
+        )
+    return "\n".join(lines)
 
 
 def _tour_info(args: argparse.Namespace) -> int:
     from core.tours.samples import DEFAULT_TOUR, resolve_tour
-    from core.tours.summary import format_summary, summarize_tour
+    from core.tours.summary import summarize_tour
 
     summary = summarize_tour(resolve_tour(args.tour or DEFAULT_TOUR))
     print(format_summary(summary))
@@ -21,7 +78,7 @@ def _tour_info(args: argparse.Namespace) -> int:
 
 
 def _tour_drift(args: argparse.Namespace) -> int:
-    from core.tours.revisits import find_revisits, format_revisits, read_trajectory
+    from core.tours.revisits import find_revisits, read_trajectory
     from core.tours.samples import resolve_tour
 
     trajectory = read_trajectory(resolve_tour(args.tour))
@@ -75,14 +132,28 @@ def _make_tours(args: argparse.Namespace) -> int:
 
 
 def _schema(args: argparse.Namespace) -> int:
+    if args.protocol:
+        return _protocol_schema(args.out or str(PROTOCOL_SCHEMA_PATH))
     from core.tours.format import tour_json_schema
 
+    out = args.out or str(SCHEMA_PATH)
     text = json.dumps(tour_json_schema(), indent=2, sort_keys=True) + "\n"
-    if args.out == "-":
+    if out == "-":
         sys.stdout.write(text)
     else:
-        Path(args.out).write_text(text, encoding="utf-8")
-        print(f"wrote {args.out}")
+        Path(out).write_text(text, encoding="utf-8")
+        print(f"wrote {out}")
+    return 0
+
+
+def _protocol_schema(out: str) -> int:
+    from app.session.protocol import protocol_json_schema, write_schema
+
+    if out == "-":
+        # the layout write_schema gives the file
+        sys.stdout.write(json.dumps(protocol_json_schema(), indent=1) + "\n")
+    else:
+        print(f"wrote {write_schema(Path(out))}")
     return 0
 
 
@@ -135,6 +206,15 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     make.add_argument("--out", help="output folder (default: the sample tours folder)")
     make.set_defaults(run=_make_tours)
 
-    schema = commands.add_parser("schema", help="write the tour format's JSON Schema")
-    schema.add_argument("--out", default=str(SCHEMA_PATH), help="file, or - for stdout")
+    schema = commands.add_parser(
+        "schema", help="write the tour format's (or the websocket protocol's) JSON Schema"
+    )
+    schema.add_argument(
+        "--protocol", action="store_true", help="the websocket protocol's schema instead"
+    )
+    schema.add_argument(
+        "--out",
+        help=f"file, or - for stdout (default: {SCHEMA_PATH}; with --protocol, "
+        f"{PROTOCOL_SCHEMA_PATH})",
+    )
     schema.set_defaults(run=_schema)

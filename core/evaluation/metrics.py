@@ -151,7 +151,7 @@ def semantic_accuracy(
             continue
         true_label = truth.canonical_label(region)
         value = probabilities[vocabulary.index(true_label)] if true_label in vocabulary else 0.0
-        scores.setdefault(region.type, []).append(value / np.linalg.norm(probabilities))
+        scores.setdefault(region.type, []).append(float(value / np.linalg.norm(probabilities)))
     return {kind: float(np.mean(values)) for kind, values in sorted(scores.items())}
 
 

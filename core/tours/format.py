@@ -12,13 +12,13 @@ a reading the sensor flagged invalid) is written as ``null``.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Annotated, Final, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, field_validator
 
-FORMAT_NAME = "semantic-maps-tour"
-FORMAT_VERSION = 1
+FORMAT_NAME: Final = "semantic-maps-tour"
+FORMAT_VERSION: Final = 1
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 

@@ -60,7 +60,9 @@ def parse_header(line: str, path: str | Path | None = None, line_number: int = 1
     try:
         return TourHeader.model_validate(data)
     except ValidationError as error:
-        raise TourFormatError(path, line_number, describe_validation_error(error, "header"))
+        raise TourFormatError(
+            path, line_number, describe_validation_error(error, "header")
+        ) from error
 
 
 def parse_message(line: str, path: str | Path | None = None, line_number: int = 0) -> Message:
@@ -71,7 +73,7 @@ def parse_message(line: str, path: str | Path | None = None, line_number: int = 
     except ValidationError as error:
         kind = data.get("type")
         name = kind if isinstance(kind, str) else None
-        raise TourFormatError(path, line_number, describe_validation_error(error, name))
+        raise TourFormatError(path, line_number, describe_validation_error(error, name)) from error
 
 
 def _decode(line: str, path: str | Path | None, line_number: int) -> dict:
@@ -80,7 +82,7 @@ def _decode(line: str, path: str | Path | None, line_number: int) -> dict:
     except json.JSONDecodeError as error:
         raise TourFormatError(
             path, line_number, f"not valid JSON ({error.msg} at column {error.colno})"
-        )
+        ) from error
     if not isinstance(data, dict):
         raise TourFormatError(path, line_number, "a line must be a JSON object")
     return data
@@ -98,7 +100,7 @@ class TourReader:
         try:
             self._file = _open_text(self.path)
         except OSError as error:
-            raise TourFormatError(self.path, None, f"cannot open: {error.strerror}")
+            raise TourFormatError(self.path, None, f"cannot open: {error.strerror}") from error
         self._line_number = 1
         first = self._read_line()
         if first is None:
@@ -110,7 +112,7 @@ class TourReader:
         try:
             line = self._file.readline()
         except (OSError, EOFError, UnicodeDecodeError) as error:
-            raise TourFormatError(self.path, self._line_number, f"unreadable ({error})")
+            raise TourFormatError(self.path, self._line_number, f"unreadable ({error})") from error
         return line if line else None
 
     def __iter__(self) -> Iterator[Message]:
@@ -167,7 +169,7 @@ class TourWriter:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._raw = self.path.open("wb")
-        stream: IO[bytes] = self._raw
+        stream: gzip.GzipFile | io.BufferedWriter = self._raw
         if self.path.suffix == ".gz":
             stream = gzip.GzipFile(filename="", mode="wb", fileobj=self._raw, mtime=0)
         self._file = io.TextIOWrapper(stream, encoding="utf-8", newline="\n")

@@ -178,10 +178,10 @@ def load_spec(path: str | Path, model: Any) -> Any:
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError) as error:
-        raise ConfigError(f"{path}: cannot read JSON ({error})")
+        raise ConfigError(f"{path}: cannot read JSON ({error})") from error
     try:
         return TypeAdapter(model).validate_python(data)
     except ValidationError as error:
         first = error.errors()[0]
         where = ".".join(str(p) for p in first["loc"])
-        raise ConfigError(f"{path}: {where}: {first['msg']}")
+        raise ConfigError(f"{path}: {where}: {first['msg']}") from error

@@ -153,20 +153,3 @@ def _revisit(trajectory: Trajectory, aligned: np.ndarray, i: int, j: int, gap_m:
         relative_error_deg=abs(math.degrees(math.remainder(error[2], math.tau))),
         absolute_error_m=float(np.linalg.norm(aligned[i, :2] - trajectory.true_poses[i, :2])),
     )
-
-
-def format_revisits(revisits: list[Revisit]) -> str:
-    """A table: one revisit a line."""
-    if not revisits:
-        return "no revisits: the true path never returns to an earlier place"
-    lines = [
-        "earlier scan  later scan  t_later[s]  travelled[m]  dead-reckoning error "
-        "between visits [m, deg]  absolute error [m]"
-    ]
-    for r in revisits:
-        lines.append(
-            f"{r.earlier_scan:12d} {r.later_scan:11d} {r.later_t:11.1f} "
-            f"{r.travelled_m:13.1f}  {r.relative_error_m:10.2f} m "
-            f"{r.relative_error_deg:8.1f} deg {r.absolute_error_m:22.2f}"
-        )
-    return "\n".join(lines)

@@ -1,4 +1,4 @@
-"""A one-pass summary of a tour file: what `semantic-maps tour info` prints."""
+"""A one-pass summary of a tour file: counts, extents and ground truth (``tour info``)."""
 
 from __future__ import annotations
 
@@ -77,7 +77,8 @@ def summarize_tour(path: str | Path) -> TourSummary:
     """
     counts: Counter[str] = Counter({name: 0 for name in MESSAGE_TYPES})
     odometry, scan_odometry, truth = _PathLength(), _PathLength(), _PathLength()
-    first_t = last_t = None
+    first_t: float | None = None
+    last_t = 0.0
     with_meaning = anticipatory = 0
     samples: list[str] = []
     with TourReader(path) as reader:
@@ -110,36 +111,3 @@ def summarize_tour(path: str | Path) -> TourSummary:
         file_bytes=Path(path).stat().st_size,
         first_utterances=tuple(samples),
     )
-
-
-_PLURAL = {
-    "odometry": "odometry",
-    "scan": "scans",
-    "utterance": "utterances",
-    "true_pose": "true_poses",
-    "true_relation": "true_relations",
-}
-
-
-def format_summary(summary: TourSummary) -> str:
-    """Human-readable text, one fact a line (``scans: 7374``)."""
-    header = summary.header
-    laser = header.laser
-    lines = [
-        f"tour: {header.name}",
-        f"file: {summary.path} ({summary.file_bytes / 1e6:.2f} MB)",
-        f"description: {header.description}" if header.description else None,
-        f"source: {header.provenance.source}; license: {header.license}",
-        f"duration: {summary.duration_s:.1f} s ({summary.duration_s / 60:.1f} min)",
-        f"distance travelled: {summary.distance_m:.1f} m (odometry)",
-        f"true distance: {summary.true_distance_m:.1f} m" if summary.counts["true_pose"] else None,
-        f"laser: {laser.beam_count} beams from {math.degrees(laser.angle_min):.1f} deg, "
-        f"{math.degrees(laser.angle_increment):.3f} deg apart, range_max {laser.range_max:g} m",
-        f"node spacing: {header.node_spacing_m:g} m" if header.node_spacing_m else None,
-    ]
-    lines += [f"{_PLURAL[name]}: {summary.counts[name]}" for name in MESSAGE_TYPES]
-    if summary.anticipatory_utterances:
-        lines.append(f"anticipatory utterances: {summary.anticipatory_utterances}")
-    parts = summary.ground_truth_parts()
-    lines.append(f"ground truth: {'yes (' + ', '.join(parts) + ')' if parts else 'no'}")
-    return "\n".join(line for line in lines if line is not None)

@@ -10,18 +10,30 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.bench.report import not_better
-from app.bench.run import MODES, QUICK_PARTICLES, QUICK_TOURS, main_bench, node_delays_s, spread
+from app.bench.comparison import not_better
+from app.bench.jobs import MODES, QUICK_PARTICLES, QUICK_TOURS, node_delays_s
+from app.bench.results import spread
+from app.bench.run import main_bench
 
 SPREAD_KEYS = {"mean", "std", "min", "max"}
 LATENCY_KEYS = {"mean", "std", "p50", "p95", "p99", "max"}
+
+
+PROGRESS: list[tuple[int, int]] = []
 
 
 @pytest.fixture(scope="module")
 def bench(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, str, Path, str]:
     folder = tmp_path_factory.mktemp("bench")
     out, report = folder / "bench.json", folder / "docs" / "BENCHMARKS.md"
-    code, text = main_bench(quick=True, particles=10, seeds=3, out=out, report=report)
+    code, text = main_bench(
+        quick=True,
+        particles=10,
+        seeds=3,
+        out=out,
+        report=report,
+        progress=lambda done, total: PROGRESS.append((done, total)),
+    )
     assert code == 0
     return json.loads(out.read_text()), report.read_text(), report, text
 
@@ -50,7 +62,7 @@ def test_machine_and_effective_config_are_recorded(bench) -> None:
 def test_every_quick_tour_has_both_modes_with_metrics_and_timing(bench) -> None:
     tours = bench[0]["tours"]
     assert set(tours) == set(QUICK_TOURS)
-    for tour, block in tours.items():
+    for block in tours.values():
         assert set(block) == set(MODES)
         for mode in MODES:
             assert block[mode]["seeds"] == [0]
@@ -123,6 +135,11 @@ def test_summary_text_has_a_line_per_tour_and_mode(bench) -> None:
     for tour in QUICK_TOURS:
         for mode in MODES:
             assert any(line.startswith(f"{tour} {mode}: ") for line in lines)
+
+
+def test_progress_counts_finished_jobs(bench) -> None:
+    jobs = len(QUICK_TOURS)
+    assert PROGRESS == [(done, jobs) for done in range(1, jobs + 1)]
 
 
 def test_spread_nests_dicts_and_skips_missing_keys() -> None:

@@ -76,31 +76,3 @@ def test_short_replay_of_every_sample_tour(name: str, tmp_path: Path) -> None:
         if clause["kind"] == "egocentric"
     }
     assert heard <= set(result.snapshot.vocabulary)
-
-
-def test_anticipatory_descriptions_wait_for_the_places_they_describe() -> None:
-    result = replay(resolve_tour("offices"), EngineConfig(particles=3), name="offices")
-    report = result.to_dict()["groundings"]
-    visited = [g for g in report if g["anticipatory"] and g["meant_region_first_node"] is not None]
-    assert len(visited) == 5
-    # said before the robot got there, applied only once it had been there ...
-    assert all(
-        g["said_at_node"] < g["meant_region_first_node"] <= g["applied_at_node"] for g in visited
-    )
-    # ... and, for most, to the place the guide meant
-    assert sum(g["correct"] for g in visited) >= 3
-    summary = result.metrics["allocentric"]
-    assert summary["anticipatory_applied_after_visit"] == 5
-    assert summary["descriptions"] == len(report) == 7
-    # what `semantic-maps replay` prints: a line per description, in the report's order
-    lines = [line.strip() for line in result.summary().splitlines() if "said at node" in line]
-    assert len(lines) == 7
-    first = report[0]
-    assert lines[0].startswith(f"{first['text']!r} said at node {first['said_at_node']}: ")
-    assert "meant conf32, first reached at node never" in lines[0]
-    assert any(
-        f"applied at node {g['applied_at_node']}, likeliest figure node "
-        f"{g['likeliest_figure_node']} (region {g['meant_region']})" in line
-        for g, line in zip(report, lines)
-        if g["correct"]
-    )

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from pydantic import ValidationError
 
 from core.errors import SemanticMapsError, TourFormatError
 from core.tours.format import (
@@ -220,5 +221,5 @@ def test_missing_file_is_a_project_error(tmp_path: Path) -> None:
 
 def test_messages_are_immutable() -> None:
     message = OdometryMessage(t=0, x=1, y=2, theta=3)
-    with pytest.raises(Exception):
+    with pytest.raises(ValidationError, match="frozen"):
         message.x = 5  # type: ignore[misc]

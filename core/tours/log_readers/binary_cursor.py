@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import struct
 from pathlib import Path
-from typing import IO, NoReturn
+from typing import NoReturn
 
 from core.errors import TourFormatError
+from core.tours.log_readers.source_files import BinaryFile
 
 OBJECT_START_FLAG = 0x80
 OBJECT_END = 0x88
@@ -20,7 +21,7 @@ MAX_LABEL_BYTES = 4096
 class ByteCursor:
     """A forward-only reader of MRPT-serialized objects over a byte stream."""
 
-    def __init__(self, stream: IO[bytes], path: Path) -> None:
+    def __init__(self, stream: BinaryFile, path: Path) -> None:
         self.stream = stream
         self.path = path
         self.offset = 0

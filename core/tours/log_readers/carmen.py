@@ -115,7 +115,7 @@ class CarmenLog:
             self.path, None, "no FLASER or ROBOTLASER1 line, so the laser geometry is unknown"
         )
 
-    def _param(self, names: tuple[str, ...], default: float | None) -> float | None:
+    def _param(self, names: tuple[str, ...], default: float) -> float:
         for name in names:
             if name in self.params:
                 try:

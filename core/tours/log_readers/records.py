@@ -50,7 +50,8 @@ class ReadStats:
 
 
 class LogSource(Protocol):
-    """What every reader offers: laser geometry at once, records on iteration."""
+    """What every reader offers: laser geometry at once, records on iteration, and the
+    tour times of the scans a relations file names."""
 
     laser: LaserGeometry
     stats: ReadStats
@@ -59,6 +60,11 @@ class LogSource(Protocol):
 
     def records(self) -> Iterator[LogRecord]:
         """Time-ordered records; fills ``stats`` as it goes."""
+        ...
+
+    def scan_times(self, wanted: set[float]) -> tuple[dict[float, float], set[float]]:
+        """Tour times of the scans named by ``wanted`` log times (for Freiburg relations):
+        (log time -> tour time) and the wanted times that already are tour times."""
         ...
 
 

@@ -16,6 +16,7 @@ The relations file is small, so it is read whole; messages are sorted by
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -74,7 +75,7 @@ def relation_times(relations: Iterable[Relation]) -> set[float]:
 def to_tour_time(
     relations: Iterable[Relation],
     ipc_to_tour: Mapping[float, float],
-    tour_scan_times: set[float] = frozenset(),
+    tour_scan_times: AbstractSet[float] = frozenset(),
 ) -> tuple[list[TrueRelationMessage], int]:
     """Relations as messages in tour time, sorted by ``t``; and how many were unmatched."""
 

@@ -14,6 +14,8 @@ from typing import IO
 from core.errors import TourFormatError
 
 GZIP_MAGIC = b"\x1f\x8b"
+# What open_binary returns: a log's bytes, decompressed or not.
+BinaryFile = gzip.GzipFile | io.BufferedReader
 
 
 def is_gzip(path: Path) -> bool:
@@ -22,7 +24,7 @@ def is_gzip(path: Path) -> bool:
         return probe.read(2) == GZIP_MAGIC
 
 
-def open_binary(path: str | Path) -> IO[bytes]:
+def open_binary(path: str | Path) -> BinaryFile:
     """The log's bytes, decompressed if it is gzip; TourFormatError if it cannot be opened."""
     path = Path(path)
     try:
@@ -30,7 +32,7 @@ def open_binary(path: str | Path) -> IO[bytes]:
             return gzip.open(path, "rb")
         return path.open("rb")
     except OSError as error:
-        raise TourFormatError(path, None, f"cannot open: {error.strerror or error}")
+        raise TourFormatError(path, None, f"cannot open: {error.strerror or error}") from error
 
 
 def open_text(path: str | Path) -> IO[str]:

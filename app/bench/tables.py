@@ -1,0 +1,283 @@
+"""The bench report's tables: speed, Table 2 delay, Table 3 accuracy, allocentric
+descriptions, Table 4 path length, topology mass and ATE, relation error.
+
+Each section is a list of Markdown lines built from the ``tours`` block of bench.json
+(means over seeds, ``± std``), with the paper's numbers (``app.bench.paper``) beside ours.
+"""
+
+from __future__ import annotations
+
+from app.bench.paper import (
+    KUMMERLE_ACES_M,
+    PAPER_ACCURACY,
+    PAPER_DELAY_S,
+    PAPER_PATH_M,
+    PAPER_TOPOLOGY_MASS,
+)
+
+SPEED_TARGET = 100.0  # ours, not the paper's: replay at least 100x real time
+
+
+def pm(stats: dict | None, scale: float = 1.0, digits: int = 2) -> str:
+    """``mean ± std`` of a spread, or an en dash when the metric is absent."""
+    if not stats or "mean" not in stats:
+        return "–"
+    return f"{stats['mean'] * scale:.{digits}f} ± {stats['std'] * scale:.{digits}f}"
+
+
+def table(header: list[str], rows: list[list[str]]) -> list[str]:
+    """A Markdown table, one line per row."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return lines + ["| " + " | ".join(row) + " |" for row in rows]
+
+
+def speed_section(tours: dict) -> list[str]:
+    """Replay speed per tour and mode, against SPEED_TARGET."""
+    rows = []
+    for tour, block in tours.items():
+        for mode in ("semantic", "baseline"):
+            timing = block[mode]["timing"]
+            speed = timing["replay_speed"]["mean"]
+            rows.append(
+                [
+                    tour,
+                    mode,
+                    f"{timing['tour_duration_s']['mean']:.0f}",
+                    pm(timing["wall_s"], digits=1),
+                    pm(timing["replay_speed"], digits=1),
+                    "yes" if speed >= SPEED_TARGET else "**no**",
+                ]
+            )
+    return [
+        "## Replay speed",
+        "",
+        f"Replay speed = tour duration / replay wall time; target ≥ {SPEED_TARGET:.0f}×.",
+        "",
+        *table(["tour", "mode", "tour s", "wall s", "speed ×", "≥ target"], rows),
+        "",
+    ]
+
+
+def delay_section(tours: dict) -> list[str]:
+    """Table 2: per-node latency and real-time delay (semantic mode)."""
+    rows = []
+    for tour, block in tours.items():
+        latency = block["semantic"]["timing"]["node_latency_ms"]
+        delay = block["semantic"]["timing"]["node_delay_s"]
+        paper = PAPER_DELAY_S.get(tour)
+        rows.append(
+            [
+                tour,
+                *(
+                    pm(latency.get(key), digits=1)
+                    for key in ("mean", "std", "p50", "p95", "p99", "max")
+                ),
+                " / ".join(f"{delay[key]['mean']:.3f}" for key in ("mean", "std", "max")),
+                pm(block["baseline"]["timing"]["node_latency_ms"].get("mean"), digits=1),
+                f"{paper[1]:.3f} / {paper[2]:.3f} ({paper[0]})" if paper else "–",
+            ]
+        )
+    return [
+        "## Table 2: node delay (semantic mode)",
+        "",
+        "Per-node processing time in ms (each statistic's mean ± std over seeds), and the "
+        "delay a node would see if the tour were fed in real time (due → in the map, "
+        "queued behind its predecessor) in s, beside the paper's Table 2 (mean / std s).",
+        "",
+        *table(
+            [
+                "tour",
+                "mean ms",
+                "std ms",
+                "p50 ms",
+                "p95 ms",
+                "p99 ms",
+                "max ms",
+                "real-time delay s mean / std / max",
+                "baseline mean ms",
+                "paper mean / std s",
+            ],
+            rows,
+        ),
+        "",
+    ]
+
+
+def accuracy_section(tours: dict) -> list[str]:
+    """Table 3: semantic accuracy per region type, both modes."""
+    rows = []
+    for tour, block in tours.items():
+        ours = {
+            mode: block[mode]["metrics"].get("semantic_accuracy", {})
+            for mode in ("baseline", "semantic")
+        }
+        paper = PAPER_ACCURACY.get(tour, {})
+        for kind in sorted(set(ours["baseline"]) | set(ours["semantic"])):
+            base, sg = paper.get(kind, (None, None))
+            rows.append(
+                [
+                    tour,
+                    kind,
+                    pm(ours["baseline"].get(kind), 100, 0),
+                    pm(ours["semantic"].get(kind), 100, 0),
+                    "–" if base is None else f"{base}%",
+                    "–" if sg is None else f"{sg}%",
+                ]
+            )
+    return [
+        "## Table 3: semantic accuracy per region type (%)",
+        "",
+        "Cosine similarity of the one-hot true label and the node's label distribution, "
+        "over nodes language contributed to (paper values where the tour mirrors a paper "
+        "dataset and the type exists there).",
+        "",
+        *table(["tour", "type", "baseline", "semantic", "paper baseline", "paper SG"], rows),
+        "",
+    ]
+
+
+def grounding_section(tours: dict) -> list[str]:
+    """Counts over the allocentric descriptions, for tours that have them."""
+    keys = (
+        "descriptions",
+        "applied",
+        "correct",
+        "anticipatory",
+        "anticipatory_applied_after_visit",
+        "mean_share_in_meant_region",
+    )
+    rows = [
+        [
+            tour,
+            *(pm(block["semantic"]["metrics"]["allocentric"].get(key), digits=2) for key in keys),
+        ]
+        for tour, block in tours.items()
+        if "allocentric" in block["semantic"]["metrics"]
+    ]
+    return [
+        "## Allocentric descriptions (semantic mode)",
+        "",
+        "Per tour, counts over the top particle's allocentric descriptions (see "
+        "`replay --out` groundings): applied at all, likeliest figure node in the region "
+        "the guide meant, anticipatory ones, those applied only once the meant region had "
+        "a node, and the mean share of Δα written into the meant region.",
+        "",
+        *table(
+            [
+                "tour",
+                "descriptions",
+                "applied",
+                "correct region",
+                "anticipatory",
+                "applied after visit",
+                "share in meant region",
+            ],
+            rows,
+        ),
+        "",
+    ]
+
+
+def path_section(tours: dict) -> list[str]:
+    """Table 4: mean optimal path length, both modes and ground truth."""
+    rows = []
+    for tour, block in tours.items():
+        metrics = {mode: block[mode]["metrics"] for mode in ("baseline", "semantic")}
+        if "mean_path_length_m" not in metrics["semantic"]:
+            continue
+        paper = PAPER_PATH_M.get(tour)
+        rows.append(
+            [
+                tour,
+                pm(metrics["baseline"].get("mean_path_length_m")),
+                pm(metrics["semantic"]["mean_path_length_m"]),
+                pm(metrics["semantic"]["true_mean_path_length_m"]),
+                f"{paper[1]:.2f} / {paper[2]:.2f} ({paper[0]})" if paper else "–",
+            ]
+        )
+    return [
+        "## Table 4: mean optimal path length (m)",
+        "",
+        "Mean shortest path over 1,000 random node pairs of the top particle's topology; "
+        "ground truth joins true revisits.",
+        "",
+        *table(["tour", "baseline", "semantic", "ground truth", "paper baseline / SG"], rows),
+        "",
+    ]
+
+
+def topology_section(tours: dict) -> list[str]:
+    """Topology mass and ATE RMSE, both modes."""
+    rows = []
+    for tour, block in tours.items():
+        metrics = {mode: block[mode]["metrics"] for mode in ("baseline", "semantic")}
+        if "topology_mass" not in metrics["semantic"]:
+            continue
+        paper = PAPER_TOPOLOGY_MASS.get(tour)
+        rows.append(
+            [
+                tour,
+                *(
+                    pm(metrics[mode].get("topology_mass"), 100, 1)
+                    for mode in ("baseline", "semantic")
+                ),
+                f"{paper * 100:.1f}" if paper else "–",
+                *(pm(metrics[mode].get("ate_rmse_m")) for mode in ("baseline", "semantic")),
+            ]
+        )
+    return [
+        "## Topology mass and metric error",
+        "",
+        *table(
+            [
+                "tour",
+                "topology mass baseline %",
+                "semantic %",
+                "paper %",
+                "ATE RMSE baseline m",
+                "semantic m",
+            ],
+            rows,
+        ),
+        "",
+    ]
+
+
+def relation_section(tours: dict) -> list[str]:
+    """Relation error on tours with true relations (ACES)."""
+    rows = []
+    for tour, block in tours.items():
+        for mode in ("baseline", "semantic"):
+            error = block[mode]["metrics"].get("relation_error")
+            if error:
+                rows.append(
+                    [
+                        tour,
+                        mode,
+                        pm(error.get("trans_mean_m"), digits=3),
+                        pm(error.get("trans_std_m"), digits=3),
+                        pm(error.get("rot_mean_deg"), digits=2),
+                        pm(error.get("rot_std_deg"), digits=2),
+                        f"{error['relations_used']['mean']:.0f}",
+                    ]
+                )
+    quoted = ", ".join(f"{name} {value:.3f} m" for name, value in KUMMERLE_ACES_M.items())
+    return [
+        "## Relation error (Kümmerle et al. 2009)",
+        "",
+        f"Kümmerle et al. 2009 on ACES, translational: {quoted}.",
+        "",
+        *table(
+            [
+                "tour",
+                "mode",
+                "trans mean m",
+                "trans std m",
+                "rot mean deg",
+                "rot std deg",
+                "relations",
+            ],
+            rows,
+        ),
+        "",
+    ]

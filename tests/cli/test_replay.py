@@ -1,0 +1,108 @@
+"""The text `semantic-maps replay` prints: map size, metrics, one line per description."""
+
+from __future__ import annotations
+
+import itertools
+import json
+from pathlib import Path
+
+import pytest
+
+from app.cli.main import main
+from app.cli.replay import describe, format_result
+from core.config import EngineConfig
+from core.evaluation.groundings import GroundingEntry
+from core.evaluation.replay import ReplayResult, replay
+from core.tours.io import TourReader, write_tour
+from core.tours.samples import resolve_tour
+
+
+@pytest.fixture(scope="module")
+def short_tour(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("tour") / "stata_floor1.jsonl"
+    with TourReader(resolve_tour("stata_floor1")) as reader:
+        write_tour(path, reader.header, itertools.islice(reader, 2500))
+    return path
+
+
+@pytest.fixture(scope="module")
+def result(short_tour: Path) -> ReplayResult:
+    return replay(short_tour, EngineConfig(particles=3, seed=0), name="stata_floor1")
+
+
+def test_result_text_names_size_closures_and_every_metric(result: ReplayResult) -> None:
+    top, lines = result.snapshot.top, format_result(result).splitlines()
+    metric, semantic = (sum(e.kind == kind for e in top.edges) for kind in ("metric", "semantic"))
+    assert lines[0] == (
+        f"stata_floor1 (semantic, 3 particles, seed 0): {len(top.nodes)} nodes, top particle "
+        f"{top.index} (weight {top.weight:.2f}), loop closures: {metric} metric, "
+        f"{semantic} semantic"
+    )
+    groups = result.snapshot.topology_groups
+    assert lines[1] == f"topologies: {len(groups)}, heaviest holds {groups[0].mass:.2f}"
+    assert lines[2].startswith("node latency ms: mean ")
+    metrics = result.metrics
+    accuracy = ", ".join(f"{k} {v:.3g}" for k, v in metrics["semantic_accuracy"].items())
+    assert lines[3:] == [
+        f"topology_mass: {metrics['topology_mass']:.3f}",
+        f"ate_rmse_m: {metrics['ate_rmse_m']:.3f}",
+        f"semantic_accuracy: {accuracy or 'none'}",
+        f"mean_path_length_m: {metrics['mean_path_length_m']:.3f}",
+        f"true_mean_path_length_m: {metrics['true_mean_path_length_m']:.3f}",
+    ]
+
+
+def test_replay_command_prints_the_result_and_writes_its_json(
+    short_tour: Path, result: ReplayResult, tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    out = tmp_path / "r.json"
+    argv = ["replay", str(short_tour), "--particles", "3", "--seed", "0", "--out", str(out)]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out.splitlines()
+    expected = format_result(result).replace("stata_floor1 (", f"{short_tour} (", 1)
+    assert [line for line in printed if "latency" not in line] == [
+        line for line in expected.splitlines() if "latency" not in line
+    ] + [f"wrote {out}"]
+    written, same = json.loads(out.read_text()), json.loads(json.dumps(result.to_dict()))
+    assert written["tour"] == str(short_tour)
+    for document in (written, same):
+        del document["timing"], document["tour"]
+    assert written == same
+
+
+WAITING: GroundingEntry = {
+    "text": "The lab is down the hallway",
+    "said_at_node": 53,
+    "applied_at_node": None,
+}
+APPLIED: GroundingEntry = {
+    "text": "The conference room is next to Carrie's office",
+    "said_at_node": 17,
+    "applied_at_node": 27,
+    "likeliest_figure_node": 19,
+    "likelihood": 0.4,
+    "figure_region": "carrie",
+    "figure_region_label": "Carrie's office",
+}
+
+
+def test_describe_says_when_and_where() -> None:
+    assert describe(WAITING) == "'The lab is down the hallway' said at node 53: still waiting"
+    assert describe(APPLIED) == (
+        '"The conference room is next to Carrie\'s office" said at node 17: applied at node '
+        "27, likeliest figure node 19 (region carrie)"
+    )
+
+
+def test_describe_adds_the_meant_region_and_the_share_there() -> None:
+    waiting = WAITING | {"meant_region": "lab36", "meant_region_first_node": 61}
+    assert describe(waiting).endswith("still waiting; meant lab36, first reached at node 61")
+    applied = APPLIED | {
+        "meant_region": "conf32",
+        "meant_region_first_node": None,
+        "correct": False,
+        "share_in_meant_region": 0.0,
+    }
+    assert describe(applied).endswith(
+        "(region carrie); meant conf32, first reached at node never, 0% of the update there"
+    )
