@@ -6,9 +6,18 @@ test from its own small part. Every run records the effective config (``model_du
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializerFunctionWrapHandler,
+    model_serializer,
+    model_validator,
+)
+
+from core.errors import ConfigError
 
 
 class _Section(BaseModel):
@@ -16,14 +25,28 @@ class _Section(BaseModel):
 
 
 class MatcherSettings(_Section):
-    """Correlative scan matching of two nodes' local maps."""
+    """Correlative scan matching of two nodes' local maps (``core.mapping.scan_matching``):
+    grid, field and search after Olson 2009 and Hess et al. 2016, then which matches become
+    temporal edges and loop closures."""
 
     resolution_m: float = 0.05
     sigma_m: float = 0.10
-    max_query_points: int = Field(
-        default=500,
-        description=("query points scored per match (adaptive voxel filter); fewer is faster"),
+    levels: int = Field(default=7, description="finest grid plus 6 max-pooled levels")
+    angular_step_rad: float | None = Field(
+        default=None, description="None: atan(resolution / the query map's max range)"
     )
+    min_angular_step_rad: float = 0.002
+    min_points: int = Field(default=10, description="fewer points in a local map: no match")
+    max_query_points: int | None = Field(
+        default=500,
+        description=(
+            "query points scored per match (adaptive voxel filter); fewer is faster; None: all"
+        ),
+    )
+    covariance_temperature: float = 0.02
+    covariance_half_m: float = 0.3
+    covariance_half_rad: float = 0.05
+    covariance_points: int = 200
     temporal_window_m: float = 0.6
     temporal_window_rad: float = 0.25
     loop_window_sigmas: float = 3.0
@@ -67,6 +90,21 @@ class MatcherSettings(_Section):
     )
     min_temporal_score: float = Field(default=0.3, description="else use odometry alone")
 
+    @model_validator(mode="after")
+    def _check_search(self) -> MatcherSettings:
+        positive = ("resolution_m", "sigma_m", "min_angular_step_rad", "covariance_temperature")
+        for name in positive:
+            if not getattr(self, name) > 0.0:
+                raise ConfigError(f"matcher.{name} must be positive")
+        query_points = self.min_points if self.max_query_points is None else self.max_query_points
+        if min(self.levels, self.min_points, self.covariance_points, query_points) < 1:
+            raise ConfigError("matcher: levels and point counts must be >= 1")
+        if query_points < self.min_points:
+            raise ConfigError("matcher.max_query_points must be >= matcher.min_points")
+        if self.angular_step_rad is not None and not self.angular_step_rad > 0.0:
+            raise ConfigError("matcher.angular_step_rad must be positive")
+        return self
+
 
 class OdometryModel(_Section):
     """Covariance of a dead-reckoned node-to-node step, per metre and per radian."""
@@ -109,7 +147,6 @@ class LabelSettings(_Section):
 class EngineConfig(_Section):
     """Everything the engine needs; defaults follow the paper where it gives a number."""
 
-    mode: Literal["semantic", "baseline"] = "semantic"
     particles: int = Field(default=10, ge=1)
     seed: int = 0
     node_spacing_m: float | None = Field(
@@ -124,7 +161,17 @@ class EngineConfig(_Section):
     proposals: ProposalSettings = ProposalSettings()
     labels: LabelSettings = LabelSettings()
 
+    @property
+    def mode(self) -> Literal["semantic", "baseline"]:
+        """ "semantic", or "baseline" when semantic proposals are off (``proposals.semantic``)."""
+        return "semantic" if self.proposals.semantic else "baseline"
+
+    @model_serializer(mode="wrap")
+    def _record_mode(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        # runs record their effective config: the mode is derived, but said first
+        return {"mode": self.mode, **handler(self)}
+
     def for_baseline(self) -> EngineConfig:
         """The paper's baseline (5.1.1): no semantic proposals, labels only decorate."""
         proposals = self.proposals.model_copy(update={"semantic": False})
-        return self.model_copy(update={"mode": "baseline", "proposals": proposals})
+        return self.model_copy(update={"proposals": proposals})

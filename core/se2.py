@@ -8,6 +8,7 @@ radians, counter-clockwise, wrapped to [-pi, pi); lengths are metres.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import overload
 
 import numpy as np
 
@@ -22,8 +23,19 @@ def as_pose(pose: PoseLike) -> np.ndarray:
     return np.array([array[0], array[1], wrap_angle(array[2])])
 
 
+@overload
+def wrap_angle(theta_rad: float) -> float: ...
+
+
+@overload
+def wrap_angle(theta_rad: np.ndarray) -> np.ndarray: ...
+
+
 def wrap_angle(theta_rad: float | np.ndarray) -> float | np.ndarray:
-    """Angle(s) wrapped to [-pi, pi)."""
+    """Angle(s) wrapped to [-pi, pi): a float for a scalar, an array of the same shape for
+    an array. The one wrap of the project: the range is half-open, so -pi stays -pi and an
+    angle a hair below -pi (which ``(a + pi) % 2pi - pi`` alone rounds to +pi) becomes -pi.
+    """
     wrapped = (np.asarray(theta_rad, dtype=np.float64) + np.pi) % (2.0 * np.pi) - np.pi
     wrapped = np.where(wrapped >= np.pi, wrapped - 2.0 * np.pi, wrapped)  # float rounding
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped

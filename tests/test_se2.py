@@ -63,3 +63,27 @@ def test_as_pose_rejects_wrong_shape_and_nan() -> None:
         as_pose([1.0, 2.0])
     with pytest.raises(ValueError):
         as_pose([1.0, float("nan"), 0.0])
+
+
+def test_wrap_angle_edges_of_the_half_open_range() -> None:
+    below_minus_pi = np.nextafter(-math.pi, -math.inf)
+    assert wrap_angle(-math.pi) == -math.pi
+    assert wrap_angle(math.pi) == -math.pi
+    assert wrap_angle(below_minus_pi) == -math.pi  # the plain modulo formula gives +pi here
+    assert wrap_angle(3 * math.pi) == pytest.approx(-math.pi)
+    assert wrap_angle(-2 * math.pi) == 0.0
+    assert isinstance(wrap_angle(1.0), float)
+
+
+def test_wrap_angle_of_an_array_matches_the_scalar_wrap() -> None:
+    rng = np.random.default_rng(0)
+    angles = np.concatenate(
+        [rng.uniform(-20.0, 20.0, 983), rng.uniform(-1e6, 1e6, 100), np.arange(-8, 9) * np.pi]
+    ).reshape(100, 11)
+    wrapped = wrap_angle(angles)
+    assert wrapped.shape == angles.shape
+    assert np.all((wrapped >= -math.pi) & (wrapped < math.pi))
+    assert [wrap_angle(float(a)) for a in angles.ravel()] == wrapped.ravel().tolist()
+    # away from the -pi edge it is the plain modulo formula, bit for bit
+    plain = (angles + np.pi) % (2 * np.pi) - np.pi
+    assert np.array_equal(wrapped[plain < math.pi], plain[plain < math.pi])

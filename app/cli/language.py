@@ -1,33 +1,131 @@
-"""The language layer: ``parse``, ``eval-parser``, ``train-grounding``."""
+"""The language layer: ``parse``, ``eval-parser``, ``train-grounding``.
+
+``core.language`` returns results as data; the text printed for them is formatted here.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from core.language.parser import ParseResult
+    from core.language.stata_phrases import PhraseScores
+    from core.language.stata_sentences import ParserScores
+    from core.language.training.fitting import GroundingFit
 
 
 def _parse(args: argparse.Namespace) -> int:
-    from core.language.parser import main_parse
+    from core.language.parser import parse
 
-    code, text = main_parse(" ".join(args.text), args.json)
-    print(text)
-    return code
+    result = parse(" ".join(args.text))
+    print(json.dumps(result.to_json(), indent=1) if args.json else format_parse(result))
+    return 0 if result.understood else 1
 
 
 def _eval_parser(args: argparse.Namespace) -> int:
-    from core.language.stata_corpus import main_eval
+    from core.language.stata_corpus import default_corpus_dir, read_corpus
+    from core.language.stata_phrases import evaluate_phrases
+    from core.language.stata_sentences import evaluate_parser
 
-    code, text = main_eval(Path(args.corpus) if args.corpus else None)
-    print(text)
-    return code
+    folder = Path(args.corpus) if args.corpus else default_corpus_dir()
+    sdcs = read_corpus(folder)
+    print(f"corpus: {folder}\nsentence level:")
+    print(format_sentence_scores(evaluate_parser(sdcs)))
+    print(format_phrase_scores(evaluate_phrases(sdcs)))
+    return 0
 
 
 def _train_grounding(args: argparse.Namespace) -> int:
-    from core.language.training.fitting import main_train
+    from core.language.training.corpus import build_corpus
+    from core.language.training.fitting import fit_grounding
 
-    code, text = main_train(Path(args.out), seed=args.seed)
-    print(text)
-    return code
+    corpus = build_corpus(args.seed)
+    if len(corpus.train) == 0 or len(corpus.held_out) == 0:
+        print("grounding corpus is empty: no sample tour worlds found")
+        return 1
+    fit = fit_grounding(corpus)
+    fit.model.save(Path(args.out))
+    print(format_fit(fit, Path(args.out)))
+    return 0
+
+
+def format_parse(result: ParseResult) -> str:
+    """One line per clause, or the reason the utterance was not understood."""
+    if not result.understood:
+        return f"not understood: {result.reason}"
+    lines = [f"understood: {len(result.clauses)} clause(s)"]
+    for clause in result.clauses:
+        figure = f"{clause.figure} (type {clause.figure_type})"
+        if clause.kind == "egocentric":
+            lines.append(f"  egocentric: here is {figure}")
+        else:
+            hint = ", anticipatory hint" if clause.anticipatory_hint else ""
+            lines.append(
+                f"  allocentric: {figure} {clause.relation} "
+                f"{clause.landmark} (type {clause.landmark_type}){hint}"
+            )
+    return "\n".join(lines)
+
+
+def format_sentence_scores(scores: ParserScores) -> str:
+    """The sentence-level scores, one fact a line."""
+    relations = ", ".join(f"{relation} {count}" for relation, count in scores.gold_relations)
+    return "\n".join(
+        [
+            f"annotated SDCs: {scores.sdcs}",
+            f"evaluated (supported relation): {scores.evaluated} ({relations})",
+            f"sentences: {scores.sentences}, with a parsed clause: {scores.sentences_with_clauses}",
+            f"predicted allocentric clauses: {scores.predicted}",
+            f"relation: precision {scores.relation_precision:.3f} recall "
+            f"{scores.relation_recall:.3f} F1 {scores.relation_f1:.3f} "
+            f"({scores.relation_hits} hits)",
+            f"landmark: precision {scores.landmark_precision:.3f} recall "
+            f"{scores.landmark_recall:.3f} F1 {scores.landmark_f1:.3f} "
+            f"({scores.landmark_hits} hits of {scores.with_landmark} annotated landmarks)",
+        ]
+    )
+
+
+def format_phrase_scores(scores: PhraseScores) -> str:
+    """The phrase-level scores: counts, then relation and landmark lines."""
+
+    def line(name: str, hits: int) -> str:
+        return (
+            f"  {name}: precision {scores.precision(hits):.3f} recall "
+            f"{scores.recall(hits):.3f} F1 {scores.f1(hits):.3f} ({hits} hits)"
+        )
+
+    return "\n".join(
+        [
+            f"phrase level: {scores.evaluated} SDCs with a supported relation and a landmark "
+            f"after it, {scores.understood} phrases understood",
+            line("relation", scores.relation_hits),
+            line("landmark", scores.landmark_hits),
+        ]
+    )
+
+
+def format_fit(fit: GroundingFit, out: Path) -> str:
+    """Held-out accuracy per relation, model next to the distance-only rule."""
+    lines = [
+        f"grounding corpus (seed {fit.seed}): {fit.train_examples} training examples, "
+        f"{fit.held_out_examples} held out (world {fit.held_out_world!r})",
+        f"{'relation':<14} {'n':>5} {'model':>7} {'distance-only':>14}",
+    ]
+    for relation, n in fit.held_out_counts.items():
+        model, rule = fit.model_accuracy[relation], fit.distance_only_accuracy[relation]
+        lines.append(f"{relation:<14} {n:>5} {model:>7.3f} {rule:>14.3f}")
+    human = fit.human_accuracy
+    if human["model"] is not None:
+        lines.append(
+            f"held-out guide narration: model {human['model']:.3f}, "
+            f"distance-only {human['distance_only']:.3f}"
+        )
+    lines.append(f"weights written to {out}")
+    return "\n".join(lines)
 
 
 def add_commands(commands: argparse._SubParsersAction) -> None:

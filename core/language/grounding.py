@@ -10,7 +10,8 @@ p(f_j) = Σ_l p(φ=T | f_j, l, path) p(l).
 
 Weights are learned (``train``: maximum likelihood with an L2 penalty, Newton/IRLS) from
 the corpus of ``core.language.training.corpus`` and shipped in ``grounding_weights.json``; the
-command that writes that file is ``core.language.training.fitting.main_train``.
+command that writes that file is ``semantic-maps train-grounding``
+(``core.language.training.fitting.fit_grounding``).
 """
 
 from __future__ import annotations
@@ -23,12 +24,8 @@ from typing import Any
 import numpy as np
 
 from core.errors import SemanticMapsError
-from core.language.grounding_features import (
-    FEATURE_NAMES,
-    GroundingGraph,
-    landmarks_features,
-    shortest_path_tree,
-)
+from core.language.grounding_features import FEATURE_NAMES, landmarks_features
+from core.language.grounding_graph import GroundingGraph, shortest_path_tree
 
 RELATIONS: tuple[str, ...] = (
     "down",
@@ -188,7 +185,7 @@ class GroundingModel:
         except GroundingError as error:
             raise GroundingError(f"{path}: {error}") from None
         except (OSError, ValueError, KeyError, TypeError, AttributeError) as error:
-            raise GroundingError(f"{path}: cannot read grounding weights ({error})")
+            raise GroundingError(f"{path}: cannot read grounding weights ({error})") from error
 
 
 def load_default() -> GroundingModel:

@@ -2,9 +2,9 @@
 
 A relation such as "the gym is down the hall" is grounded on the path that starts at the
 robot's node (when the words were said), passes through a landmark node and ends at a figure
-node, each leg a shortest path through the particle's topology. ``astar_path`` finds one leg
-(A*, Euclidean heuristic, as in the paper) and ``path_features`` turns explicit legs into the
-feature vector: it is the reference implementation.
+node, each leg a shortest path through the particle's topology
+(``core.language.grounding_graph``). ``path_features`` turns explicit legs (say from
+``astar_path``) into the feature vector: it is the reference implementation.
 
 ``batch_features`` gives the same numbers for every figure at once: one Dijkstra tree from
 the landmark yields every landmark→figure leg and (the graph being undirected) the
@@ -19,11 +19,12 @@ dominate a logistic model.
 
 from __future__ import annotations
 
-import heapq
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
+
+from core.language.grounding_graph import GroundingGraph, ShortestPathTree
+from core.se2 import wrap_angle
 
 FEATURE_NAMES: tuple[str, ...] = (
     "bias",
@@ -51,114 +52,13 @@ _LENGTH_M = 10.0
 _MAX_SCALED = 6.0
 
 
-@dataclass(frozen=True)
-class GroundingGraph:
-    """A particle's topology for grounding: node positions ``xy_m (n, 2)``, undirected edges.
-
-    ``neighbours[i]`` holds ``(j, length_m, direction_rad)`` for every edge at node i, built
-    once in ``__post_init__``; optional ``heading_rad (n,)`` are the nodes' poses' headings.
-    """
-
-    xy_m: np.ndarray
-    edges: tuple[tuple[int, int], ...]
-    heading_rad: np.ndarray | None = None
-    neighbours: tuple[tuple[tuple[int, float, float], ...], ...] = field(
-        init=False, repr=False, compare=False
-    )
-
-    def __post_init__(self) -> None:
-        xy = np.array(self.xy_m, dtype=float).reshape(-1, 2)
-        xy.setflags(write=False)
-        object.__setattr__(self, "xy_m", xy)
-        object.__setattr__(self, "edges", tuple((int(i), int(j)) for i, j in self.edges))
-        lists: list[list[tuple[int, float, float]]] = [[] for _ in range(len(xy))]
-        for i, j in self.edges:
-            dx, dy = xy[j] - xy[i]
-            length, angle = math.hypot(dx, dy), math.atan2(dy, dx)
-            lists[i].append((j, length, angle))
-            lists[j].append((i, length, math.atan2(-dy, -dx)))
-        object.__setattr__(self, "neighbours", tuple(tuple(n) for n in lists))
-
-    @property
-    def n_nodes(self) -> int:
-        return len(self.xy_m)
-
-
-@dataclass(frozen=True)
-class ShortestPathTree:
-    """Dijkstra from ``source``: ``dist_m (n,)`` (inf if unreachable), ``prev (n,)`` (-1 at
-    the source and unreachable nodes), ``first (n,)`` the node after the source on the path,
-    ``turn_rad (n,)`` Σ|turn| at the interior nodes of the path source → node."""
-
-    source: int
-    dist_m: np.ndarray
-    prev: np.ndarray
-    first: np.ndarray
-    turn_rad: np.ndarray
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def shortest_path_tree(graph: GroundingGraph, source: int) -> ShortestPathTree:
-    """Dijkstra's shortest paths from ``source`` to every node."""
-    n = graph.n_nodes
-    dist, prev, first = [math.inf] * n, [-1] * n, [-1] * n
-    turn, arrive = [0.0] * n, [0.0] * n  # arrive: direction of the last edge into the node
-    done = [False] * n
-    dist[source] = 0.0
-    heap = [(0.0, source)]
-    while heap:
-        d, u = heapq.heappop(heap)
-        if done[u]:
-            continue
-        done[u] = True
-        for v, length, angle in graph.neighbours[u]:
-            if done[v] or d + length >= dist[v]:
-                continue
-            dist[v], prev[v], arrive[v] = d + length, u, angle
-            first[v] = v if u == source else first[u]
-            turn[v] = 0.0 if u == source else turn[u] + abs(_wrap(angle - arrive[u]))
-            heapq.heappush(heap, (dist[v], v))
-    return ShortestPathTree(source, np.array(dist), np.array(prev), np.array(first), np.array(turn))
-
-
-def astar_path(graph: GroundingGraph, start: int, goal: int) -> list[int] | None:
-    """Shortest path ``[start, ..., goal]`` by A* with the Euclidean heuristic (None if none)."""
-    xy = graph.xy_m
-    goal_xy = (float(xy[goal, 0]), float(xy[goal, 1]))
-
-    def h(i: int) -> float:
-        return math.hypot(xy[i, 0] - goal_xy[0], xy[i, 1] - goal_xy[1])
-
-    cost, came = {start: 0.0}, {start: -1}
-    heap, closed = [(h(start), start)], set()
-    while heap:
-        _, u = heapq.heappop(heap)
-        if u == goal:
-            path = [u]
-            while came[path[-1]] != -1:
-                path.append(came[path[-1]])
-            return path[::-1]
-        if u in closed:
-            continue
-        closed.add(u)
-        for v, length, _ in graph.neighbours[u]:
-            g = cost[u] + length
-            if v not in closed and g < cost.get(v, math.inf):
-                cost[v], came[v] = g, u
-                heapq.heappush(heap, (g + h(v), v))
-    return None
-
-
 def _leg(xy: np.ndarray, path: list[int]) -> tuple[float, float, float | None, float | None]:
     """Length, Σ|turn| at interior nodes, first and last edge directions of a node path."""
     steps = np.diff(xy[path], axis=0)
     if len(steps) == 0:
         return 0.0, 0.0, None, None
     angles = np.arctan2(steps[:, 1], steps[:, 0])
-    turns = np.abs((np.diff(angles) + np.pi) % (2 * np.pi) - np.pi)
+    turns = np.abs(wrap_angle(np.diff(angles)))
     return (
         float(np.hypot(steps[:, 0], steps[:, 1]).sum()),
         float(turns.sum()),
@@ -176,16 +76,18 @@ def path_features(
 ) -> np.ndarray:
     """Features (N_FEATURES,) of explicit legs robot→landmark and landmark→figure (reference)."""
     xy = graph.xy_m
-    r, l, f = path_rl[0], path_rl[-1], path_lf[-1]
+    r, lm, f = path_rl[0], path_rl[-1], path_lf[-1]
     d_rl, turn_rl, first_rl, last_rl = _leg(xy, path_rl)
     d_lf, turn_lf, first_lf, _ = _leg(xy, path_lf)
     into_l = robot_heading_rad if last_rl is None else last_rl
-    turn_before = turn_rl + (0.0 if first_rl is None else abs(_wrap(first_rl - robot_heading_rad)))
-    turn_after = turn_lf + (0.0 if first_lf is None else abs(_wrap(first_lf - into_l)))
+    turn_before = turn_rl + (
+        0.0 if first_rl is None else abs(wrap_angle(first_rl - robot_heading_rad))
+    )
+    turn_after = turn_lf + (0.0 if first_lf is None else abs(wrap_angle(first_lf - into_l)))
     columns = _assemble(
         xy[r],
         robot_heading_rad,
-        xy[l],
+        xy[lm],
         into_l,
         xy[[f]],
         np.array([d_rl]),
@@ -193,7 +95,7 @@ def path_features(
         np.array([dist_rf_m]),
         np.array([turn_before]),
         np.array([turn_after]),
-        np.array([f == l]),
+        np.array([f == lm]),
         np.array([f == r]),
     )
     return columns[0]
@@ -228,10 +130,9 @@ def landmarks_features(
     legs = [_robot_leg(xy, r, robot_heading_rad, tree) for tree in landmark_trees]
     turn_after = []
     for tree, (into_l, _) in zip(landmark_trees, legs):
-        l = tree.source
-        first = np.where(tree.first >= 0, tree.first, l)
-        out = xy[first] - xy[l]
-        turn_at_l = np.abs(_wrap_array(np.arctan2(out[:, 1], out[:, 0]) - into_l))
+        first = np.where(tree.first >= 0, tree.first, tree.source)
+        out = xy[first] - xy[tree.source]
+        turn_at_l = np.abs(wrap_angle(np.arctan2(out[:, 1], out[:, 0]) - into_l))
         turn_after.append(np.where(tree.first >= 0, tree.turn_rad + turn_at_l, 0.0))
     sources = np.array([tree.source for tree in landmark_trees])
     nodes = np.arange(n)
@@ -257,18 +158,13 @@ def _robot_leg(
 ) -> tuple[float, float]:
     """Direction into the landmark and Σ|turn| of the robot→landmark leg, which is the
     landmark tree's path to the robot walked backwards."""
-    l = tree.source
-    if r == l:
+    if r == tree.source:
         return heading_rad, 0.0
     step_r = xy[tree.prev[r]] - xy[r]
-    last = xy[l] - xy[tree.first[r]]
+    last = xy[tree.source] - xy[tree.first[r]]
     return math.atan2(last[1], last[0]), float(tree.turn_rad[r]) + abs(
-        _wrap(math.atan2(step_r[1], step_r[0]) - heading_rad)
+        wrap_angle(math.atan2(step_r[1], step_r[0]) - heading_rad)
     )
-
-
-def _wrap_array(angle: np.ndarray) -> np.ndarray:
-    return (angle + np.pi) % (2 * np.pi) - np.pi
 
 
 def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -281,7 +177,7 @@ def _assemble(
     xy_r: np.ndarray,
     heading_r: float,
     xy_l: np.ndarray,
-    into_l: np.ndarray,
+    into_l: np.ndarray | float,
     xy_f: np.ndarray,
     d_rl: np.ndarray,
     d_lf: np.ndarray,

@@ -13,25 +13,24 @@ segment must be one of these forms (X, Y are noun phrases, REL a relation phrase
   probably not seen), and an elided "... and REL Y" that reuses the previous figure.
 
 If any segment cannot be read the whole utterance is not understood, with a reason that
-names the segment: the parser never guesses. Contractions are expanded ("here's",
-"we're", "the mail room's down the hall"); "Carrie's office" stays a possessive.
+names the segment: the parser never guesses. Segmenting and contractions live in
+``core.language.segments``.
 """
 
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import dataclass
 from typing import Literal
 
 from core.language.lexicon import (
-    FILLERS,
     RELATION_MODIFIERS,
     canonical_label,
     label_type,
     match_relation,
     tokens,
 )
+from core.language.segments import split_segments, starts_relation
 
 COPULAS = frozenset({"is", "are", "lies", "sits"})
 PRONOUNS = frozenset(
@@ -90,18 +89,6 @@ _EGO_SUBJECTS = (
     ("this", "place"),
     ("this", "area"),
 )
-_CONTRACTIONS = {
-    "this's": ["this", "is"],
-    "here's": ["here", "is"],
-    "there's": ["there", "is"],
-    "that's": ["that", "is"],
-    "it's": ["it", "is"],
-    "we're": ["we", "are"],
-    "you're": ["you", "are"],
-    "they're": ["they", "are"],
-}
-_DISFLUENCIES = frozenset({"um", "uh", "uhm", "er", "erm"})
-_SEGMENT_BREAK = re.compile(r"[.!?;,:()\"]+|\n|--+|\s-\s")
 _RELATIVE = frozenset(
     {"where", "which", "that", "who", "whose", "when", "while", "until", "because"}
 )
@@ -167,21 +154,6 @@ def parse(text: str) -> ParseResult:
             return ParseResult(text, False, f"cannot read '{' '.join(words)}': {read}", ())
         clauses.append(read)
     return ParseResult(text, True, None, tuple(clauses))
-
-
-def split_segments(text: str) -> list[list[str]]:
-    """Normalized token lists, one per clause-sized piece; pieces of only fillers dropped."""
-    segments = []
-    for piece in _SEGMENT_BREAK.split(text):
-        current: list[str] = []
-        for word in _expand(tokens(piece)):
-            if word in ("and", "then"):
-                segments.append(current)
-                current = []
-            elif word not in _DISFLUENCIES:
-                current.append(word)
-        segments.append(current)
-    return [words for words in map(_strip_fillers, segments) if words]
 
 
 def read_segment(words: list[str], previous: Clause | None = None) -> Clause | str:
@@ -290,60 +262,6 @@ def _noun_phrase(words: list[str], role: str) -> str:
         return f"!the {role} '{label}' is a pronoun, not a place name"
     if any(word in COPULAS for word in label.split()):
         return f"!the {role} '{label}' is not a noun phrase"
-    if _starts_relation(label.split(), 0):
+    if starts_relation(label.split(), 0):
         return f"!the {role} '{label}' starts with a relation, not a place name"
     return label
-
-
-def _expand(words: list[str]) -> list[str]:
-    out: list[str] = []
-    for index, word in enumerate(words):
-        if word in _CONTRACTIONS:
-            out += _CONTRACTIONS[word]
-        elif word.endswith("'s") and _starts_relation(words, index + 1):
-            out += [word[:-2], "is"]
-        else:
-            out.append(word)
-    return out
-
-
-def _starts_relation(words: list[str], index: int) -> bool:
-    while index < len(words) and words[index] in RELATION_MODIFIERS:
-        index += 1
-    return index < len(words) and match_relation(words, index) is not None
-
-
-def _strip_fillers(words: list[str]) -> list[str]:
-    while words:
-        if words[:2] == ["all", "right"]:
-            words = words[2:]
-        elif words[0] in FILLERS:
-            words = words[1:]
-        else:
-            break
-    return words
-
-
-def format_result(result: ParseResult) -> str:
-    """Human-readable lines: one per clause, or the reason it was not understood."""
-    if not result.understood:
-        return f"not understood: {result.reason}"
-    lines = [f"understood: {len(result.clauses)} clause(s)"]
-    for clause in result.clauses:
-        figure = f"{clause.figure} (type {clause.figure_type})"
-        if clause.kind == "egocentric":
-            lines.append(f"  egocentric: here is {figure}")
-        else:
-            hint = ", anticipatory hint" if clause.anticipatory_hint else ""
-            lines.append(
-                f"  allocentric: {figure} {clause.relation} "
-                f"{clause.landmark} (type {clause.landmark_type}){hint}"
-            )
-    return "\n".join(lines)
-
-
-def main_parse(text: str, as_json: bool) -> tuple[int, str]:
-    """For the CLI: exit code (0 understood, 1 not) and the text to print."""
-    result = parse(text)
-    output = json.dumps(result.to_json(), indent=1) if as_json else format_result(result)
-    return (0 if result.understood else 1), output

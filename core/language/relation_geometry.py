@@ -38,7 +38,7 @@ import math
 
 import numpy as np
 
-from core.language.grounding_features import GroundingGraph, ShortestPathTree, shortest_path_tree
+from core.language.grounding_graph import GroundingGraph, ShortestPathTree, shortest_path_tree
 
 
 def _multi_source_dist(graph: GroundingGraph, sources: np.ndarray) -> np.ndarray:

@@ -1,12 +1,12 @@
 """Phrase-level scores on the Stata corpus: does the parser read each annotated spatial
 phrase ("through the door near the elevators") into the right relation and landmark?
 
-The sentence-level score (``directions_corpus.evaluate_parser``) asks the parser to read
+The sentence-level score (``stata_sentences.evaluate_parser``) asks the parser to read
 whole route directions, which are mostly imperatives it refuses by design. This one
 isolates what the engine needs from real language: each SDC's own text from the start of
 its relation span to the end of its landmark span is put in the copular frame
 "the place is <phrase>" and parsed. A relation hit is an equal canonical relation; a
-landmark hit is ``directions_corpus.landmarks_match``. Precision counts hits over the
+landmark hit is ``stata_sentences.landmarks_match``. Precision counts hits over the
 phrases the parser understood, recall over all evaluated SDCs.
 """
 
@@ -16,33 +16,33 @@ from dataclasses import dataclass
 
 from core.language.lexicon import canonical_relation
 from core.language.parser import parse
-from core.language.stata_corpus import AnnotatedSDC, landmarks_match
+from core.language.stata_corpus import AnnotatedSDC
+from core.language.stata_sentences import landmarks_match
 
 FRAME = "the place is "
 
 
 @dataclass(frozen=True)
 class PhraseScores:
+    """Phrases scored (``evaluated``), read (``understood``) and their hits."""
+
     evaluated: int
     understood: int
     relation_hits: int
     landmark_hits: int
 
-    def line(self, name: str, hits: int) -> str:
-        precision = hits / self.understood if self.understood else 0.0
-        recall = hits / self.evaluated if self.evaluated else 0.0
-        f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
-        return f"{name}: precision {precision:.3f} recall {recall:.3f} F1 {f1:.3f} ({hits} hits)"
+    def precision(self, hits: int) -> float:
+        """``hits`` over the phrases understood (0 when none was)."""
+        return hits / self.understood if self.understood else 0.0
 
-    def format(self) -> str:
-        return "\n".join(
-            [
-                f"phrase level: {self.evaluated} SDCs with a supported relation and a landmark "
-                f"after it, {self.understood} phrases understood",
-                self.line("  relation", self.relation_hits),
-                self.line("  landmark", self.landmark_hits),
-            ]
-        )
+    def recall(self, hits: int) -> float:
+        """``hits`` over the phrases evaluated (0 when none was)."""
+        return hits / self.evaluated if self.evaluated else 0.0
+
+    def f1(self, hits: int) -> float:
+        """Harmonic mean of ``precision(hits)`` and ``recall(hits)``."""
+        precision, recall = self.precision(hits), self.recall(hits)
+        return 2 * precision * recall / (precision + recall) if precision + recall else 0.0
 
 
 def spatial_phrase(sdc: AnnotatedSDC) -> str | None:

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.language.grounding import LANDMARK_SCALE_M, GroundingModel
-from core.language.grounding_features import GroundingGraph
+from core.language.grounding_graph import GroundingGraph
 from core.language.parser import Clause
 from core.mapping.labels import Vocabulary
 from core.mapping.particles import Particle
@@ -97,7 +97,7 @@ class AllocentricGrounder:
         self.model = model
         self.vocabulary = vocabulary
         self.threshold = threshold
-        self._cache: dict[tuple, np.ndarray | None] = {}
+        self._cache: dict[tuple, _Fit | None] = {}
 
     def retry(self, particle: Particle, current_node: int) -> list[Grounding]:
         """Try every queued description of the particle; apply and dequeue those that ground."""
@@ -150,6 +150,9 @@ class AllocentricGrounder:
         return self._cache[key]
 
     def _ground(self, particle: Particle, description: QueuedDescription) -> _Fit | None:
+        relation = description.clause.relation
+        if relation is None:  # only allocentric clauses queue, and they all have one
+            return None
         size = len(self.vocabulary)
         poses = particle.pose_graph.poses()
         near = np.linalg.norm(poses[:, :2] - poses[description.robot_node, :2], axis=1)
@@ -173,7 +176,7 @@ class AllocentricGrounder:
         p_landmark = p_landmark / p_landmark.sum()
         graph = GroundingGraph(poses[:, :2], tuple((e.i, e.j) for e in particle.edges), poses[:, 2])
         likelihoods = self.model.figure_likelihoods(
-            description.clause.relation,
+            relation,
             graph,
             description.robot_node,
             float(poses[description.robot_node, 2]),

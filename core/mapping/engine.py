@@ -15,7 +15,11 @@ import numpy as np
 
 from core.config import EngineConfig
 from core.language.grounding import load_default
-from core.mapping.allocentric import AllocentricGrounder, NoAllocentricGrounding
+from core.mapping.allocentric import (
+    AllocentricGrounder,
+    NoAllocentricGrounding,
+    QueuedDescription,
+)
 from core.mapping.hearing import Heard, LanguageEvent, hear
 from core.mapping.labels import NodeLabels, Vocabulary
 from core.mapping.loop_closure import (
@@ -41,7 +45,7 @@ from core.mapping.proposals import (
     semantic_probabilities,
     world_position_covariances,
 )
-from core.mapping.scan_matching import MatcherConfig, ScanMatcher
+from core.mapping.scan_matching import ScanMatcher
 from core.mapping.snapshot import Snapshot, take_snapshot
 from core.tours.format import Message, TourHeader
 
@@ -63,13 +67,7 @@ class Engine:
         self.config = config
         self.spacing_m = config.node_spacing_m or header.node_spacing_m or DEFAULT_SPACING_M
         self.builder = NodeBuilder(header.laser, self.spacing_m, config.local_map_max_range_m)
-        self.matcher = ScanMatcher(
-            MatcherConfig(
-                resolution_m=config.matcher.resolution_m,
-                sigma_m=config.matcher.sigma_m,
-                max_query_points=config.matcher.max_query_points,
-            )
-        )
+        self.matcher = ScanMatcher(config.matcher)
         self.verifier = LoopClosureVerifier(
             self.matcher, config.matcher, config.proposals.mahalanobis_gate
         )
@@ -207,22 +205,18 @@ class Engine:
 
     def _log_groundings(self, node: Node) -> None:
         """One event per description that grounded at this node, in however many particles."""
-        applied: dict[object, list[int]] = {}
+        applied: dict[QueuedDescription, list[int]] = {}
         for particle in self.particles:
             for grounding in particle.groundings:
                 if grounding.applied_at_node == node.id:
                     applied.setdefault(grounding.description, []).append(grounding.best_node)
         for description, best in applied.items():
-            self.language.append(
-                LanguageEvent(
-                    node.id,
-                    description.text,
-                    "grounded",
-                    (),
-                    f"in {len(best)} of "
-                    f"{len(self.particles)} particles; likeliest figure node {max(set(best), key=best.count)}",
-                )
+            likeliest = max(set(best), key=best.count)
+            detail = (
+                f"in {len(best)} of {len(self.particles)} particles; "
+                f"likeliest figure node {likeliest}"
             )
+            self.language.append(LanguageEvent(node.id, description.text, "grounded", (), detail))
 
     def _normalize_and_resample(self) -> bool:
         weights = normalized_weights(np.array([p.log_weight for p in self.particles]))

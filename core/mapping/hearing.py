@@ -58,6 +58,7 @@ def hear(node: Node, vocabulary: Vocabulary) -> Heard:
                 labels.append(clause.figure)
             else:
                 descriptions.append(QueuedDescription(clause, utterance.text, node.id))
-        status = "queued" if any(c.kind == "allocentric" for c in result.clauses) else "labelled"
+        queued = any(c.kind == "allocentric" for c in result.clauses)
+        status: LanguageStatus = "queued" if queued else "labelled"
         events.append(LanguageEvent(node.id, utterance.text, status, clauses))
     return Heard(tuple(labels), tuple(descriptions), tuple(events))

@@ -14,7 +14,7 @@ matcher covariances and gating use the old node's frame; ``to_reference`` conver
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -70,11 +70,12 @@ class LoopClosureVerifier:
     def __init__(self, matcher: ScanMatcher, settings: MatcherSettings, gate: float) -> None:
         self.matcher = matcher
         self.coarse = ScanMatcher(
-            replace(
-                matcher.config,
-                resolution_m=settings.coarse_resolution_m,
-                sigma_m=2 * settings.coarse_resolution_m,
-                max_query_points=300,
+            matcher.config.model_copy(
+                update={
+                    "resolution_m": settings.coarse_resolution_m,
+                    "sigma_m": 2 * settings.coarse_resolution_m,
+                    "max_query_points": 300,
+                }
             )
         )
         self.settings = settings

@@ -42,7 +42,8 @@ def likelihood_field(
         points_ref, resolution_m, margin_m=_MARGIN_SIGMAS * sigma_m
     )
     free = np.where(occupied > 0, 0, 255).astype(np.uint8)
-    distance_m = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    distance = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    distance_m = np.asarray(distance, dtype=np.float32)  # already float32: no copy
     distance_m *= np.float32(resolution_m)  # float32 keeps exp() cheap on big grids
     likelihood = np.exp(np.float32(-0.5 / sigma_m**2) * distance_m**2)
     likelihood[distance_m > _MARGIN_SIGMAS * sigma_m] = 0.0

@@ -6,74 +6,41 @@ reference point). The search covers a window around a prior pose, discretized in
 angles prior_theta + k * angle_step and translations prior_xy + (i, j) * resolution.
 
 ``ScanMatcher.match`` finds the best pose of that window by branch and bound over a
-max-pooled pyramid; ``exhaustive_match`` scores every pose of the same window. Both return
-the same pose and score: ties go to the lowest (angle, row, col) index, the order in which
-the exhaustive search lists poses. The covariance follows Olson 2009: the spread of poses
-near the optimum weighted by exp((score - best) / temperature), plus the quantization floor.
+max-pooled pyramid (``core.mapping.branch_and_bound``); ``exhaustive_match`` scores every
+pose of the same window. Both return the same pose and score: ties go to the lowest
+(angle, row, col) index, the order in which the exhaustive search lists poses. The
+covariance follows Olson 2009: the spread of poses near the optimum weighted by
+exp((score - best) / temperature), plus the quantization floor. Parameters come from
+``core.config.MatcherSettings``, the matcher section of the engine's config.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
+from core.config import MatcherSettings
 from core.errors import SemanticMapsError
+from core.mapping.branch_and_bound import Optimum, branch_and_bound
 from core.mapping.local_maps import LocalMap, voxel_downsample
 from core.mapping.match_grids import (
     FIELD_SCALE,
     LikelihoodField,
-    PooledPyramid,
     field_sums,
-    flat_bases,
     likelihood_field,
     point_cells,
-    pooled_pyramid,
-    pooled_sums,
 )
 from core.se2 import PoseLike, as_pose, wrap_angle
 
+_T = TypeVar("_T")
+
 
 class ScanMatchingError(SemanticMapsError):
-    """Scan matching cannot run: empty or degenerate maps, or an invalid window/config."""
-
-
-@dataclass(frozen=True)
-class MatcherConfig:
-    """Grid, field and search parameters; defaults follow Olson 2009 / Hess et al. 2016."""
-
-    resolution_m: float = 0.05
-    sigma_m: float = 0.1
-    levels: int = 7  # finest grid plus 6 max-pooled levels
-    angular_step_rad: float | None = None  # None: atan(resolution / query max range)
-    min_angular_step_rad: float = 0.002
-    min_score: float = 0.5
-    min_points: int = 10
-    max_query_points: int | None = 1000  # coarser voxels until at most this many
-    covariance_temperature: float = 0.02
-    covariance_half_m: float = 0.3
-    covariance_half_rad: float = 0.05
-    covariance_points: int = 200
-
-    def __post_init__(self) -> None:
-        positive = ("resolution_m", "sigma_m", "min_angular_step_rad", "covariance_temperature")
-        for name in positive:
-            if not getattr(self, name) > 0.0:
-                raise ScanMatchingError(f"MatcherConfig.{name} must be positive")
-        counts = (
-            self.levels,
-            self.min_points,
-            self.covariance_points,
-            self.max_query_points or self.min_points,
-        )
-        if min(counts) < 1 or (self.max_query_points or self.min_points) < self.min_points:
-            raise ScanMatchingError(
-                "MatcherConfig: levels, point counts must be >= 1 and "
-                "max_query_points >= min_points"
-            )
-        if self.angular_step_rad is not None and not self.angular_step_rad > 0.0:
-            raise ScanMatchingError("MatcherConfig.angular_step_rad must be positive")
+    """Scan matching cannot run: empty or degenerate maps, or an invalid window."""
 
 
 @dataclass(frozen=True)
@@ -106,8 +73,8 @@ class _Window:
 class ScanMatcher:
     """Matches local maps; stateless apart from its configuration."""
 
-    def __init__(self, config: MatcherConfig | None = None) -> None:
-        self.config = config or MatcherConfig()
+    def __init__(self, config: MatcherSettings | None = None) -> None:
+        self.config = MatcherSettings() if config is None else config
         self._memo = _MapMemo(self.config)
 
     def match(
@@ -120,7 +87,7 @@ class ScanMatcher:
         """Best T_ref_query within prior +- window (half_x_m, half_y_m, half_theta_rad)."""
         field, search, points = _prepare(reference, query, prior, window, self.config, self._memo)
         rows, cols = point_cells(field, points, search.thetas, search.t_xy)
-        found = _branch_and_bound(field, rows, cols, search.half_rc, self.config.levels - 1)
+        found = branch_and_bound(field, rows, cols, search.half_rc, self.config.levels - 1)
         return _result(field, points, search, found, self.config)
 
     def can_match(self, reference: LocalMap, query: LocalMap) -> bool:
@@ -144,10 +111,10 @@ def exhaustive_match(
     query: LocalMap,
     prior: PoseLike,
     window: tuple[float, float, float],
-    config: MatcherConfig | None = None,
+    config: MatcherSettings | None = None,
 ) -> MatchResult:
     """Score every pose of the discretized window with plain bounds-checked lookups."""
-    config = config or MatcherConfig()
+    config = MatcherSettings() if config is None else config
     field, search, points = _prepare(reference, query, prior, window, config)
     rows, cols = point_cells(field, points, search.thetas, search.t_xy)
     (half_r, half_c) = search.half_rc
@@ -161,9 +128,8 @@ def exhaustive_match(
     best = int(np.argmax(sums))  # the first maximum: lowest (angle, row, col)
     angle, cell = divmod(best, len(offsets_rc))
     row, col = divmod(cell, 2 * half_c + 1)
-    return _result(
-        field, points, search, (angle, row, col, int(sums.flat[best]), sums.size), config
-    )
+    found = Optimum(angle, row, col, int(sums.flat[best]), sums.size)
+    return _result(field, points, search, found, config)
 
 
 class _MapMemo:
@@ -172,7 +138,7 @@ class _MapMemo:
 
     SIZE = 256
 
-    def __init__(self, config: MatcherConfig) -> None:
+    def __init__(self, config: MatcherSettings) -> None:
         self.config = config
         self._fields: dict[int, tuple[np.ndarray, LikelihoodField]] = {}
         self._points: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -189,7 +155,12 @@ class _MapMemo:
             self._points, local_map, lambda points: _matching_points(points, self.config)
         )
 
-    def _get(self, memo: dict, local_map: LocalMap, make):
+    def _get(
+        self,
+        memo: dict[int, tuple[np.ndarray, _T]],
+        local_map: LocalMap,
+        make: Callable[[np.ndarray], _T],
+    ) -> _T:
         key = id(local_map.points_node)
         hit = memo.get(key)
         if hit is None or hit[0] is not local_map.points_node:
@@ -204,7 +175,7 @@ def _prepare(
     query: LocalMap,
     prior: PoseLike,
     window: tuple[float, float, float],
-    config: MatcherConfig,
+    config: MatcherSettings,
     memo: _MapMemo | None = None,
 ) -> tuple[LikelihoodField, _Window, np.ndarray]:
     """The reference's field, the discretized window and the query points to score."""
@@ -233,7 +204,7 @@ def _prepare(
     return field, search, memo.points(query)
 
 
-def _matching_points(points_query: np.ndarray, config: MatcherConfig) -> np.ndarray:
+def _matching_points(points_query: np.ndarray, config: MatcherSettings) -> np.ndarray:
     """At most max_query_points query points: voxel-downsample with growing voxels
     (an adaptive voxel filter, as Hess et al. use), so far walls are not favoured."""
     points, voxel_m = points_query, config.resolution_m
@@ -255,12 +226,11 @@ def _result(
     field: LikelihoodField,
     points_query: np.ndarray,
     search: _Window,
-    found: tuple[int, int, int, int, int],
-    config: MatcherConfig,
+    found: Optimum,
+    config: MatcherSettings,
 ) -> MatchResult:
-    angle, row, col, best_sum, evaluated = found
-    pose = search.pose(angle, row, col, config.resolution_m)
-    score = best_sum / (FIELD_SCALE * len(points_query))
+    pose = search.pose(found.angle, found.row, found.col, config.resolution_m)
+    score = found.best_sum / (FIELD_SCALE * len(points_query))
     covariance = _covariance(field, points_query, pose, search.angle_step, config)
     pose.flags.writeable = False
     covariance.flags.writeable = False
@@ -268,7 +238,7 @@ def _result(
         pose,
         float(score),
         covariance,
-        int(evaluated),
+        int(found.evaluated),
         bool(score >= config.min_score),
         search.angle_step,
     )
@@ -279,7 +249,7 @@ def _covariance(
     points_query: np.ndarray,
     pose: np.ndarray,
     angle_step: float,
-    config: MatcherConfig,
+    config: MatcherSettings,
 ) -> np.ndarray:
     """Olson-style moments of exp((score - best) / T) over a grid of poses around pose."""
     res = config.resolution_m
@@ -307,102 +277,3 @@ def _covariance(
     spread = (centred * weights[:, None]).T @ centred / weights.sum()
     floor = np.diag([res**2 / 12.0, res**2 / 12.0, angle_step**2 / 12.0])
     return spread + floor
-
-
-class _Search:
-    """One branch-and-bound run: the pyramid, per-angle point indices, a node counter.
-
-    A node (angle, row, col) at level h covers window cells [row, row + 2^h) x
-    [col, col + 2^h) of that angle; its key, (angle * n_rows + row) * n_cols + col, is the
-    lowest key of the poses it covers.
-    """
-
-    def __init__(self, pyramid: PooledPyramid, bases: np.ndarray, shape: tuple[int, int]):
-        self.pyramid, self.bases, self.shape, self.evaluated = pyramid, bases, shape, 0
-
-    def bound(self, level: int, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(sums, keys) of nodes (k, 3); sums are exact scores at level 0."""
-        self.evaluated += len(nodes)
-        offsets = nodes[:, 1] * self.pyramid.stride + nodes[:, 2]
-        sums = pooled_sums(self.pyramid, level, self.bases, nodes[:, 0], offsets)
-        keys = (nodes[:, 0] * self.shape[0] + nodes[:, 1]) * self.shape[1] + nodes[:, 2]
-        return sums, keys
-
-    def children(self, level: int, nodes: np.ndarray) -> np.ndarray:
-        """The level-1 nodes inside the window covered by nodes (k, 3) at ``level``."""
-        half = 1 << (level - 1)
-        steps = np.array([[0, 0, 0], [0, 0, half], [0, half, 0], [0, half, half]])
-        kids = (nodes[:, None, :] + steps[None, :, :]).reshape(-1, 3)
-        inside = (kids[:, 1] < self.shape[0]) & (kids[:, 2] < self.shape[1])
-        return kids[inside]
-
-    def descend(self, level: int, node: np.ndarray) -> tuple[int, int, np.ndarray]:
-        """Greedy dive to a leaf, best child first: (sum, key, leaf) of a real pose."""
-        nodes, sums, keys = node[None, :], None, None
-        while level > 0:
-            nodes = self.children(level, nodes)
-            level -= 1
-            sums, keys = self.bound(level, nodes)
-            nodes = nodes[_best(sums, keys)][None, :]
-        if sums is None:
-            sums, keys = self.bound(0, nodes)
-        i = _best(sums, keys)
-        return int(sums[i]), int(keys[i]), nodes[0]
-
-
-def _best(sums: np.ndarray, keys: np.ndarray) -> int:
-    """Index of the highest sum, lowest key among equal sums."""
-    tied = np.flatnonzero(sums == sums.max())
-    return int(tied[np.argmin(keys[tied])])
-
-
-def _beats(sums: np.ndarray, keys: np.ndarray, best_sum: int, best_key: int) -> np.ndarray:
-    """Which (sum, key) pairs would win over the incumbent under the tie rule."""
-    return (sums > best_sum) | ((sums == best_sum) & (keys < best_key))
-
-
-def _roots(n_angles: int, shape: tuple[int, int], top: int) -> np.ndarray:
-    """Nodes (k, 3) tiling every angle's window with top-level 2^top x 2^top squares."""
-    size = 1 << top
-    grid = np.meshgrid(
-        np.arange(n_angles),
-        np.arange(0, shape[0], size),
-        np.arange(0, shape[1], size),
-        indexing="ij",
-    )
-    return np.stack([g.ravel() for g in grid], axis=1)
-
-
-def _branch_and_bound(
-    field: LikelihoodField,
-    rows: np.ndarray,
-    cols: np.ndarray,
-    half_rc: tuple[int, int],
-    max_level: int,
-) -> tuple[int, ...]:
-    """(angle, row, col, sum, evaluated) of the exhaustive search's optimum.
-
-    Level by level, every node whose bound could still beat the incumbent is expanded in
-    one vectorized batch; before each level a greedy dive from the most promising node
-    tightens the incumbent, as Hess et al.'s depth-first best-child order would.
-    """
-    shape = (2 * half_rc[0] + 1, 2 * half_rc[1] + 1)
-    top = min(max_level, max(0, math.ceil(math.log2(max(shape)))))
-    pyramid = pooled_pyramid(field, half_rc, top)
-    search = _Search(pyramid, flat_bases(pyramid, rows, cols), shape)
-    nodes = _roots(rows.shape[0], shape, top)
-    best_sum, best_key, best_leaf = -1, -1, nodes[0]
-    sums, keys = search.bound(top, nodes)
-    for level in range(top, -1, -1):
-        alive = _beats(sums, keys, best_sum, best_key)
-        nodes, sums, keys = nodes[alive], sums[alive], keys[alive]
-        if len(nodes) == 0:
-            break
-        dive_sum, dive_key, dive_leaf = search.descend(level, nodes[_best(sums, keys)])
-        if _beats(np.array([dive_sum]), np.array([dive_key]), best_sum, best_key)[0]:
-            best_sum, best_key, best_leaf = dive_sum, dive_key, dive_leaf
-        if level == 0:
-            break
-        nodes = search.children(level, nodes[_beats(sums, keys, best_sum, best_key)])
-        sums, keys = search.bound(level - 1, nodes)
-    return (int(best_leaf[0]), int(best_leaf[1]), int(best_leaf[2]), best_sum, search.evaluated)

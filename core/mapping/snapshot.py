@@ -51,7 +51,7 @@ class ParticleSnapshot:
     def most_likely_labels(self) -> list[str | None]:
         """Per node the likeliest label, or None while its distribution is uniform."""
         return [
-            max(node.labels, key=node.labels.get) if node.informative else None
+            max(node.labels, key=node.labels.__getitem__) if node.informative else None
             for node in self.nodes
         ]
 
@@ -97,7 +97,7 @@ def _node_snapshots(
             NodeSnapshot(
                 id=k,
                 t=times[k],
-                pose=tuple(float(v) for v in pose),
+                pose=(float(pose[0]), float(pose[1]), float(pose[2])),
                 covariance=tuple(tuple(float(v) for v in row) for row in covariance),
                 labels={label: float(p) for label, p in zip(vocabulary, distributions[k])},
                 label_counts={label: float(c) for label, c in zip(vocabulary, evidence[k]) if c},

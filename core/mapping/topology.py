@@ -63,7 +63,8 @@ def shortest_path(
         length = float(np.linalg.norm(positions_xy[i] - positions_xy[j]))
         neighbours[i].append((j, length))
         neighbours[j].append((i, length))
-    distance, previous = {start: 0.0}, {}
+    distance: dict[int, float] = {start: 0.0}
+    previous: dict[int, int] = {}
     frontier = [(0.0, start)]
     while frontier:
         d, node = heapq.heappop(frontier)

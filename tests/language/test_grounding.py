@@ -20,14 +20,8 @@ from core.language.grounding import (
     load_default,
     terms,
 )
-from core.language.grounding_features import (
-    FEATURE_NAMES,
-    GroundingGraph,
-    astar_path,
-    batch_features,
-    path_features,
-    shortest_path_tree,
-)
+from core.language.grounding_features import FEATURE_NAMES, batch_features, path_features
+from core.language.grounding_graph import GroundingGraph, astar_path, shortest_path_tree
 
 
 def corridor(n: int = 21, spacing_m: float = 2.0) -> GroundingGraph:

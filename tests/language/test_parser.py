@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from core.language.lexicon import canonical_label, label_type
-from core.language.parser import Clause, main_parse, parse
+from core.language.parser import Clause, parse
 
 SOURCES = Path(__file__).resolve().parents[2] / "sample_tours" / "sources"
 
@@ -169,13 +169,15 @@ def test_to_json_payload() -> None:
     assert json.loads(json.dumps(payload)) == payload
 
 
-def test_main_parse_exit_codes_and_output() -> None:
-    code, text = main_parse("This is Carrie's office", as_json=True)
-    assert code == 0 and json.loads(text)["clauses"][0]["figure_type"] == "office"
-    code, text = main_parse("turn left", as_json=False)
-    assert code == 1 and text.startswith("not understood:")
-    code, text = main_parse("The gym is down the hall", as_json=False)
-    assert code == 0 and "gym (type gym) down hallway (type hallway)" in text
+def test_results_say_whether_understood_and_why_not() -> None:
+    possessive = parse("This is Carrie's office")
+    assert possessive.understood and possessive.reason is None
+    assert possessive.to_json()["clauses"][0]["figure_type"] == "office"
+    imperative = parse("turn left")
+    assert not imperative.understood and imperative.clauses == ()
+    assert imperative.reason == (
+        "cannot read 'turn left': an instruction (imperative), not a description of a place"
+    )
 
 
 def _region_labels(world: dict) -> dict[str, str]:

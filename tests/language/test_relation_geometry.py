@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.language.grounding_features import GroundingGraph, shortest_path_tree
+from core.language.grounding_graph import GroundingGraph, shortest_path_tree
 from core.language.relation_geometry import relation_labels
 
 # 21 nodes 2 m apart along +x; the hallway L is nodes 5-10; the robot at node 4 faces +x

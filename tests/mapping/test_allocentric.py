@@ -24,7 +24,7 @@ def corridor_particle(nodes: int) -> Particle:
     """A straight corridor along +x, a node every 2 m."""
     particle = Particle(PoseGraph(np.zeros(3)), NodeLabels())
     particle.labels.add_node()
-    for j in range(1, nodes):
+    for _ in range(1, nodes):
         extend(particle)
     return particle
 

@@ -62,5 +62,24 @@ def test_same_tour_seed_and_config_give_the_same_snapshot() -> None:
 
 
 def test_baseline_never_adds_semantic_edges() -> None:
-    engine = run(2000, mode="baseline", proposals={"semantic": False})
+    engine = run(2000, proposals={"semantic": False})
+    assert engine.config.mode == "baseline"
     assert all(e.kind != "semantic" for p in engine.snapshot().particles for e in p.edges)
+
+
+def test_mode_is_derived_from_the_semantic_proposals_switch() -> None:
+    semantic = EngineConfig(particles=3)
+    baseline = semantic.for_baseline()
+    assert (semantic.mode, baseline.mode) == ("semantic", "baseline")
+    assert baseline.proposals.semantic is False and baseline.particles == 3
+    recorded = baseline.model_dump()
+    assert recorded["mode"] == "baseline" and recorded["proposals"]["semantic"] is False
+    assert list(recorded)[:2] == ["mode", "particles"]
+    with pytest.raises(ValueError, match="mode"):
+        EngineConfig(mode="baseline")  # one switch: proposals.semantic
+
+
+def test_the_matcher_takes_the_configs_matcher_section(engine: Engine) -> None:
+    assert engine.matcher.config is engine.config.matcher
+    assert engine.verifier.coarse.config.resolution_m == engine.config.matcher.coarse_resolution_m
+    assert engine.verifier.coarse.config.max_query_points == 300

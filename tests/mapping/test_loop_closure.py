@@ -68,7 +68,8 @@ def test_real_matcher_finds_the_true_offset_inside_its_window() -> None:
     reference = world[np.abs(world[:, 0]) < 12.0]
     query = world[np.abs(world[:, 0] - 1.0) < 8.0] - [1.0, 0.0]  # the node 1 m further on
     nodes = [node(0, reference), node(1, query)]
-    verifier = LoopClosureVerifier(ScanMatcher(), MatcherSettings(), gate=16.27)
+    matcher = ScanMatcher(MatcherSettings(max_query_points=1000, min_score=0.5))
+    verifier = LoopClosureVerifier(matcher, MatcherSettings(), gate=16.27)
     candidate = Candidate(new=1, old=0, kind="metric", probability=0.5)
     measured = verifier.verify(candidate, graph_with(np.array([1.3, 0.1, 0.0]), 0.3), nodes)
     assert measured is not None

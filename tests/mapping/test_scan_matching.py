@@ -11,17 +11,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from core.errors import SemanticMapsError
+from core.config import MatcherSettings
+from core.errors import ConfigError, SemanticMapsError
 from core.mapping.local_maps import LocalMap, build_local_map
-from core.mapping.scan_matching import (
-    MatcherConfig,
-    ScanMatcher,
-    ScanMatchingError,
-    exhaustive_match,
-)
+from core.mapping.scan_matching import ScanMatcher, ScanMatchingError, exhaustive_match
 from core.se2 import between, compose, wrap_angle
 
 DATA = Path(__file__).resolve().parents[1] / "data"
+# denser queries and a stricter acceptance than the engine's defaults (500 points, 0.45):
+# these tests were calibrated with them
+FINE = MatcherSettings(max_query_points=1000, min_score=0.5)
 BEAMS_RAD = np.radians(np.arange(-90.0, 90.5, 0.5))
 # an L-shaped room (10 x 8 m with a 5 x 4 m corner cut out) and a pillar, as wall segments
 L_ROOM = [
@@ -92,7 +91,7 @@ def l_room_pair() -> tuple[LocalMap, LocalMap, np.ndarray]:
 def test_recovers_a_known_transform(l_room_pair, prior_error) -> None:
     reference, query, T_a_b = l_room_pair
     prior = T_a_b + np.array(prior_error)
-    result = ScanMatcher().match(reference, query, prior, window=(0.8, 0.8, 0.3))
+    result = ScanMatcher(FINE).match(reference, query, prior, window=(0.8, 0.8, 0.3))
     distance_m, angle_rad = pose_error(result.pose, T_a_b)
     assert distance_m <= 2 * 0.05
     assert angle_rad <= 1.5 * result.angular_step_rad
@@ -101,7 +100,7 @@ def test_recovers_a_known_transform(l_room_pair, prior_error) -> None:
 
 def test_branch_and_bound_equals_exhaustive_on_a_room(l_room_pair) -> None:
     reference, query, T_a_b = l_room_pair
-    config = MatcherConfig(angular_step_rad=0.01, max_query_points=300)
+    config = MatcherSettings(angular_step_rad=0.01, max_query_points=300)
     prior = T_a_b + np.array([0.2, -0.15, 0.04])
     fast = ScanMatcher(config).match(reference, query, prior, (0.4, 0.3, 0.06))
     slow = exhaustive_match(reference, query, prior, (0.4, 0.3, 0.06), config)
@@ -123,7 +122,7 @@ def test_branch_and_bound_equals_exhaustive_search(points, offset, levels_seed, 
     query_points = (reference_points - offset[:2]) @ np.array([[c, -s], [s, c]])
     query_points += rng.normal(0.0, 0.03, query_points.shape)
     reference, query = LocalMap(reference_points), LocalMap(query_points)
-    config = MatcherConfig(
+    config = MatcherSettings(
         angular_step_rad=0.05, levels=levels, min_points=1, max_query_points=None
     )
     window = (0.35, 0.25, 0.15)
@@ -137,7 +136,9 @@ def test_covariance_is_positive_definite_and_long_along_a_corridor() -> None:
     rng = np.random.default_rng(3)
     T_world_a, T_world_b = np.array([0.0, 0.0, 0.0]), np.array([1.0, 0.1, 0.05])
     reference, query = node_map(CORRIDOR, T_world_a, rng), node_map(CORRIDOR, T_world_b, rng)
-    result = ScanMatcher().match(reference, query, between(T_world_a, T_world_b), (0.5, 0.5, 0.1))
+    result = ScanMatcher(FINE).match(
+        reference, query, between(T_world_a, T_world_b), (0.5, 0.5, 0.1)
+    )
     covariance = result.covariance
     assert np.allclose(covariance, covariance.T)
     assert np.linalg.eigvalsh(covariance).min() > 0.0
@@ -146,7 +147,7 @@ def test_covariance_is_positive_definite_and_long_along_a_corridor() -> None:
 
 def test_covariance_of_a_room_match_is_tight(l_room_pair) -> None:
     reference, query, T_a_b = l_room_pair
-    result = ScanMatcher().match(reference, query, T_a_b, (0.3, 0.3, 0.1))
+    result = ScanMatcher(FINE).match(reference, query, T_a_b, (0.3, 0.3, 0.1))
     sigmas = np.sqrt(np.diag(result.covariance))
     assert np.all(sigmas[:2] < 0.06) and sigmas[2] < math.radians(1.5)
     assert np.all(sigmas[:2] >= 0.05 / math.sqrt(12) - 1e-12)  # the quantization floor
@@ -155,14 +156,14 @@ def test_covariance_of_a_room_match_is_tight(l_room_pair) -> None:
 def test_a_prior_far_outside_the_window_scores_low(l_room_pair) -> None:
     reference, query, T_a_b = l_room_pair
     prior = T_a_b + np.array([3.0, -2.5, 1.2])
-    result = ScanMatcher().match(reference, query, prior, (0.5, 0.5, 0.1))
+    result = ScanMatcher(FINE).match(reference, query, prior, (0.5, 0.5, 0.1))
     assert result.score < 0.35 and not result.accepted
 
 
 def test_a_wide_window_finds_a_large_drift(l_room_pair) -> None:
     reference, query, T_a_b = l_room_pair
     prior = compose(T_a_b, (2.5, -1.5, 1.0))
-    config = MatcherConfig(max_query_points=250)
+    config = MatcherSettings(max_query_points=250)
     result = ScanMatcher(config).match(reference, query, prior, (4.0, 4.0, math.pi))
     distance_m, angle_rad = pose_error(result.pose, T_a_b)
     assert distance_m <= 0.1 and angle_rad <= 2 * result.angular_step_rad
@@ -170,7 +171,7 @@ def test_a_wide_window_finds_a_large_drift(l_room_pair) -> None:
 
 def test_empty_and_degenerate_inputs_raise_a_project_error(l_room_pair) -> None:
     reference, _, _ = l_room_pair
-    matcher = ScanMatcher()
+    matcher = ScanMatcher(FINE)
     with pytest.raises(ScanMatchingError, match="query local map has 0 points"):
         matcher.match(reference, LocalMap(np.zeros((0, 2))), (0, 0, 0), (1, 1, 0.1))
     with pytest.raises(ScanMatchingError, match="reference local map has 3 points"):
@@ -179,9 +180,30 @@ def test_empty_and_degenerate_inputs_raise_a_project_error(l_room_pair) -> None:
         matcher.match(reference, LocalMap(np.zeros((20, 2))), (0, 0, 0), (1, 1, 0.1))
     with pytest.raises(ScanMatchingError, match="window"):
         matcher.match(reference, reference, (0, 0, 0), (-1, 1, 0.1))
-    with pytest.raises(SemanticMapsError):
-        MatcherConfig(resolution_m=0.0)
     assert issubclass(ScanMatchingError, SemanticMapsError)
+
+
+@pytest.mark.parametrize(
+    ("bad", "message"),
+    [
+        ({"resolution_m": 0.0}, "matcher.resolution_m must be positive"),
+        ({"covariance_temperature": -1.0}, "matcher.covariance_temperature must be positive"),
+        ({"levels": 0}, "levels and point counts must be >= 1"),
+        ({"max_query_points": 5}, "max_query_points must be >= matcher.min_points"),
+        ({"angular_step_rad": 0.0}, "matcher.angular_step_rad must be positive"),
+    ],
+)
+def test_invalid_matcher_settings_are_a_config_error(bad: dict, message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        MatcherSettings(**bad)
+
+
+def test_one_matcher_config_with_the_engines_effective_defaults() -> None:
+    settings = MatcherSettings()
+    assert (settings.min_score, settings.max_query_points) == (0.45, 500)
+    assert (settings.resolution_m, settings.sigma_m, settings.levels) == (0.05, 0.1, 7)
+    assert ScanMatcher().config == settings
+    assert MatcherSettings(max_query_points=None, min_points=1).max_query_points is None
 
 
 def read_flaser(path: Path) -> dict[float, tuple[np.ndarray, np.ndarray]]:
@@ -200,7 +222,7 @@ def read_flaser(path: Path) -> dict[float, tuple[np.ndarray, np.ndarray]]:
 def test_real_aces_scans_match_the_ground_truth_relations() -> None:
     scans = read_flaser(DATA / "aces_head.clf")
     beams_rad = np.radians(np.arange(-90.0, 90.0, 1.0))
-    matcher = ScanMatcher()
+    matcher = ScanMatcher(FINE)
     match_errors, odom_errors = [], []
     for line in (DATA / "aces_head.relations").read_text().splitlines():
         t1, t2, dx, dy, _, _, _, dyaw = (float(v) for v in line.split())
@@ -224,7 +246,7 @@ def test_real_aces_scans_match_the_ground_truth_relations() -> None:
 def test_ties_go_to_the_same_pose_as_the_exhaustive_search(l_room_pair) -> None:
     reference, query, T_a_b = l_room_pair
     far_prior = T_a_b + np.array([40.0, 0.0, 0.0])  # every pose of the window scores 0
-    config = MatcherConfig(angular_step_rad=0.02)
+    config = MatcherSettings(angular_step_rad=0.02, max_query_points=1000)
     fast = ScanMatcher(config).match(reference, query, far_prior, (0.3, 0.2, 0.1))
     slow = exhaustive_match(reference, query, far_prior, (0.3, 0.2, 0.1), config)
     assert fast.score == slow.score == 0.0

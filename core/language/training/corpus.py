@@ -1,10 +1,6 @@
 """Training corpus for the grounding model: positive and negative groundings from worlds.
 
-Worlds are the simulated sample tours (``sample_tours/sources/*/world.json`` with their
-``route.json``). Each world's topology is the one the engine builds: nodes every 2 m along
-the route (the sample route's waypoints, densified), temporal edges between consecutive
-nodes, plus revisit edges between nodes within 2.5 m whose segment is free. Every node gets
-its ground-truth region; the robot's heading is the route's direction of travel.
+The worlds and their route topologies come from ``core.language.training.worlds``.
 
 An example is (robot node r, heading θ, landmark region L, landmark node l ∈ L, figure node
 f, label), featurized by ``core.language.grounding_features``. l is drawn as the engine weighs
@@ -28,43 +24,17 @@ from pathlib import Path
 import numpy as np
 
 from core.language.grounding import LANDMARK_SCALE_M, RELATIONS, canonical_relation
-from core.language.grounding_features import (
-    GroundingGraph,
-    ShortestPathTree,
-    batch_features,
-    shortest_path_tree,
-)
+from core.language.grounding_features import batch_features
+from core.language.grounding_graph import ShortestPathTree, shortest_path_tree
 from core.language.relation_geometry import relation_labels
-from core.tours.recipes import NarrationSpec, RouteSpec, WorldSpec, load_spec
-from core.tours.samples import sample_tours_dir
-from core.tours.simulation.world import World, point_in_polygon, world_from_spec
+from core.language.training.worlds import TourWorld, load_tour_worlds
+from core.tours.recipes import NarrationEntry
 
-NODE_SPACING_M = 2.0
-REVISIT_RADIUS_M = 2.5
 HELD_OUT_WORLD = "offices"
 ROBOT_NODES_PER_WORLD = 40
 LANDMARKS_PER_RELATION = 3
 PAIRS_PER_GROUP = 4
 _HALLWAY_WORDS = ("hall", "corridor")
-
-
-@dataclass(frozen=True)
-class TourWorld:
-    """A world's route topology: ``graph``, ``region (n,)`` index into ``regions`` or -1."""
-
-    name: str
-    graph: GroundingGraph
-    region: np.ndarray
-    regions: tuple  # core.tours.format.Region
-    waypoint_node: tuple[int, ...]
-
-    def nodes_of(self, region_id: str) -> np.ndarray:
-        ids = [r.id for r in self.regions]
-        return (
-            np.flatnonzero(self.region == ids.index(region_id))
-            if region_id in ids
-            else np.array([], dtype=int)
-        )
 
 
 @dataclass(frozen=True)
@@ -99,83 +69,20 @@ class Corpus:
     held_out_world: str
 
 
-def route_graph(
-    world: World, waypoints_m: list[tuple[float, float]]
-) -> tuple[GroundingGraph, tuple[int, ...]]:
-    """Nodes every NODE_SPACING_M along the route, temporal and free revisit edges."""
-    points = np.asarray(waypoints_m, dtype=float)
-    seg = np.hypot(*np.diff(points, axis=0).T)
-    arc = np.concatenate([[0.0], np.cumsum(seg)])
-    s = np.arange(0.0, arc[-1] + 1e-9, NODE_SPACING_M)
-    xy = np.stack([np.interp(s, arc, points[:, 0]), np.interp(s, arc, points[:, 1])], axis=1)
-    step = np.diff(xy, axis=0)
-    heading = np.arctan2(step[:, 1], step[:, 0])
-    heading = np.concatenate([heading, heading[-1:]])
-    edges = [(i, i + 1) for i in range(len(xy) - 1)]
-    gaps = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
-    for i, j in zip(*np.nonzero(np.triu(gaps <= REVISIT_RADIUS_M, k=2))):
-        t = np.linspace(0.0, 1.0, 26)[:, None]
-        line = xy[i] * (1 - t) + xy[j] * t
-        if np.all(world.free_mask(line[:, 0], line[:, 1])):
-            edges.append((int(i), int(j)))
-    waypoint_node = tuple(int(round(a / NODE_SPACING_M)) for a in arc)
-    return GroundingGraph(xy, tuple(edges), heading), waypoint_node
-
-
-def load_tour_worlds(
-    sources: Path | None = None, only: set[str] | None = None
-) -> list[tuple[TourWorld, list]]:
-    """Every simulated sample tour world (or those named in ``only``) with its allocentric
-    narration entries."""
-    sources = sources or sample_tours_dir() / "sources"
-    result = []
-    for world_path in sorted(sources.glob("*/world.json")):
-        folder = world_path.parent
-        if not (folder / "route.json").exists() or (only and folder.name not in only):
-            continue
-        world = world_from_spec(load_spec(world_path, WorldSpec), folder)
-        route = load_spec(folder / "route.json", RouteSpec)
-        graph, waypoint_node = route_graph(world, route.waypoints)
-        region = np.array(
-            [
-                next(
-                    (
-                        k
-                        for k, r in enumerate(world.regions)
-                        if point_in_polygon(tuple(p), r.polygon)
-                    ),
-                    -1,
-                )
-                for p in graph.xy_m
-            ]
-        )
-        entries = [
-            e
-            for n in sorted(folder.glob("narration*.json"))
-            for e in load_spec(n, NarrationSpec).entries
-            if e.meaning is not None
-            and e.meaning.kind == "allocentric"
-            and e.at_waypoint is not None
-        ]
-        result.append(
-            (TourWorld(folder.name, graph, region, world.regions, waypoint_node), entries)
-        )
-    return result
-
-
 class _Featurizer:
     """Feature rows for (robot, landmark) pairs of one world, trees cached per source node."""
 
     def __init__(self, tw: TourWorld) -> None:
-        self.tw, self.trees = tw, {}
+        self.tw = tw
+        self.trees: dict[int, ShortestPathTree] = {}
 
     def tree(self, node: int) -> ShortestPathTree:
         if node not in self.trees:
             self.trees[node] = shortest_path_tree(self.tw.graph, node)
         return self.trees[node]
 
-    def rows(self, r: int, heading_rad: float, l: int) -> np.ndarray:
-        return batch_features(self.tw.graph, r, heading_rad, self.tree(l), self.tree(r).dist_m)
+    def rows(self, r: int, heading_rad: float, lm: int) -> np.ndarray:
+        return batch_features(self.tw.graph, r, heading_rad, self.tree(lm), self.tree(r).dist_m)
 
 
 def _group(
@@ -199,11 +106,12 @@ def _group(
         (_hard_first(xy, landmark_nodes, negatives, k, rng), False),
     ):
         for f in figures:
-            l = _landmark_node(xy, r, landmark_nodes[landmark_nodes != f], rng)
-            l = int(f) if l is None else l  # a one-node region: "the figure is not the landmark"
-            x = feat.rows(r, heading, l)[f]
+            picked = _landmark_node(xy, r, landmark_nodes[landmark_nodes != f], rng)
+            # a one-node region: "the figure is not the landmark"
+            lm = int(f) if picked is None else picked
+            x = feat.rows(r, heading, lm)[f]
             rows.append(
-                (relation, x, label, float(np.hypot(*(xy[f] - xy[l]))), human, feat.tw.name)
+                (relation, x, label, float(np.hypot(*(xy[f] - xy[lm]))), human, feat.tw.name)
             )
     return rows
 
@@ -251,7 +159,7 @@ def geometric_examples(tw: TourWorld, rng: np.random.Generator) -> list[tuple]:
         tw.graph.n_nodes, min(ROBOT_NODES_PER_WORLD, tw.graph.n_nodes), replace=False
     )
     for r in map(int, robots):
-        heading, robot_tree = float(tw.graph.heading_rad[r]), feat.tree(r)
+        heading, robot_tree = float(tw.heading_rad[r]), feat.tree(r)
         for relation in RELATIONS:
             groups = 0
             # the region the robot stands in first: guides often name it (and the engine
@@ -282,12 +190,18 @@ def geometric_examples(tw: TourWorld, rng: np.random.Generator) -> list[tuple]:
     return rows
 
 
-def human_examples(tw: TourWorld, entries: list, rng: np.random.Generator) -> list[tuple]:
+def human_examples(
+    tw: TourWorld, entries: list[NarrationEntry], rng: np.random.Generator
+) -> list[tuple]:
     """Examples from the guides' allocentric narration (figure region nodes are positive)."""
     feat, rows = _Featurizer(tw), []
     xy = tw.graph.xy_m
     for entry in entries:
         meaning = entry.meaning
+        if meaning is None or meaning.relation is None or meaning.landmark_region is None:
+            continue
+        if entry.at_waypoint is None:
+            continue
         figure, landmark = tw.nodes_of(meaning.figure_region), tw.nodes_of(meaning.landmark_region)
         if len(figure) == 0 or len(landmark) == 0:
             continue
@@ -299,7 +213,7 @@ def human_examples(tw: TourWorld, entries: list, rng: np.random.Generator) -> li
             rng,
             canonical_relation(meaning.relation),
             r,
-            float(tw.graph.heading_rad[r]),
+            float(tw.heading_rad[r]),
             landmark,
             figure[figure != r],
             far,

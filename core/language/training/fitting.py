@@ -2,18 +2,19 @@
 distance-only rule it is compared with.
 
 The corpus comes from ``core.language.training.corpus`` (held-out world: ``offices``); the model
-is fitted by maximum likelihood per relation (``core.language.grounding.train``) and written to a
-versioned weights file with its provenance and held-out accuracy.
+is fitted by maximum likelihood per relation (``core.language.grounding.train``) and carries its
+provenance and held-out accuracy into the versioned weights file it is saved to.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from core.language.grounding import RELATIONS, evaluate, train
-from core.language.training.corpus import Corpus, Examples, build_corpus
+from core.language.grounding import RELATIONS, GroundingModel, evaluate, train
+from core.language.training.corpus import Corpus, Examples
 
 
 def fit_distance_rule(examples: Examples) -> dict[str, float]:
@@ -43,17 +44,35 @@ def evaluate_distance_rule(radii: dict[str, float], examples: Examples) -> dict[
     return scores
 
 
-def main_train(out: Path, seed: int = 0, l2: float = 1.0) -> tuple[int, str]:
-    """Build the corpus, train, compare with the distance-only rule, write weights to ``out``.
+@dataclass(frozen=True)
+class GroundingFit:
+    """A trained model (provenance filled in) and its held-out accuracy next to the rule's.
 
-    Returns the exit code and a printable report of held-out accuracy per relation.
+    Accuracies map each relation present in the held-out world, and "all", to a share;
+    ``held_out_counts`` the same keys to example counts. ``human_accuracy`` holds the
+    model's and the rule's accuracy on the held-out guide narration (None without any).
     """
-    corpus = build_corpus(seed)
-    if len(corpus.train) == 0 or len(corpus.held_out) == 0:
-        return 1, "grounding corpus is empty: no sample tour worlds found"
+
+    model: GroundingModel
+    seed: int
+    train_examples: int
+    held_out_examples: int
+    held_out_world: str
+    held_out_counts: dict[str, int]
+    model_accuracy: dict[str, float]
+    distance_only_accuracy: dict[str, float]
+    human_accuracy: dict[str, float | None]
+
+
+def fit_grounding(corpus: Corpus, l2: float = 1.0) -> GroundingFit:
+    """Train on ``corpus.train``, score model and distance-only rule on ``corpus.held_out``.
+
+    Both parts must be non-empty. The model's provenance records the corpus, the rule's
+    radii and every held-out accuracy, as the shipped weights file does.
+    """
     radii = fit_distance_rule(corpus.train)
-    provenance = {
-        "corpus_seed": seed,
+    provenance: dict[str, Any] = {
+        "corpus_seed": corpus.seed,
         "l2": l2,
         "held_out_world": corpus.held_out_world,
         "train_examples": len(corpus.train),
@@ -74,29 +93,20 @@ def main_train(out: Path, seed: int = 0, l2: float = 1.0) -> tuple[int, str]:
         distance_only_accuracy=rule_scores,
         held_out_human_accuracy=human_scores,
     )
-    model = type(model)(model.weights, model.feature_names, provenance)
-    model.save(out)
-    return 0, _report(corpus, model_scores, rule_scores, human_scores, out)
+    return GroundingFit(
+        GroundingModel(model.weights, model.feature_names, provenance),
+        corpus.seed,
+        len(corpus.train),
+        len(corpus.held_out),
+        corpus.held_out_world,
+        _counts(corpus.held_out, model_scores),
+        model_scores,
+        rule_scores,
+        human_scores,
+    )
 
 
-def _report(corpus: Corpus, model: dict, rule: dict, human: dict, out: Path) -> str:
-    lines = [
-        f"grounding corpus (seed {corpus.seed}): {len(corpus.train)} training examples, "
-        f"{len(corpus.held_out)} held out (world {corpus.held_out_world!r})",
-        f"{'relation':<14} {'n':>5} {'model':>7} {'distance-only':>14}",
-    ]
-    for relation in [*RELATIONS, "all"]:
-        if relation in model:
-            n = (
-                int(np.sum(corpus.held_out.relation == relation))
-                if relation != "all"
-                else len(corpus.held_out)
-            )
-            lines.append(f"{relation:<14} {n:>5} {model[relation]:>7.3f} {rule[relation]:>14.3f}")
-    if human["model"] is not None:
-        lines.append(
-            f"held-out guide narration: model {human['model']:.3f}, "
-            f"distance-only {human['distance_only']:.3f}"
-        )
-    lines.append(f"weights written to {out}")
-    return "\n".join(lines)
+def _counts(examples: Examples, scores: dict[str, float]) -> dict[str, int]:
+    """Examples per scored relation, and in all."""
+    counts = {r: int(np.sum(examples.relation == r)) for r in RELATIONS if r in scores}
+    return counts | {"all": len(examples)}

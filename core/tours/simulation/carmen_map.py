@@ -111,7 +111,7 @@ def read_carmen_map(path: str | Path) -> CarmenGridMap:
     try:
         data = path.read_bytes()
     except OSError as error:
-        raise ConfigError(f"{path}: cannot read map file ({error.strerror})")
+        raise ConfigError(f"{path}: cannot read map file ({error.strerror})") from error
     offset = _skip_text_header(data, path)
     while offset < len(data):
         if offset + _CHUNK_HEAD.size > len(data):
@@ -140,7 +140,7 @@ def _parse_tag_line(line: str, resolution_m: float, where: str) -> CarmenTag:
     try:
         cells = [tuple(float(v) for v in pair.split(",")) for pair in rest.split(":") if pair]
     except ValueError:
-        raise ConfigError(f"{where}: tag {name!r}: coordinates must be 'x,y' numbers")
+        raise ConfigError(f"{where}: tag {name!r}: coordinates must be 'x,y' numbers") from None
     if not cells or any(len(c) != 2 for c in cells):
         raise ConfigError(f"{where}: tag {name!r}: coordinates must be 'x,y' pairs")
     points_m = tuple((x * resolution_m, y * resolution_m) for x, y in cells)
@@ -153,7 +153,7 @@ def read_carmen_tags(path: str | Path, resolution_m: float) -> list[CarmenTag]:
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
     except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(f"{path}: cannot read tag file ({error})")
+        raise ConfigError(f"{path}: cannot read tag file ({error})") from error
     return [
         _parse_tag_line(line, resolution_m, f"{path}:{number}")
         for number, line in enumerate(lines, start=1)

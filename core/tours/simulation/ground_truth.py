@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.errors import SemanticMapsError
-from core.tours.format import Message
-from core.tours.simulation.odometry_drift import wrap_angle
+from core.se2 import wrap_angle
+from core.tours.format import Message, OdometryMessage, TruePoseMessage
 from core.tours.simulation.route import interpolate_poses
 
 
@@ -41,8 +41,15 @@ class SimulationReport:
     final_drift: DriftSample
 
 
+_POSE_MESSAGES: dict[str, type[OdometryMessage] | type[TruePoseMessage]] = {
+    "odometry": OdometryMessage,
+    "true_pose": TruePoseMessage,
+}
+
+
 def _pose_track(messages: Iterable[Message], kind: str) -> tuple[np.ndarray, np.ndarray]:
-    rows = [(m.t, m.x, m.y, m.theta) for m in messages if m.type == kind]
+    message_type = _POSE_MESSAGES[kind]
+    rows = [(m.t, m.x, m.y, m.theta) for m in messages if isinstance(m, message_type)]
     if len(rows) < 1:
         raise SemanticMapsError(f"no {kind} messages to compare")
     track = np.array(rows, dtype=float)

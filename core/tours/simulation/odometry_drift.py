@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.se2 import wrap_angle
 from core.tours.recipes import OdometrySpec
 
 
@@ -29,11 +30,6 @@ class MotionIncrements:
 
     dtrans_m: np.ndarray
     drot_rad: np.ndarray
-
-
-def wrap_angle(angle_rad: np.ndarray | float) -> np.ndarray | float:
-    """Angles wrapped to [-pi, pi)."""
-    return (np.asarray(angle_rad) + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def true_increments(T_world_base: np.ndarray) -> MotionIncrements:

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.errors import ConfigError
+from core.se2 import wrap_angle
 from core.tours.recipes import RouteSpec
-from core.tours.simulation.odometry_drift import wrap_angle
 from core.tours.simulation.world import World
 
 PASS_RADIUS_M = 0.3
@@ -108,7 +108,7 @@ def follow_route(
 ) -> Trajectory:
     """Walk the route at ``rate_hz`` samples per second; ConfigError if it hits a wall."""
     dt = 1.0 / rate_hz
-    points = [tuple(map(float, p)) for p in route.waypoints]
+    points = [(float(x), float(y)) for x, y in route.waypoints]
     first = math.atan2(points[1][1] - points[0][1], points[1][0] - points[0][0])
     walker = _Walker(points[0][0], points[0][1], first)
     samples, segments, reached = [(walker.x, walker.y, walker.theta)], [0], [0.0]

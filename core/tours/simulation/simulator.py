@@ -101,6 +101,7 @@ def _utterances(
 ) -> list[UtteranceMessage]:
     """Utterance messages at the waypoint (or scan) each entry names."""
     messages = []
+    times: tuple[float, ...] | np.ndarray
     for number, entry in enumerate(narration.entries):
         if entry.at_waypoint is not None:
             times, index, what = trajectory.waypoint_times_s, entry.at_waypoint, "waypoint"

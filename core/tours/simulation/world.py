@@ -140,7 +140,7 @@ def _region(spec: RegionSpec) -> Region:
         id=spec.id,
         label=spec.label,
         type=spec.type,
-        polygon=[tuple(p) for p in spec.polygon],
+        polygon=[(x, y) for x, y in spec.polygon],
         outdoor=spec.outdoor,
     )
 
@@ -223,7 +223,7 @@ def _frozen_world(
         resolution_m=res,
         origin_m=origin,
         regions=tuple(regions),
-        outdoor_polygons=tuple(tuple(tuple(p) for p in poly) for poly in outdoor),
+        outdoor_polygons=tuple(tuple((x, y) for x, y in poly) for poly in outdoor),
     )
 
 

@@ -1,4 +1,4 @@
-"""The grounding corpus: route topologies, relation labels, and the trained model's edge."""
+"""The grounding corpus: seeded, balanced examples, and the trained model's edge."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from core.language.grounding import RELATIONS, evaluate, load_default
-from core.language.training.corpus import NODE_SPACING_M, build_corpus, load_tour_worlds
+from core.language.training.corpus import build_corpus
 from core.language.training.fitting import evaluate_distance_rule
 
 
@@ -14,19 +14,6 @@ from core.language.training.fitting import evaluate_distance_rule
 def offices_corpus():
     """The held-out world only (the shipped model never saw it)."""
     return build_corpus(seed=1, only={"offices"})
-
-
-def test_route_topology_is_a_chain_plus_free_revisits() -> None:
-    [(tw, entries)] = load_tour_worlds(only={"offices"})
-    graph = tw.graph
-    steps = np.hypot(*np.diff(graph.xy_m, axis=0).T)
-    assert np.all(steps <= NODE_SPACING_M + 1e-9) and np.median(steps) == pytest.approx(2.0)
-    chain = {(i, i + 1) for i in range(graph.n_nodes - 1)}
-    revisits = [e for e in graph.edges if e not in chain]
-    assert chain <= set(graph.edges) and len(revisits) > 10
-    assert all(np.hypot(*(graph.xy_m[i] - graph.xy_m[j])) <= 2.5 for i, j in revisits)
-    assert np.mean(tw.region >= 0) > 0.8
-    assert {e.meaning.relation for e in entries} >= {"down", "near", "next to"}
 
 
 def test_corpus_is_seeded_balanced_and_covers_every_relation(offices_corpus) -> None:

@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from core.se2 import wrap_angle
 from core.tours.recipes import OdometrySpec
-from core.tours.simulation.odometry_drift import align_to_start, drifting_odometry, wrap_angle
+from core.tours.simulation.odometry_drift import align_to_start, drifting_odometry
 
 PERFECT = OdometrySpec(
     trans_noise_per_sqrt_m=0.0,

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from core.errors import ConfigError
+from core.se2 import wrap_angle
 from core.tours.recipes import RouteSpec, VectorWorldSpec
-from core.tours.simulation.odometry_drift import wrap_angle
 from core.tours.simulation.route import PASS_RADIUS_M, STOP_RADIUS_M, follow_route
 from core.tours.simulation.world import vector_world
 

@@ -1,0 +1,114 @@
+"""A particle's topology as the grounding model walks it: positions, edges, shortest paths.
+
+``GroundingGraph`` holds node positions (world metres) and undirected edges with their
+lengths and directions (radians, REP-103); ``shortest_path_tree`` is Dijkstra from one node
+(distances, predecessors, the first step and the turning along each path) and
+``astar_path`` one shortest path by A* with the Euclidean heuristic, as in the paper.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.se2 import wrap_angle
+
+
+@dataclass(frozen=True)
+class GroundingGraph:
+    """A particle's topology for grounding: node positions ``xy_m (n, 2)``, undirected edges.
+
+    ``neighbours[i]`` holds ``(j, length_m, direction_rad)`` for every edge at node i, built
+    once in ``__post_init__``; optional ``heading_rad (n,)`` are the nodes' poses' headings.
+    """
+
+    xy_m: np.ndarray
+    edges: tuple[tuple[int, int], ...]
+    heading_rad: np.ndarray | None = None
+    neighbours: tuple[tuple[tuple[int, float, float], ...], ...] = field(
+        init=False, repr=False, compare=False
+    )
+
+    def __post_init__(self) -> None:
+        xy = np.array(self.xy_m, dtype=float).reshape(-1, 2)
+        xy.setflags(write=False)
+        object.__setattr__(self, "xy_m", xy)
+        object.__setattr__(self, "edges", tuple((int(i), int(j)) for i, j in self.edges))
+        lists: list[list[tuple[int, float, float]]] = [[] for _ in range(len(xy))]
+        for i, j in self.edges:
+            dx, dy = xy[j] - xy[i]
+            length, angle = math.hypot(dx, dy), math.atan2(dy, dx)
+            lists[i].append((j, length, angle))
+            lists[j].append((i, length, math.atan2(-dy, -dx)))
+        object.__setattr__(self, "neighbours", tuple(tuple(n) for n in lists))
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.xy_m)
+
+
+@dataclass(frozen=True)
+class ShortestPathTree:
+    """Dijkstra from ``source``: ``dist_m (n,)`` (inf if unreachable), ``prev (n,)`` (-1 at
+    the source and unreachable nodes), ``first (n,)`` the node after the source on the path,
+    ``turn_rad (n,)`` Σ|turn| at the interior nodes of the path source → node."""
+
+    source: int
+    dist_m: np.ndarray
+    prev: np.ndarray
+    first: np.ndarray
+    turn_rad: np.ndarray
+
+
+def shortest_path_tree(graph: GroundingGraph, source: int) -> ShortestPathTree:
+    """Dijkstra's shortest paths from ``source`` to every node."""
+    n = graph.n_nodes
+    dist, prev, first = [math.inf] * n, [-1] * n, [-1] * n
+    turn, arrive = [0.0] * n, [0.0] * n  # arrive: direction of the last edge into the node
+    done = [False] * n
+    dist[source] = 0.0
+    heap = [(0.0, source)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if done[u]:
+            continue
+        done[u] = True
+        for v, length, angle in graph.neighbours[u]:
+            if done[v] or d + length >= dist[v]:
+                continue
+            dist[v], prev[v], arrive[v] = d + length, u, angle
+            first[v] = v if u == source else first[u]
+            turn[v] = 0.0 if u == source else turn[u] + abs(wrap_angle(angle - arrive[u]))
+            heapq.heappush(heap, (dist[v], v))
+    return ShortestPathTree(source, np.array(dist), np.array(prev), np.array(first), np.array(turn))
+
+
+def astar_path(graph: GroundingGraph, start: int, goal: int) -> list[int] | None:
+    """Shortest path ``[start, ..., goal]`` by A* with the Euclidean heuristic (None if none)."""
+    xy = graph.xy_m
+    goal_xy = (float(xy[goal, 0]), float(xy[goal, 1]))
+
+    def h(i: int) -> float:
+        return math.hypot(xy[i, 0] - goal_xy[0], xy[i, 1] - goal_xy[1])
+
+    cost, came = {start: 0.0}, {start: -1}
+    heap, closed = [(h(start), start)], set()
+    while heap:
+        _, u = heapq.heappop(heap)
+        if u == goal:
+            path = [u]
+            while came[path[-1]] != -1:
+                path.append(came[path[-1]])
+            return path[::-1]
+        if u in closed:
+            continue
+        closed.add(u)
+        for v, length, _ in graph.neighbours[u]:
+            g = cost[u] + length
+            if v not in closed and g < cost.get(v, math.inf):
+                cost[v], came[v] = g, u
+                heapq.heappush(heap, (g + h(v), v))
+    return None

@@ -1,0 +1,131 @@
+"""Branch and bound over a max-pooled pyramid: the scan matcher's exact, fast search.
+
+Hess et al. 2016: a node (angle, row, col) at level h covers the 2^h x 2^h window cells
+starting at (row, col) of that angle, and its pooled sum bounds every pose it covers. A
+node that cannot beat the best pose found so far is pruned. The result is the optimum of
+the exhaustive search, ties included: the lowest (angle, row, col) among equal sums.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from core.mapping.match_grids import (
+    LikelihoodField,
+    PooledPyramid,
+    flat_bases,
+    pooled_pyramid,
+    pooled_sums,
+)
+
+
+class Optimum(NamedTuple):
+    """The best pose of a search, as window indices, its field sum and the poses scored."""
+
+    angle: int
+    row: int
+    col: int
+    best_sum: int
+    evaluated: int
+
+
+class _Search:
+    """One branch-and-bound run: the pyramid, per-angle point indices, a node counter.
+
+    A node's key, (angle * n_rows + row) * n_cols + col, is the lowest key of the poses it
+    covers.
+    """
+
+    def __init__(self, pyramid: PooledPyramid, bases: np.ndarray, shape: tuple[int, int]):
+        self.pyramid, self.bases, self.shape, self.evaluated = pyramid, bases, shape, 0
+
+    def bound(self, level: int, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(sums, keys) of nodes (k, 3); sums are exact scores at level 0."""
+        self.evaluated += len(nodes)
+        offsets = nodes[:, 1] * self.pyramid.stride + nodes[:, 2]
+        sums = pooled_sums(self.pyramid, level, self.bases, nodes[:, 0], offsets)
+        keys = (nodes[:, 0] * self.shape[0] + nodes[:, 1]) * self.shape[1] + nodes[:, 2]
+        return sums, keys
+
+    def children(self, level: int, nodes: np.ndarray) -> np.ndarray:
+        """The level-1 nodes inside the window covered by nodes (k, 3) at ``level``."""
+        half = 1 << (level - 1)
+        steps = np.array([[0, 0, 0], [0, 0, half], [0, half, 0], [0, half, half]])
+        kids = (nodes[:, None, :] + steps[None, :, :]).reshape(-1, 3)
+        inside = (kids[:, 1] < self.shape[0]) & (kids[:, 2] < self.shape[1])
+        return kids[inside]
+
+    def descend(self, level: int, node: np.ndarray) -> tuple[int, int, np.ndarray]:
+        """Greedy dive to a leaf, best child first: (sum, key, leaf) of a real pose."""
+        if level == 0:
+            sums, keys = self.bound(0, node[None, :])
+            return int(sums[0]), int(keys[0]), node
+        kids = self.children(level, node[None, :])
+        sums, keys = self.bound(level - 1, kids)
+        best = _best(sums, keys)
+        if level == 1:
+            return int(sums[best]), int(keys[best]), kids[best]
+        return self.descend(level - 1, kids[best])
+
+
+def _best(sums: np.ndarray, keys: np.ndarray) -> int:
+    """Index of the highest sum, lowest key among equal sums."""
+    tied = np.flatnonzero(sums == sums.max())
+    return int(tied[np.argmin(keys[tied])])
+
+
+def _beats(sums: np.ndarray, keys: np.ndarray, best_sum: int, best_key: int) -> np.ndarray:
+    """Which (sum, key) pairs would win over the incumbent under the tie rule."""
+    return (sums > best_sum) | ((sums == best_sum) & (keys < best_key))
+
+
+def _roots(n_angles: int, shape: tuple[int, int], top: int) -> np.ndarray:
+    """Nodes (k, 3) tiling every angle's window with top-level 2^top x 2^top squares."""
+    size = 1 << top
+    grid = np.meshgrid(
+        np.arange(n_angles),
+        np.arange(0, shape[0], size),
+        np.arange(0, shape[1], size),
+        indexing="ij",
+    )
+    return np.stack([g.ravel() for g in grid], axis=1)
+
+
+def branch_and_bound(
+    field: LikelihoodField,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    half_rc: tuple[int, int],
+    max_level: int,
+) -> Optimum:
+    """The exhaustive search's optimum over the window of +-half_rc cells at every angle.
+
+    ``rows, cols (n_angles, n_points)`` are the query points' field cells at offset zero.
+    Level by level, every node whose bound could still beat the incumbent is expanded in
+    one vectorized batch; before each level a greedy dive from the most promising node
+    tightens the incumbent, as Hess et al.'s depth-first best-child order would.
+    """
+    shape = (2 * half_rc[0] + 1, 2 * half_rc[1] + 1)
+    top = min(max_level, max(0, math.ceil(math.log2(max(shape)))))
+    pyramid = pooled_pyramid(field, half_rc, top)
+    search = _Search(pyramid, flat_bases(pyramid, rows, cols), shape)
+    nodes = _roots(rows.shape[0], shape, top)
+    best_sum, best_key, best_leaf = -1, -1, nodes[0]
+    sums, keys = search.bound(top, nodes)
+    for level in range(top, -1, -1):
+        alive = _beats(sums, keys, best_sum, best_key)
+        nodes, sums, keys = nodes[alive], sums[alive], keys[alive]
+        if len(nodes) == 0:
+            break
+        dive_sum, dive_key, dive_leaf = search.descend(level, nodes[_best(sums, keys)])
+        if _beats(np.array([dive_sum]), np.array([dive_key]), best_sum, best_key)[0]:
+            best_sum, best_key, best_leaf = dive_sum, dive_key, dive_leaf
+        if level == 0:
+            break
+        nodes = search.children(level, nodes[_beats(sums, keys, best_sum, best_key)])
+        sums, keys = search.bound(level - 1, nodes)
+    leaf = [int(v) for v in best_leaf]
+    return Optimum(leaf[0], leaf[1], leaf[2], best_sum, search.evaluated)

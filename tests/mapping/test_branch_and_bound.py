@@ -1,0 +1,46 @@
+"""Branch and bound finds the exhaustive search's optimum, ties included, scoring fewer poses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.mapping.branch_and_bound import Optimum, branch_and_bound
+from core.mapping.match_grids import field_sums, likelihood_field, point_cells
+
+
+def exhaustive(field, rows, cols, half_rc) -> Optimum:
+    """Every pose of the window, the first maximum in (angle, row, col) order."""
+    grid_r, grid_c = np.meshgrid(
+        np.arange(-half_rc[0], half_rc[0] + 1),
+        np.arange(-half_rc[1], half_rc[1] + 1),
+        indexing="ij",
+    )
+    offsets = np.stack([grid_r.ravel(), grid_c.ravel()], axis=1)
+    sums = np.stack([field_sums(field, rows[a], cols[a], offsets) for a in range(len(rows))])
+    best = int(np.argmax(sums))
+    angle, cell = divmod(best, len(offsets))
+    row, col = divmod(cell, 2 * half_rc[1] + 1)
+    return Optimum(angle, row, col, int(sums.flat[best]), sums.size)
+
+
+@pytest.mark.parametrize(("seed", "max_level"), [(0, 6), (1, 3), (2, 1), (3, 0)])
+def test_optimum_equals_the_exhaustive_search(seed: int, max_level: int) -> None:
+    rng = np.random.default_rng(seed)
+    reference = rng.uniform(-2.0, 2.0, (80, 2))
+    query = reference[:50] + rng.normal(0.0, 0.02, (50, 2)) - [0.12, -0.07]
+    field = likelihood_field(reference, 0.05, 0.1)
+    rows, cols = point_cells(field, query, np.linspace(-0.04, 0.04, 5), np.zeros(2))
+    half_rc = (6, 9)
+    fast = branch_and_bound(field, rows, cols, half_rc, max_level)
+    slow = exhaustive(field, rows, cols, half_rc)
+    assert fast[:4] == slow[:4]
+    assert fast.best_sum > 0
+    if max_level >= 3:
+        assert fast.evaluated < slow.evaluated
+
+
+def test_a_window_scoring_zero_everywhere_picks_its_first_pose() -> None:
+    field = likelihood_field(np.array([[0.0, 0.0], [0.1, 0.0]]), 0.05, 0.1)
+    far = np.full((3, 20), 10_000, dtype=np.int64)  # every point far off the grid
+    assert branch_and_bound(field, far, far, (4, 5), 6)[:4] == (0, 0, 0, 0)
