@@ -171,6 +171,20 @@ class EngineConfig(_Section):
         # runs record their effective config: the mode is derived, but said first
         return {"mode": self.mode, **handler(self)}
 
+    @model_validator(mode="before")
+    @classmethod
+    def _read_recorded_mode(cls, data: Any) -> Any:
+        """A recorded config reads back: its ``mode`` must agree with ``proposals.semantic``."""
+        if not isinstance(data, dict) or "mode" not in data:
+            return data
+        data = dict(data)
+        mode = data.pop("mode")
+        proposals = data.get("proposals", {})
+        semantic = proposals.get("semantic", True) if isinstance(proposals, dict) else True
+        if mode != ("semantic" if semantic else "baseline"):
+            raise ConfigError(f"mode {mode!r} disagrees with proposals.semantic = {semantic}")
+        return data
+
     def for_baseline(self) -> EngineConfig:
         """The paper's baseline (5.1.1): no semantic proposals, labels only decorate."""
         proposals = self.proposals.model_copy(update={"semantic": False})

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from core.config import EngineConfig
+from core.errors import ConfigError
 from core.mapping.engine import Engine
 from core.tours.io import TourReader
 from core.tours.samples import resolve_tour
@@ -75,7 +76,8 @@ def test_mode_is_derived_from_the_semantic_proposals_switch() -> None:
     recorded = baseline.model_dump()
     assert recorded["mode"] == "baseline" and recorded["proposals"]["semantic"] is False
     assert list(recorded)[:2] == ["mode", "particles"]
-    with pytest.raises(ValueError, match="mode"):
+    assert EngineConfig.model_validate(recorded) == baseline  # a recorded config reads back
+    with pytest.raises(ConfigError, match="mode 'baseline' disagrees"):
         EngineConfig(mode="baseline")  # one switch: proposals.semantic
 
 
