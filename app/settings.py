@@ -1,9 +1,11 @@
 """The server's settings: one typed object read from ``SEMANTIC_MAPS_*`` environment variables.
 
-Read once at the edge (``create_app``, ``main_serve``) and handed down. With no tokens set
-the server is the local demo: everyone may send input and control. When either token is
-set, every request needs one (``?token=`` or ``Authorization: Bearer``): the guide token
-may send input and control, the reviewer token only reads.
+Read once at the edge (``create_app``, ``app.cli.serve``) and handed down. The sample tours
+folder is not a field: ``tours_dir()`` asks ``core.tours.samples``, the one reader of
+``SEMANTIC_MAPS_TOURS``. With no tokens set the server is the local demo: everyone may send
+input and control. When either token is set, every request needs one (``?token=`` or
+``Authorization: Bearer``): the guide token may send input and control, the reviewer token
+only reads.
 """
 
 from __future__ import annotations
@@ -29,12 +31,6 @@ class Settings(BaseSettings):
     viser_port: int = Field(default=8080, ge=0, le=65535)
     guide_token: str | None = None
     reviewer_token: str | None = None
-    tours: Path | None = Field(
-        default=None,
-        description=(
-            "the sample tours folder (same variable as core.tours.samples); None: the checkout's"
-        ),
-    )
     sessions_dir: Path | None = Field(
         default=None,
         description=(
@@ -68,7 +64,11 @@ class Settings(BaseSettings):
         """The role a token grants; every caller is a guide when no token is configured."""
         if not self.auth_enabled:
             return "guide"
-        for role, expected in (("guide", self.guide_token), ("reviewer", self.reviewer_token)):
+        granted: tuple[tuple[Role, str | None], ...] = (
+            ("guide", self.guide_token),
+            ("reviewer", self.reviewer_token),
+        )
+        for role, expected in granted:
             if (
                 token is not None
                 and expected is not None
@@ -98,8 +98,13 @@ class Settings(BaseSettings):
             return header[7:].strip()
         return query.get("token")
 
-    def tours_dir(self) -> Path:
-        """The sample tours folder this server may open tours from."""
+    @staticmethod
+    def tours_dir() -> Path:
+        """The sample tours folder this server may open tours from.
+
+        ``core.tours.samples`` is its one reader: ``$SEMANTIC_MAPS_TOURS``, else the
+        checkout's or the installed ``sample_tours``.
+        """
         from core.tours.samples import sample_tours_dir
 
-        return (self.tours or sample_tours_dir()).resolve()
+        return sample_tours_dir().resolve()

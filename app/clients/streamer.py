@@ -9,9 +9,16 @@ import json
 import math
 import time
 import urllib.request
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from core.errors import SemanticMapsError
+
+if TYPE_CHECKING:
+    from websockets.asyncio.client import ClientConnection
+
+    from core.tours.format import Message
 
 SENSOR_TYPES = ("odometry", "scan", "utterance")
 
@@ -61,8 +68,15 @@ async def stream_tour(
     return sent, errors, url
 
 
-async def _pace(ws, reader, speed: float, encode) -> int:
-    sent, start, t0 = 0, time.monotonic(), None
+async def _pace(
+    ws: ClientConnection,
+    reader: Iterable[Message],
+    speed: float,
+    encode: Callable[[Message], str],
+) -> int:
+    """Send the sensor messages at tour time / speed (speed 0 or inf: at once); the count."""
+    sent, start = 0, time.monotonic()
+    t0: float | None = None
     for message in reader:
         if message.type not in SENSOR_TYPES:
             continue  # ground truth stays in the file
@@ -74,7 +88,8 @@ async def _pace(ws, reader, speed: float, encode) -> int:
     return sent
 
 
-async def _collect_errors(ws, errors: list[str]) -> None:
+async def _collect_errors(ws: ClientConnection, errors: list[str]) -> None:
+    """Append the reason of every ``error`` event the server sends until cancelled."""
     async for text in ws:
         event = json.loads(text)
         if event.get("type") == "error":

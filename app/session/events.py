@@ -36,12 +36,14 @@ class EventHub:
         return cls(session=self.session_id, seq=seq, **fields)
 
     def subscribe(self, loop: asyncio.AbstractEventLoop) -> asyncio.Queue:
+        """A queue on ``loop`` that gets every event published from now on."""
         queue: asyncio.Queue = asyncio.Queue(self.queue_size)
         with self._lock:
             self._subscribers[queue] = loop
         return queue
 
     def unsubscribe(self, queue: asyncio.Queue) -> None:
+        """Stop delivering to ``queue`` (its client went away)."""
         with self._lock:
             self._subscribers.pop(queue, None)
 

@@ -4,16 +4,15 @@ Every websocket message is one JSON object tagged by ``type``. Input (``/ws/sess
 input``) is a sensor message of the tour format (odometry, scan, utterance: the models of
 ``core.tours.format``) or a control message; events (``/ws/sessions/{id}/events``) report
 what the session did. ``docs/protocol.md`` explains them; ``docs/protocol.schema.json`` is
-generated from these models (``python -m app.session.protocol``) and a test keeps it current.
+generated from these models (``semantic-maps schema --protocol``) and a test keeps it current.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 
@@ -86,19 +85,9 @@ class FinishControl(_Model):
     type: Literal["finish"] = "finish"
 
 
-Control = Union[PlayControl, PauseControl, StepControl, SeekControl, SpeedControl, FinishControl]
-InputMessage = Annotated[
-    OdometryMessage
-    | ScanMessage
-    | UtteranceMessage
-    | PlayControl
-    | PauseControl
-    | StepControl
-    | SeekControl
-    | SpeedControl
-    | FinishControl,
-    Field(discriminator="type"),
-]
+Control = PlayControl | PauseControl | StepControl | SeekControl | SpeedControl | FinishControl
+SensorMessage = OdometryMessage | ScanMessage | UtteranceMessage
+InputMessage = Annotated[SensorMessage | Control, Field(discriminator="type")]
 INPUT_ADAPTER: TypeAdapter[InputMessage] = TypeAdapter(InputMessage)
 INPUT_TYPES = ("odometry", "scan", "utterance", "play", "pause", "step", "seek", "speed", "finish")
 
@@ -291,7 +280,8 @@ def control_from(model: type[Control], **fields: Any) -> Control:
     try:
         return model(**fields)
     except ValidationError as error:
-        raise ProtocolError(describe_validation_error(error, model.model_fields["type"].default))
+        kind = model.model_fields["type"].default
+        raise ProtocolError(describe_validation_error(error, kind)) from None
 
 
 def protocol_json_schema() -> dict:
@@ -304,9 +294,6 @@ def protocol_json_schema() -> dict:
 
 
 def write_schema(path: Path = SCHEMA_PATH) -> Path:
+    """Write ``protocol_json_schema()`` to ``path`` (``semantic-maps schema --protocol``)."""
     path.write_text(json.dumps(protocol_json_schema(), indent=1) + "\n", encoding="utf-8")
     return path
-
-
-if __name__ == "__main__":
-    print(f"wrote {write_schema(Path(sys.argv[1]) if len(sys.argv) > 1 else SCHEMA_PATH)}")

@@ -14,6 +14,8 @@ from typing import Protocol
 import numpy as np
 
 from app.session.protocol import Event
+from core.evaluation.ground_truth import TruthRecorder
+from core.evaluation.metrics import path_in_estimate
 from core.mapping.local_maps import LocalMap
 from core.mapping.snapshot import Snapshot
 
@@ -38,6 +40,21 @@ class SceneUpdate:
     robot_pose: tuple[float, float, float] | None = None
     progress: float | None = None
     playing: bool | None = None
+
+
+def true_path_in_estimate(
+    truth: TruthRecorder, node_t: Sequence[float], estimated_xy: np.ndarray
+) -> np.ndarray:
+    """The true path so far (m, 2), moved onto the estimate as the plots do.
+
+    ``estimated_xy`` (n, 2) are the top particle's node positions, ``node_t`` their times
+    (s); each node is paired with the first true pose at or after its time.
+    """
+    path = np.array(truth.poses).reshape(-1, 3)[:, :2]
+    if not len(path) or not len(estimated_xy):
+        return np.zeros((0, 2))
+    index = np.clip(np.searchsorted(truth.times, node_t), 0, len(path) - 1)
+    return path_in_estimate(path, path[index], estimated_xy)
 
 
 class SceneSink(Protocol):

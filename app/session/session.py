@@ -1,11 +1,12 @@
 """Sessions: one tour being mapped, driven by one worker thread through a bounded queue.
 
-A session owns an ``Engine`` (and a baseline engine fed the same messages). Only its worker
-thread touches them: web handlers and viewer callbacks enqueue commands (a message, an
-utterance, play, pause, step, seek, speed, a query) and read what the worker published:
-an immutable ``Published`` (snapshots + ``SessionInfo``), swapped in one assignment, and
-events on the session's ``EventHub``. Scene sinks (the viser frontend) get every published
-snapshot with the events since the previous one, on the worker thread.
+A session's ``ReplayDriver`` owns an ``Engine`` (and a baseline engine fed the same
+messages). Only the worker thread touches them: web handlers and viewer callbacks enqueue
+commands (a message, an utterance, play, pause, step, seek, speed, a query) and read what
+the worker published through the session's ``Publisher``: an immutable ``Published``
+(snapshots + ``SessionInfo``), swapped in one assignment, and events on its ``EventHub``.
+Scene sinks (the viser frontend) get every published snapshot with the events since the
+previous one, on the worker thread. ``SessionManager`` (``app.session.manager``) makes them.
 """
 
 from __future__ import annotations
@@ -13,57 +14,31 @@ from __future__ import annotations
 import logging
 import math
 import queue
-import shutil
-import tempfile
 import threading
-import uuid
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
-from app.session.driver import EMPTY_SNAPSHOT, ReplayDriver
-from app.session.events import CLOSED, EventHub
-from app.session.protocol import Control, ErrorEvent, SessionInfo, SessionStateEvent, _Event
-from app.session.scene import SceneSink, SceneUpdate
+from app.session.driver import ReplayDriver
+from app.session.errors import SessionBusy, SessionConflict
+from app.session.events import CLOSED
+from app.session.protocol import Control, ErrorEvent, SessionInfo
+from app.session.publisher import Published, Publisher
+from app.session.scene import SceneSink
 from app.session.tour_sources import TourSource
 from app.settings import Settings
 from core.config import EngineConfig
 from core.errors import SemanticMapsError
-from core.mapping.snapshot import Snapshot
 from core.tours.format import Message, ScanMessage, UtteranceMessage
 
 log = logging.getLogger(__name__)
 
 
-class SessionNotFound(SemanticMapsError):
-    pass
-
-
-class SessionConflict(SemanticMapsError):
-    """The request does not fit the session (replay control on a live session, ...)."""
-
-
-class SessionBusy(SemanticMapsError):
-    """The session's command queue stayed full."""
-
-
-class SessionLimit(SemanticMapsError):
-    pass
-
-
-@dataclass(frozen=True)
-class Published:
-    """What the worker last published: read by any thread, never mutated."""
-
-    info: SessionInfo
-    snapshot: Snapshot = EMPTY_SNAPSHOT
-    baseline: Snapshot | None = None
-
-
 @dataclass(frozen=True)
 class Command:
+    """One request for the worker; its future gets the result or the error."""
+
     action: str  # feed | control | query | stop
     value: Any = None
     future: Future = field(default_factory=Future)
@@ -79,27 +54,33 @@ class Session:
         config: EngineConfig,
         settings: Settings,
         sinks: Callable[[], Sequence[SceneSink]],
-        speed: float = 1.0,
+        speed: float | str = 1.0,
         play: bool = False,
         baseline: bool = True,
     ) -> None:
         self.id, self.source, self.config = session_id, source, config
         self.live = source.kind == "live"
-        self.hub = EventHub(session_id)
+        self.publisher = Publisher(session_id, sinks)
+        self.hub = self.publisher.hub
         self._commands: queue.Queue[Command] = queue.Queue(settings.queue_size)
         self._input_lock, self._last_input_t = threading.Lock(), -math.inf
         self._closing = threading.Event()
         self.driver = ReplayDriver(
-            self, source, config, baseline, speed, play, settings.snapshot_interval_s
+            self.publisher, source, config, baseline, speed, play, settings.snapshot_interval_s
         )
-        self.published = Published(self.driver.info())
         self._thread = threading.Thread(target=self._run, name=f"session-{session_id}", daemon=True)
-        self._sinks = sinks
+
+    @property
+    def published(self) -> Published:
+        """What the worker last published (any thread)."""
+        return self.publisher.published
 
     def info(self) -> SessionInfo:
+        """Where the session is, as last published (any thread)."""
         return self.published.info
 
     def start(self) -> Session:
+        """Start the worker thread; it builds the engines first."""
         self._thread.start()
         return self
 
@@ -124,7 +105,7 @@ class Session:
             raise SessionConflict(f"session {self.id} is {kind}: {control.type!r} does not apply")
         return self.submit("control", control)
 
-    def query(self, fn: Callable[[Any], Any]) -> Future:
+    def query(self, fn: Callable[[ReplayDriver], Any]) -> Future:
         """Run ``fn(driver)`` on the worker thread (exports read the engine there)."""
         return self.submit("query", fn)
 
@@ -152,11 +133,13 @@ class Session:
 
     @property
     def last_input_t(self) -> float | None:
+        """Time (s) of the latest message taken or fed; None before the first."""
         t = max(self._last_input_t, self.info().t or -math.inf)
         return t if math.isfinite(t) else None
 
     def error_event(self, reason: str, message_type: str | None = None) -> ErrorEvent:
-        return self.hub.make(ErrorEvent, reason=reason, message_type=message_type)
+        """An ``error`` event of this session, for a socket to send back."""
+        return self.publisher.error_event(reason, message_type)
 
     def close(self, timeout_s: float = 10.0) -> None:
         """Stop the worker (after the command it is running) and tell subscribers."""
@@ -207,105 +190,3 @@ class Session:
         except Exception as error:  # noqa: BLE001 - an engine failure ends this session only
             log.exception("session %s failed", self.id)
             self.driver.fail(error)
-
-    # --- called by the driver on the worker thread ---
-    def emit(self, events: Sequence[_Event]) -> None:
-        for event in events:
-            self.hub.publish(event)
-
-    def state_event(self, reset: bool = False) -> None:
-        self.hub.publish(self.hub.make(SessionStateEvent, status=self.published.info, reset=reset))
-
-    def publish(self, info: SessionInfo, update: SceneUpdate | None = None) -> None:
-        """Swap in what readers see; with a scene update, hand it to the scene sinks too."""
-        if update is None:
-            old = self.published
-            self.published = Published(info, old.snapshot, old.baseline)
-            return
-        self.published = Published(info, update.snapshot, update.baseline)
-        for sink in self._sinks():
-            try:
-                sink.publish(update)
-            except Exception:  # noqa: BLE001 - a viewer bug must not stop the mapping
-                log.exception("scene sink failed for session %s", self.id)
-
-
-class SessionManager:
-    """Creates, lists, finds and deletes sessions; holds the scene sinks they publish to."""
-
-    def __init__(self, settings: Settings, sinks: Sequence[SceneSink] = ()) -> None:
-        self.settings = settings
-        self._sinks: tuple[SceneSink, ...] = tuple(sinks)
-        self._sessions: dict[str, Session] = {}
-        self._lock = threading.Lock()
-        self._own_dir = settings.sessions_dir is None
-        self.sessions_dir = Path(
-            settings.sessions_dir or tempfile.mkdtemp(prefix="semantic-maps-sessions-")
-        )
-        (self.sessions_dir / "uploads").mkdir(parents=True, exist_ok=True)
-
-    def add_sink(self, sink: SceneSink) -> None:
-        with self._lock:
-            self._sinks = (*self._sinks, sink)
-
-    def sinks(self) -> tuple[SceneSink, ...]:
-        return self._sinks
-
-    def upload_path(self) -> Path:
-        """A fresh file inside the sessions folder for an upload to be written to."""
-        return self.sessions_dir / "uploads" / f"{uuid.uuid4().hex}.tour"
-
-    def create(
-        self,
-        source: TourSource,
-        particles: int | None = None,
-        seed: int | None = None,
-        speed: float = 1.0,
-        play: bool = False,
-        baseline: bool = True,
-    ) -> Session:
-        config = EngineConfig(
-            particles=particles or self.settings.particles,
-            seed=self.settings.seed if seed is None else seed,
-        )
-        with self._lock:
-            if len(self._sessions) >= self.settings.max_sessions:
-                raise SessionLimit(f"at most {self.settings.max_sessions} sessions; delete one")
-            session = Session(
-                uuid.uuid4().hex[:12],
-                source,
-                config,
-                self.settings,
-                self.sinks,
-                speed,
-                play,
-                baseline,
-            )
-            self._sessions[session.id] = session
-        return session.start()
-
-    def list(self) -> list[Session]:
-        with self._lock:
-            return list(self._sessions.values())
-
-    def get(self, session_id: str) -> Session:
-        with self._lock:
-            session = self._sessions.get(session_id)
-        if session is None:
-            raise SessionNotFound(f"no session {session_id!r}")
-        return session
-
-    def delete(self, session_id: str) -> None:
-        session = self.get(session_id)
-        with self._lock:
-            self._sessions.pop(session_id, None)
-        session.close()
-        path = session.source.path
-        if path is not None and path.parent == self.sessions_dir / "uploads":
-            path.unlink(missing_ok=True)
-
-    def close(self) -> None:
-        for session in self.list():
-            self.delete(session.id)
-        if self._own_dir:
-            shutil.rmtree(self.sessions_dir, ignore_errors=True)

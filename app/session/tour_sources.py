@@ -9,7 +9,7 @@ before any session starts from it.
 from __future__ import annotations
 
 import re
-from collections.abc import AsyncIterator, Iterator
+from collections.abc import AsyncIterator, Generator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -43,8 +43,9 @@ class TourSource:
     messages_total: int | None = None
     t_span: tuple[float, float] | None = None  # first and last message times (s)
 
-    def messages(self) -> Iterator[Message]:
-        """The tour's messages from the start (nothing for live sessions)."""
+    def messages(self) -> Generator[Message, None, None]:
+        """The tour's messages from the start (nothing for live sessions); close() it to
+        release the file early."""
         if self.path is None:
             return
         with TourReader(self.path) as reader:
@@ -69,15 +70,16 @@ def sample_tour_path(name: str, tours_dir: Path) -> Path:
 
 def _check(path: Path) -> tuple[TourHeader, int, tuple[float, float] | None]:
     """Read every line (JSON, fields, time order, beam counts): header, count, time span."""
-    count, first, last = 0, None, None
+    count, first, last = 0, 0.0, 0.0
     with TourReader(path) as reader:
         for message in reader:
+            first = message.t if count == 0 else first
             count, last = count + 1, message.t
-            first = message.t if first is None else first
     return reader.header, count, (first, last) if count else None
 
 
 def sample_source(name: str, tours_dir: Path) -> TourSource:
+    """A sample tour by its bare name, every line validated."""
     path = sample_tour_path(name, tours_dir)
     header, count, span = _check(path)
     return TourSource("sample", name, header, path, count, span)
@@ -129,4 +131,5 @@ def local_source(name_or_path: str, tours_dir: Path) -> TourSource:
 
 
 def live_source(header: TourHeader) -> TourSource:
+    """Live input described by ``header`` (the laser geometry, name, provenance)."""
     return TourSource("live", header.name, header)

@@ -26,7 +26,7 @@ DOC = Path(__file__).resolve().parents[2] / "docs" / "protocol.md"
 
 def test_schema_file_is_generated_from_the_models() -> None:
     assert json.loads(SCHEMA_PATH.read_text()) == protocol_json_schema(), (
-        "docs/protocol.schema.json is stale: run python -m app.session.protocol"
+        "docs/protocol.schema.json is stale: run `semantic-maps schema --protocol`"
     )
 
 

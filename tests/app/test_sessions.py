@@ -9,9 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from app.session.errors import SessionBusy, SessionConflict
+from app.session.manager import SessionManager
 from app.session.protocol import FinishControl, PlayControl, SeekControl, SpeedControl, StepControl
 from app.session.scene import NullSceneSink, SceneUpdate
-from app.session.session import SessionBusy, SessionConflict, SessionManager
 from app.session.tour_sources import sample_source, upload_source
 from app.settings import Settings
 from core.tours.format import OdometryMessage, UtteranceMessage

@@ -1,46 +1,36 @@
-"""Exports of a session that round-trip: ROS map pair, g2o, result JSON, regions, routes."""
+"""``/export/*`` and ``/route`` of a session stepped to 12 nodes: the ROS map pair, g2o,
+result JSON, regions, routes (the file formats themselves: tests/formats)."""
 
 from __future__ import annotations
 
-import cv2
-import gtsam
+from collections.abc import Iterator
+from pathlib import Path
+
 import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
-from app.server.exports import map_yaml, pgm_bytes, read_map, read_pgm
 from app.server.factory import create_app
 from app.settings import Settings
-from core.mapping.occupancy import OccupancyGrid
+from core.formats.ros_map import read_map, read_pgm
 
 NODES = 12
 
 
 @pytest.fixture(scope="module")
-def mapped(tmp_path_factory: pytest.TempPathFactory):
+def mapped(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[TestClient, str, Path]]:
     """A client and a stata_floor1 session stepped to NODES nodes."""
     folder = tmp_path_factory.mktemp("exports")
     settings = Settings(particles=3, sessions_dir=folder / "sessions", snapshot_interval_s=0)
     with TestClient(create_app(settings)) as client:
         sid = client.post("/api/sessions", json={"tour": "stata_floor1"}).json()["id"]
-        assert (
-            client.post(f"/api/sessions/{sid}/replay/step", params={"nodes": NODES}).json()["nodes"]
-            == NODES
-        )
+        stepped = client.post(f"/api/sessions/{sid}/replay/step", params={"nodes": NODES})
+        assert stepped.json()["nodes"] == NODES
         yield client, f"/api/sessions/{sid}", folder
 
 
-def test_grid_round_trips_through_pgm_and_yaml() -> None:
-    cells = np.array([[-1, 0, 100], [0, 0, 100]], dtype=np.int8)
-    grid = OccupancyGrid(cells, 0.05, (-1.5, 2.25))
-    back = read_map(map_yaml(grid), pgm_bytes(grid))
-    assert np.array_equal(back.cells, cells)
-    assert back.resolution_m == 0.05 and back.origin_xy == (-1.5, 2.25)
-    assert read_pgm(pgm_bytes(grid))[0].tolist() == [254, 254, 0]  # top row is the largest y
-
-
 def test_map_pair_is_readable_by_map_server_conventions(mapped) -> None:
-    client, base, folder = mapped
+    client, base, _ = mapped
     pgm = client.get(f"{base}/export/map.pgm")
     yaml_text = client.get(f"{base}/export/map.yaml").text
     assert pgm.status_code == 200 and pgm.headers["content-type"] == "image/x-portable-graymap"
@@ -54,27 +44,24 @@ def test_map_pair_is_readable_by_map_server_conventions(mapped) -> None:
         assert line in yaml_text
     grid = read_map(yaml_text, pgm.content)
     assert (grid.cells == 100).sum() > 100 and (grid.cells == 0).sum() > (grid.cells == 100).sum()
-    path = folder / "map.pgm"
-    path.write_bytes(pgm.content)
-    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    assert image.shape == grid.cells.shape and set(np.unique(image)) <= {0, 205, 254}
     finer = read_pgm(client.get(f"{base}/export/map.pgm", params={"resolution_m": 0.05}).content)
     assert finer.shape[0] > grid.cells.shape[0]
+    assert client.get(f"{base}/export/map.pgm", params={"resolution_m": 2}).status_code == 422
 
 
-def test_g2o_loads_in_gtsam_with_every_node_and_edge(mapped) -> None:
-    client, base, folder = mapped
-    text = client.get(f"{base}/export/graph.g2o").text
+def test_g2o_holds_the_top_particles_nodes_and_edges(mapped) -> None:
+    client, base, _ = mapped
+    lines = client.get(f"{base}/export/graph.g2o").text.splitlines()
     snapshot = client.get(f"{base}/snapshot").json()
     top = snapshot["particles"][snapshot["top_particle"]]
-    path = folder / "graph.g2o"
-    path.write_text(text)
-    graph, values = gtsam.readG2o(str(path), False)
-    assert values.size() == NODES and graph.size() == len(top["edges"])
-    pose = values.atPose2(NODES - 1)
-    assert np.allclose([pose.x(), pose.y()], top["nodes"][-1]["pose"][:2], atol=1e-6)
-    info = [float(v) for v in text.splitlines()[NODES].split()[6:]]
+    vertices = [line.split() for line in lines if line.startswith("VERTEX_SE2")]
+    edges = [line.split() for line in lines if line.startswith("EDGE_SE2")]
+    assert len(vertices) == NODES and len(edges) == len(top["edges"])
+    assert np.allclose([float(v) for v in vertices[-1][2:4]], top["nodes"][-1]["pose"][:2])
+    info = [float(v) for v in edges[0][6:]]
     assert len(info) == 6 and info[0] > 0 and info[3] > 0 and info[5] > 0
+    newest = [int(edge[2]) for edge in edges]
+    assert newest == sorted(newest)  # in order of their newer node
 
 
 def test_result_json_has_the_replay_keys(mapped) -> None:
@@ -115,3 +102,20 @@ def test_exports_of_an_empty_map_are_a_conflict(mapped) -> None:
     response = client.get(f"/api/sessions/{sid}/export/graph.g2o")
     assert response.status_code == 409 and "no node yet" in response.json()["detail"]
     assert client.get(f"/api/sessions/{sid}/snapshot").json()["node_count"] == 0
+
+
+def test_result_json_uses_the_truth_the_session_recorded(
+    client: TestClient, square_tour: Path, tmp_path: Path
+) -> None:
+    """The tour file is not read again: its ground truth came in with the messages."""
+    uploaded = client.post(
+        "/api/sessions/upload", params={"name": "square.jsonl.gz"}, content=square_tour.read_bytes()
+    )
+    sid = uploaded.json()["id"]
+    assert client.post(f"/api/sessions/{sid}/replay/step", params={"nodes": 6}).status_code == 200
+    (path,) = (tmp_path / "sessions" / "uploads").iterdir()
+    path.unlink()
+    result = client.get(f"/api/sessions/{sid}/export/result.json")
+    assert result.status_code == 200, result.text
+    metrics = result.json()["metrics"]
+    assert metrics["ate_rmse_m"] == pytest.approx(0.0, abs=0.05)  # odometry is the truth here
