@@ -24,34 +24,11 @@ from typing import Any
 import numpy as np
 
 from core.errors import SemanticMapsError
+from core.language import lexicon
 from core.language.grounding_features import FEATURE_NAMES, landmarks_features
 from core.language.grounding_graph import GroundingGraph, shortest_path_tree
+from core.language.lexicon import RELATIONS
 
-RELATIONS: tuple[str, ...] = (
-    "down",
-    "through",
-    "near",
-    "across",
-    "past",
-    "beyond",
-    "next to",
-    "away from",
-    "at the end of",
-)
-_ALIASES = {
-    "down from": "down",
-    "along": "down",
-    "close to": "near",
-    "by": "near",
-    "beside": "next to",
-    "adjacent to": "next to",
-    "far from": "away from",
-    "on the other side of": "across",
-    "after": "past",
-    "behind": "beyond",
-    "end of": "at the end of",
-    "at the end": "at the end of",
-}
 DEFAULT_WEIGHTS = Path(__file__).parent / "training" / "grounding_weights.json"
 WEIGHTS_FORMAT = "semantic-maps-grounding-weights"
 WEIGHTS_VERSION = 2  # 2: weights over the quadratic terms
@@ -67,14 +44,14 @@ class GroundingError(SemanticMapsError):
 
 
 def canonical_relation(relation: str) -> str:
-    """The canonical relation for a relation phrase ("down from" -> "down")."""
-    phrase = " ".join(relation.lower().split())
-    phrase = _ALIASES.get(phrase, phrase)
-    if phrase not in RELATIONS:
+    """The canonical relation for a relation phrase ("down from" -> "down"), read as the
+    parser reads it (``core.language.lexicon``); GroundingError when the model has none."""
+    canonical = lexicon.canonical_relation(relation)
+    if canonical is None:
         raise GroundingError(
             f"unknown spatial relation {relation!r}; known: " + ", ".join(RELATIONS)
         )
-    return phrase
+    return canonical
 
 
 _PAIRS = np.triu_indices(len(FEATURE_NAMES) - 1)
