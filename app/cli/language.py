@@ -42,13 +42,16 @@ def _train_grounding(args: argparse.Namespace) -> int:
     from core.language.training.corpus import build_corpus
     from core.language.training.fitting import fit_grounding
 
+    from core.language.grounding import DEFAULT_WEIGHTS
+
+    out = Path(args.out) if args.out else DEFAULT_WEIGHTS
     corpus = build_corpus(args.seed)
     if len(corpus.train) == 0 or len(corpus.held_out) == 0:
         print("grounding corpus is empty: no sample tour worlds found")
         return 1
     fit = fit_grounding(corpus)
-    fit.model.save(Path(args.out))
-    print(format_fit(fit, Path(args.out)))
+    fit.model.save(out)
+    print(format_fit(fit, out))
     return 0
 
 
@@ -148,8 +151,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     )
     train.add_argument(
         "--out",
-        default="core/language/training/grounding_weights.json",
-        help="weights file to write",
+        help="weights file to write (default: the shipped weights the engine loads)",
     )
     train.add_argument("--seed", type=int, default=0)
     train.set_defaults(run=_train_grounding)
