@@ -39,10 +39,9 @@ def _eval_parser(args: argparse.Namespace) -> int:
 
 
 def _train_grounding(args: argparse.Namespace) -> int:
+    from core.language.grounding import DEFAULT_WEIGHTS
     from core.language.training.corpus import build_corpus
     from core.language.training.fitting import fit_grounding
-
-    from core.language.grounding import DEFAULT_WEIGHTS
 
     out = Path(args.out) if args.out else DEFAULT_WEIGHTS
     corpus = build_corpus(args.seed)
