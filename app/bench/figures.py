@@ -10,9 +10,12 @@ from pathlib import Path
 
 import numpy as np
 
+from app.bench.paper import REAL_LOGS
+
 
 def figures_section(runs: list[dict], latency_png: Path, folder: Path) -> list[str]:
-    """The latency figure, then each tour's side-by-side map (seed 0 runs)."""
+    """The latency figure, then each simulated tour's side-by-side map (seed 0 runs); the
+    real logs' maps are in their own section (``app.bench.real_logs``)."""
     lines = [
         "## Figures",
         "",
@@ -21,14 +24,17 @@ def figures_section(runs: list[dict], latency_png: Path, folder: Path) -> list[s
         "Maps of seed 0, baseline left, semantic right (Figure 9 style):",
         "",
     ]
+    for tour in sorted({run["tour"] for run in runs} - set(REAL_LOGS)):
+        lines += image_lines(tour, runs, folder)
+    return lines
+
+
+def image_lines(tour: str, runs: list[dict], folder: Path) -> list[str]:
+    """A heading and the side-by-side map of the tour's seed 0 run (nothing without one)."""
+    lines = []
     for run in runs:
-        if run["figure"]:
-            lines += [
-                f"### {run['tour']}",
-                "",
-                f"![{run['tour']}]({_rel(run['figure'], folder)})",
-                "",
-            ]
+        if run["tour"] == tour and run["figure"]:
+            lines += [f"### {tour}", "", f"![{tour}]({_rel(run['figure'], folder)})", ""]
     return lines
 
 

@@ -1,7 +1,7 @@
 """The paper's reference numbers, quoted in the bench report beside the sample tours.
 
 Each table maps a sample tour to the paper's dataset it mirrors (Hemachandra et al.,
-Tables 2-4 and sections 5.1.2 and 5.2), and the ACES numbers of Kümmerle et al. 2009.
+Tables 2-4 and sections 5.1.2 and 5.2), and the real logs' numbers of Kümmerle et al. 2009.
 """
 
 from __future__ import annotations
@@ -59,5 +59,15 @@ PAPER_PATH_M = {
     "killian_court": ("Killian Court", 63.08, 40.76),
 }
 PAPER_TOPOLOGY_MASS = {"stata_floor1": 0.927, "campus_large": 0.935}  # sections 5.1.2, 5.2
-# Kümmerle et al. 2009, ACES, translational relation error (m).
-KUMMERLE_ACES_M = {"graph mapping": 0.044, "RBPF": 0.060, "scan matching": 0.173}
+# The sample tours that are real robot logs (the report's "Real logs" section).
+REAL_LOGS = ("aces", "killian_court", "intel", "mit_csail")
+# Kümmerle et al. 2009, mean translational relation error (m) per real log, by method:
+# scan matching, RBPF (GMapping), graph mapping. Sample tour -> method -> metres.
+KUMMERLE_METHODS = ("scan matching", "RBPF", "graph mapping")
+KUMMERLE_M = {
+    "intel": dict(zip(KUMMERLE_METHODS, (0.220, 0.070, 0.031))),
+    "aces": dict(zip(KUMMERLE_METHODS, (0.173, 0.060, 0.044))),
+    "mit_csail": dict(zip(KUMMERLE_METHODS, (0.106, 0.049, 0.004))),
+    "killian_court": dict(zip(KUMMERLE_METHODS, (1.651, 0.122, 0.050))),
+}
+KUMMERLE_ACES_M = {method: KUMMERLE_M["aces"][method] for method in reversed(KUMMERLE_METHODS)}

@@ -3,8 +3,8 @@
 Every number comes from ``bench.json`` (means over seeds, ``± std``) and the per-node
 lists of the runs; the paper's values are quoted beside the sample tour that mirrors
 the paper's dataset. Figures are PNGs in ``bench/`` next to the report. The sections
-live beside this module: ``tables`` (and the paper's numbers in ``paper``), ``comparison``
-and ``figures``; this one assembles them and describes the machine.
+live beside this module: ``tables`` (and the paper's numbers in ``paper``), ``real_logs``,
+``comparison`` and ``figures``; this one assembles them and describes the machine.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from pathlib import Path
 
 from app.bench.comparison import not_better_section
 from app.bench.figures import figures_section, latency_figure
+from app.bench.real_logs import real_logs_section
 from app.bench.tables import (
     accuracy_section,
     delay_section,
@@ -80,6 +81,7 @@ def write_report(bench: dict, runs: list[dict], path: Path) -> Path:
         *path_section(tours),
         *topology_section(tours),
         *relation_section(tours),
+        *real_logs_section(tours, runs, folder),
         *not_better_section(tours),
         *figures_section(runs, latency_png, folder),
         *machine_section(bench),

@@ -29,8 +29,23 @@ def format_result(result: ReplayResult) -> str:
         else "no nodes",
         "node latency ms: " + ", ".join(f"{k} {v:.1f}" for k, v in result.latency_ms().items()),
     ]
-    lines += [f"{name}: {_metric_text(value)}" for name, value in result.metrics.items()]
+    lines += [
+        loop_closure_text(value) if name == "loop_closures" else f"{name}: {_metric_text(value)}"
+        for name, value in result.metrics.items()
+    ]
     return "\n".join(lines + ["  " + describe(entry) for entry in result.groundings])
+
+
+def loop_closure_text(check: dict[str, int]) -> str:
+    """The ``loop_closures`` metric in words: how many of the accepted ones (counted on the
+    first line) were checked against the reference, and how many disagree with it."""
+    if "checked" not in check:
+        return "loop closures against the reference: no reference poses"
+    return (
+        f"loop closures against the reference: {check['checked']} of {check['accepted']} "
+        f"checked (both nodes referenced), {check['disagree']} disagree by > 0.5 m or 5 deg "
+        f"({check['disagree_metric']} metric, {check['disagree_semantic']} semantic)"
+    )
 
 
 def _metric_text(value: float | dict) -> str:

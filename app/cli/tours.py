@@ -41,6 +41,10 @@ def format_summary(summary: TourSummary) -> str:
         f"true distance: {summary.true_distance_m:.1f} m" if summary.counts["true_pose"] else None,
         f"laser: {laser.beam_count} beams from {math.degrees(laser.angle_min):.1f} deg, "
         f"{math.degrees(laser.angle_increment):.3f} deg apart, range_max {laser.range_max:g} m",
+        f"scans with their own geometry: {summary.own_geometry_scans} "
+        f"({summary.own_geometries} layouts)"
+        if summary.own_geometry_scans
+        else None,
         f"node spacing: {header.node_spacing_m:g} m" if header.node_spacing_m else None,
     ]
     lines += [f"{_PLURAL[name]}: {summary.counts[name]}" for name in MESSAGE_TYPES]

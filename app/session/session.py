@@ -118,7 +118,9 @@ class Session:
             )
         with self._input_lock:
             beams = self.source.header.laser.beam_count
-            if isinstance(message, ScanMessage) and len(message.ranges) != beams:
+            # a scan with its own geometry was checked against it when it was parsed
+            own = isinstance(message, ScanMessage) and message.laser is not None
+            if isinstance(message, ScanMessage) and not own and len(message.ranges) != beams:
                 raise SessionConflict(
                     f"scan: {len(message.ranges)} ranges, the header's laser has {beams} beams"
                 )

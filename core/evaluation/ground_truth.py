@@ -1,13 +1,22 @@
 """Ground truth of a tour, lined up with the engine's nodes, for the metrics.
 
 Reads a tour's ``true_pose`` and ``true_relation`` messages and its region map, and gives
-per node: its true position (at the node's time), whether its local map can be matched
-(outdoors it may be empty), and the region it lies in.
+per node: its true pose, whether its local map can be matched (outdoors it may be empty),
+and the region it lies in.
+
+A node's true pose is read at its *reference scan*: the first of its scans that has a true
+pose at exactly that scan's time. A simulated tour has one at every scan, so that is the
+node's first scan. A real tour's reference (a corrected log) covers only some scans, so it
+may be a later scan of the node: the metrics then compare the estimated pose of that scan
+(node pose composed with the scan's pose in the node, ``T_node_reference``) with its true
+pose, and ``node_poses`` moves the true pose back to the node's first scan the same way.
+A node none of whose scans has a true pose takes the nearest one in time and is not
+``referenced``: the topology metrics use it, ATE and the loop-closure check do not.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
@@ -15,6 +24,7 @@ import numpy as np
 
 from core.language.lexicon import canonical_label
 from core.mapping.nodes import Node
+from core.se2 import compose, inverse
 from core.tours.format import Message, Region, TourHeader, TruePoseMessage, TrueRelationMessage
 from core.tours.io import TourReader
 
@@ -30,6 +40,9 @@ class GroundTruth:
     relations: tuple[tuple[float, float, np.ndarray], ...]
     true_path_xy: np.ndarray
     reach_m: float
+    referenced: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    reference_poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    T_node_reference: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def node_xy(self) -> np.ndarray:
@@ -71,19 +84,45 @@ class TruthRecorder:
         the local maps' range); an edge between nodes farther apart is false.
         """
         path = np.array(self.poses).reshape(-1, 3)
-        node_poses = np.zeros((len(nodes), 3))
-        if self.times:
-            index = np.clip(
-                np.searchsorted(self.times, [n.t for n in nodes]), 0, len(self.times) - 1
-            )
-            node_poses = path[index]
+        referenced, reference_poses, T_node_reference = self._references(nodes, path)
+        node_poses = np.array(
+            [compose(T, inverse(T_node)) for T, T_node in zip(reference_poses, T_node_reference)]
+        ).reshape(-1, 3)
         regions = tuple(
             region_at(header.regions, pose[:2]) if self.times else None for pose in node_poses
         )
         matchable = np.array([len(n.local_map) >= MATCHABLE_POINTS for n in nodes], dtype=bool)
         return GroundTruth(
-            header, node_poses, matchable, regions, tuple(self.relations), path[:, :2], reach_m
+            header,
+            node_poses,
+            matchable,
+            regions,
+            tuple(self.relations),
+            path[:, :2],
+            reach_m,
+            referenced,
+            reference_poses,
+            T_node_reference,
         )
+
+    def _references(
+        self, nodes: list[Node], path: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per node: has a reference scan; true pose there (n, 3); T_node_reference (n, 3)."""
+        referenced = np.zeros(len(nodes), dtype=bool)
+        poses, T_node = np.zeros((len(nodes), 3)), np.zeros((len(nodes), 3))
+        if not self.times:
+            return referenced, poses, T_node
+        at_time = {t: k for k, t in enumerate(self.times)}
+        times = np.array(self.times)
+        for n, node in enumerate(nodes):
+            k = next((k for k, t in enumerate(node.scan_t) if t in at_time), None)
+            if k is not None:
+                referenced[n], poses[n] = True, path[at_time[node.scan_t[k]]]
+                T_node[n] = node.T_node_scans[k]
+            else:
+                poses[n] = path[int(np.argmin(np.abs(times - node.t)))]
+        return referenced, poses, T_node
 
 
 def read_ground_truth(path: str | Path, nodes: list[Node], reach_m: float) -> GroundTruth:

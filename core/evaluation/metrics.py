@@ -3,7 +3,10 @@
 - ``topology_mass``: summed weight of particles whose topology is consistent with ground
   truth: every true revisit is joined by a loop edge and no edge joins far-apart places.
 - ``ate_rmse_m``: absolute trajectory error of the top particle's nodes after the best
-  rigid alignment (Umeyama in SE2).
+  rigid alignment (Umeyama in SE2), each node compared at its reference scan
+  (``core.evaluation.ground_truth``).
+- ``loop_closures``: the top particle's accepted loop closures (metric, semantic) and how
+  many disagree with the reference: their relative pose is off by more than 0.5 m or 5°.
 - ``semantic_accuracy``: per region type, the mean cosine similarity between the one-hot
   true label and the distributions of nodes language contributed to (Table 3).
 - ``mean_path_length_m`` / ``true_mean_path_length_m``: shortest paths between 1,000
@@ -19,13 +22,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.evaluation.ground_truth import GroundTruth
-from core.mapping.snapshot import ParticleSnapshot, Snapshot
-from core.se2 import between, wrap_angle
+from core.mapping.snapshot import EdgeSnapshot, ParticleSnapshot, Snapshot
+from core.se2 import between, compose, wrap_angle
 
 REVISIT_RADIUS_M = 3.0
 EDGE_ERROR_M = 2.0
 EDGE_ERROR_RAD = math.radians(20.0)
 PATH_PAIRS = 1000
+# A loop closure disagrees with the reference beyond what a correct scan match leaves: a
+# few centimetres and a degree or two on 1 cm / 1 deg LIDAR, so 0.5 m or 5 deg is wrong.
+LOOP_ERROR_M = 0.5
+LOOP_ERROR_RAD = math.radians(5.0)
 
 
 @dataclass(frozen=True)
@@ -212,3 +219,50 @@ def relation_error(
         "rot_std_deg": float(np.std(rot)),
         "relations_used": len(trans),
     }
+
+
+def reference_scan_poses(T_world_nodes: np.ndarray, truth: GroundTruth) -> np.ndarray:
+    """Estimated poses (n, 3) of each node's reference scan: T_world_node ∘ T_node_reference."""
+    return np.array(
+        [compose(T, T_node) for T, T_node in zip(T_world_nodes, truth.T_node_reference)]
+    ).reshape(-1, 3)
+
+
+def reference_ate_rmse(T_world_nodes: np.ndarray, truth: GroundTruth) -> float:
+    """ATE RMSE (m) of the referenced nodes, each at its reference scan, rigidly aligned."""
+    estimated = reference_scan_poses(T_world_nodes, truth)[truth.referenced]
+    return ate_rmse(estimated[:, :2], truth.reference_poses[truth.referenced, :2])
+
+
+def loop_closure_check(particle: ParticleSnapshot, truth: GroundTruth) -> dict[str, int]:
+    """Accepted loop closures by kind; with a reference, how many were checked (both nodes
+    referenced) and how many disagree: the estimate's relative pose between the two
+    reference scans is more than LOOP_ERROR_M / LOOP_ERROR_RAD from the reference's."""
+    loops = [edge for edge in particle.edges if edge.kind != "temporal"]
+    report = {
+        "accepted": len(loops),
+        **{kind: sum(edge.kind == kind for edge in loops) for kind in ("metric", "semantic")},
+    }
+    if not truth.referenced.any():
+        return report
+    estimated = reference_scan_poses(particle.poses(), truth)
+    checked = [edge for edge in loops if truth.referenced[edge.i] and truth.referenced[edge.j]]
+    wrong = [edge for edge in checked if _disagrees(estimated, truth.reference_poses, edge)]
+    return report | {
+        "checked": len(checked),
+        "disagree": len(wrong),
+        **{
+            f"disagree_{kind}": sum(e.kind == kind for e in wrong)
+            for kind in ("metric", "semantic")
+        },
+    }
+
+
+def _disagrees(estimated: np.ndarray, reference: np.ndarray, edge: EdgeSnapshot) -> bool:
+    error = between(
+        between(reference[edge.i], reference[edge.j]),
+        between(estimated[edge.i], estimated[edge.j]),
+    )
+    return (
+        math.hypot(error[0], error[1]) > LOOP_ERROR_M or abs(wrap_angle(error[2])) > LOOP_ERROR_RAD
+    )

@@ -20,8 +20,9 @@ from core.config import EngineConfig
 from core.evaluation.ground_truth import GroundTruth, TruthRecorder
 from core.evaluation.groundings import GroundingEntry, grounding_report, grounding_summary
 from core.evaluation.metrics import (
-    ate_rmse,
+    loop_closure_check,
     mean_path_lengths,
+    reference_ate_rmse,
     relation_error,
     semantic_accuracy,
     topology_mass,
@@ -123,11 +124,11 @@ def evaluate(engine: Engine, snapshot: Snapshot, truth: GroundTruth) -> dict:
     top = snapshot.top
     gap = engine.config.proposals.min_node_gap
     metrics: dict = {}
-    if truth.has_poses and len(top.nodes) > 2:
+    if truth.has_poses and len(top.nodes) > 2 and truth.referenced.sum() > 2:
         path_length, true_length = mean_path_lengths(top, truth, gap)
         metrics |= {
             "topology_mass": topology_mass(snapshot, truth, gap),
-            "ate_rmse_m": ate_rmse(top.poses()[:, :2], truth.node_xy),
+            "ate_rmse_m": reference_ate_rmse(top.poses(), truth),
             "semantic_accuracy": semantic_accuracy(top, truth, snapshot.vocabulary),
             "mean_path_length_m": path_length,
             "true_mean_path_length_m": true_length,
@@ -135,6 +136,8 @@ def evaluate(engine: Engine, snapshot: Snapshot, truth: GroundTruth) -> dict:
         summary = grounding_summary(grounding_report(engine, snapshot, truth))
         if summary["descriptions"]:
             metrics["allocentric"] = summary
+    if top.nodes:
+        metrics["loop_closures"] = loop_closure_check(top, truth)
     if truth.relations:
         metrics["relation_error"] = relation_error(
             robot_poses(engine, top.poses()), list(truth.relations)

@@ -6,7 +6,9 @@ explains the format and ``docs/tour_format.schema.json`` is generated from these
 
 Conventions (REP-103): x forward, y left, angles counter-clockwise in radians, lengths in
 metres, time in seconds. A scan range that has no return (nothing within ``range_max``, or
-a reading the sensor flagged invalid) is written as ``null``.
+a reading the sensor flagged invalid) is written as ``null``. A scan laid out unlike the
+header's laser (a scanner sweeping in offset sub-scans; a log line with its own geometry)
+carries its own ``laser``; ``ScanMessage.geometry`` picks the one that applies.
 """
 
 from __future__ import annotations
@@ -15,7 +17,16 @@ import math
 from typing import Annotated, Final, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializerFunctionWrapHandler,
+    TypeAdapter,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 FORMAT_NAME: Final = "semantic-maps-tour"
 FORMAT_VERSION: Final = 1
@@ -54,6 +65,26 @@ class LaserGeometry(_Value):
     def beam_angles_rad(self) -> np.ndarray:
         """Beam angles in the laser frame, shape (beam_count,)."""
         return self.angle_min + self.angle_increment * np.arange(self.beam_count)
+
+    def matches(self, other: LaserGeometry, tolerance: float = 0.0) -> bool:
+        """Same beam count, and every length (m) and angle (rad) within ``tolerance``."""
+        if self.beam_count != other.beam_count:
+            return False
+        mine, theirs = self._numbers(), other._numbers()
+        return all(abs(a - b) <= tolerance for a, b in zip(mine, theirs, strict=True))
+
+    def _numbers(self) -> tuple[float, ...]:
+        m = self.mount
+        angle = math.remainder(m.theta, math.tau)
+        return (
+            m.x,
+            m.y,
+            angle,
+            self.angle_min,
+            self.angle_increment,
+            self.range_min,
+            self.range_max,
+        )
 
 
 class FrameConventions(_Value):
@@ -137,12 +168,16 @@ class ScanMessage(_Message):
     """One 2D LIDAR sweep; ``null`` ranges are missing returns.
 
     ``odom`` is the odometry pose at the scan's time when the log records one with the scan
-    (CARMEN FLASER, MRPT); otherwise take it from the odometry messages.
+    (CARMEN FLASER, MRPT); otherwise take it from the odometry messages. ``laser`` is the
+    scan's own geometry when it differs from the header's (beam count, angles, range limits
+    or mount); None means the header's. It is left out of the JSON when None, so tours
+    without it are written exactly as before the field existed.
     """
 
     type: Literal["scan"] = "scan"
     ranges: list[FiniteFloat | None]
     odom: Pose2 | None = None
+    laser: LaserGeometry | None = None
 
     @field_validator("ranges")
     @classmethod
@@ -150,6 +185,25 @@ class ScanMessage(_Message):
         if any(r is not None and r < 0.0 for r in ranges):
             raise ValueError("ranges must be >= 0 (write a missing return as null)")
         return ranges
+
+    @model_validator(mode="after")
+    def _ranges_fit_own_laser(self) -> ScanMessage:
+        if self.laser is not None and len(self.ranges) != self.laser.beam_count:
+            raise ValueError(
+                f"{len(self.ranges)} ranges, the scan's own laser has {self.laser.beam_count} beams"
+            )
+        return self
+
+    @model_serializer(mode="wrap")
+    def _without_absent_laser(self, handler: SerializerFunctionWrapHandler) -> dict:
+        data = handler(self)
+        if self.laser is None:
+            data.pop("laser", None)
+        return data
+
+    def geometry(self, header_laser: LaserGeometry) -> LaserGeometry:
+        """The geometry this scan was taken with: its own, else the header's."""
+        return self.laser or header_laser
 
     def ranges_m(self, range_max: float = math.inf) -> np.ndarray:
         """Ranges as float64, missing returns and readings >= range_max as NaN."""
@@ -168,7 +222,9 @@ class UtteranceMessage(_Message):
 
 
 class TruePoseMessage(_Message):
-    """Ground-truth pose of the robot base in the world frame (simulated tours)."""
+    """Ground-truth pose of the robot base in the world frame: the simulator's on simulated
+    tours; on real tours a reference trajectory (e.g. a corrected log's poses) at some scans.
+    """
 
     type: Literal["true_pose"] = "true_pose"
     x: float

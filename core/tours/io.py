@@ -92,7 +92,8 @@ class TourReader:
     """Reads a tour file lazily: ``header`` at once, messages on iteration.
 
     Checks, per line: valid JSON, a known ``type``, every field valid, time non-decreasing,
-    and scans with the header's beam count. Iterate once; use as a context manager.
+    and scans with the header's beam count (or their own ``laser``'s, which the model
+    checks). Iterate once; use as a context manager.
     """
 
     def __init__(self, path: str | Path) -> None:
@@ -129,7 +130,11 @@ class TourReader:
                     self._line_number,
                     f"{message.type}: time {message.t} is before the previous message's {last_t}",
                 )
-            if isinstance(message, ScanMessage) and len(message.ranges) != beams:
+            if (
+                isinstance(message, ScanMessage)
+                and message.laser is None
+                and len(message.ranges) != beams
+            ):
                 raise TourFormatError(
                     self.path,
                     self._line_number,

@@ -2,7 +2,8 @@
 
 A *simulated* tour is a world file, a route file and a narration file, tied together by a
 recipe that also sets the sensors and the seed. A *converted* tour is a real log, with
-optional ground-truth relations and a narration keyed to scan indices. All are JSON;
+optional ground-truth relations, an optional reference trajectory (a corrected log) and a
+narration keyed to scan indices. All are JSON;
 paths inside them are relative to the file that names them.
 
 World coordinates are metres in the world frame (REP-103). For CARMEN grid maps the world
@@ -157,6 +158,9 @@ class ConvertedRecipe(_Spec):
     mirrors: str
     log: str
     relations: str | None = None
+    reference: str | None = Field(
+        default=None, description="a corrected log: its poses become the true poses"
+    )
     narration: str | None = None
     decimate: int = Field(default=1, ge=1, description="keep every k-th scan")
     range_max_m: float | None = Field(

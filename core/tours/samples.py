@@ -105,7 +105,9 @@ def _make_converted(recipe: ConvertedRecipe, recipe_dir: Path, out: Path) -> str
     return (
         f"converted: {r.scans} of {r.scans_in_log} scans, {r.odometry} odometry, "
         f"{r.utterances} utterances, {r.relations_matched} relations matched "
-        f"({r.relations_unmatched} not), {r.clamped} timestamps clamped"
+        f"({r.relations_unmatched} not), {r.true_poses} true poses "
+        f"({r.references_unmatched} corrected scans unmatched, max range residual "
+        f"{r.reference_residual_m:.3f} m), {r.clamped} timestamps clamped"
     )
 
 

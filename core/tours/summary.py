@@ -9,6 +9,7 @@ from pathlib import Path
 
 from core.tours.format import (
     MESSAGE_TYPES,
+    LaserGeometry,
     OdometryMessage,
     ScanMessage,
     TourHeader,
@@ -20,7 +21,11 @@ from core.tours.io import TourReader
 
 @dataclass(frozen=True)
 class TourSummary:
-    """Counts and extents of one tour; distances in metres, times in seconds."""
+    """Counts and extents of one tour; distances in metres, times in seconds.
+
+    ``own_geometry_scans`` counts scans carrying their own ``laser`` (laid out unlike the
+    header's), ``own_geometries`` the distinct geometries among them.
+    """
 
     path: str
     header: TourHeader
@@ -32,6 +37,8 @@ class TourSummary:
     anticipatory_utterances: int
     file_bytes: int
     first_utterances: tuple[str, ...] = field(default=())
+    own_geometry_scans: int = 0
+    own_geometries: int = 0
 
     @property
     def has_ground_truth(self) -> bool:
@@ -81,6 +88,8 @@ def summarize_tour(path: str | Path) -> TourSummary:
     last_t = 0.0
     with_meaning = anticipatory = 0
     samples: list[str] = []
+    own_geometries: set[LaserGeometry] = set()
+    own_scans = 0
     with TourReader(path) as reader:
         for message in reader:
             counts[message.type] += 1
@@ -88,8 +97,12 @@ def summarize_tour(path: str | Path) -> TourSummary:
             last_t = message.t
             if isinstance(message, OdometryMessage):
                 odometry.add(message.x, message.y)
-            elif isinstance(message, ScanMessage) and message.odom is not None:
-                scan_odometry.add(message.odom.x, message.odom.y)
+            elif isinstance(message, ScanMessage):
+                if message.odom is not None:
+                    scan_odometry.add(message.odom.x, message.odom.y)
+                if message.laser is not None:
+                    own_scans += 1
+                    own_geometries.add(message.laser)
             elif isinstance(message, TruePoseMessage):
                 truth.add(message.x, message.y)
             elif isinstance(message, UtteranceMessage):
@@ -110,4 +123,6 @@ def summarize_tour(path: str | Path) -> TourSummary:
         anticipatory_utterances=anticipatory,
         file_bytes=Path(path).stat().st_size,
         first_utterances=tuple(samples),
+        own_geometry_scans=own_scans,
+        own_geometries=len(own_geometries),
     )

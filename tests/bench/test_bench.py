@@ -89,13 +89,21 @@ def test_metric_keys_match_replay_out(bench) -> None:
         "semantic_accuracy",
         "mean_path_length_m",
         "true_mean_path_length_m",
+        "loop_closures",
     }
     for mode in MODES:
         assert set(tours["stata_floor1"][mode]["metrics"]) == simulated
         # the corridors guide speaks allocentrically; the baseline does not listen
         allocentric = {"allocentric"} if mode == "semantic" else set()
         assert set(tours["corridors"][mode]["metrics"]) == simulated | allocentric
-        assert set(tours["aces"][mode]["metrics"]) == {"relation_error"}
+        assert set(tours["aces"][mode]["metrics"]) == {"relation_error", "loop_closures"}
+        # ACES has no reference poses: the closures are counted, not checked
+        assert set(tours["aces"][mode]["metrics"]["loop_closures"]) == {
+            "accepted",
+            "metric",
+            "semantic",
+        }
+        assert "disagree" in tours["stata_floor1"][mode]["metrics"]["loop_closures"]
         assert {"trans_mean_m", "rot_mean_deg", "relations_used"} <= set(
             tours["aces"][mode]["metrics"]["relation_error"]
         )
@@ -112,6 +120,7 @@ def test_report_has_the_tables_and_its_figures_exist(bench) -> None:
         "## Table 4",
         "## Topology mass",
         "## Relation error",
+        "## Real logs",
         "## Where semantic is not better",
         "## Machine and configuration",
     ):
@@ -187,3 +196,76 @@ def test_not_better_compares_means_in_each_metrics_direction() -> None:
         "t: ate_rmse_m semantic worse than baseline",
         "t: semantic_accuracy[gym] semantic equal to baseline",
     ]
+
+
+def _s(value: float, std: float = 0.0) -> dict:
+    return {"mean": value, "std": std, "min": value - std, "max": value + std}
+
+
+def _block(metrics: dict, latency_mean: float, latency_p99: float) -> dict:
+    return {
+        "metrics": metrics,
+        "timing": {"node_latency_ms": {"mean": _s(latency_mean), "p99": _s(latency_p99)}},
+    }
+
+
+def test_real_logs_section_on_a_hand_made_bench_document(tmp_path: Path) -> None:
+    from app.bench.figures import figures_section
+    from app.bench.real_logs import real_logs_section
+
+    closures = {"accepted": _s(60.0, 2.0), "checked": _s(58.0), "disagree": _s(1.0, 0.5)}
+    tours = {
+        "aces": {
+            mode: _block(
+                {
+                    "relation_error": {"trans_mean_m": _s(0.058, 0.002)},
+                    "loop_closures": {"accepted": _s(12.0)},
+                },
+                80.0,
+                300.0,
+            )
+            for mode in MODES
+        },
+        "intel": {
+            "semantic": _block(
+                {"ate_rmse_m": _s(0.2134, 0.01), "loop_closures": closures}, 95.04, 410.0
+            ),
+            "baseline": _block({"ate_rmse_m": _s(0.25), "loop_closures": closures}, 90.0, 400.0),
+        },
+        "stata_floor1": {mode: _block({"ate_rmse_m": _s(0.3)}, 20.0, 50.0) for mode in MODES},
+    }
+    figure = tmp_path / "bench" / "intel.png"
+    runs = [
+        {"tour": "intel", "seed": 0, "figure": str(figure)},
+        {"tour": "stata_floor1", "seed": 0, "figure": str(tmp_path / "bench" / "s.png")},
+    ]
+    text = "\n".join(real_logs_section(tours, runs, tmp_path))
+    assert text.startswith("## Real logs\n")
+    rows = [line for line in text.splitlines() if line.startswith("| ")]
+    assert rows[1:] == [
+        "| aces | semantic | – | 0.058 ± 0.002 | 12.0 ± 0.0 | no reference | 80.0 ± 0.0 "
+        "| 300.0 ± 0.0 | 0.173 / 0.060 / 0.044 |",
+        "| aces | baseline | – | 0.058 ± 0.002 | 12.0 ± 0.0 | no reference | 80.0 ± 0.0 "
+        "| 300.0 ± 0.0 | 0.173 / 0.060 / 0.044 |",
+        "| intel | semantic | 0.213 ± 0.010 | – | 60.0 ± 2.0 | 1.0 ± 0.5 of 58.0 ± 0.0 "
+        "| 95.0 ± 0.0 | 410.0 ± 0.0 | 0.220 / 0.070 / 0.031 |",
+        "| intel | baseline | 0.250 ± 0.000 | – | 60.0 ± 2.0 | 1.0 ± 0.5 of 58.0 ± 0.0 "
+        "| 90.0 ± 0.0 | 400.0 ± 0.0 | 0.220 / 0.070 / 0.031 |",
+    ]
+    assert "stata_floor1" not in text and "not surveyed truth" in text
+    assert "![intel](bench/intel.png)" in text
+    # the real log's map is shown in its own section, not again among the figures
+    figures = "\n".join(figures_section(runs, tmp_path / "bench" / "latency.png", tmp_path))
+    assert "![stata_floor1](bench/s.png)" in figures and "intel.png" not in figures
+
+
+def test_published_figures_cover_every_real_log() -> None:
+    from app.bench.paper import KUMMERLE_M, REAL_LOGS
+
+    assert set(KUMMERLE_M) == set(REAL_LOGS)
+    assert KUMMERLE_M["mit_csail"] == {
+        "scan matching": 0.106,
+        "RBPF": 0.049,
+        "graph mapping": 0.004,
+    }
+    assert KUMMERLE_M["killian_court"]["scan matching"] == 1.651

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from app.cli.main import main
-from app.cli.replay import describe, format_result
+from app.cli.replay import describe, format_result, loop_closure_text
 from core.config import EngineConfig
 from core.evaluation.groundings import GroundingEntry
 from core.evaluation.replay import ReplayResult, replay
@@ -49,6 +49,7 @@ def test_result_text_names_size_closures_and_every_metric(result: ReplayResult) 
         f"semantic_accuracy: {accuracy or 'none'}",
         f"mean_path_length_m: {metrics['mean_path_length_m']:.3f}",
         f"true_mean_path_length_m: {metrics['true_mean_path_length_m']:.3f}",
+        loop_closure_text(metrics["loop_closures"]),
     ]
 
 

@@ -126,6 +126,20 @@ def test_missing_returns_are_null_and_nan(tmp_path: Path) -> None:
     assert ranges[0] == 1.0 and math.isnan(ranges[1]) and math.isnan(ranges[3])
 
 
+def test_scans_with_their_own_geometry_read_back(tmp_path: Path) -> None:
+    header = make_header()
+    sub = header.laser.model_copy(update={"beam_count": 3, "angle_min": -1.0})
+    messages = [
+        ScanMessage(t=0.0, ranges=[1.0] * BEAMS),
+        ScanMessage(t=0.1, ranges=[2.0, None, 2.5], laser=sub),
+    ]
+    write_tour(tmp_path / "mixed.jsonl", header, messages)
+    with TourReader(tmp_path / "mixed.jsonl") as reader:
+        back = list(reader)
+    assert back == messages
+    assert [m.geometry(header.laser).beam_count for m in back] == [BEAMS, 3]
+
+
 def test_reading_streams_lazily(tmp_path: Path) -> None:
     path = tmp_path / "tour.jsonl"
     write_tour(
@@ -156,6 +170,11 @@ def write_lines(path: Path, lines: list[str]) -> Path:
         ('{"type": "odometry", "t": NaN, "x": 1, "y": 2, "theta": 0}', "odometry: t:"),
         ('{"type": "scan", "t": 0, "ranges": [1, 2, 3]}', "3 ranges, the header's laser has 5"),
         ('{"type": "scan", "t": 0, "ranges": [1, -2, 3, 4, 5]}', "ranges must be >= 0"),
+        (
+            '{"type": "scan", "t": 0, "ranges": [1, 2], "laser": {"angle_min": 0,'
+            ' "angle_increment": 0.1, "beam_count": 3, "range_max": 9}}',
+            "2 ranges, the scan's own laser has 3 beams",
+        ),
         ('{"type": "utterance", "t": 0, "text": "hi", "source": "shouted"}', "utterance: source"),
         ('{"type": "odometry", "t": 0, "x": 1, "y": 2, "theta": 0, "z": 3}', "z: Extra inputs"),
     ],

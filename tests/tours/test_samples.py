@@ -28,6 +28,8 @@ EXPECTED = {
     "corridors",
     "killian_court",
     "aces",
+    "intel",
+    "mit_csail",
 }
 
 
@@ -48,6 +50,9 @@ def test_sample_tour_reads_and_matches_its_recipe(name: str) -> None:
         assert summary.counts["utterance"] == summary.utterances_with_meaning > 0
         region_ids = {region.id for region in summary.header.regions}
         assert region_ids, "a simulated tour carries its region map"
+    elif recipe.reference:
+        # a corrected log's poses cover a subset of the scans, each at a scan's time
+        assert 0 < summary.counts["true_pose"] < summary.counts["scan"]
 
 
 def test_sizes_stay_within_budget() -> None:

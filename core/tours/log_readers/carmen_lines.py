@@ -6,7 +6,9 @@ Layouts, as seen in the Radish logs (every message ends ``ipc_t host logger_t``)
   n r_1..r_n m rem_1..rem_m laser_x laser_y laser_theta robot_x robot_y robot_theta tv rv
   forward_safety side_safety turn_axis ipc_t host logger_t``;
 * ``ODOM x y theta tv rv accel ipc_t host logger_t``.
-Lengths are metres, angles radians. A parse error is a ``MalformedLine`` whose message says
+Lengths are metres, angles radians. A range token may read ``nan`` or ``inf`` or be negative
+(drivers write invalid readings so): it is kept as read, and the reader writes it as null.
+A parse error is a ``MalformedLine`` whose message says
 what is wrong; the reader (``core.tours.log_readers.carmen``) adds the file and line.
 """
 
@@ -73,9 +75,15 @@ class LaserLine:
 
 
 def _ranges(tokens: list[str], kind: str) -> list[float]:
-    ranges = [number(token, f"{kind} range {k}") for k, token in enumerate(tokens)]
-    if any(r < 0.0 for r in ranges):
-        raise MalformedLine(f"{kind}: negative range")
+    """Raw ranges; ``nan``, ``inf`` and negative readings are kept for the reader to null."""
+    if len(tokens) < 2:
+        raise MalformedLine(f"{kind}: {len(tokens)} ranges, a scan needs at least 2")
+    ranges = []
+    for k, token in enumerate(tokens):
+        try:
+            ranges.append(float(token))
+        except ValueError:
+            raise MalformedLine(f"{kind} range {k}: {token!r} is not a number") from None
     return ranges
 
 

@@ -1,7 +1,8 @@
 """Converting a real robot log (CARMEN or MRPT) into a tour file, with relations and narration.
 
 ``read_log`` opens a log as a header and a message stream; ``convert_log`` writes a tour,
-keeping every k-th scan, merging Freiburg relations at ``t = max(t1, t2)`` and inserting a
+keeping every k-th scan, merging Freiburg relations at ``t = max(t1, t2)``, a corrected
+log's poses as ``true_pose`` messages at the scans they match (``references``), and a
 narration whose entries name scans by their index in the original log (before decimation),
 each said at that scan's time (even when decimation drops the scan itself).
 """
@@ -20,6 +21,7 @@ from core.tours.io import TourWriter
 from core.tours.log_readers.carmen import CarmenLog
 from core.tours.log_readers.mrpt_rawlog import MrptRawlog
 from core.tours.log_readers.records import LogRecord, LogSource, MessageStream, ReadStats
+from core.tours.log_readers.references import ReferenceMatch, reference_poses, with_true_poses
 from core.tours.log_readers.relations import (
     merge_relations,
     read_relations,
@@ -49,6 +51,9 @@ class ConversionReport:
     odometry: int
     utterances: int
     true_relations: int
+    true_poses: int
+    references_unmatched: int
+    reference_residual_m: float
     relations_matched: int
     relations_unmatched: int
     narration_unplaced: int
@@ -63,7 +68,8 @@ class ConversionReport:
         return (
             f"{self.source} -> {self.output}: {self.scans} of {self.scans_in_log} scans, "
             f"{self.odometry} odometry, {self.utterances} utterances, {self.true_relations} "
-            f"relations ({self.relations_unmatched} unmatched), {self.clamped} clamped, "
+            f"relations ({self.relations_unmatched} unmatched), {self.true_poses} true poses "
+            f"({self.references_unmatched} unmatched), {self.clamped} clamped, "
             f"{self.malformed_skipped} malformed skipped; skipped lines: {skipped}"
         )
 
@@ -88,13 +94,18 @@ def _header(
     license: str,
     attribution: str | None,
     node_spacing_m: float | None,
+    reference: tuple[Path, ReferenceMatch] | None = None,
 ) -> TourHeader:
+    notes, files = reader.notes, [path.name]
+    if reference is not None:
+        files.append(reference[0].name)
+        notes += f"; true_pose from {reference[0].name}: {reference[1].summary()}"
     provenance = Provenance(
         source=reader.source,
-        source_files=[path.name],
+        source_files=files,
         generator=GENERATOR,
         attribution=attribution,
-        notes=reader.notes,
+        notes=notes,
     )
     return TourHeader(
         name=name or log_stem(path),
@@ -179,6 +190,7 @@ def _report(
     matched: int,
     unmatched: int,
     unplaced: int,
+    reference: ReferenceMatch | None,
 ) -> ConversionReport:
     return ConversionReport(
         source=str(in_path),
@@ -188,6 +200,9 @@ def _report(
         odometry=written["odometry"],
         utterances=written["utterance"],
         true_relations=written["true_relation"],
+        true_poses=written["true_pose"],
+        references_unmatched=reference.unmatched if reference else 0,
+        reference_residual_m=reference.max_residual_m if reference else 0.0,
         relations_matched=matched,
         relations_unmatched=unmatched,
         narration_unplaced=unplaced,
@@ -204,6 +219,7 @@ def convert_log(
     *,
     relations: str | Path | None = None,
     auto_relations: bool = True,
+    reference: str | Path | None = None,
     decimate: int = 1,
     narration: NarrationSpec | None = None,
     name: str | None = None,
@@ -216,13 +232,18 @@ def convert_log(
     """Write the tour of a log to ``out_path`` (gzip if it ends in ``.gz``) and report counts.
 
     ``relations`` defaults to ``<stem>.relations`` next to the log if it exists (unless
-    ``auto_relations=False``). ``decimate=k`` keeps scans 0, k, 2k, ... of the original log.
+    ``auto_relations=False``). ``reference`` is a corrected log whose poses become
+    ``true_pose`` messages at the scans they match (``references``). ``decimate=k`` keeps
+    scans 0, k, 2k, ... of the original log (true poses are kept for every scan).
     """
     if decimate < 1:
         raise ValueError("decimate must be >= 1")
     in_path, out_path = Path(in_path), Path(out_path)
     reader = open_log(in_path, **reader_options)
-    header = _header(reader, in_path, name, description, license, attribution, node_spacing_m)
+    reference_path = Path(reference) if reference is not None else None
+    match = reference_poses(reader, reference_path) if reference_path else None
+    pair = (reference_path, match) if reference_path and match else None
+    header = _header(reader, in_path, name, description, license, attribution, node_spacing_m, pair)
     relation_messages, unmatched = _relation_messages(
         reader, _relations_path(in_path, relations, auto_relations)
     )
@@ -230,12 +251,20 @@ def convert_log(
     written: dict[str, int] = defaultdict(int)
     with TourWriter(out_path, header) as writer:
         merged = merge_relations(reader.records(), relation_messages)
-        for record in _with_narration(merged, by_scan, decimate):
+        referenced = with_true_poses(merged, match.poses if match else {})
+        for record in _with_narration(referenced, by_scan, decimate):
             writer.write(record.message)
             written[record.message.type] += 1
     unplaced = sum(len(entries) for entries in by_scan.values())
     return _report(
-        in_path, out_path, reader.stats, written, len(relation_messages), unmatched, unplaced
+        in_path,
+        out_path,
+        reader.stats,
+        written,
+        len(relation_messages),
+        unmatched,
+        unplaced,
+        match,
     )
 
 
@@ -251,6 +280,7 @@ def convert_recipe(
         out_path,
         relations=base_dir / recipe.relations if recipe.relations else None,
         auto_relations=False,
+        reference=base_dir / recipe.reference if recipe.reference else None,
         decimate=recipe.decimate,
         narration=narration,
         name=recipe.name,

@@ -15,8 +15,10 @@ end byte or a truncated object raises TourFormatError with the object's byte off
 
 Beam layout: the stored aperture is not trustworthy (it reads pi/2 for 180-degree Radish
 scans), so beams follow the CARMEN convention the logs came from: 180 degrees right to left
-from -90 degrees (``carmen_beam_increment``). Ranges flagged invalid or >= maxRange are
-null; ranges are rounded to the millimetre (they are float32 in the file).
+from -90 degrees (``carmen_beam_increment``). The header's laser is the first scan's; a scan
+whose beam count, maxRange or sensor pose differs carries its own ``laser``. Ranges flagged
+invalid, not finite, negative or >= maxRange are null; the others are rounded to the
+millimetre (they are float32 in the file).
 
 Time: the timestamps of converted Radish rawlogs are synthetic (only their order holds), so
 by default a message's time is its timestamp in seconds *relative to the first object's*;
@@ -35,7 +37,7 @@ from core.errors import TourFormatError
 from core.tours.format import LaserGeometry, OdometryMessage, Pose2, ScanMessage
 from core.tours.log_readers.binary_cursor import ByteCursor
 from core.tours.log_readers.carmen_lines import carmen_beam_increment
-from core.tours.log_readers.records import LogRecord, ReadStats
+from core.tours.log_readers.records import LogRecord, ReadStats, no_returns_as_null
 from core.tours.log_readers.reorder_buffer import DEFAULT_WINDOW_S, ordered_records
 from core.tours.log_readers.source_files import open_binary
 
@@ -76,7 +78,7 @@ def _scan_fields(cursor: ByteCursor) -> tuple[np.ndarray, float, Pose2, int]:
     _aperture, right_to_left, range_max = cursor.unpack("<fBf")
     mount = _sensor_pose(cursor)
     (n,) = cursor.unpack("<I")
-    if not 0 < n <= MAX_BEAMS:
+    if not 1 < n <= MAX_BEAMS:
         cursor.fail(f"CObservation2DRangeScan: implausible beam count {n}")
     ranges = np.frombuffer(cursor.read(4 * n), dtype="<f4").astype(float)
     valid = np.frombuffer(cursor.read(n), dtype=np.uint8)
@@ -86,6 +88,17 @@ def _scan_fields(cursor: ByteCursor) -> tuple[np.ndarray, float, Pose2, int]:
     if any(cursor.read(9)):
         cursor.fail("CObservation2DRangeScan: intensity or pitch fields are not supported")
     return (ranges if right_to_left else ranges[::-1]), float(range_max), mount, ticks
+
+
+def _scan_geometry(beam_count: int, range_max: float, mount: Pose2) -> LaserGeometry:
+    """A scan's geometry: CARMEN's 180-degree beam layout, its own range limit and mount."""
+    return LaserGeometry(
+        mount=mount,
+        angle_min=-math.pi / 2,
+        beam_count=beam_count,
+        angle_increment=carmen_beam_increment(beam_count),
+        range_max=range_max,
+    )
 
 
 class MrptRawlog:
@@ -135,27 +148,20 @@ class MrptRawlog:
         for name, fields in self._objects():
             if name == SCAN_CLASS:
                 ranges, range_max, mount, _ = fields
-                return LaserGeometry(
-                    mount=mount,
-                    angle_min=-math.pi / 2,
-                    beam_count=len(ranges),
-                    angle_increment=carmen_beam_increment(len(ranges)),
-                    range_max=range_max,
-                )
+                return _scan_geometry(len(ranges), range_max, mount)
         raise TourFormatError(
             self.path, None, "no CObservation2DRangeScan object, so the laser geometry is unknown"
         )
 
-    def _scan(self, t_s: float, ranges: np.ndarray, odom: Pose2 | None) -> ScanMessage:
-        if len(ranges) != self.laser.beam_count:
-            raise TourFormatError(
-                self.path,
-                None,
-                f"a scan has {len(ranges)} beams, the first had {self.laser.beam_count}",
-            )
-        ranges = np.where(ranges >= self.laser.range_max, np.nan, ranges.round(3))
-        values = [None if math.isnan(r) else r for r in ranges.tolist()]
-        return ScanMessage(t=t_s, ranges=values, odom=odom)
+    def _scan(
+        self, t_s: float, fields: tuple[np.ndarray, float, Pose2, int], odom: Pose2 | None
+    ) -> ScanMessage:
+        ranges, range_max, mount, _ = fields
+        geometry = _scan_geometry(len(ranges), range_max, mount)
+        own = None if geometry.matches(self.laser) else geometry
+        self.stats.own_geometry_scans += own is not None
+        values = no_returns_as_null(ranges, geometry, self.stats, decimals=3)
+        return ScanMessage(t=t_s, ranges=values, odom=odom, laser=own)
 
     def _unordered(self) -> Iterator[tuple[float, LogRecord]]:
         first_ticks, scans, odom_pose, odom_ticks = None, 0, None, None
@@ -177,7 +183,7 @@ class MrptRawlog:
                 )
             else:
                 odom = odom_pose if odom_ticks == ticks else None
-                yield t_s, LogRecord(self._scan(t_s, fields[0], odom), scans)
+                yield t_s, LogRecord(self._scan(t_s, fields, odom), scans)
                 scans += 1
 
     def records(self) -> Iterator[LogRecord]:

@@ -3,6 +3,10 @@
 A record is one tour message plus, for scans, the scan's index in the original log (its
 ordinal among the log's laser lines or scan objects, counted from 0 before any decimation),
 which is what narrations and relations are keyed to.
+
+Every reader writes a missing return the same way (``no_returns_as_null``): a range that is
+not finite (NaN, inf, or flagged invalid by the sensor), below the laser's ``range_min`` or
+at or beyond its ``range_max`` becomes ``None``, counted by cause in ``ReadStats.null_ranges``.
 """
 
 from __future__ import annotations
@@ -11,6 +15,8 @@ from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Protocol
+
+import numpy as np
 
 from core.tours.format import LaserGeometry, Message
 
@@ -41,12 +47,38 @@ class ReadStats:
     malformed_reasons: list[str] = field(default_factory=list)
     clamped: int = 0
     max_clamp_s: float = 0.0
+    null_ranges: Counter[str] = field(default_factory=Counter)
+    own_geometry_scans: int = 0
+    time_source: str = "log"
+    synthesized_times: int = 0
 
     def count_malformed(self, reason: str) -> None:
         """Count one malformed line or object, keeping the first few reasons."""
         self.malformed += 1
         if len(self.malformed_reasons) < MAX_REASONS_KEPT:
             self.malformed_reasons.append(reason)
+
+
+def no_returns_as_null(
+    ranges_m: np.ndarray | list[float],
+    laser: LaserGeometry,
+    stats: ReadStats,
+    decimals: int | None = None,
+) -> list[float | None]:
+    """Ranges in metres as a scan's ``ranges``: missing returns None (counted by cause).
+
+    ``ranges_m`` has shape (beam_count,), NaN where the sensor flagged a reading invalid;
+    ``decimals`` rounds the kept ranges (float32 sources).
+    """
+    ranges = np.asarray(ranges_m, dtype=float)
+    invalid = ~np.isfinite(ranges)
+    below = ~invalid & (ranges < laser.range_min)
+    beyond = ~invalid & (ranges >= laser.range_max)
+    causes = {"invalid": invalid, "below range_min": below, "at or beyond range_max": beyond}
+    stats.null_ranges.update({cause: int(n) for cause, mask in causes.items() if (n := mask.sum())})
+    kept = ranges if decimals is None else ranges.round(decimals)
+    missing = invalid | below | beyond
+    return [None if gone else r for gone, r in zip(missing.tolist(), kept.tolist(), strict=True)]
 
 
 class LogSource(Protocol):

@@ -9,12 +9,21 @@ the log length.
 An item that arrives later than the window allows (its time is before the last released
 time) cannot be put in its place any more: it is *clamped* to the last released time and
 counted in ``clamped``. Items with equal times keep their input order.
+
+Some logs' clocks cannot be reordered into anything useful: timestamps printed with ``%g``
+(csail-corrected.log: every line reads 1.13486e+09), clocks running backwards, or garbage
+(infinite-corridor-corrected.log: 1,937 of its 1,941 FLASER lines read 4.29497e+09).
+``check_scan_times`` judges a log by its scans' times in file order, by majority: the times
+are kept when they advance on most steps between consecutive scans *and* most scans arrive
+within the window (are not clamped). Otherwise the reader synthesizes time from file order
+(``synthesized_time``): scan k, and every message between scans k-1 and k, at k / rate.
 """
 
 from __future__ import annotations
 
 import heapq
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from typing import Generic, TypeVar
 
 from core.tours.log_readers.records import LogRecord, ReadStats
@@ -77,3 +86,31 @@ def ordered_records(
         stats.messages[record.message.type] += 1
         yield record.retimed(t_s)
     stats.clamped, stats.max_clamp_s = buffer.clamped, buffer.max_clamp_s
+
+
+@dataclass(frozen=True)
+class TimeCheck:
+    """The verdict on a log's scan times: usable, and why (counts of the steps judged)."""
+
+    usable: bool
+    reason: str
+
+
+def check_scan_times(times_s: Sequence[float], window_s: float = DEFAULT_WINDOW_S) -> TimeCheck:
+    """Whether scan times, in file order, are kept (see the module docstring for the rule)."""
+    steps = len(times_s) - 1
+    if steps < 1:
+        return TimeCheck(True, "fewer than two scans")
+    advancing = sum(b > a for a, b in zip(times_s, times_s[1:]))
+    late, newest = 0, float("-inf")
+    for t_s in times_s:
+        late += t_s < newest - window_s
+        newest = max(newest, t_s)
+    counts = f"{advancing} of {steps} steps advance, {late} of {len(times_s)} scans late"
+    usable = 2 * advancing > steps and 2 * late <= len(times_s)
+    return TimeCheck(usable, counts)
+
+
+def synthesized_time(scans_before: int, rate_hz: float) -> float:
+    """Synthetic time of a message with ``scans_before`` scans before it in the file (s)."""
+    return scans_before / rate_hz

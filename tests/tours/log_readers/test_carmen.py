@@ -151,3 +151,122 @@ def test_log_without_laser_lines_is_an_error(tmp_path):
     path.write_text("ODOM 0 0 0 0 0 0 1.0 nohost 0.5\n")
     with pytest.raises(TourFormatError, match="no FLASER or ROBOTLASER1 line"):
         CarmenLog(path)
+
+
+CSAIL_CORRECTED = DATA / "csail_corrected_head.log.gz"
+INTEL_CORRECTED = DATA / "intel_corrected_head.log.gz"
+
+
+def _scans(log: CarmenLog) -> list:
+    return [r.message for r in log.records() if r.message.type == "scan"]
+
+
+def test_intel_81_83_readings_are_null_and_counted_by_cause():
+    log = CarmenLog(INTEL)
+    nulls = sum(scan.ranges.count(None) for scan in _scans(log))
+    assert nulls == 2153 == log.stats.null_ranges["at or beyond range_max"]
+    assert log.stats.null_ranges == {"at or beyond range_max": 2153}
+
+
+def test_nan_inf_and_negative_range_tokens_are_null(tmp_path):
+    def edit(line: str) -> str:
+        tokens = line.split()
+        tokens[2:6] = ["nan", "inf", "-0.50", "0.00"]
+        return " ".join(tokens)
+
+    log = CarmenLog(_corrupt(tmp_path, 15, edit))
+    first = _scans(log)[0]
+    assert first.ranges[:4] == [None, None, None, 0.0]
+    assert log.stats.null_ranges == {"invalid": 2, "below range_min": 1}
+
+
+def test_a_scan_of_another_beam_count_carries_its_own_geometry(tmp_path):
+    def halve(line: str) -> str:  # keep the even beams of a 180-beam line: 90 beams, 2 deg
+        tokens = line.split()
+        return " ".join(["FLASER", "90", *tokens[2:182:2], *tokens[182:]])
+
+    log = CarmenLog(_corrupt(tmp_path, 17, halve))  # the second FLASER line
+    scans = _scans(log)
+    assert (len(scans), log.stats.own_geometry_scans) == (173, 1)
+    assert log.laser.beam_count == 180 and scans[0].laser is None
+    own = scans[1].laser
+    assert (own.beam_count, own.angle_min) == (90, pytest.approx(-math.pi / 2))
+    assert own.angle_increment == pytest.approx(math.radians(2.0))
+    assert all(scan.laser is None for scan in scans[2:])
+
+
+def test_frontlaser_params_give_the_mount_forward_left_and_ccw(tmp_path):
+    params = [
+        "PARAM robot_frontlaser_offset 0.12 nohost 0",
+        "PARAM robot_frontlaser_side_offset -0.03 nohost 0",
+        "PARAM robot_frontlaser_angular_offset 0.05 nohost 0",
+    ]
+    path = tmp_path / "mounted.clf"
+    aces = [line for line in ACES.read_text().splitlines() if "frontlaser" not in line]
+    path.write_text("\n".join(params + aces) + "\n")
+    mount = CarmenLog(path).laser.mount
+    assert (mount.x, mount.y, mount.theta) == (0.12, -0.03, 0.05)
+
+
+def test_robotlaser1_mount_is_each_lines_laser_pose_in_its_robot_frame(tmp_path):
+    # Robot at (1.1, 2.0) heading 90 deg; the laser 0.30 m ahead, 0.05 m to the right and
+    # turned 0.1 rad counter-clockwise, written in the odometry frame as CARMEN does.
+    x, y, heading = 1.1 + 0.05, 2.0 + 0.30, 1.570796 + 0.1
+    lines = ROBOTLASER1.read_text().splitlines()
+    tokens = lines[-1].split()
+    tokens[-14:-11] = [f"{x:.6f}", f"{y:.6f}", f"{heading:.6f}"]
+    lines[-1] = " ".join(tokens)
+    path = tmp_path / "mounts.clf"
+    path.write_text("\n".join(lines) + "\n")
+    log = CarmenLog(path)
+    first, second = _scans(log)
+    assert first.laser is None and log.stats.own_geometry_scans == 1
+    mount = second.geometry(log.laser).mount
+    assert (mount.x, mount.y, mount.theta) == pytest.approx((0.30, -0.05, 0.1), abs=2e-6)
+
+
+def test_print_rounding_of_a_recomputed_mount_is_not_a_new_geometry(tmp_path):
+    lines = ROBOTLASER1.read_text().splitlines()
+    lines[-1] = lines[-1].replace(" 1.100000 2.220000 ", " 1.100001 2.219999 ", 1)
+    path = tmp_path / "rounded.clf"
+    path.write_text("\n".join(lines) + "\n")
+    log = CarmenLog(path)
+    assert [scan.laser for scan in _scans(log)] == [None, None]
+
+
+def test_percent_g_timestamps_are_replaced_by_file_order_time():
+    log = CarmenLog(CSAIL_CORRECTED)
+    records = list(log.records())
+    assert not log.time_check.usable
+    assert log.time_check.reason == "0 of 9 steps advance, 0 of 10 scans late"
+    scan_t = [r.message.t for r in records if r.scan_index is not None]
+    assert scan_t == pytest.approx([k / 5.0 for k in range(10)])
+    assert log.stats.synthesized_times == len(records) == 131
+    assert log.stats.clamped == 0 and "synthesized from file order at 5" in log.notes
+
+
+def test_corrected_intel_times_are_kept_and_its_zero_stamped_odom_lines_clamped():
+    log = CarmenLog(INTEL_CORRECTED)
+    records = list(log.records())
+    times = [r.message.t for r in records]
+    assert log.time_check.usable and log.stats.synthesized_times == 0
+    assert all(a <= b for a, b in zip(times, times[1:]))
+    assert log.stats.clamped == 9  # the "ODOM ... 0 pippo 0" line after each FLASER but the last
+    assert [r.message.t for r in records if r.scan_index is not None][0] == 32.9068
+
+
+def test_nominal_rate_forces_file_order_time():
+    log = CarmenLog(ACES, nominal_rate_hz=10.0)
+    scans = [r for r in log.records() if r.scan_index is not None]
+    assert [r.message.t for r in scans[:3]] == pytest.approx([0.0, 0.1, 0.2])
+    assert scans[-1].message.t == pytest.approx(17.2)
+
+
+def test_a_one_beam_laser_line_is_malformed(tmp_path):
+    path = _corrupt(
+        tmp_path,
+        15,
+        lambda line: " ".join(["FLASER", "1", *line.split()[2:3], *line.split()[182:]]),
+    )
+    with pytest.raises(TourFormatError, match="FLASER: 1 ranges, a scan needs at least 2"):
+        list(CarmenLog(path).records())

@@ -93,3 +93,11 @@ def test_unknown_class_names_the_object_offset(tmp_path):
 def test_truncated_file_is_an_error(tmp_path):
     with pytest.raises(TourFormatError, match="truncated"):
         list(MrptRawlog(_write(tmp_path, _raw()[:-10])).records())
+
+
+def test_killian_scans_share_the_header_geometry_and_have_no_null_returns():
+    log = MrptRawlog(KILLIAN)
+    scans = [r.message for r in log.records() if r.message.type == "scan"]
+    assert all(scan.laser is None for scan in scans) and log.stats.own_geometry_scans == 0
+    assert log.stats.null_ranges == {}  # every reading is flagged valid and under 81 m
+    assert sum(scan.ranges.count(None) for scan in scans) == 0

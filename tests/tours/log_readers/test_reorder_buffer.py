@@ -1,6 +1,10 @@
 import pytest
 
-from core.tours.log_readers.reorder_buffer import ReorderBuffer
+from core.tours.log_readers.reorder_buffer import (
+    ReorderBuffer,
+    check_scan_times,
+    synthesized_time,
+)
 
 
 def test_items_within_the_window_come_out_sorted_and_stable():
@@ -47,3 +51,26 @@ def test_memory_is_bounded_by_the_window_not_the_stream():
 def test_negative_window_is_rejected():
     with pytest.raises(ValueError):
         ReorderBuffer(window_s=-1.0)
+
+
+def test_scan_times_kept_when_most_advance_and_few_are_late():
+    jittered = [0.0, 0.2, 0.15, 0.4, 0.6, 0.55, 0.8]  # intel.clf-like steps back of 0.05 s
+    check = check_scan_times(jittered, window_s=2.0)
+    assert check.usable and check.reason == "4 of 6 steps advance, 0 of 7 scans late"
+
+
+@pytest.mark.parametrize(
+    "times, reason",
+    [
+        ([1.13486e9] * 5, "0 of 4 steps advance, 0 of 5 scans late"),  # printed with %g
+        ([-0.4, -0.9, -1.3, -1.8], "0 of 3 steps advance, 3 of 4 scans late"),  # runs backwards
+        ([0.0, 4.29497e9, 0.4, 0.6, 0.8, 1.0], "4 of 5 steps advance, 4 of 6 scans late"),
+    ],
+)
+def test_scan_times_replaced_when_they_cannot_order_the_log(times, reason):
+    check = check_scan_times(times, window_s=0.2)
+    assert not check.usable and check.reason == reason
+
+
+def test_synthesized_time_is_scans_before_over_rate():
+    assert [synthesized_time(k, 5.0) for k in range(3)] == pytest.approx([0.0, 0.2, 0.4])

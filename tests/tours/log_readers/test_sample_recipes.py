@@ -27,3 +27,17 @@ def test_aces_recipe_converts_with_all_relations_matched(tmp_path):
         assert reader.header.laser.range_max == 49.99
         nulls = sum(scan.ranges.count(None) for scan in reader if scan.type == "scan")
     assert nulls == 11139  # readings >= 49.99 m in aces.clf (awk count): the logger's "no return"
+
+
+def test_intel_and_csail_recipes_tie_every_reference_pose_to_a_raw_scan(tmp_path):
+    expected = {"intel": (13631, 910), "mit_csail": (1988, 406)}
+    for name, (scans, references) in expected.items():
+        recipe = load_spec(RECIPES / f"{name}.json", ConvertedRecipe)
+        report = convert_recipe(recipe, RECIPES, tmp_path / f"{name}.jsonl.gz")
+        assert (report.scans_in_log, report.scans) == (scans, scans)
+        assert (report.true_poses, report.references_unmatched) == (references, 0)
+        assert report.reference_residual_m == 0.0
+        with TourReader(tmp_path / f"{name}.jsonl.gz") as reader:
+            messages = list(reader)
+        scan_t = {m.t for m in messages if m.type == "scan"}
+        assert all(m.t in scan_t for m in messages if m.type == "true_pose")
