@@ -115,6 +115,29 @@ class OdometryModel(_Section):
     floor_var: float = 1e-4
 
 
+class FrontEndSettings(_Section):
+    """Scan-to-submap matching of every moving scan before it enters a node (``front_end``).
+
+    Defaults: match after two matcher cells of travel or 3 degrees of turn (which moves a
+    wall 12 m away by 0.6 m); search several times the odometry's error over such a step
+    (real logs' headings slip by a few degrees between scans); a field as wide as the laser
+    noise (1-2 cm) plus the 5 cm voxels; a submap of the last 20 matched scans, about one
+    node's travel; accept when at least half the scan's points fall on the submap's walls."""
+
+    enabled: bool = Field(default=True, description="False: nodes from raw odometry")
+    min_travel_m: float = Field(default=0.1, gt=0, description="match after this travel")
+    min_turn_rad: float = Field(default=0.05, gt=0, description="or after this turn")
+    window_m: float = Field(default=0.3, gt=0, description="search half-width, each axis")
+    window_rad: float = Field(default=0.15, gt=0, description="search half-width in angle")
+    sigma_m: float = Field(
+        default=0.05, gt=0, description="likelihood-field width: laser noise plus voxel size"
+    )
+    submap_scans: int = Field(default=20, ge=1, description="matched scans in the submap")
+    min_score: float = Field(
+        default=0.5, gt=0, lt=1, description="a weaker match leaves the odometry prediction"
+    )
+
+
 class ProposalSettings(_Section):
     """Loop-closure proposals (paper 4.1)."""
 
@@ -158,6 +181,7 @@ class EngineConfig(_Section):
     local_map_max_range_m: float = 12.0
     matcher: MatcherSettings = MatcherSettings()
     odometry: OdometryModel = OdometryModel()
+    front_end: FrontEndSettings = FrontEndSettings()
     proposals: ProposalSettings = ProposalSettings()
     labels: LabelSettings = LabelSettings()
 

@@ -20,6 +20,7 @@ from core.mapping.allocentric import (
     NoAllocentricGrounding,
     QueuedDescription,
 )
+from core.mapping.front_end import FrontEnd, NoFrontEnd
 from core.mapping.hearing import Heard, LanguageEvent, hear
 from core.mapping.labels import NodeLabels, Vocabulary
 from core.mapping.loop_closure import (
@@ -66,7 +67,14 @@ class Engine:
     def __init__(self, header: TourHeader, config: EngineConfig) -> None:
         self.config = config
         self.spacing_m = config.node_spacing_m or header.node_spacing_m or DEFAULT_SPACING_M
-        self.builder = NodeBuilder(header.laser, self.spacing_m, config.local_map_max_range_m)
+        self.front_end = (
+            FrontEnd(config.front_end, config.matcher, config.odometry)
+            if config.front_end.enabled
+            else NoFrontEnd()
+        )
+        self.builder = NodeBuilder(
+            header.laser, self.spacing_m, config.local_map_max_range_m, self.front_end
+        )
         self.matcher = ScanMatcher(config.matcher)
         self.verifier = LoopClosureVerifier(
             self.matcher, config.matcher, config.proposals.mahalanobis_gate
@@ -87,9 +95,10 @@ class Engine:
 
     def feed(self, message: Message) -> list[Node]:
         """Take one message; returns the nodes it completed (already in the map)."""
-        finished = list(self.builder.feed(message))
+        due = time.perf_counter()  # a node is due at the scan that ends it: the front end's
+        finished = list(self.builder.feed(message))  # work on that scan counts in its latency
         for node in finished:
-            self.add_node(node)
+            self.add_node(node, due)
         return finished
 
     def finish(self) -> None:
@@ -98,9 +107,10 @@ class Engine:
         if last is not None:
             self.add_node(last)
 
-    def add_node(self, node: Node) -> None:
-        """Algorithm 1 for one new node, over all particles."""
-        started = time.perf_counter()
+    def add_node(self, node: Node, due: float | None = None) -> None:
+        """Algorithm 1 for one new node, over all particles; latency counts from ``due``
+        (a ``time.perf_counter()`` reading), else from now."""
+        started = time.perf_counter() if due is None else due
         self.nodes.append(node)
         heard = hear(node, self.vocabulary)
         self.language.extend(heard.events)
@@ -109,7 +119,11 @@ class Engine:
             self._record(node, started, 0, False)
             return
         temporal = temporal_measurement(
-            self.nodes[-2], node, self.matcher, self.config.matcher, self.config.odometry
+            self.nodes[-2],
+            node,
+            self.matcher,
+            self.config.matcher,
+            self.config.odometry,
         )
         proposed = []
         for particle in self.particles:

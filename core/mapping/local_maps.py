@@ -139,8 +139,22 @@ def build_local_map(
     """
     if max_range_m <= 0.0:
         raise LocalMapError(f"max_range_m must be positive, got {max_range_m}")
+    return local_map_from_points(
+        [
+            (scan_points_base(ranges_m, beam_angles_rad, T_base_laser, max_range_m), T_node_base)
+            for ranges_m, T_node_base in scans
+        ],
+        voxel_m,
+    )
+
+
+def local_map_from_points(
+    scans: Sequence[tuple[np.ndarray, PoseLike]], voxel_m: float = DEFAULT_VOXEL_M
+) -> LocalMap:
+    """A node's local map from (points_base (k, 2), T_node_base (x, y, theta)) pairs:
+    each scan's returns, already in the base frame, mapped into the node frame, the union
+    voxel-downsampled at ``voxel_m``."""
     chunks = [np.zeros((0, 2))]
-    for ranges_m, T_node_base in scans:
-        points_base = scan_points_base(ranges_m, beam_angles_rad, T_base_laser, max_range_m)
+    for points_base, T_node_base in scans:
         chunks.append(transform_points(points_base, T_node_base))
     return LocalMap(voxel_downsample(np.concatenate(chunks), voxel_m))

@@ -3,8 +3,11 @@
 The node builder turns the tour's message stream into finished nodes. Node k starts at
 the first scan after the robot has travelled ``spacing`` since node k-1 started; it owns
 the scans (and utterances) that arrive while it is current, and is *finished* (handed to
-the engine) when node k+1 starts. Its pose is the odometry pose at its first scan.
-Nodes are values shared by every particle: only their poses differ between particles.
+the engine) when node k+1 starts. Its pose is the pose at its first scan, from the
+builder's pose source: the front end's corrected trajectory (``core.mapping.front_end``),
+or raw odometry (``NoFrontEnd``). Each scan is placed with its own laser geometry when it
+carries one (``scan.laser``), else the header's. Nodes are values shared by every
+particle: only their poses differ between particles.
 """
 
 from __future__ import annotations
@@ -15,7 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.mapping.local_maps import LocalMap, build_local_map
+from core.mapping.front_end import NoFrontEnd, PoseSource
+from core.mapping.local_maps import LocalMap, local_map_from_points, scan_points_base
 from core.se2 import between
 from core.tours.format import (
     LaserGeometry,
@@ -28,7 +32,9 @@ from core.tours.format import (
 
 @dataclass(frozen=True)
 class Node:
-    """A finished place: id, start time, odometry pose, local map, what was said there."""
+    """A finished place: id, start time, pose (odometry or corrected), local map, what was
+    said there; ``step_covariance`` is the pose source's tangent covariance of this node
+    relative to the previous one (None: use the odometry model)."""
 
     id: int
     t: float
@@ -39,6 +45,7 @@ class Node:
     travelled_m: float = 0.0
     scan_t: tuple[float, ...] = ()
     T_node_scans: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    step_covariance: np.ndarray | None = None
 
 
 @dataclass
@@ -46,6 +53,7 @@ class _OpenNode:
     t: float
     T_odom_node: np.ndarray
     travelled_m: float
+    step_covariance: np.ndarray | None = None
     scans: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
     scan_t: list[float] = field(default_factory=list)
     utterances: list[UtteranceMessage] = field(default_factory=list)
@@ -54,12 +62,18 @@ class _OpenNode:
 class NodeBuilder:
     """Consumes messages, yields finished nodes (``feed``), and the last one (``finish``)."""
 
-    def __init__(self, laser: LaserGeometry, spacing_m: float, max_range_m: float) -> None:
+    def __init__(
+        self,
+        laser: LaserGeometry,
+        spacing_m: float,
+        max_range_m: float,
+        poses: PoseSource | None = None,
+    ) -> None:
         self.laser = laser
         self.spacing_m = spacing_m
-        self.max_range_m = min(max_range_m, laser.range_max)
-        self._angles = laser.beam_angles_rad()
-        self._mount = np.array([laser.mount.x, laser.mount.y, laser.mount.theta])
+        self.local_range_m = max_range_m
+        self.poses: PoseSource = NoFrontEnd() if poses is None else poses
+        self._geometries: dict[LaserGeometry, tuple[np.ndarray, np.ndarray]] = {}
         self._latest_odom: np.ndarray | None = None
         self._last_xy: np.ndarray | None = None
         self._travelled_m = 0.0
@@ -84,19 +98,34 @@ class NodeBuilder:
         )
         if odom is None:
             return  # no odometry yet: the scan cannot be placed
+        points_base = self._points_base(scan)
+        pose = self.poses.correct(odom, points_base)
         if self._last_xy is not None:
-            self._travelled_m += float(np.hypot(*(odom[:2] - self._last_xy)))
-        self._last_xy = odom[:2]
+            self._travelled_m += float(np.hypot(*(pose[:2] - self._last_xy)))
+        self._last_xy = pose[:2]
         if self._open is None or self._travelled_m - self._open.travelled_m >= self.spacing_m:
+            step_covariance = None if self._open is None else self.poses.segment_covariance()
             finished = self._close(t_due=scan.t)
             if finished is not None:
                 yield finished
-            self._open = _OpenNode(scan.t, odom, self._travelled_m, utterances=self._pending)
+            self.poses.start_segment()
+            self._open = _OpenNode(
+                scan.t, pose, self._travelled_m, step_covariance, utterances=self._pending
+            )
             self._pending = []
-        self._open.scans.append(
-            (scan.ranges_m(self.laser.range_max), between(self._open.T_odom_node, odom))
-        )
+        self._open.scans.append((points_base, between(self._open.T_odom_node, pose)))
         self._open.scan_t.append(scan.t)
+
+    def _points_base(self, scan: ScanMessage) -> np.ndarray:
+        """The scan's returns (k, 2) in the base frame, with the scan's own geometry;
+        missing and max-range returns are no points."""
+        laser = scan.geometry(self.laser)
+        if laser not in self._geometries:
+            mount = np.array([laser.mount.x, laser.mount.y, laser.mount.theta])
+            self._geometries[laser] = (laser.beam_angles_rad(), mount)
+        angles, mount = self._geometries[laser]
+        max_range_m = min(self.local_range_m, laser.range_max)
+        return scan_points_base(scan.ranges_m(laser.range_max), angles, mount, max_range_m)
 
     def _close(self, t_due: float) -> Node | None:
         if self._open is None:
@@ -106,13 +135,12 @@ class NodeBuilder:
             t=self._open.t,
             t_due=t_due,
             T_odom_node=self._open.T_odom_node,
-            local_map=build_local_map(
-                self._open.scans, self._angles, self._mount, self.max_range_m
-            ),
+            local_map=local_map_from_points(self._open.scans),
             utterances=tuple(self._open.utterances),
             travelled_m=self._open.travelled_m,
             scan_t=tuple(self._open.scan_t),
             T_node_scans=np.array([T for _, T in self._open.scans]).reshape(-1, 3),
+            step_covariance=self._open.step_covariance,
         )
         self._next_id += 1
         self._open = None

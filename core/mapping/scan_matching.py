@@ -73,9 +73,9 @@ class _Window:
 class ScanMatcher:
     """Matches local maps; stateless apart from its configuration."""
 
-    def __init__(self, config: MatcherSettings | None = None) -> None:
+    def __init__(self, config: MatcherSettings | None = None, memo_size: int = 256) -> None:
         self.config = MatcherSettings() if config is None else config
-        self._memo = _MapMemo(self.config)
+        self._memo = _MapMemo(self.config, memo_size)
 
     def match(
         self,
@@ -136,10 +136,9 @@ class _MapMemo:
     """Fields and scored point sets of recent local maps, by identity: local maps are
     immutable, and a node is matched many times (temporal edge, candidates, particles)."""
 
-    SIZE = 256
-
-    def __init__(self, config: MatcherSettings) -> None:
+    def __init__(self, config: MatcherSettings, size: int = 256) -> None:
         self.config = config
+        self.size = size
         self._fields: dict[int, tuple[np.ndarray, LikelihoodField]] = {}
         self._points: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
@@ -164,7 +163,7 @@ class _MapMemo:
         key = id(local_map.points_node)
         hit = memo.get(key)
         if hit is None or hit[0] is not local_map.points_node:
-            if len(memo) >= self.SIZE:
+            if len(memo) >= self.size:
                 memo.pop(next(iter(memo)))
             hit = memo[key] = (local_map.points_node, make(local_map.points_node))
         return hit[1]

@@ -1,0 +1,154 @@
+"""The front end: each moving scan matched against a submap of the recent corrected scans.
+
+Sensor processing shared by every particle (DESIGN.md "Front end"; the local SLAM of
+Cartographer, Hector and KISS-ICP). Odometry predicts each scan's pose; once the robot has
+moved ``min_travel_m`` or turned ``min_turn_rad`` since the last matched scan (a motion
+filter), the project's correlative matcher searches a small window around the prediction
+against a local map of the last ``submap_scans`` matched scans. The match, fused with the
+odometry prediction by their covariances (so a corridor's unconstrained axis keeps the
+odometry), replaces the prediction and the scan joins the submap. Nodes take their poses and
+local maps from this corrected trajectory. The front end also keeps the tangent covariance
+of the trajectory since the last ``start_segment`` (a node's start), for temporal edges.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import deque
+from typing import Protocol
+
+import numpy as np
+
+from core.config import FrontEndSettings, MatcherSettings, OdometryModel
+from core.mapping.covariances import chained, odometry_covariance, to_tangent
+from core.mapping.local_maps import LocalMap, voxel_downsample
+from core.mapping.scan_matching import ScanMatcher
+from core.se2 import between, compose, transform_points, wrap_angle
+
+logger = logging.getLogger(__name__)
+
+
+class PoseSource(Protocol):
+    """Where a scan's pose comes from: raw odometry, or odometry corrected by matching."""
+
+    def correct(self, odom: np.ndarray, points_base: np.ndarray) -> np.ndarray:
+        """The pose (x, y, theta) of the scan taken at odometry pose ``odom``."""
+        ...
+
+    def start_segment(self) -> None:
+        """Begin a new trajectory segment (a node starts at the last corrected scan)."""
+        ...
+
+    def segment_covariance(self) -> np.ndarray | None:
+        """Tangent covariance of the last scan's pose relative to the segment's start;
+        None when the source has no model of its own (temporal edges use odometry's)."""
+        ...
+
+
+class NoFrontEnd:
+    """The null front end: scans are placed by raw odometry, as without a front end."""
+
+    def correct(self, odom: np.ndarray, points_base: np.ndarray) -> np.ndarray:
+        """The odometry pose itself."""
+        return odom
+
+    def start_segment(self) -> None:
+        """Nothing to track."""
+
+    def segment_covariance(self) -> np.ndarray | None:
+        """No model of its own."""
+        return None
+
+
+class FrontEnd:
+    """Scan-to-submap matching with a motion filter; one instance per engine (all particles)."""
+
+    def __init__(
+        self, settings: FrontEndSettings, matcher: MatcherSettings, odometry: OdometryModel
+    ) -> None:
+        self.settings = settings
+        self.odometry = odometry
+        self.matcher = ScanMatcher(
+            matcher.model_copy(update={"sigma_m": settings.sigma_m, "min_score": 0.0}),
+            memo_size=2,
+        )
+        self._submap: deque[np.ndarray] = deque(maxlen=settings.submap_scans)
+        self._reference: LocalMap | None = None
+        self._pose: np.ndarray | None = None  # corrected pose of the last scan
+        self._odom = np.zeros(3)  # its odometry pose
+        self._matched_pose = np.zeros(3)  # corrected pose of the last matched scan
+        self._matched_odom = np.zeros(3)
+        self._segment_at_match = np.zeros((3, 3))  # segment covariance at that scan
+        self.matched = 0
+        self.rejected = 0
+
+    def correct(self, odom: np.ndarray, points_base: np.ndarray) -> np.ndarray:
+        """The corrected pose of one scan (x, y, theta) from its odometry pose and returns."""
+        if self._pose is None:
+            self._pose = np.asarray(odom, dtype=float)
+            self._odom = self._pose
+            self._accept(self._pose, points_base, np.zeros((3, 3)))
+            return self._pose
+        since_match = between(self._matched_odom, odom)
+        self._pose = compose(self._matched_pose, since_match)
+        self._odom = np.asarray(odom, dtype=float)
+        moved = np.hypot(since_match[0], since_match[1]) >= self.settings.min_travel_m
+        if moved or abs(since_match[2]) >= self.settings.min_turn_rad:
+            self._match(since_match, points_base)
+        return self._pose
+
+    def start_segment(self) -> None:
+        """A node starts at the last scan: covariances count from its pose."""
+        if self._pose is None:
+            return
+        self._segment_at_match = np.zeros((3, 3))
+        self._matched_pose, self._matched_odom = self._pose, self._odom
+
+    def segment_covariance(self) -> np.ndarray | None:
+        """Tangent covariance of the last scan relative to the segment's start."""
+        since_match = between(self._matched_odom, self._odom)
+        return chained(
+            self._segment_at_match, since_match, odometry_covariance(since_match, self.odometry)
+        )
+
+    def submap_points(self) -> np.ndarray:
+        """The submap's points (n, 2) in the front end's frame (empty before any scan)."""
+        return np.zeros((0, 2)) if self._reference is None else self._reference.points_node
+
+    def _match(self, since_match: np.ndarray, points_base: np.ndarray) -> None:
+        """Match the scan at the predicted pose; fuse, then take it into the submap."""
+        assert self._pose is not None and self._reference is not None
+        predicted_cov = odometry_covariance(since_match, self.odometry)
+        query = LocalMap(points_base)
+        if not self.matcher.can_match(self._reference, query):
+            self.rejected += 1
+            self._accept(self._pose, points_base, predicted_cov)
+            return
+        s = self.settings
+        result = self.matcher.match(
+            self._reference, query, self._pose, (s.window_m, s.window_m, s.window_rad)
+        )
+        if result.score < s.min_score:
+            self.rejected += 1
+            self._accept(self._pose, points_base, predicted_cov)
+            return
+        self.matched += 1
+        # the match in the predicted pose's tangent space, fused with the odometry prior
+        innovation = between(self._pose, result.pose)
+        match_cov = to_tangent(result.covariance, float(self._pose[2]))
+        gain = predicted_cov @ np.linalg.inv(predicted_cov + match_cov)
+        fused_cov = (np.eye(3) - gain) @ predicted_cov
+        step = gain @ innovation
+        step[2] = wrap_angle(step[2])
+        self._accept(compose(self._pose, step), points_base, fused_cov)
+
+    def _accept(self, pose: np.ndarray, points_base: np.ndarray, step_cov: np.ndarray) -> None:
+        since_match = between(self._matched_pose, pose)
+        self._segment_at_match = chained(self._segment_at_match, since_match, step_cov)
+        self._pose = self._matched_pose = pose
+        self._matched_odom = self._odom
+        self._submap.append(transform_points(points_base, pose))
+        points = voxel_downsample(
+            np.concatenate(list(self._submap)), self.matcher.config.resolution_m
+        )
+        self._reference = LocalMap(points)
