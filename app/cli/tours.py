@@ -110,6 +110,7 @@ def _convert(args: argparse.Namespace) -> int:
         args.input,
         args.output,
         relations=args.relations,
+        reference=args.reference,
         decimate=args.decimate,
         name=args.name,
         skip_malformed=args.skip_malformed,
@@ -195,6 +196,10 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     convert.add_argument(
         "--relations",
         help="Freiburg .relations file (default: next to the log with the same stem, if present)",
+    )
+    convert.add_argument(
+        "--reference",
+        help="a corrected CARMEN log of the same run: its poses become true_pose messages",
     )
     convert.add_argument("--decimate", type=int, default=1, help="keep every k-th scan")
     convert.add_argument("--name", help="tour name (default: the log's stem)")

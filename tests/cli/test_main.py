@@ -57,6 +57,18 @@ def test_convert_reports_counts(tmp_path: Path, capsys: pytest.CaptureFixture) -
     assert "scans: 173" in capsys.readouterr().out
 
 
+def test_convert_takes_a_corrected_log_as_reference(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    out = tmp_path / "intel.jsonl.gz"
+    raw, corrected = DATA / "intel_head260.clf.gz", DATA / "intel_corrected_head.log.gz"
+    assert main(["convert", str(raw), str(out), "--reference", str(corrected)]) == 0
+    printed = capsys.readouterr().out
+    assert "true poses: 10" in printed and "references unmatched: 0" in printed
+    assert main(["tour", "info", str(out)]) == 0
+    assert "true_poses: 10" in capsys.readouterr().out
+
+
 def test_convert_bad_log_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     bad = tmp_path / "bad.clf"
     bad.write_text("FLASER 3 1 2\n")
