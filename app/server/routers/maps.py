@@ -14,7 +14,10 @@ from fastapi.responses import PlainTextResponse, Response
 from app.server import exports, worker
 from app.server.auth import ReviewerOrGuide, SessionDep, SettingsDep
 from app.server.worker import Mode
+from app.session.session import Session
+from app.settings import Settings
 from core.formats import ros_map
+from core.mapping.occupancy import OccupancyGrid
 
 router = APIRouter(prefix="/api/sessions/{session_id}", dependencies=[ReviewerOrGuide])
 Resolution = Annotated[float, Query(ge=0.02, le=1.0)]
@@ -43,6 +46,15 @@ async def result(session: SessionDep, settings: SettingsDep, mode: Mode = "seman
     )
 
 
+async def _top_grid(
+    session: Session, settings: Settings, mode: Mode, resolution_m: float
+) -> OccupancyGrid:
+    """The top particle's occupancy grid, built on the session's worker."""
+    return await worker.query(
+        session, mode, lambda e, d: exports.top_grid(e, resolution_m), settings
+    )
+
+
 @router.get("/export/map.pgm", tags=["exports"])
 async def map_pgm(
     session: SessionDep,
@@ -50,9 +62,7 @@ async def map_pgm(
     mode: Mode = "semantic",
     resolution_m: Resolution = 0.1,
 ) -> Response:
-    grid = await worker.query(
-        session, mode, lambda e, d: exports.top_grid(e, resolution_m), settings
-    )
+    grid = await _top_grid(session, settings, mode, resolution_m)
     return Response(ros_map.pgm_bytes(grid), media_type="image/x-portable-graymap")
 
 
@@ -63,9 +73,7 @@ async def map_yaml(
     mode: Mode = "semantic",
     resolution_m: Resolution = 0.1,
 ) -> PlainTextResponse:
-    grid = await worker.query(
-        session, mode, lambda e, d: exports.top_grid(e, resolution_m), settings
-    )
+    grid = await _top_grid(session, settings, mode, resolution_m)
     return PlainTextResponse(ros_map.map_yaml(grid), media_type="application/yaml")
 
 

@@ -54,7 +54,8 @@ def _count(token: str, what: str) -> int:
     return int(value)
 
 
-def _pose(tokens: list[str], what: str) -> Pose2:
+def pose_of(tokens: list[str], what: str) -> Pose2:
+    """Three tokens (x, y, theta) as a pose; MalformedLine naming ``what``."""
     x, y, theta = (number(token, what) for token in tokens)
     return Pose2(x=x, y=y, theta=theta)
 
@@ -99,7 +100,7 @@ def parse_flaser(tokens: list[str]) -> LaserLine:
     return LaserLine(
         "FLASER",
         _ranges(tokens[2 : 2 + n], "FLASER"),
-        odom=_pose(tokens[n + 5 : n + 8], "FLASER odom pose"),
+        odom=pose_of(tokens[n + 5 : n + 8], "FLASER odom pose"),
         ipc_t=number(tokens[-3], "FLASER ipc timestamp"),
         logger_t=number(tokens[-1], "FLASER logger timestamp"),
     )
@@ -129,7 +130,7 @@ def parse_robotlaser1(tokens: list[str]) -> LaserLine:
             f"ROBOTLASER1: {len(tokens)} tokens, expected {expected} for {n}"
             f" ranges and {remissions} remissions"
         )
-    laser, robot = _pose(tail[0:3], "ROBOTLASER1 laser pose"), _pose(tail[3:6], "robot pose")
+    laser, robot = pose_of(tail[0:3], "ROBOTLASER1 laser pose"), pose_of(tail[3:6], "robot pose")
     return LaserLine(
         "ROBOTLASER1",
         _ranges(tokens[9 : 9 + n], "ROBOTLASER1"),
@@ -147,7 +148,7 @@ def parse_odom(tokens: list[str]) -> OdometryMessage:
     """Parse the tokens of an ODOM line."""
     if len(tokens) != ODOM_TOKENS:
         raise MalformedLine(f"ODOM: {len(tokens)} tokens, expected {ODOM_TOKENS}")
-    pose = _pose(tokens[1:4], "ODOM pose")
+    pose = pose_of(tokens[1:4], "ODOM pose")
     return OdometryMessage(
         t=number(tokens[-1], "ODOM logger timestamp"), x=pose.x, y=pose.y, theta=pose.theta
     )

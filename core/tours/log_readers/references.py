@@ -24,7 +24,7 @@ import numpy as np
 
 from core.errors import TourFormatError
 from core.tours.format import Pose2, ScanMessage, TruePoseMessage
-from core.tours.log_readers.carmen_lines import MalformedLine, number
+from core.tours.log_readers.carmen_lines import MalformedLine, parse_flaser, pose_of
 from core.tours.log_readers.records import LogRecord, LogSource
 from core.tours.log_readers.source_files import open_text
 
@@ -78,14 +78,12 @@ def read_corrected(path: str | Path) -> list[CorrectedScan]:
             if not tokens or tokens[0] != "FLASER":
                 continue
             try:
-                n = int(number(tokens[1], "FLASER beam count")) if len(tokens) > 1 else -1
-                if n < 0 or len(tokens) != n + 11:
-                    raise MalformedLine(f"FLASER: {len(tokens)} tokens for {n} ranges")
-                ranges = [number(token, "FLASER range") for token in tokens[2 : 2 + n]]
-                x, y, theta = (number(token, "FLASER pose") for token in tokens[n + 2 : n + 5])
+                laser = parse_flaser(tokens)
+                n = len(laser.ranges_m)  # the corrected pose precedes the odometry pose
+                pose = pose_of(tokens[n + 2 : n + 5], "FLASER pose")
             except MalformedLine as error:
                 raise TourFormatError(path, line_number, str(error)) from None
-            scans.append(CorrectedScan(line_number, np.array(ranges), Pose2(x=x, y=y, theta=theta)))
+            scans.append(CorrectedScan(line_number, np.array(laser.ranges_m), pose))
     return scans
 
 
