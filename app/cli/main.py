@@ -11,10 +11,10 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 
-from app.cli import bench, language, replay, serve, tours
+from app.cli import bench, bridge, language, replay, serve, tours
 from core.errors import SemanticMapsError
 
-GROUPS = (tours, replay, language, bench, serve)
+GROUPS = (tours, replay, language, bench, serve, bridge)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -10,6 +10,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from app.cli.recordings import add_recording_arguments
+
 if TYPE_CHECKING:
     from core.tours.revisits import Revisit
     from core.tours.summary import TourSummary
@@ -104,8 +106,11 @@ def _tour_list(args: argparse.Namespace) -> int:
 
 
 def _convert(args: argparse.Namespace) -> int:
+    from app.cli.recordings import convert_mcap, reader_options
     from core.tours.log_readers import convert_log
 
+    if (exported := convert_mcap(args)) is not None:
+        return exported
     report = convert_log(
         args.input,
         args.output,
@@ -113,12 +118,20 @@ def _convert(args: argparse.Namespace) -> int:
         reference=args.reference,
         decimate=args.decimate,
         name=args.name,
-        skip_malformed=args.skip_malformed,
+        **reader_options(args),
     )
     print(f"wrote {args.output}")
     for name, value in dataclasses.asdict(report).items():
         if name not in ("source", "output"):
             print(f"{name.replace('_', ' ')}: {value}")
+    return 0
+
+
+def _tour_probe(args: argparse.Namespace) -> int:
+    from app.cli.recordings import format_probe
+    from core.tours.log_readers.ros_topics import probe
+
+    print(format_probe(probe(args.recording)))
     return 0
 
 
@@ -187,12 +200,22 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         help="along a long revisit, report one point every so many metres",
     )
     drift.set_defaults(run=_tour_drift)
+    probe = tour.add_parser(
+        "probe",
+        help="list a ROS 1 bag's, ROS 2 bag's or MCAP file's topics and suggest convert flags",
+    )
+    probe.add_argument("recording", help=".bag file, ROS 2 bag folder, or .mcap file")
+    probe.set_defaults(run=_tour_probe)
 
     convert = commands.add_parser(
-        "convert", help="convert a real log (CARMEN .clf/.log, MRPT .rawlog) to the tour format"
+        "convert",
+        help="convert a real log (CARMEN .clf/.log, MRPT .rawlog, ROS 1 .bag, ROS 2 bag, MCAP) "
+        "to the tour format, or a tour to MCAP (OUT.mcap) and back",
     )
-    convert.add_argument("input")
-    convert.add_argument("output", help="tour file to write (.jsonl or .jsonl.gz)")
+    convert.add_argument("input", help="log, recording, tour file or sample tour name")
+    convert.add_argument(
+        "output", help="tour file to write (.jsonl or .jsonl.gz), or .mcap to export a tour"
+    )
     convert.add_argument(
         "--relations",
         help="Freiburg .relations file (default: next to the log with the same stem, if present)",
@@ -208,6 +231,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         action="store_true",
         help="count malformed log lines instead of stopping at the first",
     )
+    add_recording_arguments(convert)
     convert.set_defaults(run=_convert)
 
     make = commands.add_parser("make-tours", help="regenerate sample tours from recipes")

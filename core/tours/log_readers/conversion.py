@@ -28,6 +28,9 @@ from core.tours.log_readers.relations import (
     relation_times,
     to_tour_time,
 )
+from core.tours.log_readers.ros_log import RosLog
+from core.tours.log_readers.ros_recordings import SUFFIXES as ROS_SUFFIXES
+from core.tours.log_readers.ros_recordings import is_ros2_bag_folder
 from core.tours.log_readers.source_files import log_stem, log_suffix
 from core.tours.recipes import ConvertedRecipe, NarrationEntry, NarrationSpec, load_spec
 
@@ -38,6 +41,7 @@ RADISH_ATTRIBUTION = (
     "Freiburg slamevaluation data sets, via MOLAorg/mola_test_datasets"
 )
 READERS = {".clf": CarmenLog, ".log": CarmenLog, ".rawlog": MrptRawlog}
+READERS |= dict.fromkeys(ROS_SUFFIXES, RosLog)
 
 
 @dataclass(frozen=True)
@@ -75,8 +79,9 @@ class ConversionReport:
 
 
 def open_log(path: str | Path, **reader_options: Any) -> LogSource:
-    """The reader for a log, chosen by suffix (``.clf``/``.log``/``.rawlog``, maybe ``.gz``)."""
-    reader = READERS.get(log_suffix(path))
+    """The reader for a log, chosen by suffix (``.clf``/``.log``/``.rawlog``, maybe ``.gz``;
+    ``.bag``, ``.db3``, ``.mcap``), or a ROS 2 bag folder."""
+    reader = RosLog if is_ros2_bag_folder(Path(path)) else READERS.get(log_suffix(path))
     if reader is None:
         raise TourFormatError(
             path,

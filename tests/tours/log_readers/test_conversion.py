@@ -35,9 +35,9 @@ def test_read_log_dispatches_on_suffix_and_counts():
 
 
 def test_unknown_suffix_is_an_error(tmp_path):
-    path = tmp_path / "tour.bag"
+    path = tmp_path / "tour.xyz"
     path.write_bytes(b"")
-    with pytest.raises(TourFormatError, match="unknown log type '.bag'"):
+    with pytest.raises(TourFormatError, match="unknown log type '.xyz'"):
         read_log(path)
 
 
