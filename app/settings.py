@@ -11,6 +11,7 @@ only reads.
 from __future__ import annotations
 
 import hmac
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Literal
@@ -31,13 +32,49 @@ class Settings(BaseSettings):
     viser_port: int = Field(default=8080, ge=0, le=65535)
     guide_token: str | None = None
     reviewer_token: str | None = None
-    sessions_dir: Path | None = Field(
+    data_dir: Path | None = Field(
         default=None,
         description=(
-            "where uploaded tours are kept while their session lives; None: a temporary folder"
+            "where sessions live across restarts: their journals and uploaded tours; None:"
+            " sessions_dir if set, else $XDG_DATA_HOME/semantic-maps (~/.local/share/...)"
+        ),
+    )
+    sessions_dir: Path | None = Field(
+        default=None, description="the data folder's older name, used when data_dir is unset"
+    )
+    journal_fsync_s: float = Field(
+        default=1.0,
+        ge=0.0,
+        description=(
+            "journals are flushed to the OS after every record (a killed server loses nothing)"
+            " and fsync'd at most this long after a record, and on every control (0: always)"
         ),
     )
     max_upload_bytes: int = Field(default=256 * 2**20, gt=0)
+    max_tour_bytes: int = Field(
+        default=2 * 2**30, gt=0, description="largest upload once decompressed"
+    )
+    max_tour_lines: int = Field(default=5_000_000, gt=0, description="lines in an upload")
+    max_line_bytes: int = Field(default=4 * 2**20, gt=0, description="longest line of an upload")
+    validation_timeout_s: float = Field(
+        default=120.0, gt=0.0, description="time to check an upload's every line"
+    )
+    max_time_jump_s: float = Field(
+        default=3600.0,
+        gt=0.0,
+        description="largest step of a session's clock from one message to the next",
+    )
+    finished_ttl_s: float = Field(
+        default=3600.0,
+        gt=0.0,
+        description=(
+            "finished and failed sessions are deleted this long after their last command,"
+            " and sooner when a new session needs their slot"
+        ),
+    )
+    idle_ttl_s: float = Field(
+        default=7 * 86400.0, gt=0.0, description="any other session idle this long is deleted"
+    )
     max_message_bytes: int = Field(
         default=2**20,
         gt=0,
@@ -55,6 +92,13 @@ class Settings(BaseSettings):
         ),
     )
     command_timeout_s: float = Field(default=120.0, gt=0.0)
+
+    def data_folder(self) -> Path:
+        """Where journals and uploads are kept (see ``data_dir``)."""
+        if self.data_dir is not None or self.sessions_dir is not None:
+            return Path(self.data_dir or self.sessions_dir or ".")
+        base = os.environ.get("XDG_DATA_HOME") or Path.home() / ".local" / "share"
+        return Path(base) / "semantic-maps"
 
     @property
     def auth_enabled(self) -> bool:

@@ -1,8 +1,15 @@
-"""Shared fixtures: a small hand-made tour file."""
+"""Shared fixtures: a small hand-made tour file.
+
+Every server a test starts, in process or as a subprocess, journals its sessions into one
+temporary data folder of this run (SEMANTIC_MAPS_DATA_DIR), never into the user's: a later
+run must not restore an earlier run's sessions.
+"""
 
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -19,6 +26,8 @@ from core.tours.format import (
     UtteranceMessage,
 )
 from core.tours.io import write_tour
+
+os.environ.setdefault("SEMANTIC_MAPS_DATA_DIR", tempfile.mkdtemp(prefix="semantic-maps-tests-"))
 
 
 def square_walk_messages(side_m: float = 10.0, steps: int = 40) -> list:

@@ -1,53 +1,31 @@
 """The FastAPI app: ``create_app(settings)``, its lifespan and its error handling.
 
-``create_app`` builds nothing heavy: its lifespan creates the ``SessionManager`` (and stops
-every session on shutdown). Project errors become a 4xx with their message. The routes live
-in ``app.server.routers`` (one router per resource), their dependencies in
+``create_app`` builds nothing heavy: its lifespan creates the ``SessionManager``, restores
+the sessions journaled in the data folder, makes ``serve``'s own session (pinned: not
+journaled, not deletable), and stops every session on shutdown (their journals stay). Every
+refusal is an ``ErrorBody`` (``app.server.errors``). The routes live in
+``app.server.routers`` (one router per resource), their dependencies in
 ``app.server.auth``. REST is under ``/api`` (see ``/docs``); the websockets under ``/ws``.
 """
 
 from __future__ import annotations
 
+import logging
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI, Request
+from fastapi import FastAPI
 from fastapi.concurrency import run_in_threadpool
-from fastapi.responses import JSONResponse
 
-from app.server import exports
+from app.server import access_log, errors
+from app.server.errors import STATUS, status_of
 from app.server.routers import maps, replay, sessions, sockets
-from app.session.errors import SessionBusy, SessionConflict, SessionLimit, SessionNotFound
 from app.session.manager import SessionManager
-from app.session.protocol import ProtocolError
-from app.session.tour_sources import UploadError, UploadTooLarge
 from app.settings import Settings
-from core.errors import SemanticMapsError, TourFormatError, UnknownTourError
 
-STATUS = {
-    SessionNotFound: 404,
-    UnknownTourError: 404,
-    exports.UnknownLabel: 404,
-    SessionConflict: 409,
-    exports.EmptyMap: 409,
-    UploadTooLarge: 413,
-    TourFormatError: 422,
-    ProtocolError: 422,
-    UploadError: 422,
-    SessionLimit: 429,
-    SessionBusy: 503,
-}
+__all__ = ["STATUS", "create_app", "status_of"]
+log = logging.getLogger(__name__)
 ROUTERS = (sessions.router, replay.router, maps.router, sockets.router)
-
-
-def status_of(error: SemanticMapsError) -> int:
-    """The HTTP status of a project error: its most specific entry in STATUS, else 400."""
-    return next((code for kind, code in STATUS.items() if isinstance(error, kind)), 400)
-
-
-async def project_error(request: Request, error: SemanticMapsError) -> JSONResponse:
-    """A project error as a 4xx whose ``detail`` is the error's message."""
-    return JSONResponse({"detail": str(error)}, status_code=status_of(error))
 
 
 def create_app(
@@ -58,11 +36,15 @@ def create_app(
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        app.state.manager = SessionManager(settings)
+        manager = app.state.manager = SessionManager(settings)
+        restored = await run_in_threadpool(manager.restore)
+        if restored:
+            log.info("restored %d sessions from %s", len(restored), manager.data_dir)
         if on_start is not None:
-            on_start(app.state.manager)
+            with manager.pinning():
+                on_start(manager)
         yield
-        await run_in_threadpool(app.state.manager.close)
+        await run_in_threadpool(manager.close)
 
     app = FastAPI(
         title="semantic-maps",
@@ -70,7 +52,8 @@ def create_app(
         summary="Semantic maps from narrated robot tours: sessions, replay control, exports",
     )
     app.state.settings = settings
-    app.exception_handler(SemanticMapsError)(project_error)
+    errors.install(app)
+    access_log.install()
     for router in ROUTERS:
         app.include_router(router)
     return app

@@ -16,7 +16,7 @@ from fastapi.concurrency import run_in_threadpool
 
 from app.session.driver import ReplayDriver
 from app.session.errors import SessionConflict
-from app.session.protocol import Control, SessionInfo
+from app.session.protocol import Control
 from app.session.session import Session
 from app.settings import Settings
 from core.mapping.engine import Engine
@@ -30,9 +30,12 @@ async def answer(future: Future, settings: Settings) -> Any:
     return await asyncio.wait_for(asyncio.wrap_future(future), settings.command_timeout_s)
 
 
-async def control(session: Session, command: Control, settings: Settings) -> SessionInfo:
-    """Run a control command on the session's worker; the session's info after it."""
-    future = await run_in_threadpool(session.control, command)
+async def control(
+    session: Session, command: Control, settings: Settings, input_seq: int | None = None
+) -> Any:
+    """Run a control command on the session's worker; the session's info after it (or
+    ``DUPLICATE`` if the sender sent ``input_seq`` before)."""
+    future = await run_in_threadpool(session.control, command, input_seq)
     return await answer(future, settings)
 
 

@@ -5,6 +5,8 @@ the world through its ``Publisher`` alone. Pacing is ``app.session.pacing``. A s
 the current position rebuilds the engines and re-runs the tour from its start without
 events, then sends one ``session_state`` with ``reset``. ``truth`` collects the ground truth
 of every message fed since the last rebuild, for the scene's true path and the exports.
+Every input, control and change of state is journaled before it is applied, with the message
+index reached; ``app.session.restore`` re-feeds the journal after a restart.
 """
 
 from __future__ import annotations
@@ -15,8 +17,7 @@ import time
 from collections.abc import Generator, Iterator
 from typing import Any
 
-import numpy as np
-
+from app.session.journal import NULL_JOURNAL, Journal
 from app.session.pacing import Pacer
 from app.session.protocol import (
     Control,
@@ -30,17 +31,17 @@ from app.session.protocol import (
     StepControl,
     UtteranceEvent,
     _Event,
+    heard,
     speed_factor,
 )
 from app.session.publisher import Publisher, snapshot_of
-from app.session.scene import SceneUpdate, true_path_in_estimate
+from app.session.scene import scene_update
 from app.session.tour_sources import TourSource
 from app.session.watcher import EngineWatcher
 from core.config import EngineConfig
 from core.errors import SemanticMapsError
 from core.evaluation.ground_truth import TruthRecorder
 from core.mapping.engine import Engine
-from core.mapping.snapshot import Snapshot
 from core.tours.format import Message, UtteranceMessage
 
 
@@ -56,8 +57,9 @@ class ReplayDriver:
         speed: float | str,
         play: bool,
         snapshot_interval_s: float = 1.0,
+        journal: Journal = NULL_JOURNAL,
     ) -> None:
-        self.publisher, self.source, self.config = publisher, source, config
+        self.publisher, self.source, self.config, self.journal = publisher, source, config, journal
         self.id = publisher.session_id
         self.snapshot_interval_s, self.with_baseline = snapshot_interval_s, baseline
         self.state: SessionState = (
@@ -75,7 +77,7 @@ class ReplayDriver:
         self._file_stream: Generator[Message, None, None] | None = None
         self._stream: Iterator[Message] = iter(())
         self._pending: Message | None = None
-        self._dirty, self._last_publish, self._quiet = False, -math.inf, False
+        self._dirty, self._last_publish, self.quiet = False, -math.inf, False
         self._events: list[_Event] = []
         publisher.publish(self.info())  # readers see the session before its worker starts
 
@@ -93,7 +95,7 @@ class ReplayDriver:
             t=self.t,
             message_index=self.index,
             messages_total=self.source.messages_total,
-            t_span=self.source.t_span,
+            t_span=list(self.source.t_span) if self.source.t_span else None,
             error=self.error,
         )
 
@@ -148,7 +150,14 @@ class ReplayDriver:
         self._emit(self.watcher.after_feed(engine, finished))
         if finished:
             self._dirty = True
+            if self.state == "playing":  # where the replay is, for a restart
+                self.journal.append("state", index=self.index, state=self.state)
             self.publish()
+
+    def catch_up(self, index: int) -> None:
+        """Feed the tour's messages until ``index`` messages are in (a restore)."""
+        while self.index < index and self._pending is not None:
+            self.advance()
 
     def _finish(self) -> None:
         engine = self._built()
@@ -161,28 +170,33 @@ class ReplayDriver:
         self._set_state("finished")
 
     # --- commands ---
-    def handle(self, action: str, value: Any) -> Any:
-        """Run one command: ``query`` (value: fn(driver)), ``feed`` (a message), a control."""
+    def handle(self, action: str, value: Any, input_seq: int | None = None) -> Any:
+        """Run ``query`` (value: fn(driver)), ``feed`` (a message) or a control (journaled)."""
         if self.state == "failed" and action != "query":
             raise SemanticMapsError(f"session {self.id} failed: {self.error}")
         if action == "query":
             return value(self)
+        if self.state == "finished" and action == "feed":
+            raise SemanticMapsError(f"session {self.id} is finished: input is refused")
         if action == "feed":
-            return self._input(value)
+            message = heard(value, self.t, replay=self.source.kind != "live")
+            record = {"message": message.model_dump(mode="json"), "input_seq": input_seq}
+            self.journal.append("feed", index=self.index, **record)
+            return self._input(message)
+        record = {"control": value.model_dump(), "input_seq": input_seq}
+        self.journal.append("control", True, index=self.index, **record)
         return self._control(value)
 
     def _input(self, message: Message) -> SessionInfo:
-        if self.state == "finished":
-            raise SemanticMapsError(f"session {self.id} is finished: input is ignored")
         if isinstance(message, UtteranceMessage):
             if self.source.kind != "live":  # typed during a replay: heard now
-                message = message.model_copy(update={"t": max(message.t, self.t or 0.0)})
                 self.injected.append(message)
             received = self.publisher.hub.make(
                 UtteranceEvent, node=None, t=message.t, text=message.text, status="received"
             )
             self._emit([received])
         self._feed(message)
+        self.publisher.publish(self.info())  # readers see the message count at once
         return self.publisher.published.info
 
     def _control(self, control: Control) -> SessionInfo:
@@ -212,14 +226,14 @@ class ReplayDriver:
 
     def _seek(self, seek: SeekControl) -> None:
         resume: SessionState = "playing" if self.state == "playing" else "paused"
-        self._quiet = True
+        self.quiet = True
         try:
             if self._behind(seek):
                 self.build()
             while self._pending is not None and not self._reached(seek):
                 self.advance()
         finally:
-            self._quiet = False
+            self.quiet = False
         self._dirty = True
         end: SessionState = "finished" if self.state == "finished" else "paused"
         self._set_state(resume if self._pending is not None else end, reset=True)
@@ -245,11 +259,13 @@ class ReplayDriver:
 
     # --- publishing ---
     def _emit(self, events: list[_Event]) -> None:
-        if events and not self._quiet:
+        if events and not self.quiet:
             self.publisher.emit(events)
             self._events += events
 
     def _set_state(self, state: SessionState, reset: bool = False) -> None:
+        if state != self.state or state == "finished":
+            self.journal.append("state", state == "finished", index=self.index, state=state)
         self.state = state
         self.publish(force=True)
         self.publisher.state_event(reset)
@@ -262,7 +278,7 @@ class ReplayDriver:
     def publish(self, force: bool = False) -> None:
         """Snapshots for readers and sinks: at most every snapshot_interval_s while playing."""
         now = time.monotonic()
-        if self._quiet or (not force and now - self._last_publish < self.snapshot_interval_s):
+        if self.quiet or (not force and now - self._last_publish < self.snapshot_interval_s):
             self.publisher.publish(self.info())
             return
         old = self.publisher.published
@@ -271,30 +287,7 @@ class ReplayDriver:
         self._last_publish, self._dirty = now, False
         events, self._events = self._events, []
         info = self.info()
-        self.publisher.publish(info, self._scene_update(info, snapshot, baseline, events))
-
-    def _scene_update(
-        self, info: SessionInfo, snapshot: Snapshot, baseline: Snapshot | None, events: list
-    ) -> SceneUpdate:
-        """What a scene needs: the snapshots, new events, local maps, true path, robot pose."""
-        maps = tuple(node.local_map for node in self.engine.nodes) if self.engine else ()
-        robot = snapshot.top.nodes[-1].pose if snapshot.particles and snapshot.top.nodes else None
-        return SceneUpdate(
-            session_id=self.id,
-            snapshot=snapshot,
-            baseline=baseline,
-            events=tuple(events),
-            local_maps=maps,
-            baseline_local_maps=maps if self.baseline else None,
-            true_path_xy=self._true_path(snapshot),
-            robot_pose=robot,
-            progress=info.message_index / max(info.messages_total or 1, 1),
-            playing=self.state == "playing",
+        update = scene_update(
+            info, snapshot, baseline, events, self.engine, self.baseline is not None, self.truth
         )
-
-    def _true_path(self, snapshot: Snapshot) -> np.ndarray:
-        if not self.engine or not snapshot.particles:
-            return np.zeros((0, 2))
-        estimated_xy = snapshot.top.poses()[:, :2]
-        node_t = [node.t for node in self.engine.nodes[: len(estimated_xy)]]
-        return true_path_in_estimate(self.truth, node_t, estimated_xy)
+        self.publisher.publish(info, update)

@@ -1,12 +1,20 @@
-"""What a session refuses: the errors the API turns into 404, 409, 429 and 503."""
+"""What a session refuses: the errors the API turns into 403, 404, 409, 422, 429 and 503."""
 
 from __future__ import annotations
 
 from core.errors import SemanticMapsError
 
 
+class ProtocolError(SemanticMapsError):
+    """An input that cannot be taken: the reason goes back in an ``error`` event (or a 422)."""
+
+
 class SessionNotFound(SemanticMapsError):
     """No session has that id (deleted, or never created)."""
+
+
+class SessionForbidden(SemanticMapsError):
+    """No role may do this to the session (delete the server's default session)."""
 
 
 class SessionConflict(SemanticMapsError):

@@ -14,19 +14,34 @@ import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, TypeAdapter, model_validator
 
-from core.errors import SemanticMapsError
-from core.tours.format import OdometryMessage, ScanMessage, TourHeader, UtteranceMessage
-from core.tours.io import describe_validation_error
+from app.session.errors import ProtocolError as ProtocolError  # re-exported for callers
+from app.session.limits import MAX_UTTERANCE_CHARS
+from core.tours.format import (
+    OdometryMessage,
+    ScanMessage,
+    TourHeader,
+    UtteranceMeaning,
+    UtteranceMessage,
+)
 
 SCHEMA_PATH = Path(__file__).resolve().parents[2] / "docs" / "protocol.schema.json"
-Speed = Annotated[float, Field(ge=0.0, allow_inf_nan=False)] | Literal["max"]
+MIN_SPEED, MAX_SPEED = 0.1, 100.0  # the viewer's slider spans 0.25-16
+
+
+def _speed_in_range(value: float | str) -> float | str:
+    if value != "max" and not (value == 0 or MIN_SPEED <= float(value) <= MAX_SPEED):
+        raise ValueError(f"a speed is 0 or 'max' (as fast as possible) or {MIN_SPEED}-{MAX_SPEED}")
+    return value
+
+
+Speed = Annotated[
+    float | Literal["max"],
+    AfterValidator(_speed_in_range),
+    Field(description=f"tour seconds per second, {MIN_SPEED}-{MAX_SPEED}; 0 or 'max': at once"),
+]
 SessionState = Literal["paused", "playing", "finished", "live", "failed", "closed"]
-
-
-class ProtocolError(SemanticMapsError):
-    """A websocket message that cannot be taken: the reason goes back in an ``error`` event."""
 
 
 class _Model(BaseModel):
@@ -79,6 +94,33 @@ class SpeedControl(_Model):
     factor: Speed
 
 
+class UtteranceInput(_Model):
+    """What a guide said or typed; without ``t`` the session stamps it with its own clock
+    (the time of the last message it applied) when the worker applies it."""
+
+    type: Literal["utterance"] = "utterance"
+    t: float | None = Field(default=None, description="time (s); None: when it is applied")
+    text: str = Field(max_length=MAX_UTTERANCE_CHARS)
+    source: Literal["typed", "speech"] = "typed"
+    meaning: UtteranceMeaning | None = None
+
+    def stamped(self, t: float) -> UtteranceMessage:
+        """The tour format's utterance at time ``t`` (s)."""
+        fields = self.model_dump(exclude={"type", "t"})
+        return UtteranceMessage.model_validate({**fields, "t": t})
+
+
+def heard(message: Any, now: float | None, replay: bool) -> Any:
+    """A message as a session applies it at its time ``now`` (s): an utterance without ``t``
+    takes ``now``; during a replay an utterance is never before ``now``."""
+    now = 0.0 if now is None else now
+    if isinstance(message, UtteranceInput):
+        message = message.stamped(now if message.t is None else message.t)
+    if isinstance(message, UtteranceMessage) and replay:
+        return message.model_copy(update={"t": max(message.t, now)})
+    return message
+
+
 class FinishControl(_Model):
     """Live sessions: the tour is over; close the node still open."""
 
@@ -87,7 +129,10 @@ class FinishControl(_Model):
 
 Control = PlayControl | PauseControl | StepControl | SeekControl | SpeedControl | FinishControl
 SensorMessage = OdometryMessage | ScanMessage | UtteranceMessage
-InputMessage = Annotated[SensorMessage | Control, Field(discriminator="type")]
+Input = OdometryMessage | ScanMessage | UtteranceMessage | UtteranceInput
+InputMessage = Annotated[
+    OdometryMessage | ScanMessage | UtteranceInput | Control, Field(discriminator="type")
+]
 INPUT_ADAPTER: TypeAdapter[InputMessage] = TypeAdapter(InputMessage)
 INPUT_TYPES = ("odometry", "scan", "utterance", "play", "pause", "step", "seek", "speed", "finish")
 
@@ -109,7 +154,7 @@ class SessionInfo(_Model):
     t: float | None = Field(description="time of the last message fed (s)")
     message_index: int = Field(description="messages fed so far")
     messages_total: int | None = Field(description="messages in the tour file (None: live)")
-    t_span: tuple[float, float] | None = Field(
+    t_span: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
         description="first and last message times of the tour file (s)"
     )
     error: str | None = None
@@ -183,6 +228,15 @@ class ErrorEvent(_Event):
     type: Literal["error"] = "error"
     reason: str
     message_type: str | None = Field(default=None, description="type of the offending input")
+    input_seq: int | None = Field(default=None, description="the offending input's ``seq``")
+
+
+class AckEvent(_Event):
+    """Input socket: the input numbered ``input_seq`` was applied (and journaled)."""
+
+    type: Literal["ack"] = "ack"
+    input_seq: int
+    duplicate: bool = Field(default=False, description="sent before: not applied again")
 
 
 class SessionStateEvent(_Event):
@@ -200,6 +254,7 @@ Event = Annotated[
     | ResampledEvent
     | UtteranceEvent
     | ErrorEvent
+    | AckEvent
     | SessionStateEvent,
     Field(discriminator="type"),
 ]
@@ -227,61 +282,7 @@ class CreateSession(_Model):
         return self
 
 
-# --- parsing ---
-
-
-def _finite(text: str) -> float:
-    value = float(text)
-    if not math.isfinite(value):
-        raise ProtocolError(f"number {text} is out of range (numbers must be finite)")
-    return value
-
-
-def _no_constants(name: str) -> float:
-    raise ProtocolError(f"{name} is not a valid number (numbers must be finite)")
-
-
-def decode_json(raw: str | bytes, max_bytes: int) -> dict:
-    """One JSON object of at most ``max_bytes``; NaN and infinities are refused."""
-    size = len(raw.encode() if isinstance(raw, str) else raw)
-    if size > max_bytes:
-        raise ProtocolError(f"message of {size} bytes exceeds the limit of {max_bytes} bytes")
-    try:
-        data = json.loads(raw, parse_constant=_no_constants, parse_float=_finite)
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise ProtocolError(f"not valid JSON ({getattr(error, 'msg', error)})") from None
-    if not isinstance(data, dict):
-        raise ProtocolError("a message must be a JSON object with a 'type'")
-    return data
-
-
-def parse_input(raw: str | bytes, max_bytes: int, default_t: float | None = None) -> InputMessage:
-    """Decode and validate one input message; ProtocolError says what is wrong.
-
-    An utterance without ``t`` (a guide typing) is stamped with ``default_t``: the time of
-    the last message the session took.
-    """
-    data = decode_json(raw, max_bytes)
-    kind = data.get("type")
-    if kind not in INPUT_TYPES:
-        raise ProtocolError(
-            f"unknown message type {kind!r} (expected one of {', '.join(INPUT_TYPES)})"
-        )
-    if kind == "utterance" and "t" not in data:
-        data["t"] = default_t if default_t is not None else 0.0
-    try:
-        return INPUT_ADAPTER.validate_python(data)
-    except ValidationError as error:
-        raise ProtocolError(describe_validation_error(error, kind)) from None
-
-
-def control_from(model: type[Control], **fields: Any) -> Control:
-    """A control message from REST query parameters; ProtocolError says what is wrong."""
-    try:
-        return model(**fields)
-    except ValidationError as error:
-        kind = model.model_fields["type"].default
-        raise ProtocolError(describe_validation_error(error, kind)) from None
+# --- schema ---
 
 
 def protocol_json_schema() -> dict:

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
-from app.session.protocol import Event
+from app.session.protocol import Event, SessionInfo
 from core.evaluation.ground_truth import TruthRecorder
 from core.evaluation.metrics import path_in_estimate
+from core.mapping.engine import Engine
 from core.mapping.local_maps import LocalMap
 from core.mapping.snapshot import Snapshot
 
@@ -55,6 +56,41 @@ def true_path_in_estimate(
         return np.zeros((0, 2))
     index = np.clip(np.searchsorted(truth.times, node_t), 0, len(path) - 1)
     return path_in_estimate(path, path[index], estimated_xy)
+
+
+def true_path_of(truth: TruthRecorder, engine: Engine | None, snapshot: Snapshot) -> np.ndarray:
+    """The true path so far (m, 2) on the snapshot's top particle; empty before a node."""
+    if engine is None or not snapshot.particles:
+        return np.zeros((0, 2))
+    estimated_xy = snapshot.top.poses()[:, :2]
+    node_t = [node.t for node in engine.nodes[: len(estimated_xy)]]
+    return true_path_in_estimate(truth, node_t, estimated_xy)
+
+
+def scene_update(
+    info: SessionInfo,
+    snapshot: Snapshot,
+    baseline: Snapshot | None,
+    events: Sequence[Any],
+    engine: Engine | None,
+    with_baseline: bool,
+    truth: TruthRecorder,
+) -> SceneUpdate:
+    """What a scene needs: the snapshots, new events, local maps, true path, robot pose."""
+    maps = tuple(node.local_map for node in engine.nodes) if engine else ()
+    robot = snapshot.top.nodes[-1].pose if snapshot.particles and snapshot.top.nodes else None
+    return SceneUpdate(
+        session_id=info.id,
+        snapshot=snapshot,
+        baseline=baseline,
+        events=tuple(events),
+        local_maps=maps,
+        baseline_local_maps=maps if with_baseline else None,
+        true_path_xy=true_path_of(truth, engine, snapshot),
+        robot_pose=robot,
+        progress=info.message_index / max(info.messages_total or 1, 1),
+        playing=info.state == "playing",
+    )
 
 
 class SceneSink(Protocol):

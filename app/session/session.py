@@ -7,6 +7,10 @@ the worker published through the session's ``Publisher``: an immutable ``Publish
 (snapshots + ``SessionInfo``), swapped in one assignment, and events on its ``EventHub``.
 Scene sinks (the viser frontend) get every published snapshot with the events since the
 previous one, on the worker thread. ``SessionManager`` (``app.session.manager``) makes them.
+
+Input is checked before it is queued (``app.session.limits``: bounds, the session's clock);
+what the worker refuses later comes back through the command's future and an ``error``
+event on the hub. A session restored from its journal re-feeds it first, on the worker.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import logging
 import math
 import queue
 import threading
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass, field
@@ -23,16 +28,20 @@ from typing import Any
 from app.session.driver import ReplayDriver
 from app.session.errors import SessionBusy, SessionConflict
 from app.session.events import CLOSED
-from app.session.protocol import Control, ErrorEvent, SessionInfo
+from app.session.journal import NULL_JOURNAL, Journal
+from app.session.limits import check_message, check_time
+from app.session.protocol import Control, ErrorEvent, Input, SessionInfo, UtteranceInput
 from app.session.publisher import Published, Publisher
+from app.session.restore import refeed
 from app.session.scene import SceneSink
 from app.session.tour_sources import TourSource
 from app.settings import Settings
 from core.config import EngineConfig
 from core.errors import SemanticMapsError
-from core.tours.format import Message, ScanMessage, UtteranceMessage
+from core.tours.format import ScanMessage, UtteranceMessage
 
 log = logging.getLogger(__name__)
+DUPLICATE = "duplicate"  # what a re-sent input's future gives: it was taken the first time
 
 
 @dataclass(frozen=True)
@@ -42,6 +51,7 @@ class Command:
     action: str  # feed | control | query | stop
     value: Any = None
     future: Future = field(default_factory=Future)
+    input_seq: int | None = None  # the sender's sequence number, if it numbers its input
 
 
 class Session:
@@ -57,16 +67,28 @@ class Session:
         speed: float | str = 1.0,
         play: bool = False,
         baseline: bool = True,
+        journal: Journal = NULL_JOURNAL,
+        backlog: Sequence[dict] = (),
     ) -> None:
         self.id, self.source, self.config = session_id, source, config
-        self.live = source.kind == "live"
+        self.live, self.horizon_s = source.kind == "live", settings.max_time_jump_s
         self.publisher = Publisher(session_id, sinks)
         self.hub = self.publisher.hub
         self._commands: queue.Queue[Command] = queue.Queue(settings.queue_size)
         self._input_lock, self._last_input_t = threading.Lock(), -math.inf
-        self._closing = threading.Event()
+        self._finished, self.last_active = False, time.monotonic()
+        self.last_seq = -1  # the highest input sequence number taken
+        self._closing, self._drain = threading.Event(), False
+        self.journal, self._backlog = journal, list(backlog)
         self.driver = ReplayDriver(
-            self.publisher, source, config, baseline, speed, play, settings.snapshot_interval_s
+            self.publisher,
+            source,
+            config,
+            baseline,
+            speed,
+            play,
+            settings.snapshot_interval_s,
+            journal,
         )
         self._thread = threading.Thread(target=self._run, name=f"session-{session_id}", daemon=True)
 
@@ -85,11 +107,14 @@ class Session:
         return self
 
     # --- any thread: enqueue, never touch the engine ---
-    def submit(self, action: str, value: Any = None, timeout_s: float = 5.0) -> Future:
+    def submit(
+        self, action: str, value: Any = None, timeout_s: float = 5.0, input_seq: int | None = None
+    ) -> Future:
         """Queue a command for the worker; SessionBusy when the queue stays full."""
         if self._closing.is_set():
             raise SessionConflict(f"session {self.id} is closed")
-        command = Command(action, value)
+        command = Command(action, value, input_seq=input_seq)
+        self.last_active = time.monotonic()
         try:
             self._commands.put(command, timeout=timeout_s)
         except queue.Full:
@@ -98,25 +123,48 @@ class Session:
             ) from None
         return command.future
 
-    def control(self, control: Control) -> Future:
+    def _duplicate(self, input_seq: int | None) -> Future | None:
+        """A done future if the sender already sent ``input_seq`` (call under the lock)."""
+        if input_seq is None or input_seq > self.last_seq:
+            return None
+        future: Future = Future()
+        future.set_result(DUPLICATE)
+        return future
+
+    def control(self, control: Control, input_seq: int | None = None) -> Future:
         """Replay control (or ``finish`` for live sessions); the future gives the new info."""
         if self.live != (control.type == "finish"):
             kind = "live" if self.live else "replaying a tour file"
             raise SessionConflict(f"session {self.id} is {kind}: {control.type!r} does not apply")
-        return self.submit("control", control)
+        with self._input_lock:
+            if done := self._duplicate(input_seq):
+                return done
+            future = self.submit("control", control, input_seq=input_seq)
+            self._finished = self._finished or control.type == "finish"
+            self.last_seq = self.last_seq if input_seq is None else input_seq
+        return future
 
     def query(self, fn: Callable[[ReplayDriver], Any]) -> Future:
         """Run ``fn(driver)`` on the worker thread (exports read the engine there)."""
         return self.submit("query", fn)
 
-    def accept_input(self, message: Message) -> Message:
-        """Check a sensor message or utterance fits the session, then queue it."""
-        if not self.live and not isinstance(message, UtteranceMessage):
+    def accept_input(self, message: Input, input_seq: int | None = None) -> Future:
+        """Check a sensor message or utterance fits the session, then queue it; the future
+        fails with the worker's reason if it refuses it (also sent as an ``error`` event).
+        ``input_seq``: the sender's number for it; a number already taken is not applied
+        again (the future gives ``DUPLICATE``)."""
+        if not self.live and not isinstance(message, UtteranceMessage | UtteranceInput):
             raise SessionConflict(
                 f"session {self.id} replays a tour file: only utterances "
                 f"may be sent, not {message.type}"
             )
+        if not isinstance(message, UtteranceInput):
+            check_message(message)
         with self._input_lock:
+            if done := self._duplicate(input_seq):
+                return done
+            if self._finished:
+                raise SessionConflict(f"session {self.id} is finished: input is refused")
             beams = self.source.header.laser.beam_count
             # a scan with its own geometry was checked against it when it was parsed
             own = isinstance(message, ScanMessage) and message.laser is not None
@@ -124,14 +172,19 @@ class Session:
                 raise SessionConflict(
                     f"scan: {len(message.ranges)} ranges, the header's laser has {beams} beams"
                 )
-            if self.live and message.t < self._last_input_t:
-                raise SessionConflict(
-                    f"{message.type}: time {message.t} is before the previous"
-                    f" message's {self._last_input_t}"
-                )
-            self.submit("feed", message)
-            self._last_input_t = max(self._last_input_t, message.t)
-        return message
+            t = message.t if self.live else None
+            if t is not None:
+                check_time(message.type, t, self.last_input_t, self.horizon_s)
+            future = self.submit("feed", message, input_seq=input_seq)
+            self._last_input_t = self._last_input_t if t is None else max(self._last_input_t, t)
+            self.last_seq = self.last_seq if input_seq is None else input_seq
+        future.add_done_callback(lambda done: self._report_refusal(done, message.type))
+        return future
+
+    def _report_refusal(self, done: Future, message_type: str) -> None:
+        error = done.exception()
+        if isinstance(error, SemanticMapsError):
+            self.hub.publish(self.error_event(str(error), message_type))
 
     @property
     def last_input_t(self) -> float | None:
@@ -143,42 +196,72 @@ class Session:
         """An ``error`` event of this session, for a socket to send back."""
         return self.publisher.error_event(reason, message_type)
 
-    def close(self, timeout_s: float = 10.0) -> None:
-        """Stop the worker (after the command it is running) and tell subscribers."""
+    def stop(self, drain: bool = False, timeout_s: float = 10.0) -> None:
+        """Ask the worker to stop after the command it is running; ``drain``: only once it
+        has applied (and journaled) every command queued before, waiting at most
+        ``timeout_s`` for room in a full queue. New commands are refused from now on."""
+        self._drain = drain
         self._closing.set()
         try:
-            self._commands.put_nowait(Command("stop"))
+            self._commands.put(Command("stop"), timeout=timeout_s if drain else None, block=drain)
         except queue.Full:
-            pass  # the worker sees _closing after its current command
+            self._drain = False  # the worker sees _closing after its current command
+
+    def join(self, timeout_s: float = 10.0) -> None:
+        """Wait for the worker to end (at most ``timeout_s``), then tell subscribers."""
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
             self._thread.join(timeout_s)
         self.hub.publish(CLOSED)
 
+    def close(self, timeout_s: float = 10.0) -> None:
+        """Stop the worker now (queued commands are dropped) and tell subscribers."""
+        self.stop()
+        self.join(timeout_s)
+
     # --- the worker thread ---
+    def restored(self, last_input_t: float | None, finished: bool, last_seq: int) -> Session:
+        """Take the clock of a journal being re-fed (before the worker starts)."""
+        self._last_input_t = -math.inf if last_input_t is None else last_input_t
+        self._finished, self.last_seq = finished and self.live, last_seq
+        return self
+
     def _run(self) -> None:
-        self._guard(self.driver.build)
-        while not self._closing.is_set():
-            wait_s = self.driver.wait_s()
-            if wait_s is None:
-                self._guard(self.driver.publish_if_dirty)
+        if self._backlog:
+            self._guard(lambda: refeed(self.driver, self._backlog))
+            self._backlog = []
+        else:
+            self._guard(self.driver.build)
+        while not (self._closing.is_set() and not self._drain):
             try:
-                command = (
-                    self._commands.get(timeout=wait_s)
-                    if wait_s != 0
-                    else self._commands.get_nowait()
-                )
-            except queue.Empty:
-                self._guard(self.driver.advance)
-                continue
-            if command.action == "stop":
-                command.future.set_result(None)
-                break
-            self._execute(command)
+                if not self._next():
+                    break
+            except Exception as error:  # noqa: BLE001 - supervision: this session fails alone
+                log.exception("session %s failed", self.id)
+                self.driver.fail(error)
         self.driver.close()
+        self.journal.close()
+
+    def _next(self) -> bool:
+        """Wait for a command or the next message's time, and act; False on ``stop``."""
+        wait_s = self.driver.wait_s()
+        if wait_s is None:
+            self._guard(self.driver.publish_if_dirty)
+        try:
+            command = (
+                self._commands.get(timeout=wait_s) if wait_s != 0 else self._commands.get_nowait()
+            )
+        except queue.Empty:
+            self._guard(self.driver.advance)
+            return True
+        if command.action == "stop":
+            command.future.set_result(None)
+            return False
+        self._execute(command)
+        return True
 
     def _execute(self, command: Command) -> None:
         try:
-            result = self.driver.handle(command.action, command.value)
+            result = self.driver.handle(command.action, command.value, command.input_seq)
         except Exception as error:  # noqa: BLE001 - reported to the caller
             if command.action != "query" and not isinstance(error, SemanticMapsError):
                 self.driver.fail(error)

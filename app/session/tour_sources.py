@@ -8,12 +8,17 @@ before any session starts from it.
 
 from __future__ import annotations
 
+import math
 import re
-from collections.abc import AsyncIterator, Generator
+import time
+from collections.abc import AsyncIterator, Callable, Generator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
+from app.session.errors import ProtocolError
+from app.session.limits import check_header, check_message
+from app.session.upload_bounds import UploadBounds, check_bounds
 from core.errors import SemanticMapsError, TourFormatError, UnknownTourError
 from core.tours.format import Message, TourHeader
 from core.tours.io import TourReader
@@ -68,14 +73,39 @@ def sample_tour_path(name: str, tours_dir: Path) -> Path:
     return path
 
 
-def _check(path: Path) -> tuple[TourHeader, int, tuple[float, float] | None]:
-    """Read every line (JSON, fields, time order, beam counts): header, count, time span."""
+def _check(
+    path: Path, bounds: UploadBounds | None = None
+) -> tuple[TourHeader, int, tuple[float, float] | None]:
+    """Read every line (JSON, fields, time order, beam counts, plausible values, and with
+    ``bounds`` the clock's steps and the time taken): header, count, time span."""
     count, first, last = 0, 0.0, 0.0
+    timeout_s = bounds.timeout_s if bounds else math.inf
+    deadline = time.monotonic() + timeout_s
     with TourReader(path) as reader:
+        _plausible(path, "header", check_header, reader.header)
         for message in reader:
+            _plausible(path, f"message {count + 1}", check_message, message)
+            if bounds and count and message.t - last > bounds.horizon_s:
+                raise TourFormatError(
+                    path,
+                    None,
+                    f"{message.type}: time {message.t} is {message.t - last:.6g} s "
+                    f"after the previous message (more than {bounds.horizon_s:g} s)",
+                )
+            if count % 1000 == 0 and time.monotonic() > deadline:
+                raise TourFormatError(path, None, f"checking took over {timeout_s:g} s")
             first = message.t if count == 0 else first
             count, last = count + 1, message.t
-    return reader.header, count, (first, last) if count else None
+    if not count:
+        raise TourFormatError(path, None, "the tour holds no message")
+    return reader.header, count, (first, last)
+
+
+def _plausible(path: Path, where: str, check: Callable[[Any], None], value: Any) -> None:
+    try:
+        check(value)
+    except ProtocolError as error:
+        raise TourFormatError(path, None, f"{where}: {error}") from None
 
 
 def sample_source(name: str, tours_dir: Path) -> TourSource:
@@ -98,12 +128,17 @@ def upload_name(filename: str | None) -> str:
 async def save_upload(chunks: AsyncIterator[bytes], path: Path, max_bytes: int) -> Path:
     """Write an upload's bytes to ``path`` (in the sessions folder), at most ``max_bytes``."""
     size = 0
-    with path.open("wb") as file:
-        async for chunk in chunks:
-            size += len(chunk)
-            if size > max_bytes:
-                break
-            file.write(chunk)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with path.open("wb") as file:
+            async for chunk in chunks:
+                size += len(chunk)
+                if size > max_bytes:
+                    break
+                file.write(chunk)
+    except BaseException:  # the client went away mid-upload: keep nothing
+        path.unlink(missing_ok=True)
+        raise
     if size > max_bytes or size == 0:
         path.unlink(missing_ok=True)
         raise (
@@ -114,10 +149,13 @@ async def save_upload(chunks: AsyncIterator[bytes], path: Path, max_bytes: int) 
     return path
 
 
-def upload_source(path: Path, name: str) -> TourSource:
-    """Validate a whole uploaded file; TourFormatError names the upload and the line."""
+def upload_source(path: Path, name: str, bounds: UploadBounds | None = None) -> TourSource:
+    """Validate a whole uploaded file (first its ``bounds``, if given); TourFormatError names
+    the upload and the line."""
+    if bounds is not None:
+        check_bounds(path, name, bounds)
     try:
-        header, count, span = _check(path)
+        header, count, span = _check(path, bounds)
     except TourFormatError as error:
         raise TourFormatError(name, error.location, error.reason) from None
     return TourSource("upload", name, header, path, count, span)

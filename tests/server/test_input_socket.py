@@ -131,6 +131,11 @@ def test_stream_tour_plays_a_file_into_a_live_session(tmp_path: Path, square_tou
         assert "gym" in session.published.snapshot.vocabulary
         code, text = main_stream(str(square_tour), "ws://127.0.0.1:1", speed=0)
         assert code == 2 and text.startswith("cannot stream to ws://127.0.0.1:1")
+        code, text = main_stream(str(square_tour), f"http://127.0.0.1:{port}/", speed=0)
+        assert code == 0 and text.startswith(f"streamed 84 messages to ws://127.0.0.1:{port}/ws/")
+        code, text = main_stream(str(square_tour), "ftp://127.0.0.1", speed=0)
+        assert code == 2 and "must start with http://, https://, ws:// or wss://" in text
+        assert len(app.state.manager.list()) == 2
     finally:
         server.should_exit = True
         thread.join(10)

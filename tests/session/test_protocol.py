@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from app.session.decoding import parse_input
 from app.session.protocol import (
     EVENT_ADAPTER,
     INPUT_TYPES,
@@ -16,7 +17,7 @@ from app.session.protocol import (
     ProtocolError,
     SeekControl,
     SpeedControl,
-    parse_input,
+    UtteranceInput,
     protocol_json_schema,
 )
 from core.tours.format import OdometryMessage, UtteranceMessage
@@ -42,10 +43,12 @@ def test_sensor_messages_are_the_tour_format_models() -> None:
     assert message == OdometryMessage(t=1.5, x=1, y=2, theta=0.1)
 
 
-def test_an_utterance_without_time_takes_the_last_message_time() -> None:
-    assert parse_input(
-        '{"type":"utterance","text":"This is the gym"}', 1000, 7.5
-    ) == UtteranceMessage(t=7.5, text="This is the gym")
+def test_an_utterance_without_time_is_stamped_when_applied() -> None:
+    unstamped = parse_input('{"type":"utterance","text":"This is the gym"}', 1000)
+    assert unstamped == UtteranceInput(text="This is the gym")
+    assert unstamped.stamped(7.5) == UtteranceMessage(t=7.5, text="This is the gym")
+    timed = parse_input('{"type":"utterance","t":2,"text":"This is the gym"}', 1000)
+    assert timed == UtteranceMessage(t=2.0, text="This is the gym")
 
 
 @pytest.mark.parametrize(
@@ -62,7 +65,11 @@ def test_an_utterance_without_time_takes_the_last_message_time() -> None:
         ('{"type":"true_pose","t":0,"x":0,"y":0,"theta":0}', "unknown message type 'true_pose'"),
         ('{"type":"step","nodes":0}', "step: nodes: Input should be greater than or equal to 1"),
         ('{"type":"seek","node":1,"t":2}', "give exactly one of node and t"),
-        ('{"type":"speed","factor":-1}', "greater than or equal to 0"),
+        (
+            '{"type":"speed","factor":-1}',
+            "a speed is 0 or 'max' (as fast as possible) or 0.1-100.0",
+        ),
+        ('{"type":"speed","factor":1e-300}', "a speed is 0 or 'max'"),
         (b"\xff\xfe", "not valid JSON"),
     ],
 )

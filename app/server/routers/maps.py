@@ -13,13 +13,24 @@ from fastapi.responses import PlainTextResponse, Response
 
 from app.server import exports, worker
 from app.server.auth import ReviewerOrGuide, SessionDep, SettingsDep
+from app.server.errors import responses
 from app.server.worker import Mode
 from app.session.session import Session
 from app.settings import Settings
 from core.formats import ros_map
 from core.mapping.occupancy import OccupancyGrid
 
-router = APIRouter(prefix="/api/sessions/{session_id}", dependencies=[ReviewerOrGuide])
+READ_MAP = responses(401, 404, 409, 422, 503)
+
+
+def body_of(media_type: str, text: bool = True) -> dict[int | str, dict]:
+    """OpenAPI's 200 of an export that is not JSON (its refusals still are)."""
+    return {200: {"content": {media_type: {"schema": {"type": "string"}} if text else {}}}}
+
+
+router = APIRouter(
+    prefix="/api/sessions/{session_id}", dependencies=[ReviewerOrGuide], responses=READ_MAP
+)
 Resolution = Annotated[float, Query(ge=0.02, le=1.0)]
 
 
@@ -55,7 +66,7 @@ async def _top_grid(
     )
 
 
-@router.get("/export/map.pgm", tags=["exports"])
+@router.get("/export/map.pgm", tags=["exports"], responses=body_of("image/x-portable-graymap"))
 async def map_pgm(
     session: SessionDep,
     settings: SettingsDep,
@@ -66,7 +77,7 @@ async def map_pgm(
     return Response(ros_map.pgm_bytes(grid), media_type="image/x-portable-graymap")
 
 
-@router.get("/export/map.yaml", tags=["exports"])
+@router.get("/export/map.yaml", tags=["exports"], responses=body_of("application/yaml", text=False))
 async def map_yaml(
     session: SessionDep,
     settings: SettingsDep,
@@ -77,7 +88,7 @@ async def map_yaml(
     return PlainTextResponse(ros_map.map_yaml(grid), media_type="application/yaml")
 
 
-@router.get("/export/graph.g2o", tags=["exports"])
+@router.get("/export/graph.g2o", tags=["exports"], responses=body_of("text/plain"))
 async def graph(
     session: SessionDep, settings: SettingsDep, mode: Mode = "semantic"
 ) -> PlainTextResponse:

@@ -11,6 +11,8 @@ from fastapi import APIRouter, Query
 
 from app.server import worker
 from app.server.auth import GuideOnly, SessionDep, SettingsDep
+from app.server.errors import WRITE
+from app.session.decoding import control_from
 from app.session.protocol import (
     PauseControl,
     PlayControl,
@@ -18,11 +20,13 @@ from app.session.protocol import (
     SessionInfo,
     SpeedControl,
     StepControl,
-    control_from,
 )
 
 router = APIRouter(
-    prefix="/api/sessions/{session_id}/replay", tags=["replay"], dependencies=[GuideOnly]
+    prefix="/api/sessions/{session_id}/replay",
+    tags=["replay"],
+    dependencies=[GuideOnly],
+    responses=WRITE,
 )
 
 
@@ -56,5 +60,5 @@ async def seek(
 
 @router.post("/speed")
 async def speed(session: SessionDep, settings: SettingsDep, factor: str) -> SessionInfo:
-    """Message time x ``factor``; 0 or ``max``: as fast as possible."""
+    """Message time x ``factor`` (0.1 to 100); 0 or ``max``: as fast as possible."""
     return await worker.control(session, control_from(SpeedControl, factor=factor), settings)

@@ -1,4 +1,7 @@
-"""``/api/sessions``: create (a sample tour, a live header, an upload), list, get, delete."""
+"""``/api/sessions``: create (a sample tour, a live header, an upload), list, get, delete.
+
+A slot is checked before an upload is read; a refused upload leaves no file behind.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +11,8 @@ from fastapi import APIRouter, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
 
 from app.server.auth import GuideOnly, ManagerDep, ReviewerOrGuide, SessionDep, SettingsDep
+from app.server.errors import READ, responses
+from app.session.limits import check_header
 from app.session.protocol import CreateSession, SessionInfo
 from app.session.tour_sources import (
     live_source,
@@ -16,7 +21,7 @@ from app.session.tour_sources import (
     upload_name,
     upload_source,
 )
-from core.errors import SemanticMapsError
+from app.session.upload_bounds import UploadBounds
 
 # the upload is read as a stream, so FastAPI cannot describe its body by itself
 UPLOAD_BODY = {
@@ -29,23 +34,35 @@ UPLOAD_BODY = {
 router = APIRouter(prefix="/api/sessions", tags=["sessions"])
 
 
-@router.post("", status_code=201, dependencies=[GuideOnly])
+CREATED = responses(400, 401, 403, 404, 413, 422, 429, 503)  # 400: a body that is not JSON
+
+
+@router.post("", status_code=201, dependencies=[GuideOnly], responses=CREATED)
 async def create_session(
     body: CreateSession, manager: ManagerDep, settings: SettingsDep
 ) -> SessionInfo:
     """Replay a sample tour (``tour``) or map live input (``header``)."""
+    if body.header is not None:
+        check_header(body.header)
+    manager.check_capacity()
     source = (
         live_source(body.header)
         if body.header is not None
-        else await run_in_threadpool(sample_source, body.tour, settings.tours_dir())
+        else await run_in_threadpool(sample_source, str(body.tour), settings.tours_dir())
     )
-    created = manager.create(
-        source, body.particles, body.seed, body.speed, body.play, body.baseline
+    created = await run_in_threadpool(
+        manager.create, source, body.particles, body.seed, body.speed, body.play, body.baseline
     )
     return created.info()
 
 
-@router.post("/upload", status_code=201, dependencies=[GuideOnly], openapi_extra=UPLOAD_BODY)
+@router.post(
+    "/upload",
+    status_code=201,
+    dependencies=[GuideOnly],
+    openapi_extra=UPLOAD_BODY,
+    responses=CREATED,
+)
 async def upload_session(
     request: Request,
     manager: ManagerDep,
@@ -55,28 +72,37 @@ async def upload_session(
     seed: int | None = None,
     play: bool = False,
 ) -> SessionInfo:
-    """A tour file as the raw body (gzip or not); every line is checked first."""
+    """A tour file as the raw body (gzip or not); its size once decompressed and every line
+    are checked first."""
     shown = upload_name(name)
+    manager.check_capacity()  # before a byte is read
     path = await save_upload(request.stream(), manager.upload_path(), settings.max_upload_bytes)
     try:
-        source = await run_in_threadpool(upload_source, path, shown)
-    except SemanticMapsError:
+        source = await run_in_threadpool(upload_source, path, shown, UploadBounds.of(settings))
+        created = await run_in_threadpool(manager.create, source, particles, seed, 1.0, play)
+    except BaseException:
         path.unlink(missing_ok=True)
         raise
-    return manager.create(source, particles, seed, play=play).info()
+    return created.info()
 
 
-@router.get("", dependencies=[ReviewerOrGuide])
+@router.get("", dependencies=[ReviewerOrGuide], responses=responses(401, 503))
 async def list_sessions(manager: ManagerDep) -> list[SessionInfo]:
     return [s.info() for s in manager.list()]
 
 
-@router.get("/{session_id}", dependencies=[ReviewerOrGuide])
+@router.get("/{session_id}", dependencies=[ReviewerOrGuide], responses=READ)
 async def get_session(session: SessionDep) -> SessionInfo:
     return session.info()
 
 
-@router.delete("/{session_id}", status_code=204, dependencies=[GuideOnly])
+@router.delete(
+    "/{session_id}",
+    status_code=204,
+    dependencies=[GuideOnly],
+    responses=responses(401, 403, 404, 422, 503),
+)
 async def delete_session(session_id: str, manager: ManagerDep) -> Response:
+    """Stop the session and delete its journal and upload; 403 for the server's own."""
     await run_in_threadpool(manager.delete, session_id)
     return Response(status_code=204)

@@ -1,5 +1,7 @@
 """The two websockets: ``/ws/sessions/{id}/input`` (guide: sensor messages, utterances,
-control; a bad message gets an ``error`` event and the socket stays open) and
+control; a message refused, by the socket or later by the session's worker, gets an
+``error`` event back on this socket and the socket stays open; a message with a ``seq``
+gets an ``ack`` once applied, and a ``seq`` seen before is acked, not applied again) and
 ``/ws/sessions/{id}/events`` (guides and reviewers: the session's typed events).
 
 A refused socket is accepted, sent one ``error`` event and closed with 4401, 4403 or 4404.
@@ -8,20 +10,32 @@ A refused socket is accepted, sent one ``error`` event and closed with 4401, 440
 from __future__ import annotations
 
 import asyncio
+import contextlib
+from collections.abc import Callable
+from concurrent.futures import Future
+from functools import partial
 
-from fastapi import APIRouter, WebSocket
+from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 from fastapi.concurrency import run_in_threadpool
 
 from app.server import worker
 from app.server.auth import manager_of, settings_of
+from app.session.decoding import parse_numbered
 from app.session.events import CLOSED, GONE, _offer
-from app.session.protocol import ErrorEvent, InputMessage, SessionStateEvent, parse_input
-from app.session.session import Session
+from app.session.protocol import (
+    AckEvent,
+    Control,
+    ErrorEvent,
+    Input,
+    SessionStateEvent,
+    UtteranceInput,
+)
+from app.session.session import DUPLICATE, Session
 from app.settings import Role, Settings
 from core.errors import SemanticMapsError
 from core.tours.format import OdometryMessage, ScanMessage, UtteranceMessage
 
-SENSOR_MESSAGES = (OdometryMessage, ScanMessage, UtteranceMessage)
+SENSOR_MESSAGES = (OdometryMessage, ScanMessage, UtteranceMessage, UtteranceInput)
 CLOSE_CODES = {401: 4401, 403: 4403, 404: 4404}
 
 router = APIRouter(prefix="/ws/sessions/{session_id}")
@@ -53,11 +67,16 @@ async def _watch_client(websocket: WebSocket, queue: asyncio.Queue) -> None:
         _offer(queue, GONE)
 
 
-async def _take(session: Session, parsed: InputMessage, settings: Settings) -> None:
+async def _take(
+    session: Session, parsed: Input | Control, settings: Settings, input_seq: int | None
+) -> Future:
+    """Hand one input to the session: sensor messages are queued (their future fails if the
+    worker refuses them), controls are awaited."""
     if isinstance(parsed, SENSOR_MESSAGES):
-        await run_in_threadpool(session.accept_input, parsed)
-        return
-    await worker.control(session, parsed, settings)
+        return await run_in_threadpool(session.accept_input, parsed, input_seq)
+    done: Future = Future()
+    done.set_result(await worker.control(session, parsed, settings, input_seq))
+    return done
 
 
 @router.websocket("/events")
@@ -83,19 +102,52 @@ async def events(websocket: WebSocket, session_id: str) -> None:
 @router.websocket("/input")
 async def input_(websocket: WebSocket, session_id: str) -> None:
     session = await _open(websocket, session_id, "guide")
-    settings = settings_of(websocket)
-    while session is not None:
-        message = await websocket.receive()
-        if message["type"] == "websocket.disconnect":
-            break
-        raw = (
-            message.get("text") if message.get("text") is not None else message.get("bytes") or b""
-        )
-        kind = None
-        try:
-            parsed = parse_input(raw, settings.max_message_bytes, session.last_input_t)
-            kind = parsed.type
-            await _take(session, parsed, settings)
-        except (TimeoutError, SemanticMapsError) as error:
-            reason = str(error) or "the session did not answer in time"
-            await websocket.send_text(session.error_event(reason, kind).model_dump_json())
+    if session is None:
+        return
+    settings, loop = settings_of(websocket), asyncio.get_running_loop()
+    replies: asyncio.Queue[ErrorEvent | AckEvent] = asyncio.Queue()
+    sender = asyncio.create_task(_send_replies(websocket, replies))
+
+    def reply(event: ErrorEvent | AckEvent) -> None:  # any thread
+        with contextlib.suppress(RuntimeError):  # the loop is gone: so is the client
+            loop.call_soon_threadsafe(replies.put_nowait, event)
+
+    try:
+        while (message := await websocket.receive())["type"] != "websocket.disconnect":
+            text = message.get("text")
+            raw = text if text is not None else message.get("bytes") or b""
+            kind, number = None, None
+            try:
+                parsed, number = parse_numbered(raw, settings.max_message_bytes)
+                kind = parsed.type
+                taken = await _take(session, parsed, settings, number)
+            except (TimeoutError, SemanticMapsError) as error:
+                reason = str(error) or "the session did not answer in time"
+                reply(session.error_event(reason, kind).model_copy(update={"input_seq": number}))
+            else:
+                taken.add_done_callback(partial(_answer, session, reply, kind, number))
+    finally:
+        sender.cancel()
+
+
+def _answer(
+    session: Session,
+    reply: Callable[[ErrorEvent | AckEvent], None],
+    kind: str | None,
+    number: int | None,
+    done: Future,
+) -> None:
+    """Once the worker is done with an input: its refusal, or its ack if it is numbered."""
+    error = done.exception()
+    if error is not None:
+        reply(session.error_event(str(error), kind).model_copy(update={"input_seq": number}))
+    elif number is not None:
+        duplicate = done.result() == DUPLICATE
+        reply(session.hub.make(AckEvent, input_seq=number, duplicate=duplicate))
+
+
+async def _send_replies(websocket: WebSocket, replies: asyncio.Queue) -> None:
+    """Send refusals and acks back on the input socket, in order (a task beside the reader)."""
+    with contextlib.suppress(WebSocketDisconnect, RuntimeError):
+        while True:
+            await websocket.send_text((await replies.get()).model_dump_json())
