@@ -1,14 +1,30 @@
-# Demo image: installs the project with its sample tours and runs the main job.
+# Demo image: the project with its sample tours, serving the API (8000) and the viewer (8080).
+#
+# Safe by default: it runs as an unprivileged user and serves behind tokens. Give them with
+# -e SEMANTIC_MAPS_GUIDE_TOKEN=... -e SEMANTIC_MAPS_REVIEWER_TOKEN=...; without them the
+# first start generates both into /data/tokens.json and prints them once (docker logs).
+#   docker build -t semantic-maps .
+#   docker run --rm -p 8000:8000 -p 8080:8080 -v semantic-maps-data:/data semantic-maps
+# then open http://localhost:8000/viewer and enter a token.
 FROM python:3.11-slim
 
-ENV PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1
+ENV PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1 \
+    PIP_DISABLE_PIP_VERSION_CHECK=1 SEMANTIC_MAPS_DATA_DIR=/data
 WORKDIR /srv/semantic-maps
 
 # opencv-python-headless needs libglib at import time on slim images
 RUN apt-get update && apt-get install -y --no-install-recommends libglib2.0-0 \
     && rm -rf /var/lib/apt/lists/*
 
-COPY pyproject.toml README.md LICENSE ./
+# Dependencies first, in their own layer: a change to the source does not reinstall them.
+# constraints.txt (pip freeze of a tested environment) pins them when it is present.
+COPY pyproject.toml constraints.tx[t] ./
+RUN python -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml', 'rb'))['project']['dependencies']))" > /tmp/requirements.txt \
+    && if [ -f constraints.txt ]; then pip install -r /tmp/requirements.txt -c constraints.txt; \
+       else pip install -r /tmp/requirements.txt; fi \
+    && rm /tmp/requirements.txt
+
+COPY README.md LICENSE ./
 COPY core ./core
 COPY app ./app
 COPY frontend ./frontend
@@ -16,7 +32,16 @@ COPY sample_tours ./sample_tours
 COPY docs ./docs
 # A regular (non-editable) install, as from the wheel: the sample tours go to
 # /usr/local/share/semantic-maps/sample_tours, where core.tours.samples finds them.
-RUN pip install . && rm -rf build
+RUN pip install --no-deps . && rm -rf build
+
+RUN useradd --system --uid 10001 --create-home --home-dir /home/semantic semantic \
+    && mkdir -p /data && chown semantic:semantic /data
+VOLUME ["/data"]
+USER semantic
+
 EXPOSE 8000 8080
-# The main job (the README's first command, without the venv), reachable from outside.
-CMD ["semantic-maps", "serve", "--host", "0.0.0.0", "--port", "8000", "--viser-port", "8080"]
+HEALTHCHECK --interval=30s --timeout=5s --start-period=60s --retries=3 \
+    CMD ["python", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/healthz', timeout=4)"]
+# Reachable from outside the container, behind tokens (given, or generated at first start).
+CMD ["semantic-maps", "serve", "--host", "0.0.0.0", "--port", "8000", "--viser-port", "8080", \
+     "--token-file", "/data/tokens.json"]

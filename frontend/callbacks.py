@@ -1,27 +1,62 @@
-"""What the viewer asks of its owner: the guide's words and the replay controls.
+"""What the viewer asks of its owner: the guide's words, the replay controls, the sessions.
 
-Every callback runs on a viser worker thread, never the engine's: an owner hands the
-request to its session worker (a queue), it does not touch engine state here.
+Every callback names the session its browser is looking at (each browser chooses its own)
+and runs on a viser worker thread, never the engine's: an owner hands the request to its
+session worker (a queue), it does not touch engine state here. A callback refuses by
+raising ``SemanticMapsError``; the viewer shows the message to that browser only.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+
+from app.session.protocol import SessionInfo
+
+# The viewer refuses longer words before they leave the browser: a guide's sentence is far
+# shorter, and 500 characters keep the history readable. Never above the session layer's
+# own bound (app.session.limits.MAX_UTTERANCE_CHARS), which refuses every input path.
+MAX_UTTERANCE_CHARS = 500
+SPEED_RANGE = (0.25, 16.0)  # replay speed, x real time: the slider's range, enforced
 
 
 def _ignore(*_args: object) -> None:
     return None
 
 
+def _no_sessions() -> Sequence[str] | None:
+    return None
+
+
+def _no_info(_session_id: str) -> SessionInfo | None:
+    return None
+
+
 @dataclass(frozen=True)
 class ViewerCallbacks:
-    """All optional; each defaults to doing nothing."""
+    """All optional; each defaults to doing nothing. ``live_sessions`` returns the ids that
+    still exist (None: unknown), so deleted sessions leave the picker; ``session_info`` a
+    session's newest ``SessionInfo`` for the replay readout (None: the events' last one)."""
 
-    on_utterance: Callable[[str], None] = _ignore  # the guide's text, stripped
-    on_play: Callable[[], None] = _ignore
-    on_pause: Callable[[], None] = _ignore
-    on_step: Callable[[], None] = _ignore  # one message / node forward
-    on_seek: Callable[[float], None] = _ignore  # fraction of the tour, 0..1
-    on_speed: Callable[[float], None] = _ignore  # replay speed, x real time
-    on_select_session: Callable[[str], None] = _ignore  # a session id
+    on_utterance: Callable[[str, str], None] = _ignore  # (session id, the guide's text)
+    on_play: Callable[[str], None] = _ignore
+    on_pause: Callable[[str], None] = _ignore
+    on_step: Callable[[str], None] = _ignore  # one message / node forward
+    on_seek: Callable[[str, float], None] = _ignore  # fraction of the tour, 0..1
+    on_speed: Callable[[str, float], None] = _ignore  # within SPEED_RANGE
+    live_sessions: Callable[[], Sequence[str] | None] = _no_sessions
+    session_info: Callable[[str], SessionInfo | None] = _no_info
+
+
+def clamp_speed(factor: float) -> float:
+    """``factor`` inside ``SPEED_RANGE`` (a NaN becomes 1x): what a client sends is a wish."""
+    if factor != factor:  # NaN
+        return 1.0
+    return min(max(float(factor), SPEED_RANGE[0]), SPEED_RANGE[1])
+
+
+def clamp_fraction(fraction: float) -> float:
+    """A seek position inside 0..1 (a NaN becomes 0)."""
+    if fraction != fraction:
+        return 0.0
+    return min(max(float(fraction), 0.0), 1.0)

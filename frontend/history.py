@@ -7,6 +7,7 @@ not understood), each as its own ``UtteranceEvent``; the outcome replaces the pe
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 
@@ -31,6 +32,7 @@ class UtteranceHistory:
 
     rows: list[HistoryRow] = field(default_factory=list)
     seen: set[int] = field(default_factory=set)
+    received: Counter[str] = field(default_factory=Counter)  # never reset: echoes count it
 
     def add(self, events: Iterable[Event]) -> None:
         """Fold events in; a publisher may resend old ones (deduplicated by ``seq``).
@@ -44,6 +46,8 @@ class UtteranceHistory:
                 self.seen.clear()
             if isinstance(event, UtteranceEvent) and event.seq not in self.seen:
                 self.seen.add(event.seq)
+                if event.status == "received":
+                    self.received[event.text] += 1
                 self._fold(event)
 
     def _fold(self, event: UtteranceEvent) -> None:
@@ -61,3 +65,41 @@ class UtteranceHistory:
             if self.rows[k].text == text and self.rows[k].status in PENDING:
                 return k
         return None
+
+
+REFUSED_KEPT = 5
+
+
+@dataclass
+class Echo:
+    """One browser's own words before the session reports them, and those it refused.
+
+    Send shows a "received" row at once (the session queued the words); it goes when the
+    session's own "received" event for the same words arrives, whose row then turns into
+    the outcome. A refusal (too long, tour finished, no right to speak) stays as a row.
+    Local rows keep the order they were made in, after the session's rows.
+    """
+
+    # (row, received count when sent: None for a refusal)
+    local: list[tuple[HistoryRow, int | None]] = field(default_factory=list)
+
+    def sent(self, text: str, history: UtteranceHistory) -> None:
+        """``text`` was queued by the session."""
+        self.local.append((HistoryRow(text, "received"), history.received[text]))
+
+    def refuse(self, text: str, reason: str) -> None:
+        """``text`` was not taken, for ``reason``; the oldest refusals beyond
+        ``REFUSED_KEPT`` go."""
+        self.local.append((HistoryRow(text, "refused", None, reason), None))
+        refusals = [k for k, (_, count) in enumerate(self.local) if count is None]
+        for k in reversed(refusals[:-REFUSED_KEPT]):
+            del self.local[k]
+
+    def rows(self, history: UtteranceHistory) -> tuple[HistoryRow, ...]:
+        """The session's rows, then this browser's refused and still pending ones."""
+        self.local = [
+            (row, count)
+            for row, count in self.local
+            if count is None or history.received[row.text] <= count
+        ]
+        return (*history.rows, *(row for row, _ in self.local))

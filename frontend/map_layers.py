@@ -1,5 +1,5 @@
 """Whole-map layers: the occupancy grid image, the edges by kind, dashed truth, the route,
-the robot, the selection ring and the names of labelled regions.
+the robot and the selection ring (region names: ``frontend.region_labels``).
 
 Each layer owns its handles and changes them in place (new points, image, position);
 handles are made once and removed only when their content disappears.
@@ -8,14 +8,12 @@ handles are made once and removed only when their content disappears.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 import viser
 
 from core.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
-from core.mapping.snapshot import EdgeSnapshot, ParticleSnapshot
-from core.mapping.topology import Region, labelled_regions
+from core.mapping.snapshot import EdgeSnapshot
 from frontend import colours as palette
 from frontend.geometry import (
     arrow_mesh,
@@ -27,8 +25,6 @@ from frontend.geometry import (
 
 EDGE_Z_M, TRUTH_Z_M, ROUTE_Z_M = 0.08, 0.04, 0.12
 EDGE_PIXELS = {"temporal": 2.0, "metric": 3.5, "semantic": 3.5}
-REGION_GAP_M = 8.0  # regions of one label with nodes closer than this get one name
-REGION_LABEL_Y_M = 3.2  # region names sit above their pies
 
 
 def grid_image(grid: OccupancyGrid) -> np.ndarray:
@@ -56,7 +52,7 @@ class GridLayer:
         centre = ((x0 + x1) / 2, (y0 + y1) / 2, 0.0)
         if self.handle is None:
             self.handle = self.scene.add_image(
-                "/map/grid",
+                "/map/grid/image",
                 image,
                 x1 - x0,
                 y1 - y0,
@@ -68,9 +64,14 @@ class GridLayer:
             self.handle.on_click(self._clicked)
             self.created += 1
             return
-        self.handle.image = image
+        self.handle.image, self.handle.visible = image, True
         self.handle.render_width, self.handle.render_height = x1 - x0, y1 - y0
         self.handle.position = centre
+
+    def clear(self) -> None:
+        """No grid (a map without nodes)."""
+        if self.handle is not None:
+            self.handle.visible = False
 
     def _clicked(self, event: viser.SceneNodePointerEvent) -> None:
         origin, direction = np.asarray(event.ray_origin), np.asarray(event.ray_direction)
@@ -188,9 +189,11 @@ class RobotLayer:
     def __init__(self, scene: viser.SceneApi, length_m: float = 2.4) -> None:
         self.scene, self.length_m = scene, length_m
         self.frame: viser.FrameHandle | None = None
+        self.pose: tuple[float, float, float] | None = None
 
     def update(self, pose: tuple[float, float, float] | None) -> None:
         """Put the chevron at ``pose`` (x m, y m, theta rad); None removes it."""
+        self.pose = pose
         if pose is None:
             if self.frame is not None:
                 self.frame.remove()
@@ -208,78 +211,3 @@ class RobotLayer:
             )
         self.frame.position = (pose[0], pose[1], 0.0)
         self.frame.wxyz = yaw_wxyz(pose[2])
-
-
-@dataclass(frozen=True)
-class RegionName:
-    """Where the screen names a place: one name over nearby regions of one label."""
-
-    label: str
-    xy: tuple[float, float]  # mean position of the regions' nodes (m)
-    regions: tuple[Region, ...]
-
-
-def region_names(particle: ParticleSnapshot) -> list[RegionName]:
-    """Display layout over ``labelled_regions``: one name per group of same-label regions
-    whose nodes come within ``REGION_GAP_M`` of each other, ordered by their first node.
-
-    ``labelled_regions`` splits a room until the graph joins its parts (two passes through
-    it, no edge between them yet); named per region, the screen would show the same name
-    twice a few metres apart.
-    """
-    positions_xy = particle.poses()[:, :2]
-    groups: list[list[Region]] = []
-    for region in labelled_regions(particle):
-        near = [g for g in groups if g[0].label == region.label and _near(g, region, positions_xy)]
-        groups = [g for g in groups if not any(g is other for other in near)]
-        groups.append([r for g in near for r in g] + [region])
-    groups.sort(key=lambda g: min(r.nodes[0] for r in g))
-    names = []
-    for group in groups:
-        xy = positions_xy[[k for r in group for k in r.nodes]].mean(axis=0)
-        names.append(RegionName(group[0].label, (float(xy[0]), float(xy[1])), tuple(group)))
-    return names
-
-
-def _near(group: list[Region], region: Region, positions_xy: np.ndarray) -> bool:
-    a = positions_xy[[k for r in group for k in r.nodes]]
-    b = positions_xy[list(region.nodes)]
-    return bool((np.linalg.norm(a[:, None] - b[None], axis=2) < REGION_GAP_M).any())
-
-
-class RegionLabelLayer:
-    """Screen-space region names above their nodes, one per ``region_names`` entry."""
-
-    def __init__(self, scene: viser.SceneApi) -> None:
-        self.scene = scene
-        self.handles: dict[str, viser.LabelHandle] = {}
-        self._placed: dict[str, tuple[str, tuple[float, float, float]]] = {}
-        self._serial = 0
-
-    def update(self, particle: ParticleSnapshot) -> None:
-        """Name the particle's regions (``region_names``); move or drop the old names."""
-        wanted: dict[str, tuple[str, tuple[float, float, float]]] = {}
-        for name in region_names(particle):
-            count = sum(1 for key in wanted if wanted[key][0] == name.label)
-            wanted[f"{name.label}#{count}"] = (
-                name.label,
-                (name.xy[0], name.xy[1] + REGION_LABEL_Y_M, 1.0),
-            )
-        for key, (text, position) in wanted.items():
-            if self._placed.get(key) == (text, position):
-                continue
-            if key in self.handles:
-                self.handles[key].position = position
-            else:
-                self._serial += 1
-                self.handles[key] = self.scene.add_label(
-                    f"/map/regions/{self._serial}",
-                    text,
-                    position=position,
-                    anchor="bottom-center",
-                    font_screen_scale=1.2,
-                )
-            self._placed[key] = (text, position)
-        for key in set(self.handles) - set(wanted):
-            self.handles.pop(key).remove()
-            self._placed.pop(key, None)

@@ -24,6 +24,7 @@ SHARE_TOLERANCE = 0.02
 MARKER_RADIUS_M = 0.3
 NODE_Z_M, PIE_Z_M = 0.15, 0.5
 PIE_RADIUS_M = 0.9
+PIE_GAP_M = 2.3 * PIE_RADIUS_M  # pie centres closer than this would overlap
 PIE_OFFSET_M = 1.7  # pies sit this far "up" the map (+y) from their node, with a stalk
 
 
@@ -158,8 +159,9 @@ class PieLayer:
         self.created = self.removed = 0
 
     def update(self, nodes: tuple[NodeSnapshot, ...], colours: palette.LabelColours) -> None:
-        """A pie per informative node, redrawn when its shares move; drop the others."""
-        informative = [node for node in nodes if node.informative]
+        """A pie per informative node that has room (``spaced_pies``), redrawn when its
+        shares move; drop the others."""
+        informative = spaced_pies(nodes)
         for node in informative:
             item = self.items.get(node.id) or self._add(node.id)
             xy = (node.pose[0], node.pose[1])
@@ -222,6 +224,23 @@ class PieLayer:
             for k, (label, vertices, faces) in enumerate(pie_wedges(shares, PIE_RADIUS_M))
         ]
         item.shares = dict(shares)
+
+
+def spaced_pies(nodes: tuple[NodeSnapshot, ...], gap_m: float = PIE_GAP_M) -> list[NodeSnapshot]:
+    """The informative nodes whose pies do not overlap, the most heard first.
+
+    Greedy: nodes by the language they received (sum of Δα), each kept when its pie centre
+    is ``gap_m`` from every kept one; a corridor of nodes 1 m apart gets a pie every
+    ``gap_m`` instead of a pinwheel. Returned in node order.
+    """
+    informative = [node for node in nodes if node.informative]
+    order = sorted(informative, key=lambda n: (-sum(n.label_counts.values()), n.id))
+    kept: list[NodeSnapshot] = []
+    for node in order:
+        x, y = node.pose[0], node.pose[1]
+        if all(np.hypot(x - k.pose[0], y - k.pose[1]) >= gap_m for k in kept):
+            kept.append(node)
+    return sorted(kept, key=lambda n: n.id)
 
 
 def _shares_changed(old: dict[str, float], new: dict[str, float]) -> bool:

@@ -1,9 +1,7 @@
-"""GUI panels for guides and for replays: what to say, what became of it, replay controls,
-the session picker and the map legend.
+"""GUI panels for guides: what to say, what became of it, the session picker and the legend.
 
-Panels only show values and forward clicks: every action is a callback from the owner.
-Values set from Python (``event.client is None``) never call back, so showing the replay
-position does not seek.
+Panels only show values and forward what their browser did: every action is a callback
+from the owner. Values set from Python (``event.client is None``) never call back.
 """
 
 from __future__ import annotations
@@ -14,6 +12,7 @@ from collections.abc import Callable, Iterable, Sequence
 import viser
 
 from frontend import colours as palette
+from frontend.callbacks import MAX_UTTERANCE_CHARS
 from frontend.history import HistoryRow
 
 HISTORY_LENGTH = 25
@@ -23,20 +22,31 @@ STATUS_STYLES = {  # status: (shown as, colour)
     "grounded": ("grounded", "#1f77e6"),
     "queued": ("waiting to ground", "#d98200"),
     "not_understood": ("not understood", "#d62728"),
+    "refused": ("refused", "#d62728"),
 }
 NO_SESSION = "(no session yet)"
+PAD = "padding:0 var(--mantine-spacing-xs)"  # viser's own inset; raw HTML has none
+HELP = (
+    f"<details style='font-size:0.8em;{PAD}'><summary>What can I say?</summary>"
+    "Where the robot is: <i>this is the gym</i>, <i>we are in the kitchen</i>.<br>"
+    "Where another place is: <i>the lab is down the hallway</i>, <i>the elevators are "
+    "across the lobby</i>, <i>the kitchen is near the lounge</i>, <i>past</i>, "
+    "<i>through</i>, <i>beyond</i>, <i>at the end of</i>, <i>next to</i>, "
+    f"<i>away from</i>.<br>Enter sends; at most {MAX_UTTERANCE_CHARS} characters.</details>"
+)
 
 
 def history_html(history: Sequence[HistoryRow]) -> str:
     """The newest utterances first, each with its node and what became of it."""
     if not history:
-        return "<p style='font-size:0.85em;color:#888'>Nothing said yet.</p>"
+        return f"<p style='font-size:0.85em;color:#888;{PAD}'>Nothing said yet.</p>"
     rows = []
     for row in reversed(history[-HISTORY_LENGTH:]):
         shown, colour = STATUS_STYLES.get(row.status, (row.status, "#555"))
         detail = html.escape(row.detail)
+        where = f"<b>node {row.node}</b> " if row.node is not None else ""
         rows.append(
-            f"<div style='margin:2px 0;font-size:0.85em'><b>node {row.node}</b> "
+            f"<div style='margin:2px 0;font-size:0.85em;{PAD}'>{where}"
             f"“{html.escape(row.text)}” "
             f"<span style='color:{colour};font-weight:600'>{shown}</span>"
             + (f"<br><span style='color:#777'>{detail}</span>" if detail else "")
@@ -45,63 +55,56 @@ def history_html(history: Sequence[HistoryRow]) -> str:
     return "".join(rows)
 
 
+def too_long(text: str) -> str | None:
+    """Why ``text`` may not be said (None: it may)."""
+    if len(text) > MAX_UTTERANCE_CHARS:
+        return f"too long: {len(text)} characters, at most {MAX_UTTERANCE_CHARS}"
+    return None
+
+
 class GuidePanel:
-    """A text box and Send button for the guide, and the history of what was said."""
+    """A text box that sends on Enter or Send, a help text, and the history of what was said.
 
-    def __init__(self, gui: viser.GuiApi, on_utterance: Callable[[str], None]) -> None:
-        self.text = gui.add_text("Say", initial_value="", hint="e.g. “this is the gym”")
-        self.send = gui.add_button("Send")
-        gui.add_markdown("**What was said**")
-        self.history = gui.add_html(history_html([]))
-        self._on_utterance = on_utterance
-        self.send.on_click(lambda _event: self._send())
-
-    def _send(self) -> None:
-        text = self.text.value.strip()
-        if text:
-            self.text.value = ""
-            self._on_utterance(text)
-
-    def show_history(self, history: Sequence[HistoryRow]) -> None:
-        """Show the rows, newest first."""
-        self.history.content = history_html(history)
-
-
-class ReplayPanel:
-    """Play, pause, step, speed and seek; all forwarded to the owner."""
+    ``on_say(text)`` gets the stripped words (at most ``MAX_UTTERANCE_CHARS``; longer ones
+    are refused here through ``on_refused(text, reason)``).
+    """
 
     def __init__(
         self,
         gui: viser.GuiApi,
-        on_play: Callable[[], None],
-        on_pause: Callable[[], None],
-        on_step: Callable[[], None],
-        on_seek: Callable[[float], None],
-        on_speed: Callable[[float], None],
+        on_say: Callable[[str], None],
+        on_refused: Callable[[str, str], None],
     ) -> None:
-        self.buttons = gui.add_button_group("Replay", ("Play", "Pause", "Step"))
-        actions = {"Play": on_play, "Pause": on_pause, "Step": on_step}
-        self.buttons.on_click(lambda event: actions[event.target.value]())
-        self.speed = gui.add_slider("Speed (x)", min=0.25, max=16.0, step=0.25, initial_value=1.0)
-        self.seek = gui.add_slider("Position", min=0.0, max=1.0, step=0.001, initial_value=0.0)
-        self.status = gui.add_markdown("")
-        self.speed.on_update(lambda event: _from_user(event, on_speed, float(self.speed.value)))
-        self.seek.on_update(lambda event: _from_user(event, on_seek, float(self.seek.value)))
+        with gui.add_form(None) as self.form:  # a form: Enter in the text box submits it
+            self.text = gui.add_text("Say", initial_value="", hint="e.g. “this is the gym”")
+            self.send = gui.add_button("Send")
+        gui.add_html(HELP)
+        gui.add_markdown("**What was said**")
+        self.history = gui.add_html(history_html([]))
+        self._on_say, self._on_refused = on_say, on_refused
+        self.send.on_click(lambda _event: self._send())
+        self.form.on_submit(lambda event: event.client is not None and self._send())
 
-    def show_progress(self, fraction: float, playing: bool | None = None) -> None:
-        """Move the position slider (does not call on_seek) and say whether it plays."""
-        self.seek.value = float(min(max(fraction, 0.0), 1.0))
-        if playing is not None:
-            self.status.content = "▶ playing" if playing else "⏸ paused"
+    def _send(self) -> None:
+        text = self.text.value.strip()
+        if not text:
+            return
+        self.text.value = ""
+        reason = too_long(text)
+        if reason is not None:
+            self._on_refused(text[:80] + "…", reason)
+            return
+        self._on_say(text)
 
-
-def _from_user(event: viser.GuiEvent, callback: Callable[[float], None], value: float) -> None:
-    if event.client is not None:
-        callback(value)
+    def show_history(self, history: Sequence[HistoryRow]) -> None:
+        """Show the rows, newest first (only when they changed)."""
+        content = history_html(history)
+        if content != self.history.content:
+            self.history.content = content
 
 
 class SessionPicker:
-    """A dropdown of the sessions seen so far; choosing one calls back with its id."""
+    """A dropdown of the live sessions; choosing one calls back with its id."""
 
     def __init__(self, gui: viser.GuiApi, on_select: Callable[[str], None]) -> None:
         self.dropdown = gui.add_dropdown("Session", (NO_SESSION,))
@@ -118,7 +121,7 @@ class SessionPicker:
         if sessions != self.sessions:
             self.sessions = sessions
             self.dropdown.options = sessions or (NO_SESSION,)
-        if current is not None and current in sessions:
+        if current is not None and current in sessions and self.dropdown.value != current:
             self.dropdown.value = current
 
 
@@ -144,18 +147,18 @@ def legend_html(labels: list[tuple[str, palette.RGB]]) -> str:
         swatch(palette.ROUTE, "route", False),
         swatch(palette.ROBOT, "robot"),
     ]
-    return f"<div>{''.join(nodes)}</div><div>{''.join(lines)}</div>"
+    return f"<div style='{PAD}'><div>{''.join(nodes)}</div><div>{''.join(lines)}</div></div>"
 
 
 class Legend:
-    """The label colours met so far and the map's other marks."""
+    """The label colours of the map on screen and the map's other marks."""
 
     def __init__(self, gui: viser.GuiApi) -> None:
         self.html = gui.add_html(legend_html([]))
-        self._shown: list[tuple[str, palette.RGB]] = []
+        self.shown: list[tuple[str, palette.RGB]] = []
 
     def show(self, labels: list[tuple[str, palette.RGB]]) -> None:
         """Redraw the legend when the labels changed."""
-        if labels != self._shown:
-            self._shown = list(labels)
+        if labels != self.shown:
+            self.shown = list(labels)
             self.html.content = legend_html(labels)

@@ -13,9 +13,11 @@ import viser
 from core.mapping.snapshot import ParticleSnapshot, Snapshot
 from core.mapping.topology import NoRoute, Route
 from frontend import colours as palette
+from frontend.panels import PAD
 
 RUNS = ("semantic", "baseline")
 TOP = "top"
+NO_NODE = f"<div style='{PAD}'><i>no node selected</i></div>"
 BAR_COLOUR, TOP_BAR_COLOUR = "#8fb4e3", "#1f77e6"
 
 
@@ -36,7 +38,7 @@ def particles_html(snapshot: Snapshot, shown: int) -> str:
             f"<span style='width:6.5em;white-space:nowrap'>{particle.weight:.3f} g{group}"
             f"{mark}</span></div>"
         )
-    return "".join(rows)
+    return f"<div style='{PAD}'>{''.join(rows)}</div>"
 
 
 def groups_html(snapshot: Snapshot) -> str:
@@ -47,7 +49,7 @@ def groups_html(snapshot: Snapshot) -> str:
         for g, group in enumerate(snapshot.topology_groups)
     ]
     return (
-        "<table style='font-size:0.8em;width:100%'><tr><th align=left>group</th>"
+        f"<table style='font-size:0.8em;width:100%;{PAD}'><tr><th align=left>group</th>"
         "<th align=left>mass</th><th align=left>edges</th><th align=left>particles</th>"
         f"</tr>{''.join(rows)}</table>"
     )
@@ -56,7 +58,7 @@ def groups_html(snapshot: Snapshot) -> str:
 def node_html(particle: ParticleSnapshot, node_id: int) -> str:
     """Everything about one node of one particle: pose, 1-sigma, labels, edges."""
     if node_id >= len(particle.nodes):
-        return f"<i>node {node_id} is not in this map</i>"
+        return f"<div style='{PAD}'><i>node {node_id} is not in this map</i></div>"
     node = particle.nodes[node_id]
     x, y, theta = node.pose
     sigma = np.sqrt(np.clip(np.diag(np.asarray(node.covariance, dtype=float)), 0, None))
@@ -71,7 +73,7 @@ def node_html(particle: ParticleSnapshot, node_id: int) -> str:
     ]
     edge_text = ", ".join(f"{other} ({kind})" for other, kind in sorted(edges)) or "none"
     return (
-        f"<div style='font-size:0.85em'><b>node {node_id}</b> of particle "
+        f"<div style='font-size:0.85em;{PAD}'><b>node {node_id}</b> of particle "
         f"#{particle.index}, t = {node.t:.1f} s<br>"
         f"pose x {x:.2f} m, y {y:.2f} m, θ {np.degrees(theta):.1f}°<br>"
         f"1σ x {sigma[0]:.2f} m, y {sigma[1]:.2f} m, θ {np.degrees(sigma[2]):.1f}° "
@@ -98,12 +100,13 @@ class ReviewPanel:
         on_route: Callable[[str], None],
     ) -> None:
         self.run = gui.add_dropdown("Run", RUNS, initial_value=RUNS[0])
+        self.note = gui.add_html("")  # e.g. "this session has no baseline"
         self.particle = gui.add_dropdown("Particle", (TOP,), initial_value=TOP)
         self.route_text = gui.add_text("Route to", initial_value="", hint="a label, e.g. gym")
         self.route_button = gui.add_button("Show route")
         self.route_result = gui.add_html("")
         gui.add_markdown("**Node** (click one on the map)")
-        self.inspector = gui.add_html("<i>no node selected</i>")
+        self.inspector = gui.add_html(NO_NODE)
         gui.add_markdown("**Particles by weight**")
         self.particles = gui.add_html("")
         gui.add_markdown("**Topology groups**")
@@ -122,8 +125,23 @@ class ReviewPanel:
         options = (TOP, *(str(k) for k in range(len(snapshot.particles))))
         if tuple(self.particle.options) != options:
             self.particle.options = options
-        self.particles.content = particles_html(snapshot, shown)
-        self.groups.content = groups_html(snapshot)
+        for handle, content in (
+            (self.particles, particles_html(snapshot, shown)),
+            (self.groups, groups_html(snapshot)),
+        ):
+            if handle.content != content:
+                handle.content = content
+
+    def show_note(self, text: str) -> None:
+        """A warning under the run choice ("" clears it)."""
+        content = f"<div style='font-size:0.85em;color:#d98200;{PAD}'>{html.escape(text)}</div>"
+        content = content if text else ""
+        if self.note.content != content:
+            self.note.content = content
+
+    def clear_inspector(self) -> None:
+        """Nothing selected (another session's map is shown)."""
+        self.inspector.content = NO_NODE
 
     def inspect(self, particle: ParticleSnapshot, node_id: int) -> None:
         """Describe node ``node_id`` of ``particle`` in the inspector."""
@@ -138,12 +156,12 @@ class ReviewPanel:
         elif not isinstance(route, Route):
             reason = str(route) if route is not None else f"no route to “{label}”"
             self.route_result.content = (
-                f"<span style='font-size:0.85em;color:#d62728'>{html.escape(reason)}</span>"
+                f"<div style='font-size:0.85em;color:#d62728;{PAD}'>{html.escape(reason)}</div>"
             )
         else:
             colour = palette.hex_colour(palette.ROUTE)
             self.route_result.content = (
-                f"<span style='font-size:0.85em'><b style='color:{colour}'>"
+                f"<div style='font-size:0.85em;{PAD}'><b style='color:{colour}'>"
                 f"{route.length_m:.1f} m</b> to “{html.escape(label)}”: nodes "
-                f"{route.nodes[0]} → {route.nodes[-1]} ({len(route.nodes)} nodes)</span>"
+                f"{route.nodes[0]} → {route.nodes[-1]} ({len(route.nodes)} nodes)</div>"
             )

@@ -4,12 +4,17 @@
 grid) and brings the viser scene up to date in place: layers keep their handles and touch
 only what changed. The grid, the costliest layer, is redrawn at most every
 ``grid_interval_s``; ``flush`` draws a pending one. Safe to call from any thread.
+
+A scene belongs to one browser (``client.scene``, ``client.camera``): its camera frames the
+map once, reframes when the map outgrows the view, and with ``follow`` keeps the robot in
+the middle of the map area.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from threading import RLock
 
 import numpy as np
@@ -23,17 +28,20 @@ from frontend.map_layers import (
     EdgeLayer,
     GridLayer,
     LineLayer,
-    RegionLabelLayer,
     RobotLayer,
     ring_segments,
     route_segments,
     truth_segments,
 )
 from frontend.node_layers import NodeLayer, PieLayer
+from frontend.region_labels import RegionLabelLayer
 
 CLICK_RADIUS_M = 2.0
+LAYERS = ("grid", "edges", "pies", "regions", "truth")  # what a reviewer may hide
+NO_PARTICLE = ParticleSnapshot(index=0, weight=1.0, nodes=(), edges=())
 CANVAS_ASPECT = 1.55  # width / height of a typical browser canvas
 MAP_SHARE = 0.7  # the GUI panel floats over the right of the canvas; the map keeps left of it
+PANEL_PX = 400  # the panel's width at control_width="large"
 FIELD_OF_VIEW_RAD = 75.0 * np.pi / 180.0
 
 
@@ -42,12 +50,13 @@ class MapScene:
 
     def __init__(
         self,
-        server: viser.ViserServer,
+        scene: viser.SceneApi,
+        camera: viser.CameraHandle | None = None,
         colours: palette.LabelColours | None = None,
         grid_resolution_m: float = 0.1,
         grid_interval_s: float = 1.0,
     ) -> None:
-        self.server = server
+        self.camera, self.follow = camera, False
         self.colours = colours or palette.LabelColours()
         self.grid_resolution_m, self.grid_interval_s = grid_resolution_m, grid_interval_s
         self.node_click_listeners: list[Callable[[int], None]] = []
@@ -55,13 +64,14 @@ class MapScene:
         self.route_nodes: tuple[int, ...] = ()
         self.selected: int | None = None
         self._lock = RLock()
-        scene = server.scene
+        # Group frames first: hiding one hides its layer (viser hides a frame's children).
+        self.layers = {name: scene.add_frame(f"/map/{name}", show_axes=False) for name in LAYERS}
         self.grid = GridLayer(scene, self._clicked_ground)
         self.edges = EdgeLayer(scene)
         self.nodes = NodeLayer(scene, self.select)
         self.pies = PieLayer(scene)
         self.regions = RegionLabelLayer(scene)
-        self.truth = LineLayer(scene, "/map/truth", palette.TRUE_PATH, 2.0)
+        self.truth = LineLayer(scene, "/map/truth/path", palette.TRUE_PATH, 2.0)
         self.route = LineLayer(scene, "/map/route", palette.ROUTE, 5.0)
         self.ring = LineLayer(scene, "/map/selection", palette.SELECTION, 4.0)
         self.robot = RobotLayer(scene)
@@ -69,6 +79,8 @@ class MapScene:
         self._gridded_poses: np.ndarray | None = None
         self._grid_time = -np.inf
         self._framed_extent: np.ndarray | None = None
+        self._followed: tuple[float, float] | None = None
+        self._framed_view: tuple[float, float, float] | None = None
 
     def update(
         self,
@@ -85,6 +97,10 @@ class MapScene:
         the newest node's pose.
         """
         with self._lock:
+            if not snapshot.particles:  # before the first node: an empty map
+                particle_index, snapshot = None, replace(snapshot, particles=(NO_PARTICLE,))
+                self.grid.clear()
+                self._grid_source, self._gridded_poses = None, None
             particle = (
                 snapshot.top if particle_index is None else snapshot.particles[particle_index]
             )
@@ -104,6 +120,21 @@ class MapScene:
                 self._grid_source = (poses, local_maps)
                 self._draw_grid(force=False)
             self._frame(poses[:, :2])
+            if self.follow and self.robot.pose is not None:
+                self._follow(self.robot.pose)
+
+    def show_layer(self, name: str, visible: bool) -> None:
+        """Show or hide one of ``LAYERS``."""
+        self.layers[name].visible = visible
+
+    def forget(self) -> None:
+        """A different map comes next (another session): drop the selection and the
+        route, frame the next map afresh."""
+        with self._lock:
+            self.selected, self.route_nodes = None, ()
+            self._framed_extent, self._followed = None, None
+            self._grid_source, self._gridded_poses = None, None
+            self._redraw_marks()
 
     def flush(self) -> None:
         """Draw the grid if an update left it stale."""
@@ -191,32 +222,53 @@ class MapScene:
             extent = np.concatenate(
                 [np.minimum(extent[:2], (x0, y0)), np.maximum(extent[2:], (x1, y1))]
             )
-        framed = self._framed_extent
+        framed, view = self._framed_extent, view_of(self.camera)
         if (
             framed is not None
+            and view == self._framed_view
             and (extent[:2] >= framed[:2] - 4).all()
             and (extent[2:] <= framed[2:] + 4).all()
         ):
             return
-        first = framed is None
-        self._framed_extent = extent
-        position, look_at = top_down_camera(extent)
-        self.server.initial_camera.position = position
-        self.server.initial_camera.look_at = look_at
-        if first:
-            for client in self.server.get_clients().values():
-                client.camera.position, client.camera.look_at = position, look_at
+        self._framed_extent, self._framed_view = extent, view
+        if self.camera is not None and not self.follow:
+            self.camera.position, self.camera.look_at = top_down_camera(extent, *view)
+
+    def _follow(self, pose: tuple[float, float, float]) -> None:
+        """Keep the camera's height and slide it over the robot (when it moved 0.5 m)."""
+        xy = (float(pose[0]), float(pose[1]))
+        last = self._followed
+        if self.camera is None or (last is not None and np.hypot(*np.subtract(xy, last)) < 0.5):
+            return
+        self._followed = xy
+        extent = np.array([xy[0] - 15, xy[1] - 15, xy[0] + 15, xy[1] + 15])
+        self.camera.position, self.camera.look_at = top_down_camera(extent, *view_of(self.camera))
 
 
-def top_down_camera(extent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def view_of(camera: viser.CameraHandle | None) -> tuple[float, float, float]:
+    """(aspect, map share, vertical fov rad) of a browser's canvas: measured once the browser
+    reported its camera, else typical values. The panel is ``PANEL_PX`` wide at any size."""
+    try:
+        if camera is None or camera.update_timestamp == 0.0:
+            return CANVAS_ASPECT, MAP_SHARE, FIELD_OF_VIEW_RAD
+        share = float(np.clip(1.0 - PANEL_PX / camera.image_width, 0.35, 1.0))
+        return camera.aspect, share, camera.fov
+    except (AssertionError, ZeroDivisionError):
+        return CANVAS_ASPECT, MAP_SHARE, FIELD_OF_VIEW_RAD
+
+
+def top_down_camera(
+    extent: np.ndarray,
+    aspect: float = CANVAS_ASPECT,
+    map_share: float = MAP_SHARE,
+    fov_rad: float = FIELD_OF_VIEW_RAD,
+) -> tuple[np.ndarray, np.ndarray]:
     """Camera position and target that show (x_min, y_min, x_max, y_max) from above, in
-    the left ``MAP_SHARE`` of the canvas."""
+    the left ``map_share`` of a canvas of ``aspect`` (width / height)."""
     centre = (extent[:2] + extent[2:]) / 2
     width, height = extent[2:] - extent[:2]
-    seen_height = max(height, width / (CANVAS_ASPECT * MAP_SHARE))
-    altitude = 1.02 * seen_height / (2 * np.tan(FIELD_OF_VIEW_RAD / 2))
-    target = np.array(
-        [centre[0] + (0.5 - MAP_SHARE / 2) * CANVAS_ASPECT * seen_height, centre[1], 0.0]
-    )
+    seen_height = max(height, width / (aspect * map_share))
+    altitude = 1.02 * seen_height / (2 * np.tan(fov_rad / 2))
+    target = np.array([centre[0] + (0.5 - map_share / 2) * aspect * seen_height, centre[1], 0.0])
     # A hair south of vertical keeps +y up on screen with the scene's +z up direction.
     return target + (0.0, -0.01 * altitude, altitude), target

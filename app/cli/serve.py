@@ -1,14 +1,21 @@
 """The web application and its robot-side client: ``serve``, ``stream``.
 
 ``serve`` is the one place that joins the server and the viser viewer: the server never
-imports ``frontend``; here the viewer becomes a scene sink of the session manager and its
-GUI actions become session commands.
+imports ``frontend``; here the viewer becomes a scene sink of the session manager, its
+browsers' actions become session commands, and it gets the API's tokens. A server bound
+to a non-loopback address without tokens is an open door: ``serve`` refuses it unless
+``--insecure-demo`` says so, or ``--token-file`` provides (or generates) the tokens.
 """
 
 from __future__ import annotations
 
 import argparse
+import ipaddress
+import json
 import logging
+import os
+import secrets
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from core.errors import SemanticMapsError
@@ -16,9 +23,7 @@ from core.errors import SemanticMapsError
 if TYPE_CHECKING:
     from app.session.manager import SessionManager
     from app.session.protocol import Control
-    from app.session.session import Session
     from app.settings import Settings
-    from core.tours.format import UtteranceMessage
 
 log = logging.getLogger(__name__)
 
@@ -28,6 +33,8 @@ def main_serve(
     host: str | None = None,
     port: int | None = None,
     viser_port: int | None = None,
+    insecure_demo: bool = False,
+    token_file: Path | None = None,
 ) -> int:
     """``semantic-maps serve``: the API and the viser viewer, replaying a tour at once."""
     import uvicorn
@@ -37,20 +44,28 @@ def main_serve(
     from app.settings import Settings
     from core.tours.samples import DEFAULT_TOUR
 
-    given = {"host": host, "port": port, "viser_port": viser_port}
+    given: dict[str, Any] = {"host": host, "port": port, "viser_port": viser_port}
     settings = Settings(**{k: v for k, v in given.items() if v is not None})
     try:
+        if token_file is not None and not settings.auth_enabled:
+            settings = settings.model_copy(update=tokens_from_file(token_file))
+        refusal = exposure_refusal(settings, insecure_demo)
+        if refusal:
+            raise SemanticMapsError(refusal)
         source = local_source(tour or DEFAULT_TOUR, settings.tours_dir())
-    except SemanticMapsError as error:
+    except (SemanticMapsError, OSError, ValueError) as error:
         print(f"semantic-maps: error: {error}")
         return 2
+    if insecure_demo and not settings.auth_enabled:
+        print(f"WARNING: no tokens on {settings.host}: anyone who reaches it may speak and control")
 
     def start(manager: SessionManager) -> None:
         session = manager.create(source, play=True)
         print(f"session {session.id}: replaying {source.name}")
-        _start_viewer(manager, session, settings)
+        _start_viewer(manager, settings)
 
     print(f"API: http://{settings.host}:{settings.port}/docs")
+    print(f"viewer: http://{settings.host}:{settings.port}/viewer")
     uvicorn.run(
         create_app(settings, on_start=start),
         host=settings.host,
@@ -60,59 +75,124 @@ def main_serve(
     return 0
 
 
-def _start_viewer(manager: SessionManager, session: Session, settings: Settings) -> None:
-    """The viser viewer as a scene sink, its controls aimed at the chosen session."""
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` only listens on this machine (localhost, 127.0.0.0/8, ::1)."""
+    if host == "localhost":
+        return True
     try:
-        from frontend import ViewerCallbacks, start_viewer
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def exposure_refusal(settings: Settings, insecure_demo: bool) -> str | None:
+    """Why ``serve`` will not start with these settings (None: it may)."""
+    if settings.auth_enabled or is_loopback(settings.host) or insecure_demo:
+        return None
+    return (
+        f"--host {settings.host} reaches other machines and no tokens are set: set "
+        "SEMANTIC_MAPS_GUIDE_TOKEN / SEMANTIC_MAPS_REVIEWER_TOKEN, pass --token-file, or "
+        "accept an open demo with --insecure-demo"
+    )
+
+
+def tokens_from_file(path: Path) -> dict[str, str]:
+    """The guide and reviewer tokens kept in ``path`` (JSON); made and printed once when the
+    file does not exist yet (written readable by its owner only)."""
+    if path.exists():
+        data = json.loads(path.read_text())
+        tokens = {f"{role}_token": data.get(role) for role in ("guide", "reviewer")}
+        if not all(isinstance(t, str) and len(t) >= 16 for t in tokens.values()):
+            raise SemanticMapsError(f"{path}: needs a 'guide' and a 'reviewer' token")
+        print(f"tokens: read from {path}")
+        return tokens
+    made = {role: secrets.token_urlsafe(24) for role in ("guide", "reviewer")}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    descriptor = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    with os.fdopen(descriptor, "w") as out:
+        json.dump(made, out)
+    print(f"tokens generated into {path} (shown once):")
+    print(f"  guide token:    {made['guide']}")
+    print(f"  reviewer token: {made['reviewer']}")
+    return {f"{role}_token": token for role, token in made.items()}
+
+
+def _start_viewer(manager: SessionManager, settings: Settings) -> None:
+    """The viser viewer as a scene sink, behind the API's tokens."""
+    try:
+        from frontend import Access, ViewerCallbacks, start_viewer
     except ImportError as error:
         print(f"viser viewer skipped: the frontend is not available ({error})")
         return
-    callbacks = _viewer_callbacks(manager, session.id, ViewerCallbacks)
-    manager.add_sink(start_viewer(settings.viser_port, callbacks, host=settings.host))
+    access = Access(role_of=settings.role_of, auth_enabled=settings.auth_enabled)
+    sink = start_viewer(
+        settings.viser_port,
+        viewer_callbacks(manager, ViewerCallbacks),
+        settings.host,
+        access=access,
+    )
+    manager.add_sink(sink)
     print(f"viser: http://{settings.host}:{settings.viser_port}")
 
 
-def _viewer_callbacks(manager: SessionManager, session_id: str, callbacks: type) -> Any:
-    """Viewer GUI actions as session commands (viser threads only enqueue)."""
+def viewer_callbacks(manager: SessionManager, callbacks: type) -> Any:
+    """Browser actions as session commands (viser threads only enqueue); refusals raise
+    ``SemanticMapsError`` back to the browser that asked."""
     from app.session.protocol import (
         PauseControl,
         PlayControl,
         SeekControl,
         SpeedControl,
         StepControl,
+        UtteranceInput,
     )
-    from core.tours.format import UtteranceMessage
+    from frontend.callbacks import MAX_UTTERANCE_CHARS, clamp_fraction, clamp_speed
 
-    current = {"id": session_id}
+    def control(session_id: str, command: Control) -> None:
+        manager.get(session_id).control(command)
 
-    def send(command: Control | UtteranceMessage) -> None:
+    def say(session_id: str, text: str) -> None:
+        if len(text) > MAX_UTTERANCE_CHARS:
+            raise SemanticMapsError(f"too long: at most {MAX_UTTERANCE_CHARS} characters")
+        session = manager.get(session_id)
+        state = session.info().state
+        if state in ("finished", "failed", "closed"):
+            raise SemanticMapsError(
+                f"the tour has {state}: words are no longer placed on the map "
+                "(seek back to speak again)"
+            )
+        # stamped by the worker when it is applied: right during a stream and after a seek
+        session.accept_input(UtteranceInput(text=text))
+
+    def seek(session_id: str, fraction: float) -> None:
+        span = manager.get(session_id).info().t_span
+        if span is None:
+            raise SemanticMapsError("a live session cannot seek")
+        fraction = clamp_fraction(fraction)
+        control(session_id, SeekControl(t=span[0] + fraction * (span[1] - span[0])))
+
+    def info(session_id: str) -> Any:
         try:
-            session = manager.get(current["id"])
-            if isinstance(command, UtteranceMessage):
-                session.accept_input(command.model_copy(update={"t": session.last_input_t or 0}))
-            else:
-                session.control(command)
-        except SemanticMapsError as error:
-            log.warning("viewer command refused: %s", error)
-
-    def seek(fraction: float) -> None:
-        span = manager.get(current["id"]).info().t_span
-        if span is not None:
-            send(SeekControl(t=span[0] + fraction * (span[1] - span[0])))
+            return manager.get(session_id).info()
+        except SemanticMapsError:
+            return None
 
     return callbacks(
-        on_utterance=lambda text: send(UtteranceMessage(t=0, text=text)),
-        on_play=lambda: send(PlayControl()),
-        on_pause=lambda: send(PauseControl()),
-        on_step=lambda: send(StepControl()),
+        on_utterance=say,
+        on_play=lambda sid: control(sid, PlayControl()),
+        on_pause=lambda sid: control(sid, PauseControl()),
+        on_step=lambda sid: control(sid, StepControl()),
         on_seek=seek,
-        on_speed=lambda factor: send(SpeedControl(factor=max(factor, 0))),
-        on_select_session=lambda chosen: current.update(id=chosen),
+        on_speed=lambda sid, factor: control(sid, SpeedControl(factor=clamp_speed(factor))),
+        live_sessions=lambda: [session.id for session in manager.list()],
+        session_info=info,
     )
 
 
 def _serve(args: argparse.Namespace) -> int:
-    return main_serve(args.tour, args.host, args.port, args.viser_port)
+    return main_serve(
+        args.tour, args.host, args.port, args.viser_port, args.insecure_demo, args.token_file
+    )
 
 
 def _stream(args: argparse.Namespace) -> int:
@@ -129,9 +209,20 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         "serve", help="the web application: API, websockets and the viser scene, replaying a tour"
     )
     serve.add_argument("--tour", help="sample tour name or path (default: stata_floor1)")
-    serve.add_argument("--host")
+    serve.add_argument("--host", help="address to bind (default 127.0.0.1: this machine only)")
     serve.add_argument("--port", type=int)
     serve.add_argument("--viser-port", type=int)
+    serve.add_argument(
+        "--token-file",
+        type=Path,
+        help="JSON file with the guide and reviewer tokens, generated (and printed once) "
+        "when missing; ignored when SEMANTIC_MAPS_*_TOKEN are set",
+    )
+    serve.add_argument(
+        "--insecure-demo",
+        action="store_true",
+        help="allow a non-loopback --host without tokens (anyone may speak and control)",
+    )
     serve.set_defaults(run=_serve)
 
     stream = commands.add_parser(

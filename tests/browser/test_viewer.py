@@ -1,5 +1,5 @@
-"""The served viewer in a real browser: the scene fills in as a replay maps, and words typed
-into the guide panel reach the engine.
+"""The served viewer in real browsers, without tokens (the local demo): every browser has
+its own view, and a guide's words get an answer at once.
 
 Runs ``semantic-maps serve`` (a subprocess on free ports, 3 particles) and drives headless
 Chromium through Playwright. Needs ``/usr/bin/chromium`` (CI installs it; ``.ci/run``).
@@ -8,72 +8,40 @@ Chromium through Playwright. Needs ``/usr/bin/chromium`` (CI installs it; ``.ci/
 from __future__ import annotations
 
 import json
-import re
-import shutil
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tests.benchmarks.served_tour import CHROMIUM, CHROMIUM_ARGS, ServedTour, serve_tour
+from tests.benchmarks.served_tour import CHROMIUM
 
 pytestmark = pytest.mark.skipif(
     not CHROMIUM.exists(),
-    reason=(f"{CHROMIUM} is missing: the browser test needs Chromium (apt-get install chromium)"),
+    reason=f"{CHROMIUM} is missing: the browser test needs Chromium (apt-get install chromium)",
 )
 playwright = pytest.importorskip(
-    "playwright.sync_api", reason=("playwright is missing: pip install -e '.[dev]'")
+    "playwright.sync_api", reason="playwright is missing: pip install -e '.[dev]'"
 )
 cv2 = pytest.importorskip("cv2")
 
+from tests.browser.pages import (  # noqa: E402
+    changed,
+    choose,
+    drawn,
+    field,
+    history_rows,
+    launch,
+    open_page,
+    shot,
+    tab,
+    text_of,
+    wait_for,
+)
+from tests.browser.served import serve  # noqa: E402
+
 TEXT = "This is the gym"
-VIEWPORT = {"width": 1280, "height": 800}
-MAP_SHARE = 0.65  # the GUI panel floats over the right of the canvas; compare left of it
-
-
-def wait_for(predicate, timeout_s: float, what: str, served: ServedTour, step_s: float = 0.2):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(step_s)
-    raise AssertionError(
-        f"timed out after {timeout_s:.0f} s waiting for {what}; server log:\n{served.log_tail()}"
-    )
-
-
-def decoded(png: bytes) -> np.ndarray:
-    image = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR)
-    assert image is not None and image.shape[:2] == (VIEWPORT["height"], VIEWPORT["width"])
-    return image
-
-
-def map_area(image: np.ndarray) -> np.ndarray:
-    return image[:, : int(image.shape[1] * MAP_SHARE)].astype(np.int16)
-
-
-def shot(page, tmp_path: Path, name: str) -> np.ndarray:
-    path = tmp_path / f"browser_{name}.png"
-    png = page.screenshot(path=str(path))
-    shutil.copy(path, f"/tmp/browser_{name}.png")
-    return decoded(png)
-
-
-def dismiss_notifications(page) -> None:
-    """viser warns about software WebGL in a toast over the map: close it."""
-    close = page.locator("button.mantine-Notification-closeButton")
-    for i in reversed(range(close.count())):
-        close.nth(i).click()
-
-
-def say_box(page):
-    """The guide panel's "Say" text input (viser's label is not tied to the input's id)."""
-    row = page.locator("div.mantine-Flex-root").filter(
-        has=page.locator("label", has_text=re.compile(r"^\s*Say\s*$"))
-    )
-    return row.locator("input.mantine-TextInput-input").first
 
 
 def first_utterance(events_url: str, text: str, timeout_s: float) -> dict | None:
@@ -96,79 +64,87 @@ def first_utterance(events_url: str, text: str, timeout_s: float) -> dict | None
     return None
 
 
-def drawn(image: np.ndarray) -> np.ndarray:
-    """Pixels of the map area that differ from its background (the median colour)."""
-    area = map_area(image)
-    background = np.median(area.reshape(-1, 3), axis=0)
-    return np.abs(area - background).max(axis=2) > 40
+def test_two_browsers_have_their_own_views_and_the_guide_gets_answers(tmp_path: Path) -> None:
+    with serve(tmp_path / "serve.log", tokens=False) as served, playwright.sync_playwright() as p:
+        sid = served.sessions()[0]["id"]
+        served.control(sid, "speed", factor=16)
+        wait_for(lambda: served.info(sid)["nodes"] >= 12, 90, "12 nodes", served.log_tail)
+        served.control(sid, "pause")
+        browser = launch(p)
+        a, b = open_page(browser, served.viser), open_page(browser, served.viser)
 
+        # A looks at the baseline's particle 2 and a route; B is left alone.
+        tab(a, "Review")
+        tab(b, "Review")
+        before_b = shot(b, tmp_path, "b_before")
+        choose(a, "Run", "baseline")
+        choose(a, "Particle", "2")
+        field(a, "Route to").fill("Elevator Lobby")
+        a.get_by_role("button", name="Show route", exact=True).click()
+        wait_for(lambda: "m to “Elevator Lobby”" in text_of(a), 5, "the route")
+        a.wait_for_timeout(1000)  # a few renders
+        image_a, image_b = shot(a, tmp_path, "a_baseline"), shot(b, tmp_path, "b_semantic")
+        expect = playwright.expect
+        expect(field(b, "Run")).to_have_value("semantic")
+        expect(field(b, "Particle")).to_have_value("top")
+        expect(field(b, "Route to")).to_have_value("")
+        assert drawn(image_a) > 0.1 and drawn(image_b) > 0.1, (drawn(image_a), drawn(image_b))
+        assert changed(before_b, image_b) < 0.01  # B's map did not move
+        assert changed(image_a, image_b) > 0.002  # A's route is drawn for A only
 
-def changed(a: np.ndarray, b: np.ndarray) -> float:
-    """Fraction of the map area whose colour changed noticeably from ``a`` to ``b``."""
-    return float((np.abs(map_area(a) - map_area(b)).max(axis=2) > 40).mean())
-
-
-def settle(page, tmp_path: Path, name: str, done, timeout_s: float = 20.0) -> np.ndarray:
-    """Screenshots until ``done(image)`` (the viewer draws at most 5 times a second)."""
-    deadline = time.monotonic() + timeout_s
-    image = shot(page, tmp_path, name)
-    while not done(image) and time.monotonic() < deadline:
-        page.wait_for_timeout(300)
-        image = shot(page, tmp_path, name)
-    return image
-
-
-def history_rows(page, text: str) -> int:
-    """Rows of the guide panel's history that quote ``text``."""
-    return page.get_by_text(f"\u201c{text}\u201d", exact=False).count()
-
-
-def test_scene_fills_in_and_typed_words_reach_the_engine(tmp_path: Path) -> None:
-    from concurrent.futures import ThreadPoolExecutor
-
-    with (
-        serve_tour("stata_floor1", particles=3, log_path=tmp_path / "serve.log") as served,
-        playwright.sync_playwright() as p,
-    ):
-        # Back to before the tour's first message: nothing mapped, an empty scene.
-        served.control("pause")
-        start_t = served.info()["t_span"][0]
-        assert served.control("seek", t=start_t - 1.0)["nodes"] == 0
-        browser = p.chromium.launch(
-            executable_path=str(CHROMIUM), args=list(CHROMIUM_ARGS), headless=True
-        )
-        page = browser.new_page(viewport=VIEWPORT)
-        page.goto(served.viser)
-        page.wait_for_selector("canvas", timeout=30_000)
-        dismiss_notifications(page)
-        empty = settle(page, tmp_path, "empty", lambda image: drawn(image).mean() < 0.01)
-        assert drawn(empty).mean() < 0.01, f"the empty scene shows {drawn(empty).mean():.1%}"
-
-        served.control("speed", factor=10)
-        served.control("play")
-        wait_for(lambda: served.info()["nodes"] >= 20, 60, "20 nodes", served)
-        mapped = settle(page, tmp_path, "mapped", lambda image: changed(empty, image) > 0.2)
-        # Grid, nodes, edges and pies cover much of the map area (about half at 20 nodes);
-        # occupied cells are black.
-        assert changed(empty, mapped) > 0.2, f"only {changed(empty, mapped):.1%} changed"
-        walls = lambda image: float((map_area(image).max(axis=2) < 60).mean())  # noqa: E731
-        assert walls(empty) < 0.0005 and walls(mapped) > 0.002, (walls(empty), walls(mapped))
-
-        before = history_rows(page, TEXT)
+        # Enter sends; the row shows within a second; the words reach the engine.
+        tab(a, "Guide")
+        tab(b, "Guide")
+        box = field(a, "Say")
         with ThreadPoolExecutor(1) as pool:
-            heard = pool.submit(first_utterance, served.socket_url("events"), TEXT, 20)
+            heard = pool.submit(first_utterance, served.events_url(sid), TEXT, 20)
             time.sleep(0.5)  # subscribed before the words are sent
-            box = say_box(page)
             box.fill(TEXT)
-            page.wait_for_timeout(300)  # viser sends the box's value before the click
-            page.get_by_role("button", name="Send", exact=True).click()
+            sent = time.monotonic()
+            box.press("Enter")
+            wait_for(lambda: history_rows(a, TEXT) > 0, 5, "the acknowledgement row")
+            ack_s = time.monotonic() - sent
             event = heard.result()
-        assert event is not None, (
-            f"no 'received' utterance event for {TEXT!r}:\n{served.log_tail()}"
+        assert ack_s < 1.0, f"the row took {ack_s:.2f} s"
+        assert event is not None and event["session"] == sid, served.log_tail()
+        expect(box).to_have_value("")
+        expect(field(b, "Say")).to_have_value("")
+        assert history_rows(b, TEXT) <= history_rows(a, TEXT)
+        shot(a, tmp_path, "guide_view")
+
+        # Too long: refused with a message, never sent.
+        flood = " ".join(["kitchen near the big window"] * 20)
+        box.fill(flood)
+        box.press("Enter")
+        wait_for(lambda: f"too long: {len(flood)} characters" in text_of(a), 3, "the refusal")
+        print(f"acknowledgement row {1000 * ack_s:.0f} ms after Enter")
+
+        # A second session without a baseline: B switches to it; its legend and inspector
+        # are its own, and the baseline run says there is none.
+        other = served.call(
+            "POST",
+            "/api/sessions",
+            body=json.dumps(
+                {"tour": "corridors", "play": True, "speed": 16, "baseline": False}
+            ).encode(),
         )
-        assert event["session"] == served.session_id and event["t"] >= 0
-        playwright.expect(box).to_have_value("", timeout=5_000)  # the panel took the words
-        # The round trip: the words come back to the browser in the history panel.
-        wait_for(lambda: history_rows(page, TEXT) > before, 15, "the history row", served)
-        shot(page, tmp_path, "said")
+        wait_for(lambda: served.info(other["id"])["nodes"] >= 1, 60, "a corridors node")
+        wait_for(lambda: "elevator lobby" in text_of(b), 5, "stata's legend")
+        choose(b, "Session", other["id"])
+        wait_for(lambda: "elevator lobby" not in text_of(b), 5, "the legend to reset", b.content)
+        tab(b, "Review")
+        choose(b, "Run", "baseline")
+        wait_for(lambda: "has no baseline run" in text_of(b), 5, "the no-baseline note")
+        assert "elevator lobby" in text_of(a)  # A still looks at stata
+        shot(b, tmp_path, "b_corridors_baseline")
+
+        # A 1024-px window: the camera reframes the map left of the panel (measured width).
+        a.set_viewport_size({"width": 1024, "height": 768})
+        tab(a, "Guide")
+        a.wait_for_timeout(2000)
+        narrow = shot(a, tmp_path, "narrow_1024")
+        assert narrow.shape[:2] == (768, 1024) and drawn(narrow) > 0.05
+        # Reframed for this canvas: the map no longer runs off its left edge.
+        left_edge = narrow[:, :4].astype(np.int16)
+        assert float((np.abs(left_edge - 255).max(axis=2) > 40).mean()) < 0.02
         browser.close()

@@ -52,3 +52,27 @@ def test_history_html_lists_the_newest_first_with_status_and_detail():
     assert shown.index("a &lt;b&gt;") < shown.index("this is the gym")
     assert "waiting to ground" in shown and "<b>node 3</b>" in shown
     assert "Nothing said yet" in history_html([])
+
+
+def test_a_browsers_own_rows_show_until_the_session_reports_them():
+    from frontend.history import REFUSED_KEPT, Echo, HistoryRow, UtteranceHistory
+
+    history, echo = UtteranceHistory(), Echo()
+    echo.sent("this is the gym", history)
+    echo.refuse("x" * 80, "too long: 600 characters, at most 500")
+    echo.sent("the lab is down the hall", history)
+    assert [(r.text[:4], r.status) for r in echo.rows(history)] == [
+        ("this", "received"),
+        ("xxxx", "refused"),
+        ("the ", "received"),
+    ]
+    history.add([said(1, "received", None, text="this is the gym")])
+    history.add([said(2, "labelled", 4, text="this is the gym")])
+    rows = echo.rows(history)
+    assert rows[0] == HistoryRow("this is the gym", "labelled", 4)
+    assert [r.status for r in rows] == ["labelled", "refused", "received"]
+    history.add([state(3, reset=True)])  # a seek: the session's rows go, the count stays
+    assert [r.status for r in echo.rows(history)] == ["refused", "received"]
+    for k in range(REFUSED_KEPT + 2):
+        echo.refuse(f"no {k}", "no")
+    assert sum(r.status == "refused" for r in echo.rows(history)) == REFUSED_KEPT

@@ -8,7 +8,12 @@ from core.mapping.snapshot import EdgeSnapshot, NodeSnapshot, ParticleSnapshot
 from core.mapping.topology import labelled_regions
 from frontend import colours as palette
 from frontend.geometry import ellipse_segments
-from frontend.map_layers import grid_image, region_names
+from frontend.map_layers import grid_image
+from frontend.node_layers import PIE_GAP_M, spaced_pies
+from frontend.region_labels import region_names
+from frontend.scene import CANVAS_ASPECT as CANVAS
+from frontend.scene import FIELD_OF_VIEW_RAD as FOV
+from frontend.scene import MAP_SHARE as SHARE
 from frontend.scene import MapScene, top_down_camera
 from tests.frontend.conftest import local_maps
 
@@ -21,7 +26,7 @@ def _edge_counts(particle) -> dict:
 
 
 def test_second_update_adds_only_the_new_nodes(server, early, later):
-    scene = MapScene(server)
+    scene = MapScene(server.scene)
     scene.update(early.snapshot, local_maps(early))
     first = dict(scene.nodes.items)
     n_early, n_later = len(early.snapshot.top.nodes), len(later.snapshot.top.nodes)
@@ -41,7 +46,7 @@ def test_second_update_adds_only_the_new_nodes(server, early, later):
 
 
 def test_going_back_removes_nodes_without_recreating(server, early, later):
-    scene = MapScene(server)
+    scene = MapScene(server.scene)
     scene.update(later.snapshot, local_maps(later))
     scene.update(early.snapshot, local_maps(early))
     registry = scene.registry()
@@ -52,13 +57,19 @@ def test_going_back_removes_nodes_without_recreating(server, early, later):
 
 
 def test_pies_only_above_nodes_language_touched(server, later):
-    scene = MapScene(server)
+    scene = MapScene(server.scene)
     scene.update(later.snapshot, local_maps(later))
     top = later.snapshot.top
     informative = {node.id for node in top.nodes if node.informative}
     assert informative and len(informative) < len(top.nodes)
-    assert set(scene.pies.items) == informative
-    for k in informative:
+    shown = set(scene.pies.items)
+    assert shown == {node.id for node in spaced_pies(top.nodes)}
+    assert shown <= informative and len(shown) >= 3
+    # No two pies overlap; every informative node left out is near a shown pie.
+    xy = {node.id: np.array(node.pose[:2]) for node in top.nodes}
+    assert all(np.linalg.norm(xy[a] - xy[b]) >= PIE_GAP_M for a in shown for b in shown if a < b)
+    assert all(min(np.linalg.norm(xy[k] - xy[s]) for s in shown) < PIE_GAP_M for k in informative)
+    for k in shown:
         wedge_colours = {tuple(w.color) for w in scene.pies.items[k].wedges}
         assert (
             scene.colours.colour(max(top.nodes[k].labels, key=top.nodes[k].labels.get))
@@ -67,7 +78,7 @@ def test_pies_only_above_nodes_language_touched(server, later):
 
 
 def test_nodes_are_coloured_by_their_likeliest_label_and_stay_so(server, early, later):
-    scene = MapScene(server)
+    scene = MapScene(server.scene)
     scene.update(early.snapshot, local_maps(early))
     lobby = scene.colours.colour("elevator lobby")
     scene.update(later.snapshot, local_maps(later))
@@ -81,7 +92,7 @@ def test_nodes_are_coloured_by_their_likeliest_label_and_stay_so(server, early, 
 
 
 def test_ellipses_are_the_node_frame_covariance_under_the_heading(server, later):
-    scene = MapScene(server)
+    scene = MapScene(server.scene)
     scene.update(later.snapshot, local_maps(later))
     node = later.snapshot.top.nodes[-1]
     item = scene.nodes.items[node.id]
@@ -93,7 +104,7 @@ def test_ellipses_are_the_node_frame_covariance_under_the_heading(server, later)
 
 
 def test_route_and_selection_follow_the_map(server, later):
-    scene = MapScene(server)
+    scene = MapScene(server.scene)
     scene.update(later.snapshot, local_maps(later))
     clicked = []
     scene.node_click_listeners.append(clicked.append)
@@ -107,7 +118,7 @@ def test_route_and_selection_follow_the_map(server, later):
 
 
 def test_truth_is_dashed_and_optional(server, later):
-    scene = MapScene(server)
+    scene = MapScene(server.scene)
     path = later.snapshot.top.poses()[:, :2]
     scene.update(later.snapshot, local_maps(later), true_path_xy=path)
     assert len(scene.truth.handle.points) > len(path)  # cut into dashes
@@ -167,3 +178,51 @@ def test_camera_looks_down_at_the_map():
     assert position[2] > 10 and target[2] == 0
     assert np.hypot(*(position[:2] - target[:2])) < 0.02 * position[2]  # nearly vertical
     assert target[0] > 20  # the map sits left of the GUI panel
+
+
+def test_a_map_before_its_first_node_is_empty(server, later):
+    from app.session.publisher import EMPTY_SNAPSHOT
+
+    scene = MapScene(server.scene)
+    scene.update(later.snapshot, local_maps(later))
+    scene.update(EMPTY_SNAPSHOT, ())
+    registry = scene.registry()
+    assert registry["nodes"] == registry["pies"] == 0 and registry["regions"] == []
+    assert scene.robot.pose is None and scene.grid.handle.visible is False
+    scene.update(later.snapshot, local_maps(later))
+    assert scene.registry()["nodes"] == len(later.snapshot.top.nodes)
+    scene.flush()  # the grid is redrawn at most once a second; flush draws it now
+    assert scene.grid.handle.visible is True
+
+
+def test_the_camera_fits_the_browsers_canvas_left_of_the_panel():
+    from types import SimpleNamespace
+
+    from frontend.scene import PANEL_PX, view_of
+
+    assert view_of(None) == (CANVAS, SHARE, FOV)
+    reported = SimpleNamespace(update_timestamp=1.0, image_width=1024, aspect=1024 / 768, fov=1.2)
+    aspect, share, fov = view_of(reported)
+    assert (aspect, fov) == (1024 / 768, 1.2) and share == pytest.approx(1 - PANEL_PX / 1024)
+    extent = np.array([0.0, 0.0, 40.0, 20.0])
+    position, target = top_down_camera(extent, aspect, share, fov)
+    # The visible width at the target's height covers the map inside the left share.
+    seen_height = 2 * position[2] * np.tan(fov / 2)
+    seen_width = seen_height * aspect
+    left_edge = target[0] - seen_width / 2
+    assert left_edge <= 0.0 and left_edge + share * seen_width >= 40.0
+
+
+def test_layers_hide_as_groups(server, later):
+    from frontend.scene import LAYERS
+
+    scene = MapScene(server.scene)
+    scene.update(later.snapshot, local_maps(later))
+    assert set(scene.layers) == set(LAYERS) and all(f.visible for f in scene.layers.values())
+    scene.show_layer("pies", False)
+    assert scene.layers["pies"].visible is False and scene.layers["grid"].visible is True
+    # every pie hangs under the group frame that was hidden
+    assert all(item.frame.name.startswith("/map/pies/") for item in scene.pies.items.values())
+    assert scene.grid.handle.name == "/map/grid/image"
+    scene.show_layer("pies", True)
+    assert scene.layers["pies"].visible is True
