@@ -11,10 +11,10 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 
-from app.cli import bench, bridge, language, replay, serve, tours
+from app.cli import bench, bridge, language, replay, serve, tours, transcribe
 from core.errors import SemanticMapsError
 
-GROUPS = (tours, replay, language, bench, serve, bridge)
+GROUPS = (tours, replay, language, bench, serve, bridge, transcribe)
 
 
 def build_parser() -> argparse.ArgumentParser:

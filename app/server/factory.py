@@ -19,7 +19,7 @@ from fastapi.concurrency import run_in_threadpool
 
 from app.server import access_log, errors
 from app.server.errors import STATUS, status_of
-from app.server.routers import maps, replay, sessions, sockets, viewer
+from app.server.routers import maps, replay, sessions, sockets, speech, viewer
 from app.session.manager import SessionManager
 from app.settings import Settings
 
@@ -56,5 +56,6 @@ def create_app(
     access_log.install()
     for router in ROUTERS:
         app.include_router(router)
+    app.include_router(speech.router)  # /guide (the microphone page), /ws/sessions/{id}/speech
     app.include_router(viewer.router)  # /, /viewer (sign-in into the viser viewer), /healthz
     return app

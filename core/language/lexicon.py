@@ -32,25 +32,21 @@ RELATIONS = (
 
 ARTICLES = frozenset({"the", "a", "an", "our", "some"})
 FILLERS = frozenset(
-    {
-        "okay",
-        "ok",
-        "so",
-        "um",
-        "uh",
-        "uhm",
-        "er",
-        "erm",
-        "and",
-        "now",
-        "then",
-        "alright",
-        "well",
-        "oh",
-        "hey",
-        "also",
-    }
+    "okay ok so um uh uhm er erm hmm mm ah and now then alright well oh hey also yeah right "
+    "everyone everybody folks guys".split()
 )
+PRONOUNS = frozenset(
+    "it this that these those here there they them you we us me one where what which".split()
+)
+IMPERATIVES = frozenset(
+    "turn go walk take head continue follow enter exit pass make keep proceed cross bear face "
+    "leave stop move drive look veer get come let lets please wait hold check watch notice "
+    "remember try mind stay orient start".split()
+)
+QUESTION_STARTS = frozenset(
+    "is are am do does did can could would will should shall may might have has".split()
+)
+WH_WORDS = frozenset("what where which who whom whose why how when".split())
 
 _SYNONYMS = {
     "hallway": ("hall", "hallway", "corridor", "hallways", "halls", "corridors"),
@@ -89,6 +85,8 @@ _SYNONYMS = {
     "elevator": ("elevator", "elevators"),
 }
 _CANONICAL = {variant: label for label, variants in _SYNONYMS.items() for variant in variants}
+SYNONYM_PHRASES = frozenset(_CANONICAL)
+"""Every phrase the synonym table maps ("corridor", "men's room"), for the speech model."""
 
 # Type words beyond the synonym table: a label ending in one of these has it as its type.
 _EXTRA_TYPES = (
@@ -114,7 +112,7 @@ _EXTRA_TYPES = (
 TYPE_WORDS = frozenset(_SYNONYMS) | frozenset(_EXTRA_TYPES)
 
 _RELATION_VARIANTS = {
-    "down": ("down", "down from", "up", "further down", "farther down", "along"),
+    "down": ("down", "down from", "up", "further down", "farther down", "along", "up from"),
     "through": ("through", "thru", "through from", "via", "straight through"),
     "near": ("near", "near to", "nearby", "by", "close to", "close by", "not far from"),
     "across": (
@@ -150,6 +148,9 @@ _RELATION_VARIANTS = {
         "at the very end of",
         "on the end of",
         "the far end of",
+        "down at the end of",
+        "up at the end of",
+        "down at the far end of",
     ),
 }
 RELATION_PHRASES: tuple[tuple[tuple[str, ...], str], ...] = tuple(
@@ -166,20 +167,13 @@ RELATION_PHRASES: tuple[tuple[tuple[str, ...], str], ...] = tuple(
 
 # Words that may stand between the copula and the relation: "is located right next to".
 RELATION_MODIFIERS = frozenset(
-    {
-        "is",
-        "are",
-        "located",
-        "situated",
-        "found",
-        "just",
-        "right",
-        "directly",
-        "straight",
-        "also",
-        "actually",
-        "immediately",
-    }
+    "is are located situated found just right directly straight also actually immediately "
+    "way further farther".split()
+)
+MODIFIER_PHRASES = (("all", "the", "way"), ("a", "little", "bit"), ("a", "little"), ("a", "bit"))
+"""Several-word modifiers ("all the way down the hall", "a little past the lab")."""
+_TRAILING = frozenset(
+    "again here there now today everyone everybody folks guys over right from".split()
 )
 _WORD = re.compile(r"[a-z0-9\u00e9]+(?:['-][a-z0-9\u00e9]+)*")
 
@@ -193,13 +187,14 @@ def tokens(text: str) -> list[str]:
 def canonical_label(phrase: str) -> str:
     """The label a phrase names: "The Hall" -> "hallway", "Carrie's laboratory" -> "carrie's lab".
 
-    Leading articles and fillers and a trailing "again" are dropped; unknown phrases are
-    returned as their cleaned-up text (open vocabulary). Empty when nothing is left.
+    Leading articles and fillers and trailing words that do not name ("again", "over here",
+    "everyone") are dropped; unknown phrases are returned as their cleaned-up text (open
+    vocabulary). Empty when nothing is left.
     """
     words = tokens(phrase)
     while words and (words[0] in ARTICLES or words[0] in FILLERS):
         words = words[1:]
-    while words and words[-1] in ("again", "here", "now"):
+    while words and words[-1] in _TRAILING:
         words = words[:-1]
     text = " ".join(words)
     if text in _CANONICAL:
@@ -250,6 +245,21 @@ def match_relation(words: list[str], start: int) -> tuple[str, int] | None:
         if tuple(words[start : start + len(variant)]) == variant:
             return relation, len(variant)
     return None
+
+
+def skip_modifiers(words: list[str], index: int) -> int:
+    """The index after the relation modifiers ("is just", "all the way") at ``words[index:]``."""
+    while index < len(words):
+        if words[index] in RELATION_MODIFIERS:
+            index += 1
+            continue
+        phrase = next(
+            (p for p in MODIFIER_PHRASES if tuple(words[index : index + len(p)]) == p), ()
+        )
+        if not phrase:
+            return index
+        index += len(phrase)
+    return index
 
 
 def _first_relation_index(words: list[str]) -> int:

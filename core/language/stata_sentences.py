@@ -123,13 +123,15 @@ def evaluate_parser(sdcs: list[AnnotatedSDC]) -> ParserScores:
 
 
 def read_leniently(sentence: str) -> list[Clause]:
-    """The allocentric clauses of the segments the parser can read; the rest add nothing."""
+    """The allocentric clauses of the segments the parser can read; the rest add nothing.
+    A clause whose landmark is where the guide stands ("you'll see the lab on your right")
+    names no landmark to compare with the annotations' and is left out too."""
     clauses: list[Clause] = []
     previous = None
     for words in split_segments(sentence):
         read = read_segment(words, previous)
         previous = read if isinstance(read, Clause) else None
-        if isinstance(read, Clause) and read.kind == "allocentric":
+        if isinstance(read, Clause) and read.kind == "allocentric" and not read.landmark_deictic:
             clauses.append(read)
     return clauses
 

@@ -42,9 +42,9 @@ def test_eval_parser_prints_both_levels(capsys: pytest.CaptureFixture) -> None:
     assert main(["eval-parser"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[1:3] == ["sentence level:", "annotated SDCs: 2590"]
-    assert "relation: precision 1.000 recall 0.012 F1 0.023 (7 hits)" in lines
+    assert "relation: precision 1.000 recall 0.021 F1 0.042 (13 hits)" in lines
     assert lines[-3].startswith("phrase level: 602 SDCs with a supported relation")
-    assert lines[-2] == "  relation: precision 1.000 recall 0.832 F1 0.908 (501 hits)"
+    assert lines[-2] == "  relation: precision 1.000 recall 0.839 F1 0.912 (505 hits)"
 
 
 def test_eval_parser_missing_folder_is_one_error_line(

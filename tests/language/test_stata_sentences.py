@@ -32,8 +32,8 @@ def test_evaluation_scores(corpus: list[AnnotatedSDC]) -> None:
     assert scores.relation_recall < 0.2
     assert sum(count for _, count in scores.gold_relations) == scores.evaluated
     # the shipped parser's numbers, as ``semantic-maps eval-parser`` prints them
-    assert (scores.evaluated, scores.sentences, scores.sentences_with_clauses) == (608, 470, 7)
-    assert (scores.predicted, scores.relation_hits, scores.landmark_hits) == (7, 7, 6)
+    assert (scores.evaluated, scores.sentences, scores.sentences_with_clauses) == (608, 470, 13)
+    assert (scores.predicted, scores.relation_hits, scores.landmark_hits) == (13, 13, 10)
     assert scores.gold_relations[:3] == (("through", 228), ("past", 173), ("down", 119))
 
 

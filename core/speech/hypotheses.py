@@ -1,0 +1,50 @@
+"""A finished pocketsphinx search read as alternatives with confidences.
+
+The best path's confidence is the mean posterior probability of its words in the word
+lattice (pocketsphinx computes them with ``bestpath``; silences and fillers are left out):
+near 1 when the lattice holds nothing else, low when many paths compete. The n-best
+alternatives after it share what is left, ``1 - best``, in proportion to
+``RANK_DECAY ** rank``: the decoder scores them in units that are not probabilities, so
+their order is all that is used.
+"""
+
+from __future__ import annotations
+
+import pocketsphinx
+
+from core.speech.transcript import Alternative, Model
+
+RANK_DECAY = 0.5
+_NOT_WORDS = ("<s>", "</s>", "<sil>", "[NOISE]", "<unk>")
+
+
+def read_hypotheses(
+    decoder: pocketsphinx.Decoder, nbest: int, model: Model
+) -> tuple[Alternative, ...]:
+    """Distinct hypotheses of the last utterance, best first, at most ``nbest``."""
+    hypothesis = decoder.hyp()
+    if hypothesis is None or not hypothesis.hypstr.strip():
+        return ()
+    best = hypothesis.hypstr.strip()
+    texts = [best]
+    for other in decoder.nbest():
+        if len(texts) >= nbest:
+            break
+        text = other.hypstr.strip()
+        if text and text not in texts:
+            texts.append(text)
+    confidence = word_posterior(decoder)
+    weights = [RANK_DECAY**rank for rank in range(1, len(texts))]
+    total = sum(weights) or 1.0
+    rest = [(1.0 - confidence) * weight / total for weight in weights]
+    return tuple(Alternative(text, share, model) for text, share in zip(texts, [confidence, *rest]))
+
+
+def word_posterior(decoder: pocketsphinx.Decoder) -> float:
+    """Mean lattice posterior of the best path's words, in [0, 1] (0 with no words)."""
+    posteriors = [
+        min(max(float(segment.prob), 0.0), 1.0)
+        for segment in decoder.seg()
+        if segment.word.split("(")[0] not in _NOT_WORDS and not segment.word.startswith("[")
+    ]
+    return sum(posteriors) / len(posteriors) if posteriors else 0.0

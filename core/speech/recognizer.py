@@ -1,0 +1,140 @@
+"""Offline recognition with pocketsphinx: the domain model first, the general one behind it.
+
+One pocketsphinx ``Decoder`` (the English acoustic model and dictionary the wheel ships)
+holds two searches: "domain", the trigram model of ``core.speech.language_model`` over this
+session's places, and the general English model it was created with. A clip is decoded
+with the domain model while it arrives; when none of its n-best is understood by the
+parser, the same audio is decoded again with the general model and its n-best appended,
+so speech outside the forms still reaches the guide as words (at about twice the cost:
+only then). A decoder is not thread-safe: every utterance holds the recognizer's lock.
+"""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+import threading
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+import pocketsphinx
+
+from core.language.parser import parse
+from core.speech.audio import check_pcm, duration_s, with_floor
+from core.speech.hypotheses import read_hypotheses
+from core.speech.language_model import DomainModel, build_model
+from core.speech.transcript import Transcript
+
+logger = logging.getLogger(__name__)
+
+NBEST = 10
+DOMAIN = "domain"
+
+
+class Recognizer:
+    """Decodes 16 kHz mono 16-bit PCM into a ``Transcript`` (n-best with confidences)."""
+
+    def __init__(self, vocabulary: Iterable[str] = (), nbest: int = NBEST) -> None:
+        self.nbest = nbest
+        self.lock = threading.Lock()
+        # bestpath: word posteriors for confidences; no flat-lexicon pass: a third of the
+        # time for the same accuracy on the speech benchmark; dither (seeded: the same clip
+        # gives the same words) so digital silence does not upset the features
+        self.decoder = pocketsphinx.Decoder(
+            bestpath=True, fwdflat=False, dither=True, seed=1, loglevel="FATAL"
+        )
+        self._vocabulary: frozenset[str] = frozenset()
+        self.model: DomainModel = self._load(vocabulary)
+
+    @property
+    def vocabulary(self) -> frozenset[str]:
+        """The session labels the domain model was built with."""
+        return self._vocabulary
+
+    def set_vocabulary(self, vocabulary: Iterable[str]) -> bool:
+        """Rebuild the domain model when labels were heard that it lacks; True if rebuilt."""
+        labels = frozenset(vocabulary)
+        if labels <= self._vocabulary:
+            return False
+        with self.lock:
+            self.model = self._load(labels | self._vocabulary)
+        return True
+
+    def transcribe(self, pcm: bytes) -> Transcript:
+        """The n-best of one whole clip."""
+        with self.stream() as stream:
+            stream.feed(pcm)
+            return stream.finish()
+
+    def stream(self) -> Stream:
+        """An utterance decoded while it is fed in chunks (push-to-talk); use it in ``with``."""
+        return Stream(self)
+
+    def _load(self, vocabulary: Iterable[str]) -> DomainModel:
+        decoder = self.decoder
+        model = build_model(vocabulary, lambda word: decoder.lookup_word(word) is not None)
+        if model.unknown_words:
+            logger.info("not in the pronouncing dictionary: %s", ", ".join(model.unknown_words))
+        with tempfile.TemporaryDirectory() as folder:
+            path = Path(folder) / "domain.arpa"
+            path.write_text(model.arpa)
+            language_model = pocketsphinx.NGramModel(decoder.config, decoder.logmath, str(path))
+        decoder.add_lm(DOMAIN, language_model)
+        self._vocabulary = frozenset(vocabulary)
+        return model
+
+
+class Stream:
+    """One utterance: decoded with the domain model chunk by chunk as ``feed`` gets them,
+    so ``finish`` at the end of speech only closes the search. Holds the recognizer's
+    lock from entering to leaving the ``with`` block."""
+
+    def __init__(self, recognizer: Recognizer) -> None:
+        self._recognizer = recognizer
+        self._chunks: list[bytes] = []
+        self._open = False
+        self._rng = np.random.default_rng(0)  # the same clip gives the same words
+
+    def __enter__(self) -> Stream:
+        self._recognizer.lock.acquire()
+        decoder = self._recognizer.decoder
+        decoder.activate_search(DOMAIN)
+        decoder.start_utt()
+        self._open = True
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._open:
+            self._recognizer.decoder.end_utt()
+            self._open = False
+        self._recognizer.lock.release()
+
+    def feed(self, pcm: bytes) -> None:
+        """Decode a chunk of 16-bit PCM (an ``AudioError`` if it splits a sample)."""
+        check_pcm(pcm)
+        pcm = with_floor(pcm, self._rng)
+        self._chunks.append(pcm)
+        self._recognizer.decoder.process_raw(pcm)
+
+    @property
+    def duration_s(self) -> float:
+        """Seconds of audio fed so far."""
+        return sum(duration_s(chunk) for chunk in self._chunks)
+
+    def finish(self) -> Transcript:
+        """The transcript: the domain n-best, then the general model's when none of it is
+        understood (the audio decoded again)."""
+        decoder, nbest = self._recognizer.decoder, self._recognizer.nbest
+        decoder.end_utt()
+        self._open = False
+        alternatives = read_hypotheses(decoder, nbest, "domain")
+        if not any(parse(alternative.text).understood for alternative in alternatives):
+            decoder.activate_search(None)
+            decoder.start_utt()
+            decoder.process_raw(b"".join(self._chunks), full_utt=True)
+            decoder.end_utt()
+            texts = {alternative.text for alternative in alternatives}
+            general = read_hypotheses(decoder, nbest, "general")
+            alternatives += tuple(a for a in general if a.text not in texts)
+        return Transcript(alternatives, self.duration_s)
