@@ -120,9 +120,12 @@ class FrontEndSettings(_Section):
 
     Defaults: match after two matcher cells of travel or 3 degrees of turn (which moves a
     wall 12 m away by 0.6 m); search several times the odometry's error over such a step
-    (real logs' headings slip by a few degrees between scans); a field as wide as the laser
-    noise (1-2 cm) plus the 5 cm voxels; a submap of the last 20 matched scans, about one
-    node's travel; accept when at least half the scan's points fall on the submap's walls."""
+    (real logs' headings slip by a few degrees between scans), and 2.5 times that for a scan
+    whose best pose lies on the window's edge (CSAIL's slip up to a third of a turn), both
+    under a Gaussian heading prior as wide as the narrow window; a field as wide as the
+    laser noise (1-2 cm) plus the 5 cm voxels; a submap of the last 20 matched scans, about
+    one node's travel; accept when at least half the scan's points fall on the submap's
+    walls."""
 
     enabled: bool = Field(default=True, description="False: nodes from raw odometry")
     min_travel_m: float = Field(default=0.1, gt=0, description="match after this travel")
@@ -131,6 +134,16 @@ class FrontEndSettings(_Section):
     window_rad: float = Field(default=0.15, gt=0, description="search half-width in angle")
     sigma_m: float = Field(
         default=0.05, gt=0, description="likelihood-field width: laser noise plus voxel size"
+    )
+    widen_factor: float = Field(
+        default=2.5,
+        ge=1.0,
+        description="a match on the window's edge is searched again this much wider",
+    )
+    heading_sigma_rad: float | None = Field(
+        default=0.15,
+        gt=0,
+        description="Gaussian heading prior of every match around the prediction; None: none",
     )
     submap_scans: int = Field(default=20, ge=1, description="matched scans in the submap")
     min_score: float = Field(

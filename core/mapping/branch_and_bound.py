@@ -4,6 +4,9 @@ Hess et al. 2016: a node (angle, row, col) at level h covers the 2^h x 2^h windo
 starting at (row, col) of that angle, and its pooled sum bounds every pose it covers. A
 node that cannot beat the best pose found so far is pruned. The result is the optimum of
 the exhaustive search, ties included: the lowest (angle, row, col) among equal sums.
+
+An optional per-angle penalty (a heading prior's negative log, in field-sum units) is taken
+off every node of that angle; a node covers one angle, so its bound stays a bound.
 """
 
 from __future__ import annotations
@@ -39,14 +42,22 @@ class _Search:
     covers.
     """
 
-    def __init__(self, pyramid: PooledPyramid, bases: np.ndarray, shape: tuple[int, int]):
+    def __init__(
+        self,
+        pyramid: PooledPyramid,
+        bases: np.ndarray,
+        shape: tuple[int, int],
+        penalty: np.ndarray,
+    ):
         self.pyramid, self.bases, self.shape, self.evaluated = pyramid, bases, shape, 0
+        self.penalty = penalty
 
     def bound(self, level: int, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(sums, keys) of nodes (k, 3); sums are exact scores at level 0."""
         self.evaluated += len(nodes)
         offsets = nodes[:, 1] * self.pyramid.stride + nodes[:, 2]
         sums = pooled_sums(self.pyramid, level, self.bases, nodes[:, 0], offsets)
+        sums -= self.penalty[nodes[:, 0]]
         keys = (nodes[:, 0] * self.shape[0] + nodes[:, 1]) * self.shape[1] + nodes[:, 2]
         return sums, keys
 
@@ -100,10 +111,13 @@ def branch_and_bound(
     cols: np.ndarray,
     half_rc: tuple[int, int],
     max_level: int,
+    angle_penalty: np.ndarray | None = None,
 ) -> Optimum:
     """The exhaustive search's optimum over the window of +-half_rc cells at every angle.
 
-    ``rows, cols (n_angles, n_points)`` are the query points' field cells at offset zero.
+    ``rows, cols (n_angles, n_points)`` are the query points' field cells at offset zero;
+    ``angle_penalty (n_angles,)``, integers >= 0, is subtracted from every sum at that angle
+    (``best_sum`` is the penalized sum).
     Level by level, every node whose bound could still beat the incumbent is expanded in
     one vectorized batch; before each level a greedy dive from the most promising node
     tightens the incumbent, as Hess et al.'s depth-first best-child order would.
@@ -111,7 +125,8 @@ def branch_and_bound(
     shape = (2 * half_rc[0] + 1, 2 * half_rc[1] + 1)
     top = min(max_level, max(0, math.ceil(math.log2(max(shape)))))
     pyramid = pooled_pyramid(field, half_rc, top)
-    search = _Search(pyramid, flat_bases(pyramid, rows, cols), shape)
+    penalty = np.zeros(rows.shape[0], dtype=np.int64) if angle_penalty is None else angle_penalty
+    search = _Search(pyramid, flat_bases(pyramid, rows, cols), shape, penalty)
     nodes = _roots(rows.shape[0], shape, top)
     best_sum, best_key, best_leaf = -1, -1, nodes[0]
     sums, keys = search.bound(top, nodes)

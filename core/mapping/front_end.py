@@ -7,8 +7,15 @@ filter), the project's correlative matcher searches a small window around the pr
 against a local map of the last ``submap_scans`` matched scans. The match, fused with the
 odometry prediction by their covariances (so a corridor's unconstrained axis keeps the
 odometry), replaces the prediction and the scan joins the submap. Nodes take their poses and
-local maps from this corrected trajectory. The front end also keeps the tangent covariance
-of the trajectory since the last ``start_segment`` (a node's start), for temporal edges.
+local maps from this corrected trajectory. A best pose on the window's edge says the optimum
+may lie outside it (on MIT CSAIL, whose odometry loses up to a third of a turn, 49 of 1,824
+matches ended on the 8.6 degree edge): that scan is searched again ``widen_factor`` times
+wider, so the window stays small for the scans that need no more. Both searches have a
+Gaussian heading prior (``heading_sigma_rad``) so that far headings must earn their place:
+where a scan scores alike at many headings (a round hall) the search would otherwise take
+whichever one quantization favours (on ACES, one seed of three then ended at 0.22 m
+relation error instead of 0.076 m). The front end also keeps the tangent covariance of
+the trajectory since the last ``start_segment`` (a node's start), for temporal edges.
 """
 
 from __future__ import annotations
@@ -81,6 +88,7 @@ class FrontEnd:
         self._segment_at_match = np.zeros((3, 3))  # segment covariance at that scan
         self.matched = 0
         self.rejected = 0
+        self.widened = 0
 
     def correct(self, odom: np.ndarray, points_base: np.ndarray) -> np.ndarray:
         """The corrected pose of one scan (x, y, theta) from its odometry pose and returns."""
@@ -125,9 +133,15 @@ class FrontEnd:
             self._accept(self._pose, points_base, predicted_cov)
             return
         s = self.settings
-        result = self.matcher.match(
-            self._reference, query, self._pose, (s.window_m, s.window_m, s.window_rad)
-        )
+        window = (s.window_m, s.window_m, s.window_rad)
+        result = self.matcher.match(self._reference, query, self._pose, window, s.heading_sigma_rad)
+        if s.widen_factor > 1.0 and _on_edge(between(self._pose, result.pose), window):
+            k = s.widen_factor
+            wide = (window[0] * k, window[1] * k, window[2] * k)
+            result = self.matcher.match(
+                self._reference, query, self._pose, wide, s.heading_sigma_rad
+            )
+            self.widened += 1
         if result.score < s.min_score:
             self.rejected += 1
             self._accept(self._pose, points_base, predicted_cov)
@@ -152,3 +166,9 @@ class FrontEnd:
             np.concatenate(list(self._submap)), self.matcher.config.resolution_m
         )
         self._reference = LocalMap(points)
+
+
+def _on_edge(offset: np.ndarray, window: tuple[float, float, float]) -> bool:
+    """Whether a match's offset from the prediction lies on its window's boundary (within a
+    tenth of the window): the optimum may lie outside it."""
+    return bool(np.any(np.abs(offset) >= 0.9 * np.asarray(window)))

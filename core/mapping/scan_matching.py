@@ -12,31 +12,33 @@ pose of the same window. Both return the same pose and score: ties go to the low
 covariance follows Olson 2009: the spread of poses near the optimum weighted by
 exp((score - best) / temperature), plus the quantization floor. Parameters come from
 ``core.config.MatcherSettings``, the matcher section of the engine's config.
+
+With ``heading_sigma_rad`` the search maximizes the score plus the log of a Gaussian prior
+on the heading around the prior pose's, in the units that covariance uses (score /
+temperature): where the scan fixes the heading (a corner, a room) the prior changes nothing;
+where it does not (a round hall) the pose nearest the prediction wins, not the window's
+first angle by the tie rule. The reported score is the match's own.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TypeVar
 
 import numpy as np
 
 from core.config import MatcherSettings
 from core.errors import SemanticMapsError
 from core.mapping.branch_and_bound import Optimum, branch_and_bound
-from core.mapping.local_maps import LocalMap, voxel_downsample
+from core.mapping.local_maps import LocalMap
 from core.mapping.match_grids import (
     FIELD_SCALE,
     LikelihoodField,
     field_sums,
-    likelihood_field,
     point_cells,
 )
+from core.mapping.match_memo import MapMemo
 from core.se2 import PoseLike, as_pose, wrap_angle
-
-_T = TypeVar("_T")
 
 
 class ScanMatchingError(SemanticMapsError):
@@ -57,12 +59,13 @@ class MatchResult:
 
 @dataclass(frozen=True)
 class _Window:
-    """The discretized search: angles (n_a,) rad, half sizes in cells, prior translation."""
+    """The discretized search: angles (n_a,) rad, half sizes in cells, prior pose."""
 
     thetas: np.ndarray
     half_rc: tuple[int, int]
     t_xy: np.ndarray
     angle_step: float
+    prior_theta: float
 
     def pose(self, angle: int, row: int, col: int, resolution_m: float) -> np.ndarray:
         x = self.t_xy[0] + (col - self.half_rc[1]) * resolution_m
@@ -75,7 +78,7 @@ class ScanMatcher:
 
     def __init__(self, config: MatcherSettings | None = None, memo_size: int = 256) -> None:
         self.config = MatcherSettings() if config is None else config
-        self._memo = _MapMemo(self.config, memo_size)
+        self._memo = MapMemo(self.config, memo_size)
 
     def match(
         self,
@@ -83,11 +86,15 @@ class ScanMatcher:
         query: LocalMap,
         prior: PoseLike,
         window: tuple[float, float, float],
+        heading_sigma_rad: float | None = None,
     ) -> MatchResult:
-        """Best T_ref_query within prior +- window (half_x_m, half_y_m, half_theta_rad)."""
+        """Best T_ref_query within prior +- window (half_x_m, half_y_m, half_theta_rad),
+        under a Gaussian heading prior of ``heading_sigma_rad`` when given."""
         field, search, points = _prepare(reference, query, prior, window, self.config, self._memo)
         rows, cols = point_cells(field, points, search.thetas, search.t_xy)
-        found = branch_and_bound(field, rows, cols, search.half_rc, self.config.levels - 1)
+        penalty = _heading_penalty(search, len(points), heading_sigma_rad, self.config)
+        found = branch_and_bound(field, rows, cols, search.half_rc, self.config.levels - 1, penalty)
+        found = found._replace(best_sum=found.best_sum + int(penalty[found.angle]))
         return _result(field, points, search, found, self.config)
 
     def can_match(self, reference: LocalMap, query: LocalMap) -> bool:
@@ -101,9 +108,10 @@ class ScanMatcher:
         query: LocalMap,
         prior: PoseLike,
         window: tuple[float, float, float],
+        heading_sigma_rad: float | None = None,
     ) -> MatchResult:
         """The same search as ``match``, scoring every pose (slow; the reference)."""
-        return exhaustive_match(reference, query, prior, window, self.config)
+        return exhaustive_match(reference, query, prior, window, self.config, heading_sigma_rad)
 
 
 def exhaustive_match(
@@ -112,6 +120,7 @@ def exhaustive_match(
     prior: PoseLike,
     window: tuple[float, float, float],
     config: MatcherSettings | None = None,
+    heading_sigma_rad: float | None = None,
 ) -> MatchResult:
     """Score every pose of the discretized window with plain bounds-checked lookups."""
     config = MatcherSettings() if config is None else config
@@ -125,48 +134,12 @@ def exhaustive_match(
     sums = np.stack(
         [field_sums(field, rows[a], cols[a], offsets_rc) for a in range(len(search.thetas))]
     )
-    best = int(np.argmax(sums))  # the first maximum: lowest (angle, row, col)
+    penalty = _heading_penalty(search, len(points), heading_sigma_rad, config)
+    best = int(np.argmax(sums - penalty[:, None]))  # first maximum: lowest (angle, row, col)
     angle, cell = divmod(best, len(offsets_rc))
     row, col = divmod(cell, 2 * half_c + 1)
     found = Optimum(angle, row, col, int(sums.flat[best]), sums.size)
     return _result(field, points, search, found, config)
-
-
-class _MapMemo:
-    """Fields and scored point sets of recent local maps, by identity: local maps are
-    immutable, and a node is matched many times (temporal edge, candidates, particles)."""
-
-    def __init__(self, config: MatcherSettings, size: int = 256) -> None:
-        self.config = config
-        self.size = size
-        self._fields: dict[int, tuple[np.ndarray, LikelihoodField]] = {}
-        self._points: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-
-    def field(self, local_map: LocalMap) -> LikelihoodField:
-        return self._get(
-            self._fields,
-            local_map,
-            lambda points: likelihood_field(points, self.config.resolution_m, self.config.sigma_m),
-        )
-
-    def points(self, local_map: LocalMap) -> np.ndarray:
-        return self._get(
-            self._points, local_map, lambda points: _matching_points(points, self.config)
-        )
-
-    def _get(
-        self,
-        memo: dict[int, tuple[np.ndarray, _T]],
-        local_map: LocalMap,
-        make: Callable[[np.ndarray], _T],
-    ) -> _T:
-        key = id(local_map.points_node)
-        hit = memo.get(key)
-        if hit is None or hit[0] is not local_map.points_node:
-            if len(memo) >= self.size:
-                memo.pop(next(iter(memo)))
-            hit = memo[key] = (local_map.points_node, make(local_map.points_node))
-        return hit[1]
 
 
 def _prepare(
@@ -175,7 +148,7 @@ def _prepare(
     prior: PoseLike,
     window: tuple[float, float, float],
     config: MatcherSettings,
-    memo: _MapMemo | None = None,
+    memo: MapMemo | None = None,
 ) -> tuple[LikelihoodField, _Window, np.ndarray]:
     """The reference's field, the discretized window and the query points to score."""
     for name, local_map in (("reference", reference), ("query", query)):
@@ -193,24 +166,29 @@ def _prepare(
     step = config.angular_step_rad or max(
         config.min_angular_step_rad, math.atan(config.resolution_m / query.max_range_m)
     )
-    memo = memo or _MapMemo(config)
+    memo = memo or MapMemo(config)
     field = memo.field(reference)
     half_cells = (
         int(half_y / config.resolution_m + 1e-9),
         int(half_x / config.resolution_m + 1e-9),
     )
-    search = _Window(_angles(prior_pose[2], half_theta, step), half_cells, prior_pose[:2], step)
+    thetas = _angles(prior_pose[2], half_theta, step)
+    search = _Window(thetas, half_cells, prior_pose[:2], step, float(prior_pose[2]))
     return field, search, memo.points(query)
 
 
-def _matching_points(points_query: np.ndarray, config: MatcherSettings) -> np.ndarray:
-    """At most max_query_points query points: voxel-downsample with growing voxels
-    (an adaptive voxel filter, as Hess et al. use), so far walls are not favoured."""
-    points, voxel_m = points_query, config.resolution_m
-    while config.max_query_points is not None and len(points) > config.max_query_points:
-        points = voxel_downsample(points_query, voxel_m)
-        voxel_m *= 1.25
-    return points
+def _heading_penalty(
+    search: _Window, n_points: int, sigma_rad: float | None, config: MatcherSettings
+) -> np.ndarray:
+    """Per angle of the window, -log of the heading prior in field-sum units (integers):
+    temperature * (d_theta / sigma)^2 / 2 in score units, times the best possible sum."""
+    if sigma_rad is None:
+        return np.zeros(len(search.thetas), dtype=np.int64)
+    if not sigma_rad > 0.0:
+        raise ScanMatchingError(f"heading prior sigma must be positive: {sigma_rad}")
+    d_theta = search.thetas - search.prior_theta
+    per_score = config.covariance_temperature * (d_theta / sigma_rad) ** 2 / 2.0
+    return np.round(per_score * FIELD_SCALE * n_points).astype(np.int64)
 
 
 def _angles(center_rad: float, half_rad: float, step_rad: float) -> np.ndarray:

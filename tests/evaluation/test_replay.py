@@ -56,21 +56,7 @@ def prefix(name: str, messages: int, folder: Path) -> Path:
     return path
 
 
-# MIT CSAIL still maps badly (issue 11 stays open): its odometry misjudges turns by more than
-# the front end's angular window, and the corridors cross at wrong angles (ATE ~6 m). Strict,
-# so the day it maps right this test says so and the mark has to go.
-CSAIL_MAPS_BADLY = pytest.mark.xfail(
-    reason="MIT CSAIL: turns beyond the front end's angular window (issue 11)", strict=True
-)
-
-
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(name, marks=CSAIL_MAPS_BADLY) if name == "mit_csail" else name
-        for name in list_sample_tours()
-    ],
-)
+@pytest.mark.parametrize("name", list_sample_tours())
 def test_short_replay_of_every_sample_tour(name: str, tmp_path: Path) -> None:
     result = replay(prefix(name, 2500, tmp_path), EngineConfig(particles=3), name=name)
     top = result.snapshot.top

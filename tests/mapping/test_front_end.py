@@ -163,3 +163,35 @@ def test_scans_of_either_geometry_land_on_the_same_walls(tmp_path: Path) -> None
     )
     # raw odometry: median 1.0 cm, 96.2 % within 10 cm; the front end: 0.8 cm, 99.1 %
     assert np.median(distances) < 0.015 and np.mean(distances < 0.1) > 0.98
+
+
+def test_a_match_on_the_window_edge_is_searched_wider(tmp_path: Path) -> None:
+    """A real CSAIL scan whose odometry heading is 0.3 rad off (twice the window): the
+    first search ends on the window's edge; the wider second search finds the pose the
+    unperturbed scan gets, and a front end that may not widen stays on the edge."""
+    tour = tmp_path / "csail_head.jsonl"
+    convert_log(DATA / "csail_head.clf", tour)
+    with TourReader(tour) as reader:
+        laser = reader.header.laser
+        scans = [m for m in reader if isinstance(m, ScanMessage) and m.odom is not None][:2]
+    mount = (laser.mount.x, laser.mount.y, laser.mount.theta)
+    points = [
+        scan_points_base(s.ranges_m(laser.range_max), laser.beam_angles_rad(), mount, 12.0)
+        for s in scans
+    ]
+    odoms = [np.array([s.odom.x, s.odom.y, s.odom.theta]) for s in scans]
+    turned = compose(odoms[1], np.array([0.0, 0.0, 0.3]))
+
+    def second_pose(widen_factor: float, odom: np.ndarray) -> tuple[np.ndarray, FrontEnd]:
+        settings = CONFIG.front_end.model_copy(update={"widen_factor": widen_factor})
+        poses = FrontEnd(settings, CONFIG.matcher, CONFIG.odometry)
+        poses.correct(odoms[0], points[0])
+        return poses.correct(odom, points[1]), poses
+
+    expected, _ = second_pose(2.5, odoms[1])
+    widened, poses = second_pose(2.5, turned)
+    stuck, narrow = second_pose(1.0, turned)
+    assert poses.widened == 1 and narrow.widened == 0
+    assert abs(between(expected, widened)[2]) < np.radians(1.0)
+    assert np.hypot(*between(expected, widened)[:2]) < 0.05
+    assert abs(between(expected, stuck)[2]) > 0.1

@@ -114,8 +114,16 @@ offsets = st.tuples(st.floats(-0.3, 0.3), st.floats(-0.3, 0.3), st.floats(-0.2, 
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(point_sets, offsets, st.integers(0, 3), st.sampled_from([1, 2, 4, 7]))
-def test_branch_and_bound_equals_exhaustive_search(points, offset, levels_seed, levels) -> None:
+@given(
+    point_sets,
+    offsets,
+    st.integers(0, 3),
+    st.sampled_from([1, 2, 4, 7]),
+    st.sampled_from([None, 0.02, 0.1]),
+)
+def test_branch_and_bound_equals_exhaustive_search(
+    points, offset, levels_seed, levels, heading_sigma
+) -> None:
     rng = np.random.default_rng(levels_seed)
     reference_points = np.array(points)
     c, s = math.cos(offset[2]), math.sin(offset[2])
@@ -126,10 +134,26 @@ def test_branch_and_bound_equals_exhaustive_search(points, offset, levels_seed, 
         angular_step_rad=0.05, levels=levels, min_points=1, max_query_points=None
     )
     window = (0.35, 0.25, 0.15)
-    fast = ScanMatcher(config).match(reference, query, (0.0, 0.0, 0.0), window)
-    slow = exhaustive_match(reference, query, (0.0, 0.0, 0.0), window, config)
+    fast = ScanMatcher(config).match(reference, query, (0.0, 0.0, 0.0), window, heading_sigma)
+    slow = exhaustive_match(reference, query, (0.0, 0.0, 0.0), window, config, heading_sigma)
     assert np.array_equal(fast.pose, slow.pose)
     assert fast.score == slow.score
+
+
+def test_a_heading_prior_breaks_a_round_hall_tie_toward_the_prediction() -> None:
+    """A ring of points scores nearly the same at every heading: without a prior the best
+    heading is wherever quantization puts it; with one, the predicted heading wins, and the
+    score reported is the match's own."""
+    angles = np.linspace(0.0, 2 * math.pi, 720, endpoint=False)
+    ring = LocalMap(3.0 * np.column_stack([np.cos(angles), np.sin(angles)]))
+    config = MatcherSettings(angular_step_rad=0.01, max_query_points=None)
+    prior, window = (0.0, 0.0, 0.4), (0.2, 0.2, 0.3)
+    plain = ScanMatcher(config).match(ring, ring, prior, window)
+    with_prior = ScanMatcher(config).match(ring, ring, prior, window, heading_sigma_rad=0.15)
+    assert abs(plain.pose[2] - 0.4) > 0.05
+    assert with_prior.pose[2] == pytest.approx(0.4, abs=0.011)
+    assert with_prior.score == pytest.approx(plain.score, abs=0.01)
+    assert np.hypot(*with_prior.pose[:2]) < 1e-9
 
 
 def test_covariance_is_positive_definite_and_long_along_a_corridor() -> None:
