@@ -175,9 +175,28 @@ class ProposalSettings(_Section):
 
 
 class LabelSettings(_Section):
+    """The semantic layer (paper 4.3): Dirichlet prior, propagation, allocentric language."""
+
     alpha0: float = 0.2
     propagated_delta: float = 0.5
     anticipatory_threshold: float = 0.2
+    allocentric: bool | None = Field(
+        default=None,
+        description=(
+            "ground allocentric descriptions into the labels; False: egocentric labels only "
+            "(the paper's baseline, 5.1.1); None: as proposals.semantic (set when read)"
+        ),
+    )
+
+
+Mode = Literal["semantic", "labels", "baseline"]
+MODES: tuple[Mode, ...] = ("semantic", "labels", "baseline")
+# mode -> (proposals.semantic, labels.allocentric)
+_SWITCHES: dict[Mode, tuple[bool, bool]] = {
+    "semantic": (True, True),
+    "labels": (False, True),
+    "baseline": (False, False),
+}
 
 
 class EngineConfig(_Section):
@@ -199,9 +218,28 @@ class EngineConfig(_Section):
     labels: LabelSettings = LabelSettings()
 
     @property
-    def mode(self) -> Literal["semantic", "baseline"]:
-        """ "semantic", or "baseline" when semantic proposals are off (``proposals.semantic``)."""
-        return "semantic" if self.proposals.semantic else "baseline"
+    def mode(self) -> Mode:
+        """The run this config makes, from its two switches: "semantic" (language proposes
+        edges and labels the map), "labels" (language only labels the map, allocentric
+        descriptions included: paper 6.2's "language influences only the semantic layer"),
+        "baseline" (egocentric labels only, no language-proposed edges: paper 5.1.1)."""
+        switches = (self.proposals.semantic, self.allocentric_labels)
+        return next(mode for mode, pair in _SWITCHES.items() if pair == switches)
+
+    @property
+    def allocentric_labels(self) -> bool:
+        """Whether allocentric descriptions are grounded into the labels."""
+        allocentric = self.labels.allocentric
+        return self.proposals.semantic if allocentric is None else allocentric
+
+    @model_validator(mode="after")
+    def _check_switches(self) -> EngineConfig:
+        if self.proposals.semantic and not self.allocentric_labels:
+            raise ConfigError(
+                "proposals.semantic needs labels.allocentric: language-proposed edges come "
+                "from the labels all language writes"
+            )
+        return self
 
     @model_serializer(mode="wrap")
     def _record_mode(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
@@ -210,19 +248,57 @@ class EngineConfig(_Section):
 
     @model_validator(mode="before")
     @classmethod
-    def _read_recorded_mode(cls, data: Any) -> Any:
-        """A recorded config reads back: its ``mode`` must agree with ``proposals.semantic``."""
-        if not isinstance(data, dict) or "mode" not in data:
+    def _read_switches(cls, data: Any) -> Any:
+        """Settle ``labels.allocentric`` (unset: as ``proposals.semantic``), and check a
+        recorded config's ``mode`` against its switches; a recorded config written before
+        ``labels.allocentric`` existed follows its mode."""
+        if not isinstance(data, dict):
             return data
         data = dict(data)
-        mode = data.pop("mode")
-        proposals = data.get("proposals", {})
-        semantic = proposals.get("semantic", True) if isinstance(proposals, dict) else True
-        if mode != ("semantic" if semantic else "baseline"):
-            raise ConfigError(f"mode {mode!r} disagrees with proposals.semantic = {semantic}")
+        mode = data.pop("mode", None)
+        proposals, labels = _as_dict(data.get("proposals")), _as_dict(data.get("labels"))
+        if proposals is None or labels is None:
+            return data  # not section data: the fields' own validation says what is wrong
+        semantic = proposals.get("semantic", True)
+        if mode is not None and mode not in _SWITCHES:
+            raise ConfigError(f"mode {mode!r} is none of {', '.join(_SWITCHES)}")
+        if labels.get("allocentric") is None:
+            labels["allocentric"] = semantic if mode is None else _SWITCHES[mode][1]
+            data["labels"] = labels
+        recorded = (semantic, labels["allocentric"])
+        if mode is not None and recorded != _SWITCHES[mode]:
+            raise ConfigError(
+                f"mode {mode!r} disagrees with proposals.semantic = {recorded[0]}, "
+                f"labels.allocentric = {recorded[1]}"
+            )
         return data
 
+    def for_mode(self, mode: str) -> EngineConfig:
+        """This config with the switches of ``mode`` (one of ``MODES``)."""
+        if mode not in _SWITCHES:
+            raise ConfigError(f"mode {mode!r} is none of {', '.join(_SWITCHES)}")
+        semantic, allocentric = _SWITCHES[mode]
+        return self.model_copy(
+            update={
+                "proposals": self.proposals.model_copy(update={"semantic": semantic}),
+                "labels": self.labels.model_copy(update={"allocentric": allocentric}),
+            }
+        )
+
+    def for_labels_only(self) -> EngineConfig:
+        """All language into the labels, allocentric grounding included, but no
+        language-proposed edges (paper 6.2: language influences only the semantic layer)."""
+        return self.for_mode("labels")
+
     def for_baseline(self) -> EngineConfig:
-        """The paper's baseline (5.1.1): no semantic proposals, labels only decorate."""
-        proposals = self.proposals.model_copy(update={"semantic": False})
-        return self.model_copy(update={"proposals": proposals})
+        """The paper's baseline (5.1.1): no semantic proposals, egocentric labels only."""
+        return self.for_mode("baseline")
+
+
+def _as_dict(section: Any) -> dict[str, Any] | None:
+    """A section given as a model or a mapping, as a plain dict (None: neither)."""
+    if section is None:
+        return {}
+    if isinstance(section, BaseModel):
+        return section.model_dump()
+    return dict(section) if isinstance(section, dict) else None

@@ -1,8 +1,9 @@
 """The bench's units of work: which tours, which (tour, seed) jobs, and one job's run.
 
-One job is a (tour, seed) pair: its worker replays the tour in both modes, times each
-replay against the tour's own duration (replay speed = tour duration / wall time) and, for
-seed 0, draws the Figure 9 style side-by-side map. Workers return plain data (a
+One job is a (tour, seed) pair: its worker replays the tour in the three modes (semantic,
+labels only, baseline: ``core.config.MODES``), times each replay against the tour's own
+duration (replay speed = tour duration / wall time) and, for seed 0, draws the Figure 9
+style side-by-side map of semantic and baseline. Workers return plain data (a
 ReplayResult holds GTSAM objects, which do not pickle).
 """
 
@@ -22,12 +23,12 @@ if TYPE_CHECKING:
 # --quick: whole small tour, prefixes of a long aliased one and of the real ACES log.
 QUICK_TOURS: dict[str, int | None] = {"stata_floor1": None, "corridors": 5000, "aces": 4000}
 QUICK_PARTICLES = 3
-MODES = ("semantic", "baseline")
+MODES = ("semantic", "labels", "baseline")  # core.config.MODES: the runs of every job
 
 
 @dataclass(frozen=True)
 class Job:
-    """One unit of work: a tour file replayed in both modes with one seed."""
+    """One unit of work: a tour file replayed in every mode with one seed."""
 
     tour: str
     path: Path
@@ -95,12 +96,12 @@ def plan_jobs(
 def run_mode(
     path: Path, tour: str, seed: int, particles: int, mode: str, duration_s: float
 ) -> tuple[ReplayResult, dict]:
-    """Replay once; the result and its plain-data record (metrics, timing, per-node lists)."""
+    """Replay once; the result and its plain-data record (metrics, timing, per-node lists,
+    the top particle's allocentric groundings)."""
     from core.config import EngineConfig
     from core.evaluation.replay import replay
 
-    config = EngineConfig(particles=particles, seed=seed)
-    config = config.for_baseline() if mode == "baseline" else config
+    config = EngineConfig(particles=particles, seed=seed).for_mode(mode)
     started = time.perf_counter()
     result = replay(path, config, name=tour)
     wall_s = time.perf_counter() - started
@@ -115,12 +116,13 @@ def run_mode(
         "nodes": len(result.engine.nodes),
         "node_latencies_ms": latencies,
         "node_delays_s": node_delays_s([due[t.node] for t in result.engine.timings], latencies),
+        "groundings": list(result.groundings),
     }
     return result, record
 
 
 def run_job(job: Job) -> dict:
-    """Worker: both modes of one (tour, seed); the side-by-side PNG when asked."""
+    """Worker: every mode of one (tour, seed); the side-by-side PNG when asked."""
     from core.tours.summary import summarize_tour
 
     duration_s = summarize_tour(job.path).duration_s

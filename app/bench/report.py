@@ -12,13 +12,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from app.bench.accuracy import accuracy_section, descriptions_section, grounding_section
 from app.bench.comparison import not_better_section
 from app.bench.figures import figures_section, latency_figure
 from app.bench.real_logs import real_logs_section
 from app.bench.tables import (
-    accuracy_section,
     delay_section,
-    grounding_section,
     path_section,
     relation_section,
     speed_section,
@@ -40,7 +39,8 @@ def machine_section(bench: dict) -> list[str]:
         f"- {'quick' if run['quick'] else 'full'} run: {run['particles']} particles, "
         f"seeds 0..{run['seeds'] - 1}, {run['elapsed_s']:.0f} s in all; messages per tour "
         f"(None = whole tour): {run['tour_messages']}",
-        "- effective engine config (semantic; baseline turns semantic proposals off):",
+        "- effective engine config of the semantic run (labels only turns "
+        "`proposals.semantic` off; the baseline also `labels.allocentric`):",
         "",
         "```json",
         _json(config),
@@ -63,7 +63,11 @@ def write_report(bench: dict, runs: list[dict], path: Path) -> Path:
         "",
         "Written by `semantic-maps bench`; do not edit by hand. "
         "Numbers are means ± std over seeds. Two jobs ran at once on the machine below, "
-        "so timings include that contention.",
+        "so timings include that contention. Every tour is replayed three ways: *baseline* "
+        "(egocentric labels only, no language-proposed edges: paper 5.1.1), *labels only* "
+        "(all language into the labels, allocentric descriptions included, but no "
+        "language-proposed edges: paper 6.2) and *semantic* (language labels the map and "
+        "proposes edges: the paper's SG).",
         "",
         *(
             [
@@ -78,6 +82,7 @@ def write_report(bench: dict, runs: list[dict], path: Path) -> Path:
         *delay_section(tours),
         *accuracy_section(tours),
         *grounding_section(tours),
+        *descriptions_section(runs),
         *path_section(tours),
         *topology_section(tours),
         *relation_section(tours),

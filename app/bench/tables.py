@@ -1,21 +1,18 @@
-"""The bench report's tables: speed, Table 2 delay, Table 3 accuracy, allocentric
-descriptions, Table 4 path length, topology mass and ATE, relation error.
+"""The bench report's tables: speed, Table 2 delay, Table 4 path length, topology mass
+and ATE, relation error (Table 3 and the allocentric descriptions: ``app.bench.accuracy``).
 
 Each section is a list of Markdown lines built from the ``tours`` block of bench.json
-(means over seeds, ``± std``), with the paper's numbers (``app.bench.paper``) beside ours.
+(means over seeds, ``± std``), with the paper's numbers (``app.bench.paper``) beside ours,
+for the three runs: baseline, labels only, semantic (``RUNS``).
 """
 
 from __future__ import annotations
 
-from app.bench.paper import (
-    KUMMERLE_ACES_M,
-    PAPER_ACCURACY,
-    PAPER_DELAY_S,
-    PAPER_PATH_M,
-    PAPER_TOPOLOGY_MASS,
-)
+from app.bench.paper import KUMMERLE_ACES_M, PAPER_DELAY_S, PAPER_PATH_M, PAPER_TOPOLOGY_MASS
 
 SPEED_TARGET = 100.0  # ours, not the paper's: replay at least 100x real time
+RUNS = ("baseline", "labels", "semantic")  # the three runs, as the tables order them
+RUN_NAMES = {"baseline": "baseline", "labels": "labels only", "semantic": "semantic"}
 
 
 def pm(stats: dict | None, scale: float = 1.0, digits: int = 2) -> str:
@@ -35,13 +32,13 @@ def speed_section(tours: dict) -> list[str]:
     """Replay speed per tour and mode, against SPEED_TARGET."""
     rows = []
     for tour, block in tours.items():
-        for mode in ("semantic", "baseline"):
+        for mode in RUNS:
             timing = block[mode]["timing"]
             speed = timing["replay_speed"]["mean"]
             rows.append(
                 [
                     tour,
-                    mode,
+                    RUN_NAMES[mode],
                     f"{timing['tour_duration_s']['mean']:.0f}",
                     pm(timing["wall_s"], digits=1),
                     pm(timing["replay_speed"], digits=1),
@@ -103,94 +100,18 @@ def delay_section(tours: dict) -> list[str]:
     ]
 
 
-def accuracy_section(tours: dict) -> list[str]:
-    """Table 3: semantic accuracy per region type, both modes."""
-    rows = []
-    for tour, block in tours.items():
-        ours = {
-            mode: block[mode]["metrics"].get("semantic_accuracy", {})
-            for mode in ("baseline", "semantic")
-        }
-        paper = PAPER_ACCURACY.get(tour, {})
-        for kind in sorted(set(ours["baseline"]) | set(ours["semantic"])):
-            base, sg = paper.get(kind, (None, None))
-            rows.append(
-                [
-                    tour,
-                    kind,
-                    pm(ours["baseline"].get(kind), 100, 0),
-                    pm(ours["semantic"].get(kind), 100, 0),
-                    "–" if base is None else f"{base}%",
-                    "–" if sg is None else f"{sg}%",
-                ]
-            )
-    return [
-        "## Table 3: semantic accuracy per region type (%)",
-        "",
-        "Cosine similarity of the one-hot true label and the node's label distribution, "
-        "over nodes language contributed to (paper values where the tour mirrors a paper "
-        "dataset and the type exists there).",
-        "",
-        *table(["tour", "type", "baseline", "semantic", "paper baseline", "paper SG"], rows),
-        "",
-    ]
-
-
-def grounding_section(tours: dict) -> list[str]:
-    """Counts over the allocentric descriptions, for tours that have them."""
-    keys = (
-        "descriptions",
-        "applied",
-        "correct",
-        "anticipatory",
-        "anticipatory_applied_after_visit",
-        "mean_share_in_meant_region",
-    )
-    rows = [
-        [
-            tour,
-            *(pm(block["semantic"]["metrics"]["allocentric"].get(key), digits=2) for key in keys),
-        ]
-        for tour, block in tours.items()
-        if "allocentric" in block["semantic"]["metrics"]
-    ]
-    return [
-        "## Allocentric descriptions (semantic mode)",
-        "",
-        "Per tour, counts over the top particle's allocentric descriptions (see "
-        "`replay --out` groundings): applied at all, likeliest figure node in the region "
-        "the guide meant, anticipatory ones, those applied only once the meant region had "
-        "a node, and the mean share of Δα written into the meant region.",
-        "",
-        *table(
-            [
-                "tour",
-                "descriptions",
-                "applied",
-                "correct region",
-                "anticipatory",
-                "applied after visit",
-                "share in meant region",
-            ],
-            rows,
-        ),
-        "",
-    ]
-
-
 def path_section(tours: dict) -> list[str]:
     """Table 4: mean optimal path length, both modes and ground truth."""
     rows = []
     for tour, block in tours.items():
-        metrics = {mode: block[mode]["metrics"] for mode in ("baseline", "semantic")}
+        metrics = {mode: block[mode]["metrics"] for mode in RUNS}
         if "mean_path_length_m" not in metrics["semantic"]:
             continue
         paper = PAPER_PATH_M.get(tour)
         rows.append(
             [
                 tour,
-                pm(metrics["baseline"].get("mean_path_length_m")),
-                pm(metrics["semantic"]["mean_path_length_m"]),
+                *(pm(metrics[mode].get("mean_path_length_m")) for mode in RUNS),
                 pm(metrics["semantic"]["true_mean_path_length_m"]),
                 f"{paper[1]:.2f} / {paper[2]:.2f} ({paper[0]})" if paper else "–",
             ]
@@ -201,7 +122,10 @@ def path_section(tours: dict) -> list[str]:
         "Mean shortest path over 1,000 random node pairs of the top particle's topology; "
         "ground truth joins true revisits.",
         "",
-        *table(["tour", "baseline", "semantic", "ground truth", "paper baseline / SG"], rows),
+        *table(
+            ["tour", *RUN_NAMES.values(), "ground truth", "paper baseline / SG"],
+            rows,
+        ),
         "",
     ]
 
@@ -210,19 +134,16 @@ def topology_section(tours: dict) -> list[str]:
     """Topology mass and ATE RMSE, both modes."""
     rows = []
     for tour, block in tours.items():
-        metrics = {mode: block[mode]["metrics"] for mode in ("baseline", "semantic")}
+        metrics = {mode: block[mode]["metrics"] for mode in RUNS}
         if "topology_mass" not in metrics["semantic"]:
             continue
         paper = PAPER_TOPOLOGY_MASS.get(tour)
         rows.append(
             [
                 tour,
-                *(
-                    pm(metrics[mode].get("topology_mass"), 100, 1)
-                    for mode in ("baseline", "semantic")
-                ),
+                *(pm(metrics[mode].get("topology_mass"), 100, 1) for mode in RUNS),
                 f"{paper * 100:.1f}" if paper else "–",
-                *(pm(metrics[mode].get("ate_rmse_m")) for mode in ("baseline", "semantic")),
+                *(pm(metrics[mode].get("ate_rmse_m")) for mode in RUNS),
             ]
         )
     return [
@@ -231,11 +152,9 @@ def topology_section(tours: dict) -> list[str]:
         *table(
             [
                 "tour",
-                "topology mass baseline %",
-                "semantic %",
+                *(f"topology mass {name} %" for name in RUN_NAMES.values()),
                 "paper %",
-                "ATE RMSE baseline m",
-                "semantic m",
+                *(f"ATE RMSE {name} m" for name in RUN_NAMES.values()),
             ],
             rows,
         ),
@@ -247,13 +166,13 @@ def relation_section(tours: dict) -> list[str]:
     """Relation error on tours with true relations (ACES)."""
     rows = []
     for tour, block in tours.items():
-        for mode in ("baseline", "semantic"):
+        for mode in RUNS:
             error = block[mode]["metrics"].get("relation_error")
             if error:
                 rows.append(
                     [
                         tour,
-                        mode,
+                        RUN_NAMES[mode],
                         pm(error.get("trans_mean_m"), digits=3),
                         pm(error.get("trans_std_m"), digits=3),
                         pm(error.get("rot_mean_deg"), digits=2),

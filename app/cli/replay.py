@@ -30,7 +30,11 @@ def format_result(result: ReplayResult) -> str:
         "node latency ms: " + ", ".join(f"{k} {v:.1f}" for k, v in result.latency_ms().items()),
     ]
     lines += [
-        loop_closure_text(value) if name == "loop_closures" else f"{name}: {_metric_text(value)}"
+        loop_closure_text(value)
+        if name == "loop_closures"
+        else region_accuracy_text(value)
+        if name == "region_accuracy"
+        else f"{name}: {_metric_text(value)}"
         for name, value in result.metrics.items()
     ]
     return "\n".join(lines + ["  " + describe(entry) for entry in result.groundings])
@@ -45,6 +49,19 @@ def loop_closure_text(check: dict[str, int]) -> str:
         f"loop closures against the reference: {check['checked']} of {check['accepted']} "
         f"checked (both nodes referenced), {check['disagree']} disagree by > 0.5 m or 5 deg "
         f"({check['disagree_metric']} metric, {check['disagree_semantic']} semantic)"
+    )
+
+
+def region_accuracy_text(accuracy: dict) -> str:
+    """The ``region_accuracy`` metric in words: the paper's per-region figure, the one over
+    all nodes, and how many regions the wrong-map rule scored uniform."""
+    return (
+        f"region_accuracy (Table 3, per region language labelled): "
+        f"{_metric_text(accuracy['region'])}\n"
+        f"region_accuracy over all nodes of each region: {_metric_text(accuracy['all_nodes'])}"
+        f"\nregions scored uniform (wrong map, paper 5.8): {accuracy['inaccurate']} of "
+        f"{accuracy['regions']} ({accuracy['misplaced']} misplaced, "
+        f"{accuracy['duplicated']} duplicated by a missed loop closure)"
     )
 
 
@@ -84,7 +101,7 @@ def _replay(args: argparse.Namespace) -> int:
 
     path = resolve_tour(args.tour)
     config = EngineConfig(particles=args.particles, seed=args.seed)
-    config = config.for_baseline() if args.baseline else config
+    config = config.for_mode("baseline" if args.baseline else args.mode)
     with tqdm(
         total=100,
         desc=f"replay {args.tour}",
@@ -111,8 +128,16 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     run.add_argument("tour", help="path or sample tour name")
     run.add_argument("--particles", type=int, default=10)
     run.add_argument("--seed", type=int, default=0)
-    run.add_argument(
-        "--baseline", action="store_true", help="the paper's baseline: no semantic loop closures"
+    modes = run.add_mutually_exclusive_group()
+    modes.add_argument(
+        "--mode",
+        choices=("semantic", "labels", "baseline"),  # core.config.MODES, imported late
+        default="semantic",
+        help="semantic: language labels the map and proposes edges; labels: language only "
+        "labels it, allocentric descriptions included; baseline: egocentric labels only",
+    )
+    modes.add_argument(
+        "--baseline", action="store_true", help="the paper's baseline (same as --mode baseline)"
     )
     run.add_argument("--out", help="write the result JSON here")
     run.add_argument("--plot", help="draw the top particle (PNG) here")

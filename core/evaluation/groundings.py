@@ -30,6 +30,7 @@ class GroundingEntry(TypedDict, total=False):
     # once applied
     likeliest_figure_node: int
     likelihood: float
+    total_delta: float  # Δα written into the figure's label, over all nodes
     figure_region: str | None  # the true region of that node (None without poses)
     figure_region_label: str | None
     # with the utterance's meaning and true poses
@@ -39,6 +40,7 @@ class GroundingEntry(TypedDict, total=False):
     # both
     correct: bool
     share_in_meant_region: float  # of the Δα written into the figure's label
+    early: bool  # applied before the robot first reached the meant region (or it never did)
 
 
 class GroundingSummary(TypedDict, total=False):
@@ -49,6 +51,9 @@ class GroundingSummary(TypedDict, total=False):
     correct: Required[int]
     anticipatory: Required[int]
     anticipatory_applied_after_visit: Required[int]
+    applied_early: Required[int]  # applied before the meant region had a node
+    never_visited: Required[int]  # descriptions of a region the robot never reached
+    never_visited_delta: Required[float]  # total Δα those wrote (0: all left queued)
     mean_share_in_meant_region: float  # only when some were applied
 
 
@@ -83,6 +88,7 @@ def _add_application(entry: GroundingEntry, truth: GroundTruth, grounding: Groun
     region = truth.node_regions[best] if truth.has_poses else None
     entry["likeliest_figure_node"] = best
     entry["likelihood"] = float(grounding.figure_likelihoods[best])
+    entry["total_delta"] = float(grounding.deltas().sum())
     entry["figure_region"] = None if region is None else region.id
     entry["figure_region_label"] = None if region is None else region.label
 
@@ -106,6 +112,8 @@ def _add_meaning(
         entry["share_in_meant_region"] = float(
             deltas[in_meant[: len(deltas)]].sum() / max(deltas.sum(), 1e-12)
         )
+        first = entry["meant_region_first_node"]
+        entry["early"] = first is None or grounding.applied_at_node < first
 
 
 def _meaning(engine: Engine, description: QueuedDescription) -> UtteranceMeaning | None:
@@ -122,16 +130,21 @@ def _meaning(engine: Engine, description: QueuedDescription) -> UtteranceMeaning
 
 def grounding_summary(report: list[GroundingEntry]) -> GroundingSummary:
     """Counts over a report's entries with meanings: applied, likeliest node in the meant
-    region, and for anticipatory ones, applied only once the meant region had a node."""
+    region, for anticipatory ones applied only once the meant region had a node, applied
+    before that, and the descriptions of regions never reached with the Δα they wrote."""
     meant = [e for e in report if "meant_region" in e]
     applied = [e for e in meant if e["applied_at_node"] is not None]
     anticipatory = [e for e in meant if e["anticipatory"]]
+    unvisited = [e for e in meant if e["meant_region_first_node"] is None]
     summary: GroundingSummary = {
         "descriptions": len(meant),
         "applied": len(applied),
         "correct": sum(e["correct"] for e in applied),
         "anticipatory": len(anticipatory),
         "anticipatory_applied_after_visit": sum(_applied_after_visit(e) for e in anticipatory),
+        "applied_early": sum(e["early"] for e in applied),
+        "never_visited": len(unvisited),
+        "never_visited_delta": float(sum(e.get("total_delta", 0.0) for e in unvisited)),
     }
     if applied:
         summary["mean_share_in_meant_region"] = float(

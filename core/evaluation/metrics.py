@@ -8,7 +8,8 @@
 - ``loop_closures``: the top particle's accepted loop closures (metric, semantic) and how
   many disagree with the reference: their relative pose is off by more than 0.5 m or 5°.
 - ``semantic_accuracy``: per region type, the mean cosine similarity between the one-hot
-  true label and the distributions of nodes language contributed to (Table 3).
+  true label and the distributions of nodes language contributed to; the paper's per-region
+  figures and its wrong-map rule are in ``core.evaluation.regions``.
 - ``mean_path_length_m`` / ``true_mean_path_length_m``: shortest paths between 1,000
   random node pairs, through the estimated topology and through the true one (Table 4).
 - ``relation_error``: Kümmerle et al. 2009 on logs with Freiburg relations.
@@ -95,12 +96,14 @@ def consistent(
     loops = [(e.i, e.j) for e in particle.edges if e.kind != "temporal"]
     if any(false_edge(particle, truth, i, j) for i, j in loops):
         return False
-    return all(_closed(event, loops, truth.node_xy, min_gap) for event in events)
+    return all(closed(event, loops, truth.node_xy, min_gap) for event in events)
 
 
-def _closed(
+def closed(
     event: RevisitEvent, loops: list[tuple[int, int]], true_xy: np.ndarray, min_gap: int
 ) -> bool:
+    """Whether a loop edge from the event's later nodes (or their neighbours in time) reaches
+    an earlier node of the same place (see ``consistent``)."""
     later = {b + d for b in event.later for d in range(-2, 3)}
     for i, j in loops:
         if (

@@ -27,6 +27,7 @@ from core.evaluation.metrics import (
     semantic_accuracy,
     topology_mass,
 )
+from core.evaluation.regions import region_accuracy, region_scores
 from core.mapping.engine import Engine
 from core.mapping.snapshot import Snapshot
 from core.se2 import compose
@@ -130,6 +131,7 @@ def evaluate(engine: Engine, snapshot: Snapshot, truth: GroundTruth) -> dict:
             "topology_mass": topology_mass(snapshot, truth, gap),
             "ate_rmse_m": reference_ate_rmse(top.poses(), truth),
             "semantic_accuracy": semantic_accuracy(top, truth, snapshot.vocabulary),
+            "region_accuracy": region_accuracy(region_scores(top, truth, snapshot.vocabulary, gap)),
             "mean_path_length_m": path_length,
             "true_mean_path_length_m": true_length,
         }

@@ -4,6 +4,9 @@
 lengths and directions (radians, REP-103); ``shortest_path_tree`` is Dijkstra from one node
 (distances, predecessors, the first step and the turning along each path) and
 ``astar_path`` one shortest path by A* with the Euclidean heuristic, as in the paper.
+``path_run``, ``lane`` and ``within`` are the places the robot's path shows: the straight
+run of nodes through one node, every node along that run's axis (the whole hallway, also
+where the robot came back into it), and the nodes near any of a set.
 """
 
 from __future__ import annotations
@@ -15,6 +18,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core.se2 import wrap_angle
+
+PLACE_TURN_RAD = math.radians(40.0)  # a run of the path ends where the path turns
+PLACE_REACH_M = 20.0  # ... or this far along it
+LANE_HALF_WIDTH_M = 1.0  # half a hallway: nodes this close to a run's axis are in it
 
 
 @dataclass(frozen=True)
@@ -112,3 +119,57 @@ def astar_path(graph: GroundingGraph, start: int, goal: int) -> list[int] | None
                 cost[v], came[v] = g, u
                 heapq.heappush(heap, (g + h(v), v))
     return None
+
+
+def path_run(xy: np.ndarray, node: int, reach_m: float = PLACE_REACH_M) -> np.ndarray:
+    """The place (n,) bool that node ``node`` of a path ``xy (n, 2)`` lies in, as far as
+    the path shows it: the run of consecutive nodes either side of it, up to where the
+    direction of travel turns by more than ``PLACE_TURN_RAD`` from the direction there, or
+    ``reach_m`` away. In a hallway that is the hallway; a turn through a doorway leaves it."""
+    place = np.zeros(len(xy), dtype=bool)
+    place[node] = True
+    steps = np.diff(xy, axis=0)
+    heading = np.arctan2(steps[:, 1], steps[:, 0])  # heading[k]: node k -> k + 1
+    if len(steps) == 0:
+        return place
+    reference = heading[max(node - 1, 0)]  # how the robot came in (fixed as the map grows)
+    for direction in (1, -1):
+        k = node
+        while 0 <= k + direction < len(xy):
+            step = heading[min(k, k + direction)]
+            turn = abs((step - reference + np.pi) % (2 * np.pi) - np.pi)
+            far = np.hypot(*(xy[k + direction] - xy[node])) > reach_m
+            if turn > PLACE_TURN_RAD or far:
+                break
+            k += direction
+            place[k] = True
+    return place
+
+
+def lane(
+    xy: np.ndarray,
+    node: int,
+    reach_m: float = PLACE_REACH_M,
+    half_width_m: float = LANE_HALF_WIDTH_M,
+) -> np.ndarray:
+    """The run through ``node`` (``path_run``) and every node (n,) bool within
+    ``half_width_m`` of its axis and ``reach_m`` of the node: the hallway the node lies in,
+    whichever visit put a node there (a side trip into a room ends a run, not the hallway)."""
+    run = path_run(xy, node, reach_m)
+    ends = xy[np.flatnonzero(run)[[0, -1]]]
+    axis = ends[1] - ends[0]
+    length = float(np.hypot(*axis))
+    if length == 0.0:
+        return run
+    u = axis / length
+    offset = xy - xy[node]
+    lateral = np.abs(offset[:, 0] * u[1] - offset[:, 1] * u[0])
+    return run | ((lateral <= half_width_m) & (np.hypot(offset[:, 0], offset[:, 1]) <= reach_m))
+
+
+def within(xy: np.ndarray, of: np.ndarray, radius_m: float) -> np.ndarray:
+    """Nodes (n,) bool within ``radius_m`` of any node in the mask ``of (n,)``."""
+    if not of.any():
+        return np.zeros(len(xy), dtype=bool)
+    distances = np.linalg.norm(xy[:, None, :] - xy[None, of, :], axis=2)
+    return distances.min(axis=1) <= radius_m

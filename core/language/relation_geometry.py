@@ -40,6 +40,10 @@ import numpy as np
 
 from core.language.grounding_graph import GroundingGraph, ShortestPathTree, shortest_path_tree
 
+# Straight-line distance from the landmark at which a figure is surely not "near" / "next
+# to" it: the definitions' negatives (the engine also vetoes such figures).
+TOO_FAR_M = {"near": 10.0, "next to": 6.0}
+
 
 def _multi_source_dist(graph: GroundingGraph, sources: np.ndarray) -> np.ndarray:
     """Graph distance (n,) from the nearest of ``sources``."""
@@ -132,9 +136,10 @@ def relation_labels(
         lateral = np.abs((xy - c_l) @ np.array([-u[1], u[0]]))
         put((along >= 3) & (lateral <= along) & (d_eu <= 20), along < 0)
     elif relation == "near":
-        put(d_eu <= 5, d_eu >= 10)
+        put(d_eu <= 5, d_eu >= TOO_FAR_M["near"])
     elif relation == "next to":
-        put((d_eu <= 3) & (_multi_source_dist(graph, landmark_nodes) <= 4), d_eu >= 6)
+        too_far = d_eu >= TOO_FAR_M["next to"]
+        put((d_eu <= 3) & (_multi_source_dist(graph, landmark_nodes) <= 4), too_far)
     elif relation == "away from":
         d_l = _multi_source_dist(graph, landmark_nodes)
         if d_l[r] <= 20:

@@ -4,14 +4,20 @@ A description names a figure by its relation to a landmark. For one particle:
 
 - Landmark candidates (eq. 14) are the nodes within ``LANDMARK_REACH_M`` of the robot (when
   the words were said) whose label evidence includes the landmark's label, and the place the
-  guide stands in (``_place_of``: the run of the path through the robot's node up to where
+  guide stands in (``path_run``: the run of the path through the robot's node up to where
   it turns), since guides name the hallway they are in ("down the hallway") whether or not
   it was ever labelled. Each is weighted by its label distribution and by
   exp(-distance / ``LANDMARK_SCALE_M``): the guide points at what is in view.
 - The G³ model scores every figure node (within ``FIGURE_REACH_M``) by the path from the
   robot's node through each landmark, and eq. 19 marginalizes the landmarks. The figure is
-  neither the landmark nor the place the guide stands in, and (G³'s figure factor) a node
-  already named as the figure is likelier than one named otherwise.
+  neither the landmark nor the place the guide stands in (its run and its whole hallway:
+  ``lane``), and (G³'s figure factor) a node already named as the figure is likelier than
+  one named otherwise.
+- Where the figure may be (``_figure_places``): a place named so, or a place first reached
+  after the words, never a place named otherwise, nor (for relations pointing ahead) the
+  place the robot came through; "near" / "next to" figures are not surely too far from
+  the landmark (``TOO_FAR_M``); and when the likeliest figure lies in a place named so,
+  only that place is it. A description of a place never reached stays queued.
 - The description waits in the particle's queue, and is retried whenever the map grows or
   labels change, until it is *settled* (``_settled``): the best figure reaches
   ``threshold`` (0.2), the robot has left the place where the words were said, and none of
@@ -22,8 +28,8 @@ A description names a figure by its relation to a landmark. For one particle:
 - Each node then gains Δα = its figure likelihood, where that is within ``RELATIVE_FLOOR``
   of the best and above ``MIN_DELTA``.
 
-Results are cached by topology, poses and the label columns used, so particles that share
-them share the work.
+Results are cached by topology, poses, the label columns used and the labels heard, so
+particles that share them share the work.
 """
 
 from __future__ import annotations
@@ -32,9 +38,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.language.grounding import LANDMARK_SCALE_M, GroundingModel
-from core.language.grounding_graph import GroundingGraph
+from core.config import EngineConfig
+from core.language.grounding import (
+    LANDMARK_SCALE_M,
+    GroundingModel,
+    canonical_relation,
+    load_default,
+)
+from core.language.grounding_graph import GroundingGraph, lane, path_run, within
+from core.language.lexicon import RELATIONS
 from core.language.parser import Clause
+from core.language.relation_geometry import TOO_FAR_M
 from core.mapping.labels import Vocabulary
 from core.mapping.particles import Particle
 
@@ -43,9 +57,12 @@ RELATIVE_FLOOR = 0.5  # ... nor those below this share of the best (keeps the sm
 HERE_NODES = 1  # nodes either side of the robot's that count as where it stands
 LANDMARK_REACH_M = 20.0  # landmarks farther from where the words were said are not meant
 FIGURE_REACH_M = 60.0  # nor are figures farther than this
-PLACE_TURN_RAD = np.radians(40.0)  # the place the guide stands in ends where the path turns
-PLACE_REACH_M = LANDMARK_REACH_M  # ... or this far along it
 SETTLE_NODES = 3  # a likeliest figure among the newest nodes may still be bettered: wait
+# A label names the place around the node that heard it: the nodes within this (half a
+# room; the evaluation counts nodes this close as one place, REVISIT_RADIUS_M).
+NAMED_PLACE_M = 3.0
+# Relations whose figure lies ahead, past or through the landmark, not behind the robot.
+AHEAD = frozenset(RELATIONS) - {"near", "next to"}
 
 
 @dataclass(frozen=True)
@@ -82,7 +99,7 @@ class Grounding:
 @dataclass(frozen=True)
 class _Fit:
     """One description in one particle: figure likelihoods (n,), and the place (n,) bool
-    the guide stood in when saying it (``_place_of``)."""
+    the guide stood in when saying it (``lane``)."""
 
     likelihoods: np.ndarray
     place: np.ndarray
@@ -143,6 +160,7 @@ class AllocentricGrounder:
             description,
             particle.pose_graph.poses().round(4).tobytes(),
             particle.labels.evidence(size)[:, columns].tobytes(),
+            particle.labels.direct_labels(),
             particle.topology_key(),
         )
         if key not in self._cache:
@@ -159,13 +177,20 @@ class AllocentricGrounder:
         landmark = self.vocabulary.find(description.clause.landmark or "")
         # the guide points at a landmark in view: labelled nodes near the robot, nearer ones
         # likelier, or the place the guide stands in ("down the hallway" said in it)
-        here = _place_of(poses[:, :2], description.robot_node)
+        # the place the guide stands in: its run of the path (also a landmark candidate) and,
+        # where the figure may not be, its hallway, but not a place named as the figure
+        # along that hallway ("the lobby is at the end of the hallway")
+        xy, said = poses[:, :2], description.robot_node
+        figure = self.vocabulary.find(description.clause.figure)
+        named = np.array([figure in heard for heard in particle.labels.direct_labels()])
+        run = path_run(xy, said)
+        here = run | (lane(xy, said) & ~within(xy, named, NAMED_PLACE_M))
         labelled = (
             particle.labels.evidence(size)[:, landmark] > 0
             if landmark is not None
             else np.zeros(len(poses), dtype=bool)
         )
-        candidates = (labelled & (near <= LANDMARK_REACH_M)) | here
+        candidates = (labelled & (near <= LANDMARK_REACH_M)) | run
         p_landmark = np.where(
             candidates,
             _label_probability(particle, landmark, size) * np.exp(-near / LANDMARK_SCALE_M),
@@ -189,13 +214,58 @@ class AllocentricGrounder:
         likelihoods[max(here_node - HERE_NODES, 0) : here_node + HERE_NODES + 1] = 0.0
         # ... and it is a place within sight of where the words were said
         likelihoods = np.where(near <= FIGURE_REACH_M, likelihoods, 0.0)
+        allowed = self._figure_places(particle, description, xy, run, named)
+        likelihoods = likelihoods * allowed
+        # ... and not surely too far from every landmark candidate for "near" / "next to"
+        too_far = TOO_FAR_M.get(canonical_relation(relation))
+        if too_far is not None:
+            likelihoods = np.where(within(xy, p_landmark > 0, too_far), likelihoods, 0.0)
         # the figure phrase grounds like the landmark's (G³'s figure factor): among those
         # places, one already named so is likelier the figure than one named otherwise
         if likelihoods.any():
-            figure = self.vocabulary.find(description.clause.figure)
             p_figure = np.where(likelihoods > 0, _label_probability(particle, figure, size), 0.0)
             likelihoods = likelihoods * p_figure / p_figure.max()
+            # a named instance is one place: when the likeliest figure lies in a place named
+            # so, the description is about that place, not also about others that fit
+            best = np.zeros(len(poses), dtype=bool)
+            best[np.argmax(likelihoods)] = True
+            instance = named & within(poses[:, :2], best, NAMED_PLACE_M)
+            if instance.any():
+                likelihoods = np.where(
+                    within(poses[:, :2], instance, NAMED_PLACE_M), likelihoods, 0.0
+                )
         return _Fit(likelihoods, here)
+
+    def _figure_places(
+        self,
+        particle: Particle,
+        description: QueuedDescription,
+        xy: np.ndarray,
+        run: np.ndarray,
+        named: np.ndarray,
+    ) -> np.ndarray:
+        """The nodes (n,) bool that may be the figure, given the run of the path the words
+        were said in and the nodes that heard the figure's label (``named``).
+
+        The figure is a place named so (an instance: ``NAMED_PLACE_M`` around a named node)
+        or a new place (first reached after the words, away from every place reached before
+        them), never a place named otherwise; and for relations that point ahead
+        (``AHEAD``), not the run the robot came through into the one the words were said
+        in. A description of a place not yet in the map thus waits for one instead of
+        landing on what exists."""
+        said = description.robot_node
+        heard = particle.labels.direct_labels()
+        otherwise = np.array([bool(labels) for labels in heard], dtype=bool) & ~named
+        instance = within(xy, named, NAMED_PLACE_M)
+        earlier = (np.arange(len(xy)) <= said) & ~instance
+        allowed = (instance | ~within(xy, earlier, NAMED_PLACE_M)) & ~(
+            within(xy, otherwise, NAMED_PLACE_M) & ~instance
+        )
+        start = int(np.argmax(run))  # the first node of the run the words were said in
+        if canonical_relation(description.clause.relation or "") in AHEAD and start > 0:
+            came = path_run(xy, start - 1) & (np.arange(len(xy)) < start)
+            allowed &= ~within(xy, came, NAMED_PLACE_M)
+        return allowed
 
 
 def _label_probability(particle: Particle, label: int | None, size: int) -> np.ndarray:
@@ -208,34 +278,19 @@ def _label_probability(particle: Particle, label: int | None, size: int) -> np.n
     return alphas[:, label] / totals
 
 
-def _place_of(xy: np.ndarray, node: int) -> np.ndarray:
-    """The place (n,) bool that node ``node`` lies in, as far as the robot's path shows it:
-    the run of consecutive nodes either side of it, up to where the direction of travel
-    turns by more than ``PLACE_TURN_RAD`` from the direction there, or ``PLACE_REACH_M``.
-    In a hallway that is the hallway; a turn through a doorway leaves it."""
-    place = np.zeros(len(xy), dtype=bool)
-    place[node] = True
-    steps = np.diff(xy, axis=0)
-    heading = np.arctan2(steps[:, 1], steps[:, 0])  # heading[k]: node k -> k + 1
-    if len(steps) == 0:
-        return place
-    reference = heading[max(node - 1, 0)]  # how the robot came in (fixed as the map grows)
-    for direction in (1, -1):
-        k = node
-        while 0 <= k + direction < len(xy):
-            step = heading[min(k, k + direction)]
-            turn = abs((step - reference + np.pi) % (2 * np.pi) - np.pi)
-            far = np.hypot(*(xy[k + direction] - xy[node])) > PLACE_REACH_M
-            if turn > PLACE_TURN_RAD or far:
-                break
-            k += direction
-            place[k] = True
-    return place
-
-
 class NoAllocentricGrounding:
     """Null grounder (the baseline, paper 5.1.1): allocentric language is not used."""
 
     def retry(self, particle: Particle, current_node: int) -> list[Grounding]:
         particle.queue = []
         return []
+
+
+def grounder_for(
+    config: EngineConfig, vocabulary: Vocabulary
+) -> AllocentricGrounder | NoAllocentricGrounding:
+    """The grounder a run's config asks for: allocentric language into the labels in the
+    semantic and labels-only runs (``config.allocentric_labels``), none in the baseline."""
+    if not config.allocentric_labels:
+        return NoAllocentricGrounding()
+    return AllocentricGrounder(load_default(), vocabulary, config.labels.anticipatory_threshold)

@@ -14,12 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.config import EngineConfig
-from core.language.grounding import load_default
-from core.mapping.allocentric import (
-    AllocentricGrounder,
-    NoAllocentricGrounding,
-    QueuedDescription,
-)
+from core.mapping.allocentric import QueuedDescription, grounder_for
 from core.mapping.front_end import FrontEnd, NoFrontEnd
 from core.mapping.hearing import Heard, LanguageEvent, hear
 from core.mapping.labels import NodeLabels, Vocabulary
@@ -81,13 +76,8 @@ class Engine:
         )
         self.rng = np.random.default_rng(config.seed)
         self.vocabulary = Vocabulary()
-        self.grounder = (
-            AllocentricGrounder(
-                load_default(), self.vocabulary, config.labels.anticipatory_threshold
-            )
-            if config.proposals.semantic
-            else NoAllocentricGrounding()
-        )
+        # allocentric language into the labels in the semantic and labels-only runs
+        self.grounder = grounder_for(config, self.vocabulary)
         self.nodes: list[Node] = []
         self.particles: list[Particle] = []
         self.timings: list[NodeTiming] = []

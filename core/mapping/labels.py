@@ -113,6 +113,10 @@ class NodeLabels:
     def directly_observed(self, node: int) -> frozenset[int]:
         return self._direct[node]
 
+    def direct_labels(self) -> tuple[frozenset[int], ...]:
+        """Per node, the labels it heard directly (language, not propagation)."""
+        return tuple(self._direct)
+
     def copy(self) -> NodeLabels:
         twin = NodeLabels(self.alpha0)
         twin._counts = self._counts.copy()

@@ -90,11 +90,12 @@ def test_metric_keys_match_replay_out(bench) -> None:
         "mean_path_length_m",
         "true_mean_path_length_m",
         "loop_closures",
+        "region_accuracy",
     }
     for mode in MODES:
         assert set(tours["stata_floor1"][mode]["metrics"]) == simulated
         # the corridors guide speaks allocentrically; the baseline does not listen
-        allocentric = {"allocentric"} if mode == "semantic" else set()
+        allocentric = {"allocentric"} if mode != "baseline" else set()
         assert set(tours["corridors"][mode]["metrics"]) == simulated | allocentric
         assert set(tours["aces"][mode]["metrics"]) == {"relation_error", "loop_closures"}
         # ACES has no reference poses: the closures are counted, not checked
@@ -108,6 +109,11 @@ def test_metric_keys_match_replay_out(bench) -> None:
             tours["aces"][mode]["metrics"]["relation_error"]
         )
     assert tours["stata_floor1"]["semantic"]["metrics"]["semantic_accuracy"]
+    regions = tours["stata_floor1"]["semantic"]["metrics"]["region_accuracy"]
+    assert {"region", "all_nodes", "regions", "inaccurate", "misplaced", "duplicated"} == set(
+        regions
+    )
+    assert set(regions["region"]) <= set(regions["all_nodes"])
 
 
 def test_report_has_the_tables_and_its_figures_exist(bench) -> None:
@@ -121,12 +127,19 @@ def test_report_has_the_tables_and_its_figures_exist(bench) -> None:
         "## Topology mass",
         "## Relation error",
         "## Real logs",
-        "## Where semantic is not better",
+        "## Where a run is not better",
+        "### labels only against baseline (allocentric labels)",
+        "### Each description (seed 0)",
         "## Machine and configuration",
     ):
         assert heading in text
     allocentric = text.split("## Allocentric")[1].split("\n## ")[0]
-    assert "| corridors |" in allocentric and "| stata_floor1 |" not in allocentric
+    assert "| corridors | labels only |" in allocentric and "| stata_floor1 |" not in allocentric
+    assert "| corridors | semantic | The lobby is down the hallway | " in allocentric
+    table3 = text.split("## Table 3")[1].split("\n## ")[0]
+    header = "| tour | type | baseline | labels only | semantic | paper baseline | paper SG |"
+    assert header in table3
+    assert "per node labels only" in table3 and "all nodes semantic" in table3
     for paper_value in ("0.682 / 2.726", "41.59 / 23.50", "0.044 m", "0.173 m"):
         assert paper_value in text
     for tour in QUICK_TOURS:
@@ -170,31 +183,36 @@ def test_not_better_compares_means_in_each_metrics_direction() -> None:
     def s(value: float) -> dict:
         return {"mean": value, "std": 0.0, "min": value, "max": value}
 
+    def metrics(mass: float, ate: float, path: float, gym: float) -> dict:
+        return {
+            "metrics": {
+                "topology_mass": s(mass),
+                "ate_rmse_m": s(ate),
+                "mean_path_length_m": s(path),
+                "true_mean_path_length_m": s(31.0),
+                "region_accuracy": {"region": {"gym": s(gym)}, "all_nodes": {"gym": s(0.1)}},
+            }
+        }
+
     tours = {
         "t": {
-            "semantic": {
-                "metrics": {
-                    "topology_mass": s(0.9),
-                    "ate_rmse_m": s(2.0),
-                    "mean_path_length_m": s(30.0),
-                    "true_mean_path_length_m": s(31.0),
-                    "semantic_accuracy": {"gym": s(0.5)},
-                }
-            },
-            "baseline": {
-                "metrics": {
-                    "topology_mass": s(0.1),
-                    "ate_rmse_m": s(1.0),
-                    "mean_path_length_m": s(40.0),
-                    "true_mean_path_length_m": s(31.0),
-                    "semantic_accuracy": {"gym": s(0.5)},
-                }
-            },
+            "semantic": metrics(0.9, 2.0, 30.0, 0.5),
+            "labels": metrics(0.1, 1.0, 40.0, 0.6),
+            "baseline": metrics(0.1, 1.0, 40.0, 0.5),
         }
     }
     assert not_better(tours) == [
         "t: ate_rmse_m semantic worse than baseline",
-        "t: semantic_accuracy[gym] semantic equal to baseline",
+        "t: region_accuracy[gym] semantic equal to baseline",
+    ]
+    assert not_better(tours, "semantic", "labels") == [
+        "t: ate_rmse_m semantic worse than labels only",
+        "t: region_accuracy[gym] semantic worse than labels only",
+    ]
+    assert not_better(tours, "labels", "baseline") == [
+        "t: topology_mass labels only equal to baseline",
+        "t: ate_rmse_m labels only equal to baseline",
+        "t: mean_path_length_m labels only equal to baseline",
     ]
 
 

@@ -43,10 +43,18 @@ def test_result_text_names_size_closures_and_every_metric(result: ReplayResult) 
     assert lines[2].startswith("node latency ms: mean ")
     metrics = result.metrics
     accuracy = ", ".join(f"{k} {v:.3g}" for k, v in metrics["semantic_accuracy"].items())
+    regions = metrics["region_accuracy"]
+    per_region = ", ".join(f"{k} {v:.3g}" for k, v in regions["region"].items())
+    all_nodes = ", ".join(f"{k} {v:.3g}" for k, v in regions["all_nodes"].items())
     assert lines[3:] == [
         f"topology_mass: {metrics['topology_mass']:.3f}",
         f"ate_rmse_m: {metrics['ate_rmse_m']:.3f}",
         f"semantic_accuracy: {accuracy or 'none'}",
+        f"region_accuracy (Table 3, per region language labelled): {per_region or 'none'}",
+        f"region_accuracy over all nodes of each region: {all_nodes or 'none'}",
+        f"regions scored uniform (wrong map, paper 5.8): {regions['inaccurate']} of "
+        f"{regions['regions']} ({regions['misplaced']} misplaced, {regions['duplicated']} "
+        "duplicated by a missed loop closure)",
         f"mean_path_length_m: {metrics['mean_path_length_m']:.3f}",
         f"true_mean_path_length_m: {metrics['true_mean_path_length_m']:.3f}",
         loop_closure_text(metrics["loop_closures"]),
@@ -69,6 +77,23 @@ def test_replay_command_prints_the_result_and_writes_its_json(
     for document in (written, same):
         del document["timing"], document["tour"]
     assert written == same
+
+
+def test_replay_command_runs_the_labels_only_mode(
+    short_tour: Path, tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    out = tmp_path / "labels.json"
+    argv = ["replay", str(short_tour), "--particles", "2", "--mode", "labels", "--out", str(out)]
+    assert main(argv) == 0
+    assert f"{short_tour} (labels, 2 particles, seed 0)" in capsys.readouterr().out
+    written = json.loads(out.read_text())
+    assert written["mode"] == "labels"
+    assert written["config"]["proposals"]["semantic"] is False
+    assert written["config"]["labels"]["allocentric"] is True
+    edges = [e for p in written["snapshot"]["particles"] for e in p["edges"]]
+    assert edges and not any(e["kind"] == "semantic" for e in edges)
+    with pytest.raises(SystemExit):  # one mode: --baseline is --mode baseline
+        main(["replay", str(short_tour), "--baseline", "--mode", "labels"])
 
 
 WAITING: GroundingEntry = {

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from core.language.grounding import load_default
+from core.language.grounding_graph import path_run
 from core.language.parser import parse
 from core.mapping.allocentric import (
     AllocentricGrounder,
     NoAllocentricGrounding,
     QueuedDescription,
-    _place_of,
 )
 from core.mapping.labels import NodeLabels, Vocabulary
 from core.mapping.particles import Edge, Particle
@@ -106,8 +106,8 @@ def test_a_place_already_named_so_is_the_likelier_figure() -> None:
 
 def test_the_place_ends_where_the_path_turns() -> None:
     xy = np.array([[0, 0], [2, 0], [4, 0], [6, 0], [6, 2], [6, 4], [8, 4]], dtype=float)
-    assert _place_of(xy, 1).tolist() == [True, True, True, True, False, False, False]
-    assert _place_of(xy, 5).tolist() == [False, False, False, True, True, True, False]
+    assert path_run(xy, 1).tolist() == [True, True, True, True, False, False, False]
+    assert path_run(xy, 5).tolist() == [False, False, False, True, True, True, False]
 
 
 def test_equal_particles_share_the_grounding_work() -> None:
@@ -127,3 +127,79 @@ def test_baseline_drops_allocentric_language() -> None:
     particle = corridor_particle(3)
     particle.queue.append(describe("The gym is down the hall", node=1))
     assert NoAllocentricGrounding().retry(particle, 2) == [] and particle.queue == []
+
+
+RIGHT = np.array([2.0, 0.0, -np.pi / 2])  # 2 m ahead, then facing right
+AROUND = np.array([0.0, 0.0, np.pi])  # turn on the spot
+
+
+def named_walk(
+    grounder: AllocentricGrounder,
+    particle: Particle,
+    vocabulary: Vocabulary,
+    steps: list[np.ndarray],
+    names: dict[int, str],
+) -> list:
+    """Extend the map step by step; node k hears "this is the <names[k]>" as it is added."""
+    applied = []
+    for step in steps:
+        node = extend(particle, step)
+        if node in names:
+            particle.labels.observe(node, vocabulary.index(names[node]), 1.0)
+        applied += grounder.retry(particle, node)
+    return applied
+
+
+def test_a_place_never_reached_stays_queued_instead_of_landing_on_its_neighbours() -> None:
+    # a corridor (0-5, "hallway" at 1), a left turn into Carrie's office (6-8), where the
+    # guide names it and says the conference room is next to it; the robot turns around,
+    # comes back out and walks on down the corridor, never entering the conference room
+    vocabulary = Vocabulary()
+    grounder = AllocentricGrounder(load_default(), vocabulary)
+    particle = corridor_particle(6)
+    particle.labels.observe(1, vocabulary.index("hallway"), 1.0)
+    named_walk(grounder, particle, vocabulary, [TURN, STEP, STEP], {8: "carrie's office"})
+    particle.queue.append(describe("The conference room is next to Carrie's office", node=8))
+    steps = [AROUND, STEP, STEP, RIGHT] + [STEP] * 12
+    assert named_walk(grounder, particle, vocabulary, steps, {}) == []
+    assert [d.text for d in particle.queue] == ["The conference room is next to Carrie's office"]
+    column = vocabulary.find("conference room")
+    assert column is None or not particle.labels.evidence(len(vocabulary))[:, column].any()
+
+
+def test_a_second_instance_across_open_ground_is_not_the_one_behind() -> None:
+    # an entrance corridor along +x (0-3, named at 1), a left turn into 30 m of open ground
+    # along +y (4-18), where the guide says "The entrance is across the courtyard" at node 5;
+    # the second entrance on the far side is named at 19, then the robot turns right into it
+    vocabulary = Vocabulary()
+    grounder = AllocentricGrounder(load_default(), vocabulary)
+    particle = corridor_particle(4)
+    particle.labels.observe(1, vocabulary.index("entrance"), 1.0)
+    named_walk(grounder, particle, vocabulary, [TURN, STEP], {5: "courtyard"})
+    particle.queue.append(describe("The entrance is across the courtyard", node=5))
+    steps = [STEP] * 14 + [RIGHT] + [STEP] * 6
+    (grounding,) = named_walk(grounder, particle, vocabulary, steps, {19: "entrance"})
+    assert grounding.applied_at_node >= 19  # not before the far side was reached
+    assert 17 <= grounding.best_node <= 21
+    deltas = grounding.deltas()
+    assert not deltas[:5].any()  # nothing for the entrance behind the robot
+    assert deltas.sum() > 0.2
+
+
+def test_a_place_named_otherwise_is_not_the_figure() -> None:
+    # "The lab is down the hallway": the first room off the corridor was named the kitchen
+    # as the robot looked in; the lab is the room at the end of the corridor
+    vocabulary = Vocabulary()
+    grounder = AllocentricGrounder(load_default(), vocabulary)
+    particle = corridor_particle(4)
+    particle.labels.observe(2, vocabulary.index("hallway"), 1.0)
+    particle.queue.append(describe("The lab is down the hallway", node=3))
+    # nodes 4-7 down the corridor, 8-10 into the kitchen and about, 11-15 on down the
+    # corridor, 16-20 the room at its end
+    steps = [STEP] * 4 + [TURN, STEP, AROUND, TURN] + [STEP] * 5 + [TURN] + [STEP] * 4
+    (grounding,) = named_walk(grounder, particle, vocabulary, steps, {9: "kitchen"})
+    xy = particle.pose_graph.poses()[:, :2]
+    kitchen = np.linalg.norm(xy - xy[9], axis=1)[: len(grounding.deltas())]
+    assert not grounding.deltas()[kitchen <= 3.0].any()
+    assert grounding.best_node >= 16  # the room at the end, not the corridor on the way
+    assert grounding.applied_at_node >= 17
