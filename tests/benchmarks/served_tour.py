@@ -118,12 +118,7 @@ def serve_tour(
         served = _wait_until_up(process, host, port, viser_port, log_path, startup_s)
         yield served
     finally:
-        process.terminate()
-        try:
-            process.wait(15)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(5)
+        stop(process)
 
 
 def _wait_until_up(
@@ -152,3 +147,13 @@ def _wait_until_up(
     raise RuntimeError(
         f"serve did not come up in {startup_s:.0f} s:\n{log_path.read_text(errors='replace')}"
     )
+
+
+def stop(process: subprocess.Popen) -> None:
+    """End a server subprocess: SIGTERM, then SIGKILL if it has not exited in 15 s."""
+    process.terminate()
+    try:
+        process.wait(15)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait(5)

@@ -17,7 +17,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from tests.benchmarks.served_tour import ROOT, free_port
+from tests.benchmarks.served_tour import ROOT, free_port, stop
 
 GUIDE, REVIEWER = "guide-token-0123456789abcdef", "reviewer-token-0123456789abcdef"
 
@@ -90,12 +90,7 @@ def serve(
         _wait_until_up(process, served)
         yield served
     finally:
-        process.terminate()
-        try:
-            process.wait(15)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(5)
+        stop(process)
 
 
 def _wait_until_up(process: subprocess.Popen, served: Served, startup_s: float = 60.0) -> None:

@@ -37,7 +37,7 @@ from core.errors import TourFormatError
 from core.tours.format import LaserGeometry, OdometryMessage, Pose2, ScanMessage
 from core.tours.log_readers.binary_cursor import ByteCursor
 from core.tours.log_readers.carmen_lines import carmen_beam_increment
-from core.tours.log_readers.records import LogRecord, ReadStats, no_returns_as_null
+from core.tours.log_readers.records import LogRecord, ReadStats, no_returns_as_null, tour_scan_times
 from core.tours.log_readers.reorder_buffer import DEFAULT_WINDOW_S, ordered_records
 from core.tours.log_readers.source_files import open_binary
 
@@ -193,9 +193,4 @@ class MrptRawlog:
 
     def scan_times(self, wanted: set[float]) -> tuple[dict[float, float], set[float]]:
         """Like ``CarmenLog.scan_times``; a rawlog has no ipc times, so only tour times match."""
-        found = {
-            record.message.t
-            for record in self.records()
-            if record.scan_index is not None and record.message.t in wanted
-        }
-        return {}, found
+        return tour_scan_times(self.records(), wanted)

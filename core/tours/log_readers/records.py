@@ -117,3 +117,15 @@ class MessageStream(Iterator[Message]):
 
     def __next__(self) -> Message:
         return next(self._records).message
+
+
+def tour_scan_times(
+    records: Iterator[LogRecord], wanted: set[float]
+) -> tuple[dict[float, float], set[float]]:
+    """``scan_times`` of a log without ipc times: ({}, the wanted times that are scan times)."""
+    found = {
+        record.message.t
+        for record in records
+        if record.scan_index is not None and record.message.t in wanted
+    }
+    return {}, found

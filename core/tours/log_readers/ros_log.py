@@ -21,7 +21,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from core.tours.format import LaserGeometry, Pose2
-from core.tours.log_readers.records import LogRecord, ReadStats
+from core.tours.log_readers.records import LogRecord, ReadStats, tour_scan_times
 from core.tours.log_readers.reorder_buffer import DEFAULT_WINDOW_S, ordered_records
 from core.tours.log_readers.ros_messages import frame_name
 from core.tours.log_readers.ros_recordings import RosMessage, open_recording
@@ -142,9 +142,4 @@ class RosLog:
 
     def scan_times(self, wanted: set[float]) -> tuple[dict[float, float], set[float]]:
         """Like ``MrptRawlog.scan_times``: only tour times match (a bag has no ipc times)."""
-        found = {
-            record.message.t
-            for record in self.records()
-            if record.scan_index is not None and record.message.t in wanted
-        }
-        return {}, found
+        return tour_scan_times(self.records(), wanted)
