@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Callable, Iterable, Sequence
+from urllib.parse import quote
 
 import viser
 
@@ -55,6 +56,20 @@ def history_html(history: Sequence[HistoryRow]) -> str:
     return "".join(rows)
 
 
+def microphone_html(api_base: str | None, session_id: str | None) -> str:
+    """The Guide tab's link to the microphone page (``/guide`` on the API's own address,
+    not viser's) for this session. It never carries a token: with tokens set the page asks
+    for the guide token itself, so the link may be shown and copied freely."""
+    style = f"font-size:0.85em;{PAD}"
+    if api_base is None or session_id is None:
+        return f"<p style='{style};color:#888'>Microphone: open <code>/guide</code> on the API.</p>"
+    url = f"{api_base.rstrip('/')}/guide?session={quote(session_id, safe='')}"
+    return (
+        f"<p style='{style}'><a href='{html.escape(url, quote=True)}' target='_blank' "
+        "rel='noopener'>Speak instead: open the microphone page</a></p>"
+    )
+
+
 def too_long(text: str) -> str | None:
     """Why ``text`` may not be said (None: it may)."""
     if len(text) > MAX_UTTERANCE_CHARS:
@@ -66,7 +81,8 @@ class GuidePanel:
     """A text box that sends on Enter or Send, a help text, and the history of what was said.
 
     ``on_say(text)`` gets the stripped words (at most ``MAX_UTTERANCE_CHARS``; longer ones
-    are refused here through ``on_refused(text, reason)``).
+    are refused here through ``on_refused(text, reason)``). ``api_base`` (the API's URL,
+    e.g. ``https://host:8000``) lets ``show_session`` link the session's microphone page.
     """
 
     def __init__(
@@ -74,11 +90,14 @@ class GuidePanel:
         gui: viser.GuiApi,
         on_say: Callable[[str], None],
         on_refused: Callable[[str, str], None],
+        api_base: str | None = None,
     ) -> None:
         with gui.add_form(None) as self.form:  # a form: Enter in the text box submits it
             self.text = gui.add_text("Say", initial_value="", hint="e.g. “this is the gym”")
             self.send = gui.add_button("Send")
         gui.add_html(HELP)
+        self.api_base = api_base
+        self.microphone = gui.add_html(microphone_html(api_base, None))
         gui.add_markdown("**What was said**")
         self.history = gui.add_html(history_html([]))
         self._on_say, self._on_refused = on_say, on_refused
@@ -95,6 +114,12 @@ class GuidePanel:
             self._on_refused(text[:80] + "…", reason)
             return
         self._on_say(text)
+
+    def show_session(self, session_id: str | None) -> None:
+        """Point the microphone link at ``session_id`` (only when it changed)."""
+        content = microphone_html(self.api_base, session_id)
+        if content != self.microphone.content:
+            self.microphone.content = content
 
     def show_history(self, history: Sequence[HistoryRow]) -> None:
         """Show the rows, newest first (only when they changed)."""

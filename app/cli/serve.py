@@ -35,8 +35,13 @@ def main_serve(
     viser_port: int | None = None,
     insecure_demo: bool = False,
     token_file: Path | None = None,
+    ssl_certfile: Path | None = None,
+    ssl_keyfile: Path | None = None,
 ) -> int:
-    """``semantic-maps serve``: the API and the viser viewer, replaying a tour at once."""
+    """``semantic-maps serve``: the API and the viser viewer, replaying a tour at once.
+
+    With ``ssl_certfile`` and ``ssl_keyfile`` the API (and the guide's microphone page) is
+    served over HTTPS: a browser gives a page a microphone only on localhost or HTTPS."""
     import uvicorn
 
     from app.server.factory import create_app
@@ -49,7 +54,9 @@ def main_serve(
     try:
         if token_file is not None and not settings.auth_enabled:
             settings = settings.model_copy(update=tokens_from_file(token_file))
-        refusal = exposure_refusal(settings, insecure_demo)
+        refusal = exposure_refusal(settings, insecure_demo) or tls_refusal(
+            ssl_certfile, ssl_keyfile
+        )
         if refusal:
             raise SemanticMapsError(refusal)
         source = local_source(tour or DEFAULT_TOUR, settings.tours_dir())
@@ -64,13 +71,17 @@ def main_serve(
         print(f"session {session.id}: replaying {source.name}")
         _start_viewer(manager, settings)
 
-    print(f"API: http://{settings.host}:{settings.port}/docs")
-    print(f"viewer: http://{settings.host}:{settings.port}/viewer")
+    scheme = "https" if ssl_certfile else "http"
+    print(f"API: {scheme}://{settings.host}:{settings.port}/docs")
+    print(f"viewer: {scheme}://{settings.host}:{settings.port}/viewer")
+    print(f"guide microphone: {scheme}://{settings.host}:{settings.port}/guide?session=ID")
     uvicorn.run(
         create_app(settings, on_start=start),
         host=settings.host,
         port=settings.port,
         ws_max_size=max(16 * 2**20, 2 * settings.max_message_bytes),
+        ssl_certfile=None if ssl_certfile is None else str(ssl_certfile),
+        ssl_keyfile=None if ssl_keyfile is None else str(ssl_keyfile),
     )
     return 0
 
@@ -94,6 +105,16 @@ def exposure_refusal(settings: Settings, insecure_demo: bool) -> str | None:
         "SEMANTIC_MAPS_GUIDE_TOKEN / SEMANTIC_MAPS_REVIEWER_TOKEN, pass --token-file, or "
         "accept an open demo with --insecure-demo"
     )
+
+
+def tls_refusal(certfile: Path | None, keyfile: Path | None) -> str | None:
+    """Why these TLS files will not do (None: they may, or neither is given)."""
+    if (certfile is None) != (keyfile is None):
+        return "give both --ssl-certfile and --ssl-keyfile (or neither)"
+    for flag, path in (("--ssl-certfile", certfile), ("--ssl-keyfile", keyfile)):
+        if path is not None and not path.is_file():
+            return f"{flag} {path}: no such file"
+    return None
 
 
 def tokens_from_file(path: Path) -> dict[str, str]:
@@ -191,7 +212,14 @@ def viewer_callbacks(manager: SessionManager, callbacks: type) -> Any:
 
 def _serve(args: argparse.Namespace) -> int:
     return main_serve(
-        args.tour, args.host, args.port, args.viser_port, args.insecure_demo, args.token_file
+        args.tour,
+        args.host,
+        args.port,
+        args.viser_port,
+        args.insecure_demo,
+        args.token_file,
+        args.ssl_certfile,
+        args.ssl_keyfile,
     )
 
 
@@ -223,6 +251,13 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         action="store_true",
         help="allow a non-loopback --host without tokens (anyone may speak and control)",
     )
+    serve.add_argument(
+        "--ssl-certfile",
+        type=Path,
+        help="PEM certificate: serve the API over HTTPS (a remote guide's microphone page "
+        "needs it; localhost does not)",
+    )
+    serve.add_argument("--ssl-keyfile", type=Path, help="the certificate's PEM private key")
     serve.set_defaults(run=_serve)
 
     stream = commands.add_parser(

@@ -192,7 +192,14 @@ class ReplayDriver:
             if self.source.kind != "live":  # typed during a replay: heard now
                 self.injected.append(message)
             received = self.publisher.hub.make(
-                UtteranceEvent, node=None, t=message.t, text=message.text, status="received"
+                UtteranceEvent,
+                node=None,
+                t=message.t,
+                text=message.text,
+                status="received",
+                source=message.source,
+                confidence=message.confidence,
+                chosen=message.chosen,
             )
             self._emit([received])
         self._feed(message)

@@ -17,12 +17,11 @@ from typing import Annotated, Any, Literal
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, TypeAdapter, model_validator
 
 from app.session.errors import ProtocolError as ProtocolError  # re-exported for callers
-from app.session.limits import MAX_UTTERANCE_CHARS
+from app.session.utterance_input import UtteranceInput as UtteranceInput  # re-exported
 from core.tours.format import (
     OdometryMessage,
     ScanMessage,
     TourHeader,
-    UtteranceMeaning,
     UtteranceMessage,
 )
 
@@ -92,22 +91,6 @@ class SpeedControl(_Model):
 
     type: Literal["speed"] = "speed"
     factor: Speed
-
-
-class UtteranceInput(_Model):
-    """What a guide said or typed; without ``t`` the session stamps it with its own clock
-    (the time of the last message it applied) when the worker applies it."""
-
-    type: Literal["utterance"] = "utterance"
-    t: float | None = Field(default=None, description="time (s); None: when it is applied")
-    text: str = Field(max_length=MAX_UTTERANCE_CHARS)
-    source: Literal["typed", "speech"] = "typed"
-    meaning: UtteranceMeaning | None = None
-
-    def stamped(self, t: float) -> UtteranceMessage:
-        """The tour format's utterance at time ``t`` (s)."""
-        fields = self.model_dump(exclude={"type", "t"})
-        return UtteranceMessage.model_validate({**fields, "t": t})
 
 
 def heard(message: Any, now: float | None, replay: bool) -> Any:
@@ -222,6 +205,9 @@ class UtteranceEvent(_Event):
     status: Literal["received", "not_understood", "labelled", "queued", "grounded"]
     clauses: list[dict[str, Any]] = []
     detail: str = ""
+    source: Literal["typed", "speech"] | None = Field(default=None, description="None: unknown")
+    confidence: float | None = Field(default=None, description="speech: of the chosen text")
+    chosen: int | None = Field(default=None, description="speech: index of the alternative")
 
 
 class ErrorEvent(_Event):

@@ -212,13 +212,46 @@ class ScanMessage(_Message):
         return ranges
 
 
+MAX_ALTERNATIVES, MAX_ALTERNATIVE_CHARS = 20, 500  # a recognizer's n-best; a sentence or two
+
+
+class SpokenAlternative(_Value):
+    """One hypothesis of a transcribed utterance; ``typed``: the guide's correction."""
+
+    text: str = Field(max_length=MAX_ALTERNATIVE_CHARS)
+    confidence: float = Field(ge=0.0, le=1.0)
+    model: Literal["domain", "general", "typed"] = "domain"
+
+
 class UtteranceMessage(_Message):
-    """Something the guide said (``speech``, transcribed) or typed."""
+    """Something the guide said (``speech``, transcribed) or typed. Speech may carry the
+    n-best ``alternatives``, the one ``chosen`` as ``text`` and its ``confidence``; absent,
+    they are left out of the JSON, so older tours are written exactly as before."""
 
     type: Literal["utterance"] = "utterance"
     text: str
     source: Literal["typed", "speech"] = "typed"
     meaning: UtteranceMeaning | None = None
+    confidence: float | None = Field(default=None, ge=0.0, le=1.0)
+    alternatives: list[SpokenAlternative] = Field(default=[], max_length=MAX_ALTERNATIVES)
+    chosen: int | None = Field(default=None, ge=0, description="index into alternatives")
+
+    @model_validator(mode="after")
+    def _speech_fields_fit(self) -> UtteranceMessage:
+        spoken = self.confidence is not None or self.alternatives or self.chosen is not None
+        if spoken and self.source != "speech":
+            raise ValueError("confidence, alternatives and chosen need source 'speech'")
+        if self.chosen is not None and self.chosen >= len(self.alternatives):
+            raise ValueError(f"chosen {self.chosen}: only {len(self.alternatives)} alternatives")
+        return self
+
+    @model_serializer(mode="wrap")
+    def _without_absent_speech(self, handler: SerializerFunctionWrapHandler) -> dict:
+        data = handler(self)
+        for key, absent in (("confidence", None), ("alternatives", []), ("chosen", None)):
+            if data.get(key, absent) == absent:
+                data.pop(key, None)
+        return data
 
 
 class TruePoseMessage(_Message):

@@ -4,6 +4,7 @@ binary frames becomes a transcript at once, then (applied) a labelled utterance 
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from app.server.factory import create_app
+from app.session.journal import JOURNAL_NAME, read_records
 from app.settings import Settings
 from core.speech.synthesis import speak
 from tests.server.conftest import receive_until, stata_lines
@@ -137,3 +139,51 @@ def test_half_a_sample_ends_the_utterance_with_an_error(client: TestClient) -> N
 def test_unknown_session_is_refused(client: TestClient, tmp_path: Path) -> None:
     with client.websocket_connect("/ws/sessions/nope/speech") as speech:
         assert speech.receive_json()["type"] == "error"
+
+
+def _spoken_records(client: TestClient, sid: str) -> list[dict]:
+    journal = client.app.state.settings.data_folder() / "sessions" / sid / JOURNAL_NAME
+    records, _ = read_records(journal)
+    return [
+        r["message"]
+        for r in records
+        if r.get("kind") == "feed" and r["message"].get("source") == "speech"
+    ]
+
+
+@needs_synthesis
+def test_the_n_best_is_journaled_with_the_engines_choice(client: TestClient) -> None:
+    sid, _ = _live_session(client)
+    pcm = speak("this is the copy room", "en-us", 150)
+    with client.websocket_connect(f"/ws/sessions/{sid}/speech") as speech:
+        transcript = _say(speech, pcm, auto_apply_above=0.5)
+        assert transcript["applied"] is True
+    [said] = _wait_for_spoken(client, sid, 1)
+    heard = [a["text"] for a in transcript["alternatives"]]
+    assert [a["text"] for a in said["alternatives"]] == heard
+    assert said["chosen"] == transcript["choice"]["index"]
+    assert said["text"] == heard[said["chosen"]] == "this is the copy room"
+    assert said["confidence"] == transcript["choice"]["alternative"]["confidence"]
+
+
+@needs_synthesis
+def test_a_correction_is_acted_on_and_what_was_heard_kept(client: TestClient) -> None:
+    sid, _ = _live_session(client)
+    pcm = speak("this is the copy room", "en-us", 150)
+    with client.websocket_connect(f"/ws/sessions/{sid}/speech") as speech:
+        transcript = _say(speech, pcm)
+        speech.send_text(json.dumps({"type": "apply", "text": "this is the copier bay"}))
+        assert speech.receive_json()["type"] == "applied"
+    [said] = _wait_for_spoken(client, sid, 1)
+    assert (said["text"], said["chosen"], said["confidence"]) == ("this is the copier bay", 0, 1.0)
+    assert said["alternatives"][0]["model"] == "typed"
+    heard = [a["text"] for a in transcript["alternatives"]]
+    assert [a["text"] for a in said["alternatives"][1:]] == heard
+
+
+def _wait_for_spoken(client: TestClient, sid: str, count: int, timeout_s: float = 20.0) -> list:
+    deadline = time.monotonic() + timeout_s
+    while len(spoken := _spoken_records(client, sid)) < count:
+        assert time.monotonic() < deadline, "the spoken utterance was never journaled"
+        time.sleep(0.05)
+    return spoken

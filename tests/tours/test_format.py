@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gzip
 import json
 import math
 from pathlib import Path
@@ -16,8 +17,11 @@ from core.tours.format import (
     Pose2,
     ScanMessage,
     TourHeader,
+    UtteranceMessage,
     tour_json_schema,
 )
+from core.tours.io import encode_line, parse_message
+from core.tours.samples import resolve_tour
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 
@@ -67,6 +71,53 @@ def test_scan_with_own_laser_round_trips_and_must_fit_it() -> None:
     assert scan.geometry(_laser()) is own
     with pytest.raises(ValidationError, match="2 ranges, the scan's own laser has 3 beams"):
         ScanMessage(t=1.0, ranges=[1.0, 2.0], laser=_laser(3))
+
+
+def test_utterances_without_speech_fields_are_written_as_before_they_existed() -> None:
+    said = UtteranceMessage(t=2.0, text="This is the gym", source="speech")
+    assert said.model_dump_json() == (
+        '{"t":2.0,"type":"utterance","text":"This is the gym","source":"speech","meaning":null}'
+    )
+    with gzip.open(resolve_tour("stata_floor1"), "rt", encoding="utf-8") as tour:
+        lines = [line for line in tour if '"type":"utterance"' in line]
+    assert lines and all(encode_line(parse_message(line)) == line.rstrip("\n") for line in lines)
+
+
+def test_spoken_utterance_with_its_n_best_round_trips() -> None:
+    said = UtteranceMessage(
+        t=2.0,
+        text="this is the gym",
+        source="speech",
+        confidence=0.4,
+        alternatives=[
+            {"text": "is this the gym", "confidence": 0.6},
+            {"text": "this is the gym", "confidence": 0.4, "model": "general"},
+        ],
+        chosen=1,
+    )
+    assert MESSAGE_ADAPTER.validate_json(said.model_dump_json()) == said
+    assert said.alternatives[1].model == "general"
+
+
+@pytest.mark.parametrize(
+    ("fields", "reason"),
+    [
+        ({"confidence": 0.5}, "need source 'speech'"),
+        ({"source": "speech", "chosen": 0}, "chosen 0: only 0 alternatives"),
+        (
+            {"source": "speech", "alternatives": [{"text": "a", "confidence": 0.1}] * 21},
+            "at most 20",
+        ),
+        (
+            {"source": "speech", "alternatives": [{"text": "a" * 501, "confidence": 0.1}]},
+            "at most 500",
+        ),
+        ({"source": "speech", "confidence": -0.1}, "greater than or equal to 0"),
+    ],
+)
+def test_speech_fields_are_checked(fields: dict, reason: str) -> None:
+    with pytest.raises(ValidationError, match=reason):
+        UtteranceMessage.model_validate({"t": 1.0, "text": "this is the gym", **fields})
 
 
 def test_geometries_match_within_a_tolerance_on_every_number() -> None:

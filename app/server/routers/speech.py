@@ -7,8 +7,9 @@ PCM while the button is held, and ``{"type": "stop"}``. It answers ``{"type":
 "transcript", "alternatives": [...], "choice": {...}, "applied": bool, "decode_s": ...}``
 at once. The guide may then send ``{"type": "apply", "text": "..."}`` (the transcript,
 corrected or not) or ``{"type": "cancel"}``. An applied utterance goes to the session as
-an utterance input with ``source: "speech"``, journaled like every input; the session's
-events socket tells what became of it. Anything wrong (a frame outside start/stop, half a
+an utterance input with ``source: "speech"`` and the n-best (a correction first, as
+``model: "typed"``), journaled like every input; the session's events socket tells what
+became of it. Anything wrong (a frame outside start/stop, half a
 sample, more than ``MAX_UTTERANCE_S`` of audio, unknown JSON) gets ``{"type": "error",
 "reason": ...}`` and the socket stays open.
 
@@ -35,7 +36,8 @@ from app.session.protocol import UtteranceInput
 from app.session.session import Session
 from core.errors import SemanticMapsError
 from core.speech.recognizer import Recognizer, Stream
-from core.speech.transcript import Choice, best_understood
+from core.speech.transcript import Alternative, Choice, best_understood
+from core.tours.format import MAX_ALTERNATIVE_CHARS, MAX_ALTERNATIVES, SpokenAlternative
 
 MAX_UTTERANCE_S = 30.0
 STATIC = Path(__file__).resolve().parents[1] / "static" / "guide"
@@ -115,6 +117,7 @@ class _Utterance:
         self.stream: Stream | None = None
         self.auto_apply_above: float | None = None
         self.pending: Choice | None = None
+        self.heard: tuple[Alternative, ...] = ()
 
     async def take(self, message: dict[str, Any]) -> dict[str, Any] | None:
         """Handle one websocket message; the reply to send, if any."""
@@ -131,7 +134,7 @@ class _Utterance:
             return await self._apply(command.get("text"))
         if kind == "cancel":
             await self.abandon()
-            self.pending = None
+            self.pending, self.heard = None, ()
             return {"type": "cancelled"}
         raise SpeechProtocolError(f"unknown message type {kind!r} (start, stop, apply, cancel)")
 
@@ -179,6 +182,7 @@ class _Utterance:
             and choice.alternative.confidence >= threshold
         )
         self.pending = None if applied else choice
+        self.heard = transcript.alternatives
         if applied and choice is not None:
             await self._submit(choice.alternative.text)
         return transcript.to_json() | {
@@ -200,8 +204,22 @@ class _Utterance:
         return {"type": "applied", "text": text}
 
     async def _submit(self, text: str) -> None:
+        """Send ``text`` with the n-best heard (confidences as the guide saw them). A ``text``
+        other than the engine's own pick goes first as the guide's (``model: "typed"``): the
+        session acts on it and journals what was heard too."""
+        heard = [
+            SpokenAlternative(text=a.text, confidence=round(a.confidence, 4), model=a.model)
+            for a in self.heard
+            if len(a.text) <= MAX_ALTERNATIVE_CHARS
+        ]
+        engine_pick = best_understood(self.heard)
+        if heard and (engine_pick is None or text != engine_pick.alternative.text):
+            heard = [SpokenAlternative(text=text, confidence=1.0, model="typed"), *heard]
+        self.heard = ()  # sent with this utterance: a later 'apply' needs a new transcript
         try:
-            message = UtteranceInput(text=text, source="speech")
+            message = UtteranceInput(
+                text=text, source="speech", alternatives=heard[:MAX_ALTERNATIVES]
+            )
         except ValueError as error:
             raise SpeechProtocolError(f"not an utterance: {error}") from error
         await run_in_threadpool(self.session.accept_input, message)

@@ -1,8 +1,10 @@
 // The guide page: push-to-talk over /ws/sessions/{id}/speech, the transcript shown at once,
-// corrected or applied; the session's events below. Reads ?session=ID&token=T.
+// corrected or applied; the session's events below. Reads ?session=ID (and ?token=T); a
+// server with tokens that refuses the socket gets the guide token asked for, kept for the tab.
+const TOKEN_KEY = "semantic_maps_guide_token";
 const params = new URLSearchParams(location.search);
 const session = params.get("session");
-const token = params.get("token");
+const token = params.get("token") || sessionStorage.getItem(TOKEN_KEY);
 const $ = (id) => document.getElementById(id);
 const base = `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}`;
 const query = token ? `?token=${encodeURIComponent(token)}` : "";
@@ -22,7 +24,11 @@ function connect() {
     status("ready: hold to talk");
     $("talk").disabled = false;
   };
-  socket.onclose = () => { status("disconnected", true); $("talk").disabled = true; };
+  socket.onclose = (event) => {
+    $("talk").disabled = true;
+    if (event.code === 4401 || event.code === 4403) return askForToken(event.reason);
+    status("disconnected", true);
+  };
   socket.onmessage = (event) => show(JSON.parse(event.data));
   const events = new WebSocket(`${base}/ws/sessions/${encodeURIComponent(session)}/events${query}`);
   events.onmessage = (event) => {
@@ -32,6 +38,16 @@ function connect() {
     item.textContent = `${e.status}: ${e.text}${e.detail ? " (" + e.detail + ")" : ""}`;
     item.dataset.status = e.status;
     $("events").prepend(item);
+  };
+}
+
+function askForToken(reason) {
+  status(`${reason || "the guide token is needed"}: enter it below`, true);
+  $("sign-in").hidden = false;
+  $("sign-in").onsubmit = (event) => {
+    event.preventDefault();
+    sessionStorage.setItem(TOKEN_KEY, $("token").value.trim());
+    location.reload();
   };
 }
 
