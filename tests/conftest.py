@@ -1,8 +1,9 @@
 """Shared fixtures: a small hand-made tour file.
 
-Every server a test starts, in process or as a subprocess, journals its sessions into one
-temporary data folder of this run (SEMANTIC_MAPS_DATA_DIR), never into the user's: a later
-run must not restore an earlier run's sessions.
+A server a test starts without a data folder of its own (in process or as a subprocess)
+journals into a temporary default folder of this run ($XDG_DATA_HOME), never into the
+user's: no run restores another's sessions. A folder from the user's environment is
+dropped, so a test's own ``data_dir``/``sessions_dir`` always wins.
 """
 
 from __future__ import annotations
@@ -27,7 +28,9 @@ from core.tours.format import (
 )
 from core.tours.io import write_tour
 
-os.environ.setdefault("SEMANTIC_MAPS_DATA_DIR", tempfile.mkdtemp(prefix="semantic-maps-tests-"))
+os.environ.pop("SEMANTIC_MAPS_DATA_DIR", None)
+os.environ.pop("SEMANTIC_MAPS_SESSIONS_DIR", None)
+os.environ["XDG_DATA_HOME"] = tempfile.mkdtemp(prefix="semantic-maps-tests-")
 
 
 def square_walk_messages(side_m: float = 10.0, steps: int = 40) -> list:

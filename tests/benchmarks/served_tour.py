@@ -95,6 +95,8 @@ def serve_tour(
     host, port, viser_port = "127.0.0.1", free_port(), free_port()
     log_path = log_path or Path(tempfile.mkstemp(prefix="serve-", suffix=".log")[1])
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    # a data folder of its own: no journals of other runs are restored, none are left behind
+    env["SEMANTIC_MAPS_DATA_DIR"] = tempfile.mkdtemp(prefix="serve-data-")
     if particles is not None:
         env["SEMANTIC_MAPS_PARTICLES"] = str(particles)
     command = [
