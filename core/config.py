@@ -136,9 +136,7 @@ class FrontEndSettings(_Section):
         default=0.05, gt=0, description="likelihood-field width: laser noise plus voxel size"
     )
     widen_factor: float = Field(
-        default=2.5,
-        ge=1.0,
-        description="a match on the window's edge is searched again this much wider",
+        default=2.5, ge=1.0, description="a match on the window's edge is searched this much wider"
     )
     heading_sigma_rad: float | None = Field(
         default=0.15,
@@ -159,11 +157,7 @@ class ProposalSettings(_Section):
     semantic_samples: int = Field(default=2, description="semantic draws per node")
     min_node_gap: int = Field(default=8, description="skip the last k nodes (odometry chain)")
     marginal_refresh_nodes: int = Field(
-        default=5,
-        ge=1,
-        description=(
-            "after a loop closure, recompute older nodes' marginals this many nodes later"
-        ),
+        default=5, ge=1, description="after a loop closure, refresh older marginals k nodes later"
     )
     mahalanobis_gate: float = Field(default=16.27, description="chi2, 3 dof, p = 0.001")
     frequent_label_penalty: float = Field(
