@@ -18,6 +18,13 @@ from core.evaluation.replay import replay
 from core.tours.samples import resolve_tour
 
 
+def text_of(value: object) -> str:
+    """A metric as text: numbers to 3 decimals, nested tables as "key value" lists."""
+    if isinstance(value, dict):
+        return ", ".join(f"{key} {text_of(inner)}" for key, inner in value.items()) or "none"
+    return f"{value:.3f}" if isinstance(value, float) else str(value)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("tour", nargs="?", default="stata_floor1")
@@ -29,9 +36,7 @@ def main() -> int:
     result = replay(resolve_tour(args.tour), config.for_baseline() if args.baseline else config)
     print(f"{len(result.engine.nodes)} nodes")
     for name, value in result.metrics.items():
-        if isinstance(value, dict):
-            value = ", ".join(f"{k} {v:.3f}" for k, v in value.items())
-        print(f"{name}: {value:.3f}" if isinstance(value, float) else f"{name}: {value}")
+        print(f"{name}: {text_of(value)}")
     print(f"wrote {plot_map(result, Path(args.out))}")
     return 0
 
