@@ -6,6 +6,7 @@ from __future__ import annotations
 import gzip
 import itertools
 import json
+import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -27,6 +28,22 @@ def stata_lines(count: int) -> tuple[dict, list[str]]:
             line for line in file if json.loads(line)["type"] in ("odometry", "scan", "utterance")
         )
         return header, list(itertools.islice(sensor, count))
+
+
+def rss_mb() -> float:
+    """This process's resident memory (MB), from /proc."""
+    with open("/proc/self/status") as status:
+        line = next(line for line in status if line.startswith("VmRSS:"))
+    return int(line.split()[1]) / 1024
+
+
+def wait_for_state(client: TestClient, sid: str, state: str) -> dict:
+    for _ in range(400):
+        info = client.get(f"/api/sessions/{sid}").json()
+        if info["state"] == state:
+            return info
+        time.sleep(0.05)
+    raise AssertionError(f"session {sid} never reached {state}: {info}")
 
 
 def receive_until(ws, predicate: Callable[[dict], bool], limit: int = 2000) -> list[dict]:

@@ -5,32 +5,15 @@ session, its worker and its socket stay alive and map what follows."""
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
 
-from tests.server.conftest import receive_until, stata_lines
+from tests.server.conftest import receive_until, rss_mb, stata_lines, wait_for_state
 
 DEEP = "[" * 30_000 + "]" * 30_000  # under the fixture's 64 kB frame limit
 LONG_INT = '{"type":"step","nodes":' + "7" * 4301 + "}"
-
-
-def rss_mb() -> float:
-    """This process's resident memory (MB), from /proc."""
-    with open("/proc/self/status") as status:
-        line = next(line for line in status if line.startswith("VmRSS:"))
-    return int(line.split()[1]) / 1024
-
-
-def wait_for_state(client: TestClient, sid: str, state: str) -> dict:
-    for _ in range(400):
-        info = client.get(f"/api/sessions/{sid}").json()
-        if info["state"] == state:
-            return info
-        time.sleep(0.05)
-    raise AssertionError(f"session {sid} never reached {state}: {info}")
 
 
 @pytest.mark.parametrize(

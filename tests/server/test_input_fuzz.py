@@ -14,8 +14,7 @@ from hypothesis import strategies as st
 from app.server.factory import create_app
 from app.session.protocol import INPUT_TYPES
 from app.settings import Settings
-from tests.server.conftest import receive_until, stata_lines
-from tests.server.test_hostile_input import rss_mb
+from tests.server.conftest import receive_until, rss_mb, stata_lines
 
 SCALARS = st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=20)
 JSON = st.recursive(

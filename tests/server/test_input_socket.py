@@ -12,7 +12,7 @@ from fastapi.testclient import TestClient
 
 from app.server.factory import create_app
 from app.settings import Settings
-from tests.server.conftest import receive_until, stata_lines
+from tests.server.conftest import receive_until, stata_lines, wait_for_state
 
 
 def test_live_input_maps_and_reports_utterances(client: TestClient) -> None:
@@ -79,11 +79,7 @@ def test_malformed_input_is_an_error_event_and_the_session_goes_on(
         for line in lines[150:]:
             robot.send_text(line)
         robot.send_text('{"type":"finish"}')
-        for _ in range(100):  # the finish is done once the session reports finished
-            if client.get(f"/api/sessions/{sid}").json()["state"] == "finished":
-                break
-            time.sleep(0.05)
-    info = client.get(f"/api/sessions/{sid}").json()
+        info = wait_for_state(client, sid, "finished")
     assert info["state"] == "finished" and info["error"] is None
     assert info["message_index"] == 300 and info["nodes"] >= 4
 

@@ -15,8 +15,7 @@ from fastapi.testclient import TestClient
 
 from app.server.factory import create_app
 from app.settings import Settings
-from tests.server.conftest import stata_lines
-from tests.server.test_hostile_input import rss_mb
+from tests.server.conftest import rss_mb, stata_lines
 
 
 def gzip_of(header: dict, filler: bytes, repeat: int) -> bytes:
