@@ -29,6 +29,7 @@ from app.session.protocol import (
     SessionState,
     SpeedControl,
     StepControl,
+    UndoControl,
     UtteranceEvent,
     _Event,
     heard,
@@ -37,6 +38,7 @@ from app.session.protocol import (
 from app.session.publisher import Publisher, snapshot_of
 from app.session.scene import scene_update
 from app.session.tour_sources import TourSource
+from app.session.undo import Said, undo_last
 from app.session.watcher import EngineWatcher
 from core.config import EngineConfig
 from core.errors import SemanticMapsError
@@ -69,6 +71,7 @@ class ReplayDriver:
         self.watcher = EngineWatcher(publisher.hub)
         self.truth = TruthRecorder()
         self.injected: list[UtteranceMessage] = []
+        self.said = Said()  # the input's utterances, for undo
         self.engine: Engine | None = None
         self.baseline: Engine | None = None
         self.index = 0
@@ -191,6 +194,7 @@ class ReplayDriver:
         if isinstance(message, UtteranceMessage):
             if self.source.kind != "live":  # typed during a replay: heard now
                 self.injected.append(message)
+            self.said.add(message)
             received = self.publisher.hub.make(
                 UtteranceEvent,
                 node=None,
@@ -223,6 +227,10 @@ class ReplayDriver:
             self._seek(control)
         elif isinstance(control, FinishControl) and self.state != "finished":
             self._finish()
+        elif isinstance(control, UndoControl):
+            self._emit(undo_last(self))
+            self._dirty = True
+            self.publish(force=True)
         return self.publisher.published.info
 
     def _step(self, nodes: int) -> None:
@@ -235,27 +243,17 @@ class ReplayDriver:
         resume: SessionState = "playing" if self.state == "playing" else "paused"
         self.quiet = True
         try:
-            if self._behind(seek):
+            if seek.behind(len(self._built().nodes), self.t):
                 self.build()
-            while self._pending is not None and not self._reached(seek):
+            while self._pending is not None and not seek.reached(
+                len(self._built().nodes), self._pending.t
+            ):
                 self.advance()
         finally:
             self.quiet = False
         self._dirty = True
         end: SessionState = "finished" if self.state == "finished" else "paused"
         self._set_state(resume if self._pending is not None else end, reset=True)
-
-    def _behind(self, seek: SeekControl) -> bool:
-        """Whether the seek target lies before where the engines are now."""
-        if seek.node is not None:
-            return len(self._built().nodes) > seek.node
-        return self.t is not None and seek.t is not None and seek.t < self.t
-
-    def _reached(self, seek: SeekControl) -> bool:
-        """Whether the map holds node ``seek.node``, or the next message is after ``seek.t``."""
-        if seek.node is not None:
-            return len(self._built().nodes) > seek.node
-        return self._pending is None or seek.t is None or self._pending.t > seek.t
 
     def fail(self, error: BaseException) -> None:
         """The engine failed: report it, keep the last good snapshots, refuse commands."""

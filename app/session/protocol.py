@@ -10,12 +10,25 @@ generated from these models (``semantic-maps schema --protocol``) and a test kee
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, TypeAdapter, model_validator
+from pydantic import Field, TypeAdapter, model_validator
 
+# the control messages live in app.session.controls, re-exported: one protocol module
+from app.session.controls import MAX_SPEED as MAX_SPEED
+from app.session.controls import MIN_SPEED as MIN_SPEED
+from app.session.controls import Control as Control
+from app.session.controls import FinishControl as FinishControl
+from app.session.controls import PauseControl as PauseControl
+from app.session.controls import PlayControl as PlayControl
+from app.session.controls import SeekControl as SeekControl
+from app.session.controls import Speed as Speed
+from app.session.controls import SpeedControl as SpeedControl
+from app.session.controls import StepControl as StepControl
+from app.session.controls import UndoControl as UndoControl
+from app.session.controls import _Model as _Model
+from app.session.controls import speed_factor as speed_factor
 from app.session.errors import ProtocolError as ProtocolError  # re-exported for callers
 from app.session.utterance_input import UtteranceInput as UtteranceInput  # re-exported
 from core.tours.format import (
@@ -26,71 +39,7 @@ from core.tours.format import (
 )
 
 SCHEMA_PATH = Path(__file__).resolve().parents[2] / "docs" / "protocol.schema.json"
-MIN_SPEED, MAX_SPEED = 0.1, 100.0  # the viewer's slider spans 0.25-16
-
-
-def _speed_in_range(value: float | str) -> float | str:
-    if value != "max" and not (value == 0 or MIN_SPEED <= float(value) <= MAX_SPEED):
-        raise ValueError(f"a speed is 0 or 'max' (as fast as possible) or {MIN_SPEED}-{MAX_SPEED}")
-    return value
-
-
-Speed = Annotated[
-    float | Literal["max"],
-    AfterValidator(_speed_in_range),
-    Field(description=f"tour seconds per second, {MIN_SPEED}-{MAX_SPEED}; 0 or 'max': at once"),
-]
 SessionState = Literal["paused", "playing", "finished", "live", "failed", "closed"]
-
-
-class _Model(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
-
-
-# --- input: control messages (sensor messages are the tour format's own models) ---
-
-
-class PlayControl(_Model):
-    """Replay sessions: play the tour at the session's speed."""
-
-    type: Literal["play"] = "play"
-
-
-class PauseControl(_Model):
-    type: Literal["pause"] = "pause"
-
-
-class StepControl(_Model):
-    """Replay sessions: pause, then feed messages until ``nodes`` more nodes are in the map."""
-
-    type: Literal["step"] = "step"
-    nodes: int = Field(default=1, ge=1, le=100_000)
-
-
-class SeekControl(_Model):
-    """Replay sessions: go to a node index or a tour time (re-run from the start if behind)."""
-
-    type: Literal["seek"] = "seek"
-    node: int | None = Field(default=None, ge=0)
-    t: float | None = None
-
-    @model_validator(mode="after")
-    def _one_target(self) -> SeekControl:
-        if (self.node is None) == (self.t is None):
-            raise ValueError("give exactly one of node and t")
-        return self
-
-
-def speed_factor(speed: float | str) -> float:
-    """A speed as a number; 0 and "max" mean as fast as possible (inf)."""
-    return math.inf if speed in ("max", 0, 0.0) else float(speed)
-
-
-class SpeedControl(_Model):
-    """Replay pacing: message time x factor; 0 or "max" plays as fast as possible."""
-
-    type: Literal["speed"] = "speed"
-    factor: Speed
 
 
 def heard(message: Any, now: float | None, replay: bool) -> Any:
@@ -104,20 +53,24 @@ def heard(message: Any, now: float | None, replay: bool) -> Any:
     return message
 
 
-class FinishControl(_Model):
-    """Live sessions: the tour is over; close the node still open."""
-
-    type: Literal["finish"] = "finish"
-
-
-Control = PlayControl | PauseControl | StepControl | SeekControl | SpeedControl | FinishControl
 SensorMessage = OdometryMessage | ScanMessage | UtteranceMessage
 Input = OdometryMessage | ScanMessage | UtteranceMessage | UtteranceInput
 InputMessage = Annotated[
     OdometryMessage | ScanMessage | UtteranceInput | Control, Field(discriminator="type")
 ]
 INPUT_ADAPTER: TypeAdapter[InputMessage] = TypeAdapter(InputMessage)
-INPUT_TYPES = ("odometry", "scan", "utterance", "play", "pause", "step", "seek", "speed", "finish")
+INPUT_TYPES = (
+    "odometry",
+    "scan",
+    "utterance",
+    "play",
+    "pause",
+    "step",
+    "seek",
+    "speed",
+    "finish",
+    "undo",
+)
 
 
 # --- events ---
@@ -202,7 +155,7 @@ class UtteranceEvent(_Event):
     node: int | None
     t: float | None
     text: str
-    status: Literal["received", "not_understood", "labelled", "queued", "grounded"]
+    status: Literal["received", "not_understood", "labelled", "queued", "grounded", "undone"]
     clauses: list[dict[str, Any]] = []
     detail: str = ""
     source: Literal["typed", "speech"] | None = Field(default=None, description="None: unknown")

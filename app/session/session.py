@@ -30,7 +30,14 @@ from app.session.errors import SessionBusy, SessionConflict
 from app.session.events import CLOSED
 from app.session.journal import NULL_JOURNAL, Journal
 from app.session.limits import check_message, check_time
-from app.session.protocol import Control, ErrorEvent, Input, SessionInfo, UtteranceInput
+from app.session.protocol import (
+    Control,
+    ErrorEvent,
+    Input,
+    SessionInfo,
+    UndoControl,
+    UtteranceInput,
+)
 from app.session.publisher import Published, Publisher
 from app.session.restore import refeed
 from app.session.scene import SceneSink
@@ -133,7 +140,7 @@ class Session:
 
     def control(self, control: Control, input_seq: int | None = None) -> Future:
         """Replay control (or ``finish`` for live sessions); the future gives the new info."""
-        if self.live != (control.type == "finish"):
+        if control.type != "undo" and self.live != (control.type == "finish"):
             kind = "live" if self.live else "replaying a tour file"
             raise SessionConflict(f"session {self.id} is {kind}: {control.type!r} does not apply")
         with self._input_lock:
@@ -142,6 +149,14 @@ class Session:
             future = self.submit("control", control, input_seq=input_seq)
             self._finished = self._finished or control.type == "finish"
             self.last_seq = self.last_seq if input_seq is None else input_seq
+        return future
+
+    def undo_last_utterance(self, input_seq: int | None = None) -> Future:
+        """Take back the guide's last utterance not yet undone (any thread: the viewer's
+        button, the input socket's ``undo``, the REST route); journaled like a control. The
+        future gives the new info, or fails (also an ``error`` event) if nothing is left."""
+        future = self.control(UndoControl(), input_seq)
+        future.add_done_callback(lambda done: self._report_refusal(done, "undo"))
         return future
 
     def query(self, fn: Callable[[ReplayDriver], Any]) -> Future:

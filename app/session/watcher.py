@@ -62,7 +62,7 @@ class EngineWatcher:
                 )
         if finished:
             events += self._edges_added(engine, finished[-1].id)
-            events += self._labels_changed(engine, finished[-1].id)
+            events += self.labels_changed(engine, finished[-1].id)
         events += self.language(engine)
         return events
 
@@ -89,7 +89,7 @@ class EngineWatcher:
         edges = [EdgeInfo(i=i, j=j, kind=kind, particles=now[(i, j, kind)]) for i, j, kind in new]
         return [self.hub.make(EdgesAddedEvent, node=node, edges=edges)] if edges else []
 
-    def _labels_changed(self, engine: Engine, node: int) -> list[_Event]:
+    def labels_changed(self, engine: Engine, node: int) -> list[_Event]:
         vocabulary = engine.vocabulary.labels
         if not vocabulary or not engine.particles:
             return []

@@ -10,8 +10,9 @@ from typing import Annotated
 from fastapi import APIRouter, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
 
+from app.server import worker
 from app.server.auth import GuideOnly, ManagerDep, ReviewerOrGuide, SessionDep, SettingsDep
-from app.server.errors import READ, responses
+from app.server.errors import READ, WRITE, responses
 from app.session.limits import check_header
 from app.session.protocol import CreateSession, SessionInfo
 from app.session.tour_sources import (
@@ -106,3 +107,12 @@ async def delete_session(session_id: str, manager: ManagerDep) -> Response:
     """Stop the session and delete its journal and upload; 403 for the server's own."""
     await run_in_threadpool(manager.delete, session_id)
     return Response(status_code=204)
+
+
+@router.post("/{session_id}/utterances/undo", dependencies=[GuideOnly], responses=WRITE)
+async def undo_utterance(session: SessionDep, settings: SettingsDep) -> SessionInfo:
+    """Take back the guide's last utterance not yet undone, in every run: its labels, what
+    they propagated, its queued or grounded descriptions (409: nothing left to undo). An
+    ``utterance`` event with status ``undone`` says which; the undo is journaled."""
+    future = await run_in_threadpool(session.undo_last_utterance)
+    return await worker.answer(future, settings)
