@@ -12,16 +12,18 @@ ENV PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 SEMANTIC_MAPS_DATA_DIR=/data
 WORKDIR /srv/semantic-maps
 
-# opencv-python-headless needs libglib at import time on slim images
+# opencv-python-headless needs libglib at import time on slim images. Not version-pinned:
+# the base image's Debian release fixes it, and its point releases drop old versions.
+# hadolint ignore=DL3008
 RUN apt-get update && apt-get install -y --no-install-recommends libglib2.0-0 \
     && rm -rf /var/lib/apt/lists/*
 
-# Dependencies first, in their own layer: a change to the source does not reinstall them.
-# constraints.txt (pip freeze of a tested environment) pins them when it is present.
-COPY pyproject.toml constraints.tx[t] ./
+# Dependencies first, in their own layer, pinned by .ci/constraints.txt (pip freeze of the
+# tested environment): a change to the source does not reinstall them, and every build
+# gets the versions the tests passed with.
+COPY pyproject.toml .ci/constraints.txt ./
 RUN python -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml', 'rb'))['project']['dependencies']))" > /tmp/requirements.txt \
-    && if [ -f constraints.txt ]; then pip install -r /tmp/requirements.txt -c constraints.txt; \
-       else pip install -r /tmp/requirements.txt; fi \
+    && pip install -r /tmp/requirements.txt -c constraints.txt \
     && rm /tmp/requirements.txt
 
 COPY README.md LICENSE ./
@@ -34,10 +36,11 @@ COPY docs ./docs
 # /usr/local/share/semantic-maps/sample_tours, where core.tours.samples finds them.
 RUN pip install --no-deps . && rm -rf build
 
-RUN useradd --system --uid 10001 --create-home --home-dir /home/semantic semantic \
-    && mkdir -p /data && chown semantic:semantic /data
+RUN groupadd --system --gid 10001 semantic \
+    && useradd --system --uid 10001 --gid 10001 --create-home --home-dir /home/semantic semantic \
+    && mkdir -p /data && chown 10001:10001 /data
 VOLUME ["/data"]
-USER semantic
+USER 10001:10001
 
 EXPOSE 8000 8080
 HEALTHCHECK --interval=30s --timeout=5s --start-period=60s --retries=3 \

@@ -78,6 +78,18 @@ def same_site(handshake: Handshake) -> bool:
     )
 
 
+def api_base_of(handshake: Handshake, scheme: str, port: int | None) -> str | None:
+    """The API's address as this browser reaches it: the host it connected to (its Host
+    header, so a Docker port mapping or a LAN name still works), on the API's ``port``."""
+    if port is None or not handshake.host:
+        return None
+    hostname = urlsplit(f"//{handshake.host}").hostname
+    if not hostname:
+        return None
+    hostname = f"[{hostname}]" if ":" in hostname else hostname
+    return f"{scheme}://{hostname}:{port}"
+
+
 @dataclass(frozen=True)
 class Access:
     """The viewer's door: the API's ``role_of(token)``, whether tokens are set, whether the

@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from app.session.events import EventHub
 from app.session.protocol import SessionInfo
 
 # The viewer refuses longer words before they leave the browser: a guide's sentence is far
@@ -32,6 +33,10 @@ def _no_info(_session_id: str) -> SessionInfo | None:
     return None
 
 
+def _no_hub(_session_id: str) -> EventHub | None:
+    return None
+
+
 @dataclass(frozen=True)
 class ViewerCallbacks:
     """All optional; each defaults to doing nothing. ``live_sessions`` returns the ids that
@@ -46,6 +51,18 @@ class ViewerCallbacks:
     on_speed: Callable[[str, float], None] = _ignore  # within SPEED_RANGE
     live_sessions: Callable[[], Sequence[str] | None] = _no_sessions
     session_info: Callable[[str], SessionInfo | None] = _no_info
+    # Where the API listens, for the Guide tab's link to its microphone page: the browser's
+    # own host name (from its handshake) with this port and scheme. None: no link.
+    api_port: int | None = None
+    api_scheme: str = "http"
+    # A session's event hub, subscribed to read its events as they happen (None: only
+    # the snapshots' events, so outcomes show with the next snapshot).
+    events_of: Callable[[str], EventHub | None] = _no_hub
+    # (session, kind, run) -> files [(name, bytes)]; kind: result, map, g2o, regions.
+    # None: no export buttons.
+    on_export: Callable[[str, str, str], Sequence[tuple[str, bytes]]] | None = None
+    # Take back the guide's last utterance of a session. None: no undo button.
+    on_undo: Callable[[str], None] | None = None
 
 
 def clamp_speed(factor: float) -> float:

@@ -19,13 +19,14 @@ from typing import Any
 import viser
 
 from core.errors import SemanticMapsError
-from frontend.access import Access, Handshake, Role
+from frontend.access import Access, Handshake, Role, api_base_of
 from frontend.callbacks import ViewerCallbacks
 from frontend.frame import Frame, draw_route, take_frame
 from frontend.history import Echo, UtteranceHistory
 from frontend.panels import GuidePanel, Legend, SessionPicker
 from frontend.replay_panel import ReplayControls, ReplayPanel
 from frontend.review_panel import ReviewPanel
+from frontend.review_view import Download, ReviewSide
 from frontend.scene import LAYERS, MapScene
 from frontend.sign_in import SignInPanel
 from frontend.store import SessionView
@@ -41,6 +42,7 @@ class Choices:
     run: str = "semantic"
     particle: int | None = None
     route: str = ""
+    beside: str = ""  # the run drawn beside the map ("": none)
     seeking_to: float | None = None  # a seek this browser asked for, until the tour re-ran
     resets_at_seek: int = 0
     notice: str = ""  # the owner's refusal of this browser's last control
@@ -59,19 +61,23 @@ class ClientView:
         callbacks: ViewerCallbacks,
         mark: Callable[[ClientView], None],
         history_of: Callable[[str], UtteranceHistory],
+        download: Download | None = None,
     ) -> None:
         self.gui, self.access, self.handshake = gui, access, handshake
+        self.scene_api, self.download = scene, download
         self.callbacks, self._mark, self._history_of = callbacks, mark, history_of
         self.role: Role | None = access.first_role(handshake)
         self.choices, self.echo = Choices(), Echo()
         self.scene = MapScene(scene, camera)
         self.scene.node_click_listeners.append(lambda _node: self._mark(self))
         self.last_render, self.renders, self.dirty = float("-inf"), 0, True
+        self.shows: dict[str, bool] = {}  # layer toggles this browser set
         self._drawn_session: str | None = None
         self._canvas: tuple[int, int] | None = None
         self._draw_lock = Lock()
         self.guide: GuidePanel | None = None
         self.review: ReviewPanel | None = None
+        self.side: ReviewSide | None = None
         self.build()
 
     # --- panels ---
@@ -92,7 +98,13 @@ class ClientView:
             tabs = self.gui.add_tab_group()
             if self.role == "guide":
                 with tabs.add_tab("Guide"):
-                    self.guide = GuidePanel(self.gui, self._say, self._refuse)
+                    api_base = api_base_of(
+                        self.handshake, self.callbacks.api_scheme, self.callbacks.api_port
+                    )
+                    self.guide = GuidePanel(self.gui, self._say, self._refuse, api_base)
+                    if self.callbacks.on_undo is not None:
+                        undo = self.gui.add_button("Undo my last words")
+                        undo.on_click(lambda _e: self._undo())
             with tabs.add_tab("Review"):
                 self.review = ReviewPanel(
                     self.gui,
@@ -100,8 +112,22 @@ class ClientView:
                     lambda index: self._set(particle=index),
                     lambda label: self._set(route=label),
                 )
+                if self.side is None:  # the second pane's scene nodes outlive a rebuild
+                    self.side = ReviewSide(
+                        self.gui,
+                        self.scene_api,
+                        self.scene,
+                        self.callbacks,
+                        self._set,
+                        lambda: (self.choices.session, self.choices.run),
+                        self.download,
+                        self._unfollow,
+                    )
+                else:
+                    self.side.rebuild(self.gui)
                 self._layer_toggles()
             with tabs.add_tab("Replay"):
+                self.timeline = self.gui.add_html("")
                 self.replay = ReplayPanel(self.gui, self._controls())
             self._drawn_session = None
         self._mark(self)
@@ -109,8 +135,26 @@ class ClientView:
     def _layer_toggles(self) -> None:
         with self.gui.add_folder("Layers", expand_by_default=False):
             for name in LAYERS:
-                box = self.gui.add_checkbox(name, initial_value=self.scene.layers[name].visible)
-                box.on_update(lambda e, name=name: self.scene.show_layer(name, e.target.value))
+                box = self.gui.add_checkbox(name, initial_value=self.shows.get(name, True))
+                box.on_update(lambda e, name=name: self._show_layer(name, e.target.value))
+
+    def _show_layer(self, name: str, visible: bool) -> None:
+        self.shows[name] = visible
+        self.scene.show_layer(name, visible)
+        if self.side is not None:
+            self.side.show_layer(name, visible)
+
+    def _unfollow(self) -> None:
+        self.scene.follow = False
+        if self.follow.value:
+            self.follow.value = False
+
+    def _undo(self) -> None:
+        if self.callbacks.on_undo is not None and self._command(self.callbacks.on_undo):
+            self.choices.notice = ""
+        if self.choices.notice:
+            self.echo.refuse("(undo)", self.choices.notice)
+        self._mark(self)
 
     def _controls(self) -> ReplayControls | None:
         if self.role != "guide":
@@ -211,12 +255,17 @@ class ClientView:
             self.picker.show(frame.sessions, frame.current)
             if frame.current != self._drawn_session:
                 self.scene.forget()
+                if self.side is not None:
+                    self.side.forget()
                 self.review.clear_inspector()
                 self._drawn_session = frame.current
             self.replay.show(frame.info, frame.seeking_to)
+            if frame.timeline and self.timeline.content != frame.timeline:
+                self.timeline.content = frame.timeline
             if frame.notice:
                 self.replay.status.content += f" · refused: {frame.notice}"
             if self.guide is not None:
+                self.guide.show_session(frame.current)
                 self.guide.show_history(frame.history)
             if frame.snapshot is None:
                 return
@@ -230,7 +279,9 @@ class ClientView:
             particle = self.scene.particle
             assert particle is not None  # update() just set it
             self.legend.show(self.scene.colours.items(frame.snapshot.vocabulary))
-            self.review.show(frame.snapshot, particle.index)
+            self.review.show(frame.snapshot, particle.index, frame.runs, frame.run)
+            if self.side is not None:
+                self.side.draw(frame, particle)
             self.review.show_note(frame.note)
             draw_route(self.scene, self.review, particle, frame.route_label)
             if self.scene.selected is not None:

@@ -16,6 +16,7 @@ from core.mapping.snapshot import ParticleSnapshot, Snapshot
 from core.mapping.topology import NoRoute, Route, find_route
 from frontend.history import Echo, HistoryRow, UtteranceHistory
 from frontend.store import SessionView
+from frontend.timeline import timeline_html
 
 if TYPE_CHECKING:
     from frontend.client_view import Choices
@@ -43,6 +44,11 @@ class Frame:
     seeking_to: float | None = None
     note: str = ""
     notice: str = ""
+    runs: tuple[str, ...] = ("semantic",)  # the runs this session has
+    run: str = "semantic"  # the run the map shows
+    beside: Snapshot | None = None  # the run shown in the second pane, side by side
+    beside_run: str = ""
+    timeline: str = ""  # the timeline strip's HTML
 
 
 def take_frame(
@@ -56,12 +62,21 @@ def take_frame(
     if view is None:  # nothing published yet: only this browser's own rows
         rows = echo.rows(UtteranceHistory())
         return Frame(sessions, choices.session, history=rows, info=info, notice=choices.notice)
+    view.know(info)
     wants_baseline = choices.run == "baseline"
-    baseline = wants_baseline and view.baseline is not None
-    snapshot = view.baseline if baseline and view.baseline is not None else view.snapshot
-    local_maps = view.local_maps
-    if baseline and view.baseline_local_maps is not None:
-        local_maps = view.baseline_local_maps
+    chosen = view.run(choices.run)
+    shown = choices.run if chosen is not None else view.mode
+    snapshot = chosen if chosen is not None else view.snapshot
+    local_maps = view.local_maps  # one front end feeds every run: the same local maps
+    beside = view.run(choices.beside) if choices.beside and choices.beside != shown else None
+    info = info if info is not None else view.info
+    span = tuple(info.t_span) if info is not None and info.t_span is not None else None
+    strip = timeline_html(
+        view.timeline,
+        (span[0], span[1]) if span else None,
+        info.t if info else None,
+        info.nodes if info else 0,
+    )
     index = choices.particle
     if index is not None and index >= len(snapshot.particles):
         index = None
@@ -75,10 +90,15 @@ def take_frame(
         view.robot_pose,
         echo.rows(view.history),
         choices.route,
-        info if info is not None else view.info,
+        info,
         choices.seeking_to,
-        _note(wants_baseline, baseline, view.has_baseline),
+        _note(wants_baseline, shown == "baseline", view.has_baseline),
         choices.notice,
+        view.runs(),
+        shown,
+        beside,
+        choices.beside if beside is not None else "",
+        strip,
     )
 
 

@@ -33,6 +33,7 @@ class UtteranceHistory:
     rows: list[HistoryRow] = field(default_factory=list)
     seen: set[int] = field(default_factory=set)
     received: Counter[str] = field(default_factory=Counter)  # never reset: echoes count it
+    floor: int = -1  # seq of the last reset: events before it belong to the old run
 
     def add(self, events: Iterable[Event]) -> None:
         """Fold events in; a publisher may resend old ones (deduplicated by ``seq``).
@@ -41,9 +42,16 @@ class UtteranceHistory:
         events other than utterances are ignored.
         """
         for event in events:
-            if isinstance(event, SessionStateEvent) and event.reset:
+            if (
+                isinstance(event, SessionStateEvent)
+                and event.reset
+                and (event.seq or 0) > self.floor
+            ):
                 self.rows.clear()
                 self.seen.clear()
+                self.floor = event.seq or 0  # older events (late from another path) are stale
+            if (event.seq if event.seq is not None else self.floor) < self.floor:
+                continue
             if isinstance(event, UtteranceEvent) and event.seq not in self.seen:
                 self.seen.add(event.seq)
                 if event.status == "received":
@@ -52,17 +60,19 @@ class UtteranceHistory:
 
     def _fold(self, event: UtteranceEvent) -> None:
         row = HistoryRow(event.text, event.status, event.node, event.detail)
-        pending = self._pending(event.text)
+        pending = self._pending(event.text, event.status == "undone")
         if pending is None or event.status == "received":  # the same words said again
             self.rows.append(row)
             return
         heard_at = self.rows[pending].node  # where it was heard, not where it was grounded
         self.rows[pending] = replace(row, node=heard_at if heard_at is not None else row.node)
 
-    def _pending(self, text: str) -> int | None:
-        """Index of the newest row of ``text`` still waiting for its outcome."""
+    def _pending(self, text: str, undone: bool = False) -> int | None:
+        """Index of the newest row of ``text`` still waiting for its outcome (``undone``:
+        the newest row of ``text`` whatever its outcome, which the undo replaces)."""
         for k in range(len(self.rows) - 1, -1, -1):
-            if self.rows[k].text == text and self.rows[k].status in PENDING:
+            row = self.rows[k]
+            if row.text == text and (row.status in PENDING or (undone and row.status != "undone")):
                 return k
         return None
 

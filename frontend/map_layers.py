@@ -7,12 +7,14 @@ handles are made once and removed only when their content disappears.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import viser
 
-from core.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
+from core.mapping.local_maps import LocalMap
+from core.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid, occupancy_grid
 from core.mapping.snapshot import EdgeSnapshot
 from frontend import colours as palette
 from frontend.geometry import (
@@ -39,11 +41,42 @@ def grid_image(grid: OccupancyGrid) -> np.ndarray:
 class GridLayer:
     """The occupancy grid as one image lying on z = 0; clicks report the ground point."""
 
-    def __init__(self, scene: viser.SceneApi, on_click_xy: Callable[[float, float], None]) -> None:
-        self.scene, self.on_click_xy = scene, on_click_xy
+    def __init__(
+        self,
+        scene: viser.SceneApi,
+        on_click_xy: Callable[[float, float], None],
+        root: str = "/map",
+    ) -> None:
+        self.scene, self.on_click_xy, self.root = scene, on_click_xy, root
         self.handle: viser.ImageHandle | None = None
         self.extent: tuple[float, float, float, float] | None = None
         self.created = 0
+        self.resolution_m, self.interval_s = 0.1, 1.0
+        self.source: tuple[np.ndarray, Sequence[LocalMap]] | None = None  # node poses, maps
+        self.gridded_poses: np.ndarray | None = None
+        self._time = -np.inf
+
+    def refresh(self, force: bool) -> None:
+        """Rebuild the grid from ``source`` when the poses moved (at most every
+        ``interval_s`` unless ``force``): the costliest layer."""
+        if self.source is None:
+            return
+        poses, local_maps = self.source
+        n = min(len(poses), len(local_maps))
+        if n == 0 or not self._stale(poses[:n]):
+            return
+        if not force and time.monotonic() - self._time < self.interval_s:
+            return
+        self.update(occupancy_grid(poses[:n], local_maps[:n], self.resolution_m))
+        self.gridded_poses, self._time = poses[:n].copy(), time.monotonic()
+
+    def _stale(self, poses: np.ndarray) -> bool:
+        drawn = self.gridded_poses
+        return (
+            drawn is None
+            or drawn.shape != poses.shape
+            or float(np.abs(drawn[:, :2] - poses[:, :2]).max(initial=0.0)) > 0.05
+        )
 
     def update(self, grid: OccupancyGrid) -> None:
         """Lay the grid's image over its extent (one handle, changed in place)."""
@@ -52,7 +85,7 @@ class GridLayer:
         centre = ((x0 + x1) / 2, (y0 + y1) / 2, 0.0)
         if self.handle is None:
             self.handle = self.scene.add_image(
-                "/map/grid/image",
+                f"{self.root}/grid/image",
                 image,
                 x1 - x0,
                 y1 - y0,
@@ -82,10 +115,12 @@ class GridLayer:
 
 
 class EdgeLayer:
-    """One line-segments handle per edge kind; ``keys`` holds the edges drawn."""
+    """One line-segments handle per edge kind, each under its kind's frame
+    (``{root}/edges/{kind}``, which the scene makes so a reviewer can hide one kind);
+    ``keys`` holds the edges drawn."""
 
-    def __init__(self, scene: viser.SceneApi) -> None:
-        self.scene = scene
+    def __init__(self, scene: viser.SceneApi, root: str = "/map") -> None:
+        self.scene, self.root = scene, root
         self.handles: dict[str, viser.LineSegmentsHandle] = {}
         self.keys: dict[str, set[tuple[int, int]]] = {}
         self.created = self.removed = 0
@@ -121,7 +156,7 @@ class EdgeLayer:
             self.handles[kind].points = segments
             return
         self.handles[kind] = self.scene.add_line_segments(
-            f"/map/edges/{kind}",
+            f"{self.root}/edges/{kind}/lines",
             segments,
             palette.edge_colour(kind),
             thickness=EDGE_PIXELS.get(kind, 2.0),
@@ -186,8 +221,8 @@ def ring_segments(xy: tuple[float, float] | None, radius_m: float = 0.8) -> np.n
 class RobotLayer:
     """The robot's pose as a red chevron (made at the first pose, removed without one)."""
 
-    def __init__(self, scene: viser.SceneApi, length_m: float = 2.4) -> None:
-        self.scene, self.length_m = scene, length_m
+    def __init__(self, scene: viser.SceneApi, length_m: float = 2.4, root: str = "/map") -> None:
+        self.scene, self.length_m, self.root = scene, length_m, root
         self.frame: viser.FrameHandle | None = None
         self.pose: tuple[float, float, float] | None = None
 
@@ -200,9 +235,9 @@ class RobotLayer:
             self.frame = None
             return
         if self.frame is None:
-            self.frame = self.scene.add_frame("/map/robot", show_axes=False)
+            self.frame = self.scene.add_frame(f"{self.root}/robot", show_axes=False)
             self.scene.add_mesh_simple(
-                "/map/robot/arrow",
+                f"{self.root}/robot/arrow",
                 *arrow_mesh(self.length_m),
                 color=palette.ROBOT,
                 side="double",

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import viser
 
-from core.mapping.snapshot import NodeSnapshot
+from core.mapping.snapshot import NodeSnapshot, ParticleSnapshot
 from frontend import colours as palette
 from frontend.geometry import ellipse_axes, ellipse_segments, pie_wedges, yaw_wxyz
 
@@ -69,8 +69,11 @@ class NodeItem:
 class NodeLayer:
     """A frame per node at its mean pose; a marker coloured by label and its ellipse."""
 
-    def __init__(self, scene: viser.SceneApi, on_click: Callable[[int], None]) -> None:
-        self.scene, self.on_click = scene, on_click
+    def __init__(
+        self, scene: viser.SceneApi, on_click: Callable[[int], None], root: str = "/map"
+    ) -> None:
+        self.scene, self.on_click, self.root = scene, on_click, root
+        self.ellipses_visible = True
         self.items: dict[int, NodeItem] = {}
         self.created = self.removed = 0
 
@@ -91,9 +94,9 @@ class NodeLayer:
             self.removed += 1
 
     def _add(self, node_id: int) -> NodeItem:
-        frame = self.scene.add_frame(f"/map/nodes/{node_id}", show_axes=False)
+        frame = self.scene.add_frame(f"{self.root}/nodes/{node_id}", show_axes=False)
         marker = self.scene.add_icosphere(
-            f"/map/nodes/{node_id}/marker",
+            f"{self.root}/nodes/{node_id}/marker",
             MARKER_RADIUS_M,
             palette.UNLABELLED,
             subdivisions=2,
@@ -131,15 +134,23 @@ class NodeLayer:
         segments = ellipse_segments(np.asarray(node.covariance)[:2, :2], z_m=0.05)
         if item.ellipse is None:
             item.ellipse = self.scene.add_line_segments(
-                f"/map/nodes/{node.id}/ellipse",
+                f"{self.root}/nodes/{node.id}/ellipse",
                 segments,
                 palette.ELLIPSE,
                 thickness=1.0,
                 thickness_units="screen",
+                visible=self.ellipses_visible,
             )
         else:
             item.ellipse.points = segments
-            item.ellipse.visible = True
+            item.ellipse.visible = self.ellipses_visible
+
+    def show_ellipses(self, visible: bool) -> None:
+        """Show or hide every node's 1-sigma ellipse (they live under the node frames)."""
+        self.ellipses_visible = visible
+        for item in self.items.values():
+            if item.ellipse is not None and item.sigmas is not None:
+                item.ellipse.visible = visible
 
 
 @dataclass
@@ -153,8 +164,8 @@ class PieItem:
 class PieLayer:
     """A pie chart of the label distribution above every node language contributed to."""
 
-    def __init__(self, scene: viser.SceneApi) -> None:
-        self.scene = scene
+    def __init__(self, scene: viser.SceneApi, root: str = "/map") -> None:
+        self.scene, self.root = scene, root
         self.items: dict[int, PieItem] = {}
         self.created = self.removed = 0
 
@@ -178,7 +189,7 @@ class PieLayer:
             self.removed += 1
 
     def _add(self, node_id: int) -> PieItem:
-        frame = self.scene.add_frame(f"/map/pies/{node_id}", show_axes=False)
+        frame = self.scene.add_frame(f"{self.root}/pies/{node_id}", show_axes=False)
         stalk = np.array(
             [
                 [
@@ -188,14 +199,14 @@ class PieLayer:
             ]
         )
         self.scene.add_line_segments(
-            f"/map/pies/{node_id}/stalk",
+            f"{self.root}/pies/{node_id}/stalk",
             stalk,
             (40, 40, 40),
             thickness=1.5,
             thickness_units="screen",
         )
         self.scene.add_mesh_simple(
-            f"/map/pies/{node_id}/rim",
+            f"{self.root}/pies/{node_id}/rim",
             *_disc(PIE_RADIUS_M * 1.08),
             color=(40, 40, 40),
             side="double",
@@ -213,7 +224,7 @@ class PieLayer:
             wedge.remove()
         item.wedges = [
             self.scene.add_mesh_simple(
-                f"/map/pies/{node_id}/wedge_{k}",
+                f"{self.root}/pies/{node_id}/wedge_{k}",
                 vertices,
                 faces,
                 color=colours.colour(label),
@@ -252,3 +263,13 @@ def _shares_changed(old: dict[str, float], new: dict[str, float]) -> bool:
 def _disc(radius_m: float) -> tuple[np.ndarray, np.ndarray]:
     _, vertices, faces = pie_wedges({"": 1.0}, radius_m)[0]
     return vertices, faces
+
+
+def tooltip(particle: ParticleSnapshot, node_id: int) -> str:
+    """What a clicked node says beside it: its id, likeliest labels and time."""
+    if node_id >= len(particle.nodes):
+        return f"node {node_id}"
+    node = particle.nodes[node_id]
+    best = sorted(node.labels.items(), key=lambda item: -item[1])[:2] if node.informative else []
+    said = ", ".join(f"{label} {p:.0%}" for label, p in best) or "no language"
+    return f"node {node_id} · {said} · t {node.t:.0f} s"

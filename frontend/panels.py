@@ -24,8 +24,12 @@ STATUS_STYLES = {  # status: (shown as, colour)
     "queued": ("waiting to ground", "#d98200"),
     "not_understood": ("not understood", "#d62728"),
     "refused": ("refused", "#d62728"),
+    "undone": ("undone", "#777777"),
 }
 NO_SESSION = "(no session yet)"
+PENDING_DETAIL = {  # why a row waits: words are parsed with the node they were heard at
+    "received": "parsed when the robot's current node is finished (while paused: Step or Play)",
+}
 PAD = "padding:0 var(--mantine-spacing-xs)"  # viser's own inset; raw HTML has none
 HELP = (
     f"<details style='font-size:0.8em;{PAD}'><summary>What can I say?</summary>"
@@ -44,7 +48,7 @@ def history_html(history: Sequence[HistoryRow]) -> str:
     rows = []
     for row in reversed(history[-HISTORY_LENGTH:]):
         shown, colour = STATUS_STYLES.get(row.status, (row.status, "#555"))
-        detail = html.escape(row.detail)
+        detail = html.escape(row.detail or PENDING_DETAIL.get(row.status, ""))
         where = f"<b>node {row.node}</b> " if row.node is not None else ""
         rows.append(
             f"<div style='margin:2px 0;font-size:0.85em;{PAD}'>{where}"

@@ -80,8 +80,8 @@ def spread_labels(
 class RegionLabelLayer:
     """Screen-space region names above their nodes, one per ``region_names`` entry."""
 
-    def __init__(self, scene: viser.SceneApi) -> None:
-        self.scene = scene
+    def __init__(self, scene: viser.SceneApi, root: str = "/map") -> None:
+        self.scene, self.root = scene, root
         self.handles: dict[str, viser.LabelHandle] = {}
         self._placed: dict[str, tuple[str, tuple[float, float, float]]] = {}
         self._serial = 0
@@ -102,7 +102,7 @@ class RegionLabelLayer:
             else:
                 self._serial += 1
                 self.handles[key] = self.scene.add_label(
-                    f"/map/regions/{self._serial}",
+                    f"{self.root}/regions/{self._serial}",
                     text,
                     position=position,
                     anchor="bottom-center",

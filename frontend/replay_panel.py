@@ -50,7 +50,9 @@ def readout(info: SessionInfo | None, seeking_to: float | None = None) -> str:
     if info is None:
         return "no session yet"
     if seeking_to is not None:
-        return f"… seeking to {100 * seeking_to:.0f} % (the tour re-runs from its start)"
+        at = progress_of(info)
+        where = f": at {100 * at:.0f} %, {info.nodes} nodes" if at is not None else ""
+        return f"… seeking to {100 * seeking_to:.0f} % (the tour re-runs from its start){where}"
     state = STATE_TEXT.get(info.state, info.state)
     if info.state == "failed" and info.error:
         return f"{state}: {info.error}"

@@ -15,7 +15,7 @@ from core.mapping.topology import NoRoute, Route
 from frontend import colours as palette
 from frontend.panels import PAD
 
-RUNS = ("semantic", "baseline")
+RUNS = ("semantic", "baseline")  # offered before the session said which runs it has
 TOP = "top"
 NO_NODE = f"<div style='{PAD}'><i>no node selected</i></div>"
 BAR_COLOUR, TOP_BAR_COLOUR = "#8fb4e3", "#1f77e6"
@@ -120,8 +120,19 @@ class ReviewPanel:
         )
         self.route_button.on_click(lambda _event: on_route(self.route_text.value.strip()))
 
-    def show(self, snapshot: Snapshot, shown: int) -> None:
-        """The particle choices, weights and topology groups of ``snapshot``."""
+    def show(
+        self,
+        snapshot: Snapshot,
+        shown: int,
+        runs: tuple[str, ...] = RUNS,
+        run: str = RUNS[0],
+    ) -> None:
+        """The runs the session has (``run`` shown), and the particle choices, weights and
+        topology groups of ``snapshot``."""
+        if tuple(self.run.options) != runs:
+            self.run.options = runs
+        if run in runs and self.run.value != run:
+            self.run.value = run
         options = (TOP, *(str(k) for k in range(len(snapshot.particles))))
         if tuple(self.particle.options) != options:
             self.particle.options = options

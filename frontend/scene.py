@@ -12,7 +12,6 @@ the middle of the map area.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from threading import RLock
@@ -21,9 +20,9 @@ import numpy as np
 import viser
 
 from core.mapping.local_maps import LocalMap
-from core.mapping.occupancy import occupancy_grid
 from core.mapping.snapshot import ParticleSnapshot, Snapshot
 from frontend import colours as palette
+from frontend.camera import MARGIN_M, around, look, top_down_camera, union, view_of
 from frontend.map_layers import (
     EdgeLayer,
     GridLayer,
@@ -33,16 +32,23 @@ from frontend.map_layers import (
     route_segments,
     truth_segments,
 )
-from frontend.node_layers import NodeLayer, PieLayer
+from frontend.node_layers import NodeLayer, PieLayer, tooltip
 from frontend.region_labels import RegionLabelLayer
 
 CLICK_RADIUS_M = 2.0
-LAYERS = ("grid", "edges", "pies", "regions", "truth")  # what a reviewer may hide
+# What a reviewer may hide, each a group frame under the scene's root except the ellipses
+# (they hang under their node's frame): toggle name -> group frame (None: the ellipses).
+LAYERS: dict[str, str | None] = {
+    "grid": "grid",
+    "ellipses": None,
+    "pies": "pies",
+    "place names": "regions",
+    "truth": "truth",
+    "temporal edges": "edges/temporal",
+    "metric edges": "edges/metric",
+    "semantic edges": "edges/semantic",
+}
 NO_PARTICLE = ParticleSnapshot(index=0, weight=1.0, nodes=(), edges=())
-CANVAS_ASPECT = 1.55  # width / height of a typical browser canvas
-MAP_SHARE = 0.7  # the GUI panel floats over the right of the canvas; the map keeps left of it
-PANEL_PX = 400  # the panel's width at control_width="large"
-FIELD_OF_VIEW_RAD = 75.0 * np.pi / 180.0
 
 
 class MapScene:
@@ -55,29 +61,40 @@ class MapScene:
         colours: palette.LabelColours | None = None,
         grid_resolution_m: float = 0.1,
         grid_interval_s: float = 1.0,
+        root: str = "/map",
     ) -> None:
-        self.camera, self.follow = camera, False
+        """``root``: the scene-tree frame the map hangs under; a second pane (the side-by-side
+        run) uses another root and is moved beside the first with ``place``. A scene without
+        ``camera`` never moves one (the first pane frames both)."""
+        self.camera, self.follow, self.root = camera, False, root
         self.colours = colours or palette.LabelColours()
-        self.grid_resolution_m, self.grid_interval_s = grid_resolution_m, grid_interval_s
         self.node_click_listeners: list[Callable[[int], None]] = []
         self.particle: ParticleSnapshot | None = None
         self.route_nodes: tuple[int, ...] = ()
         self.selected: int | None = None
         self._lock = RLock()
         # Group frames first: hiding one hides its layer (viser hides a frame's children).
-        self.layers = {name: scene.add_frame(f"/map/{name}", show_axes=False) for name in LAYERS}
-        self.grid = GridLayer(scene, self._clicked_ground)
-        self.edges = EdgeLayer(scene)
-        self.nodes = NodeLayer(scene, self.select)
-        self.pies = PieLayer(scene)
-        self.regions = RegionLabelLayer(scene)
-        self.truth = LineLayer(scene, "/map/truth/path", palette.TRUE_PATH, 2.0)
-        self.route = LineLayer(scene, "/map/route", palette.ROUTE, 5.0)
-        self.ring = LineLayer(scene, "/map/selection", palette.SELECTION, 4.0)
-        self.robot = RobotLayer(scene)
-        self._grid_source: tuple[np.ndarray, Sequence[LocalMap]] | None = None
-        self._gridded_poses: np.ndarray | None = None
-        self._grid_time = -np.inf
+        self.origin = scene.add_frame(root, show_axes=False)
+        self.offset_xy = (0.0, 0.0)  # where this pane's map origin sits in the world
+        self.layers = {
+            group: scene.add_frame(f"{root}/{group}", show_axes=False)
+            for group in LAYERS.values()
+            if group is not None
+        }
+        self.grid = GridLayer(scene, self._clicked_ground, root)
+        self.grid.resolution_m, self.grid.interval_s = grid_resolution_m, grid_interval_s
+        self.edges = EdgeLayer(scene, root)
+        self.nodes = NodeLayer(scene, self.select, root)
+        self.pies = PieLayer(scene, root)
+        self.regions = RegionLabelLayer(scene, root)
+        self.truth = LineLayer(scene, f"{root}/truth/path", palette.TRUE_PATH, 2.0)
+        self.route = LineLayer(scene, f"{root}/route", palette.ROUTE, 5.0)
+        self.ring = LineLayer(scene, f"{root}/selection", palette.SELECTION, 4.0)
+        self.robot = RobotLayer(scene, root=root)
+        self.title = scene.add_label(f"{root}/title", "", anchor="bottom-left", visible=False)
+        # The clicked node's tooltip (viser reports clicks on scene nodes, not hovers).
+        self.tip = scene.add_label(f"{root}/tip", "", anchor="bottom-left", visible=False)
+        self.beside: Callable[[], np.ndarray | None] = lambda: None  # the other pane's extent
         self._framed_extent: np.ndarray | None = None
         self._followed: tuple[float, float] | None = None
         self._framed_view: tuple[float, float, float] | None = None
@@ -100,7 +117,7 @@ class MapScene:
             if not snapshot.particles:  # before the first node: an empty map
                 particle_index, snapshot = None, replace(snapshot, particles=(NO_PARTICLE,))
                 self.grid.clear()
-                self._grid_source, self._gridded_poses = None, None
+                self.grid.source, self.grid.gridded_poses = None, None
             particle = (
                 snapshot.top if particle_index is None else snapshot.particles[particle_index]
             )
@@ -117,15 +134,59 @@ class MapScene:
             self.particle = particle
             self._redraw_marks()
             if local_maps is not None and len(poses):
-                self._grid_source = (poses, local_maps)
-                self._draw_grid(force=False)
-            self._frame(poses[:, :2])
+                self.grid.source = (poses, local_maps)
+                self.grid.refresh(force=False)
+            self._frame()
+            self._place_title()
             if self.follow and self.robot.pose is not None:
                 self._follow(self.robot.pose)
 
     def show_layer(self, name: str, visible: bool) -> None:
         """Show or hide one of ``LAYERS``."""
-        self.layers[name].visible = visible
+        group = LAYERS[name]
+        if group is None:
+            self.nodes.show_ellipses(visible)
+        else:
+            self.layers[group].visible = visible
+
+    def show_title(self, text: str) -> None:
+        """A caption over the map's top-left corner ("" hides it): which run a pane shows."""
+        with self._lock:
+            self.title.text, self.title.visible = text, bool(text)
+            self._place_title()
+
+    def place(self, offset_xy: tuple[float, float], visible: bool = True) -> None:
+        """Put this pane's map origin at ``offset_xy`` in the world (a side-by-side pane)."""
+        with self._lock:
+            self.offset_xy = (float(offset_xy[0]), float(offset_xy[1]))
+            self.origin.position = (*self.offset_xy, 0.0)
+            self.origin.visible = visible
+
+    def extent(self) -> np.ndarray | None:
+        """What this pane covers in the world: (x_min, y_min, x_max, y_max), nodes with a
+        margin and the grid; None before its first node."""
+        particle = self.particle
+        if particle is None or not particle.nodes:
+            return None
+        xy = particle.poses()[:, :2]
+        extent = np.concatenate([xy.min(axis=0) - MARGIN_M, xy.max(axis=0) + MARGIN_M])
+        if self.grid.extent is not None and self.grid.handle is not None:
+            x0, x1, y0, y1 = self.grid.extent
+            extent = union(extent, np.array([x0, y0, x1, y1]))
+        assert extent is not None
+        return extent + np.tile(self.offset_xy, 2)
+
+    def fit(self) -> None:
+        """Frame the whole map (both panes side by side) now; stops following the robot."""
+        with self._lock:
+            self.follow, self._framed_extent = False, None
+            self._frame()
+
+    def focus(self, xy: tuple[float, float]) -> None:
+        """Look at ``xy`` (this pane's map frame) from close by; stops following the robot."""
+        with self._lock:
+            self.follow = False
+            look(self.camera, around((xy[0] + self.offset_xy[0], xy[1] + self.offset_xy[1])))
 
     def forget(self) -> None:
         """A different map comes next (another session): drop the selection and the
@@ -133,13 +194,13 @@ class MapScene:
         with self._lock:
             self.selected, self.route_nodes = None, ()
             self._framed_extent, self._followed = None, None
-            self._grid_source, self._gridded_poses = None, None
+            self.grid.source, self.grid.gridded_poses = None, None
             self._redraw_marks()
 
     def flush(self) -> None:
         """Draw the grid if an update left it stale."""
         with self._lock:
-            self._draw_grid(force=True)
+            self.grid.refresh(force=True)
 
     def show_route(self, route_nodes: Sequence[int]) -> None:
         """Highlight a path of node ids (empty: clear it)."""
@@ -160,14 +221,15 @@ class MapScene:
     def registry(self) -> dict:
         """Counts of what is drawn and how many handles were ever made (tests, diagnostics)."""
         with self._lock:
+            nodes, edges, pies = self.nodes, self.edges, self.pies
             return {
-                "nodes": len(self.nodes.items),
-                "nodes_created": self.nodes.created,
-                "nodes_removed": self.nodes.removed,
-                "edges": {kind: len(keys) for kind, keys in self.edges.keys.items()},
-                "edge_handles_created": self.edges.created,
-                "pies": len(self.pies.items),
-                "pies_created": self.pies.created,
+                "nodes": len(nodes.items),
+                "nodes_created": nodes.created,
+                "nodes_removed": nodes.removed,
+                "edges": {kind: len(keys) for kind, keys in edges.keys.items()},
+                "edge_handles_created": edges.created,
+                "pies": len(pies.items),
+                "pies_created": pies.created,
                 "regions": sorted(key.split("#")[0] for key in self.regions.handles),
                 "grid_created": self.grid.created,
             }
@@ -177,51 +239,35 @@ class MapScene:
         in_map = [k for k in self.route_nodes if k < len(positions)]
         self.route.show(route_segments(positions, tuple(in_map)))
         chosen = self.selected
-        self.ring.show(
-            ring_segments(
-                tuple(positions[chosen]) if chosen is not None and chosen < len(positions) else None
-            )
-        )
+        at = tuple(positions[chosen]) if chosen is not None and chosen < len(positions) else None
+        self.ring.show(ring_segments(at))
+        self.tip.visible = at is not None
+        if at is not None and self.particle is not None and chosen is not None:
+            self.tip.text = tooltip(self.particle, chosen)
+            self.tip.position = (at[0] + 0.9, at[1] + 0.3, 0.3)
 
-    def _draw_grid(self, force: bool) -> None:
-        if self._grid_source is None:
-            return
-        poses, local_maps = self._grid_source
-        n = min(len(poses), len(local_maps))
-        if n == 0 or not self._grid_stale(poses[:n]):
-            return
-        if not force and time.monotonic() - self._grid_time < self.grid_interval_s:
-            return
-        self.grid.update(occupancy_grid(poses[:n], local_maps[:n], self.grid_resolution_m))
-        self._gridded_poses, self._grid_time = poses[:n].copy(), time.monotonic()
-
-    def _grid_stale(self, poses: np.ndarray) -> bool:
-        drawn = self._gridded_poses
-        return (
-            drawn is None
-            or drawn.shape != poses.shape
-            or float(np.abs(drawn[:, :2] - poses[:, :2]).max(initial=0.0)) > 0.05
-        )
+    def _place_title(self) -> None:
+        extent = self.extent()
+        if extent is not None and self.title.visible:
+            x0, _, _, y1 = extent - np.tile(self.offset_xy, 2)
+            self.title.position = (x0, y1 + 1.0, 0.3)
 
     def _clicked_ground(self, x: float, y: float) -> None:
         particle = self.particle
         if particle is None or not particle.nodes:
             return
+        x, y = x - self.offset_xy[0], y - self.offset_xy[1]
         distances = np.linalg.norm(particle.poses()[:, :2] - (x, y), axis=1)
         nearest = int(np.argmin(distances))
         if distances[nearest] <= CLICK_RADIUS_M:
             self.select(particle.nodes[nearest].id)
 
-    def _frame(self, positions_xy: np.ndarray) -> None:
-        """Look straight down at the map; reframe the reset view when the map outgrows it."""
-        if not len(positions_xy):
+    def _frame(self) -> None:
+        """Look straight down at the map (and the pane beside it); reframe the reset view
+        when the map outgrows it or the canvas changed."""
+        extent = union(self.extent(), self.beside())
+        if extent is None:
             return
-        extent = np.concatenate([positions_xy.min(axis=0) - 5, positions_xy.max(axis=0) + 5])
-        if self.grid.extent is not None:
-            x0, x1, y0, y1 = self.grid.extent
-            extent = np.concatenate(
-                [np.minimum(extent[:2], (x0, y0)), np.maximum(extent[2:], (x1, y1))]
-            )
         framed, view = self._framed_extent, view_of(self.camera)
         if (
             framed is not None
@@ -235,40 +281,10 @@ class MapScene:
             self.camera.position, self.camera.look_at = top_down_camera(extent, *view)
 
     def _follow(self, pose: tuple[float, float, float]) -> None:
-        """Keep the camera's height and slide it over the robot (when it moved 0.5 m)."""
-        xy = (float(pose[0]), float(pose[1]))
+        """Keep the camera over the robot (when it moved 0.5 m)."""
+        xy = (float(pose[0]) + self.offset_xy[0], float(pose[1]) + self.offset_xy[1])
         last = self._followed
         if self.camera is None or (last is not None and np.hypot(*np.subtract(xy, last)) < 0.5):
             return
         self._followed = xy
-        extent = np.array([xy[0] - 15, xy[1] - 15, xy[0] + 15, xy[1] + 15])
-        self.camera.position, self.camera.look_at = top_down_camera(extent, *view_of(self.camera))
-
-
-def view_of(camera: viser.CameraHandle | None) -> tuple[float, float, float]:
-    """(aspect, map share, vertical fov rad) of a browser's canvas: measured once the browser
-    reported its camera, else typical values. The panel is ``PANEL_PX`` wide at any size."""
-    try:
-        if camera is None or camera.update_timestamp == 0.0:
-            return CANVAS_ASPECT, MAP_SHARE, FIELD_OF_VIEW_RAD
-        share = float(np.clip(1.0 - PANEL_PX / camera.image_width, 0.35, 1.0))
-        return camera.aspect, share, camera.fov
-    except (AssertionError, ZeroDivisionError):
-        return CANVAS_ASPECT, MAP_SHARE, FIELD_OF_VIEW_RAD
-
-
-def top_down_camera(
-    extent: np.ndarray,
-    aspect: float = CANVAS_ASPECT,
-    map_share: float = MAP_SHARE,
-    fov_rad: float = FIELD_OF_VIEW_RAD,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Camera position and target that show (x_min, y_min, x_max, y_max) from above, in
-    the left ``map_share`` of a canvas of ``aspect`` (width / height)."""
-    centre = (extent[:2] + extent[2:]) / 2
-    width, height = extent[2:] - extent[:2]
-    seen_height = max(height, width / (aspect * map_share))
-    altitude = 1.02 * seen_height / (2 * np.tan(fov_rad / 2))
-    target = np.array([centre[0] + (0.5 - map_share / 2) * aspect * seen_height, centre[1], 0.0])
-    # A hair south of vertical keeps +y up on screen with the scene's +z up direction.
-    return target + (0.0, -0.01 * altitude, altitude), target
+        look(self.camera, around(xy))

@@ -4,14 +4,18 @@
 browsers watching it; it returns at once, so the engine's worker never waits for a browser.
 One render thread draws each marked browser at most ``max_rate_hz`` times a second, always
 the newest state; a browser's own actions (a choice, words it sent) mark only that browser.
-Every browser that connects gets its own ``ClientView`` (``frontend.client_view``).
+Every browser that connects gets its own ``ClientView`` (``frontend.client_view``). Each
+session's events also come straight from its event hub (``frontend.live_events``), so an
+utterance's outcome shows while the replay is paused, not with the next snapshot.
 """
 
 from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Sequence
 from threading import Condition, Thread
+from typing import Any
 
 import numpy as np
 import viser
@@ -21,10 +25,13 @@ from frontend.access import Access, Handshake, handshake_of
 from frontend.callbacks import ViewerCallbacks
 from frontend.client_view import ClientView
 from frontend.history import UtteranceHistory
+from frontend.live_events import EventFeed
+from frontend.review_view import Download
 from frontend.store import SessionView
 
 log = logging.getLogger(__name__)
 LIVE_CHECK_S = 1.0  # how often the owner is asked which sessions still exist
+SEEK_REDRAW_S = 0.5  # a browser waiting for its seek sees the progress this often
 
 
 class ViewerSink:
@@ -46,6 +53,7 @@ class ViewerSink:
         self._live_checked = -np.inf
         self._wake = Condition()  # guards sessions, views and their dirty flags
         self._closed = False
+        self.feed = EventFeed(self._events)
         server.on_client_connect(self._connected)
         server.on_client_disconnect(self._disconnected)
         self._thread = Thread(target=self._loop, name="viewer-render", daemon=True)
@@ -59,6 +67,7 @@ class ViewerSink:
         scene: viser.SceneApi,
         camera: viser.CameraHandle | None = None,
         handshake: Handshake | None = None,
+        download: Download | None = None,
     ) -> ClientView:
         """A view for one browser (``key``: its client id); tests may pass a server's gui."""
         view = ClientView(
@@ -70,6 +79,7 @@ class ViewerSink:
             self.callbacks,
             self._mark,
             self._history_of,
+            download,
         )
         with self._wake:
             self.views[key] = view
@@ -79,7 +89,13 @@ class ViewerSink:
     def _connected(self, client: viser.ClientHandle) -> None:
         client.gui.configure_theme(control_width="large", show_share_button=False)  # no tunnels
         handshake = handshake_of(self.server, client)
-        view = self.add_view(client.client_id, client.gui, client.scene, client.camera, handshake)
+
+        def download(name: str, content: bytes) -> None:
+            client.send_file_download(name, content, save_immediately=True)
+
+        view = self.add_view(
+            client.client_id, client.gui, client.scene, client.camera, handshake, download
+        )
         client.camera.on_update(view.camera_moved)  # a resized canvas reframes the map
 
     def _disconnected(self, client: viser.ClientHandle) -> None:
@@ -91,12 +107,35 @@ class ViewerSink:
         """Take a session's newest state (any thread; returns at once)."""
         with self._wake:
             view = self.sessions.get(update.session_id)
+            new = view is None
             if view is None:
                 view = self.sessions[update.session_id] = SessionView(update.snapshot)
                 self._live_checked = -np.inf  # a new session: list it at once
             view.take(update)
             for client in self.views.values():
                 if client.choices.session in (update.session_id, None):
+                    self._mark(client)
+        if new:
+            self._follow(update.session_id)
+
+    def _follow(self, session_id: str) -> None:
+        """Subscribe to the session's events (when the owner gives its hub)."""
+        try:
+            hub = self.callbacks.events_of(session_id)
+            if hub is not None:
+                self.feed.follow(session_id, hub)
+        except Exception:  # noqa: BLE001 - the snapshots' events still arrive
+            log.exception("viewer: cannot follow the events of %s", session_id)
+
+    def _events(self, session_id: str, events: Sequence[Any]) -> None:
+        """Events straight from a session's hub (the feed's thread)."""
+        with self._wake:
+            view = self.sessions.get(session_id)
+            if view is None:
+                return
+            view.take_events(events)
+            for client in self.views.values():
+                if client.choices.session == session_id:
                     self._mark(client)
 
     def render_now(self) -> None:
@@ -111,6 +150,7 @@ class ViewerSink:
             self._closed = True
             self._wake.notify_all()
         self._thread.join(timeout=2.0)
+        self.feed.close()
 
     def _history_of(self, session_id: str) -> UtteranceHistory:
         with self._wake:
@@ -133,6 +173,7 @@ class ViewerSink:
             if live is not None:
                 for gone in set(self.sessions) - set(live):
                     del self.sessions[gone]
+                    self.feed.forget(gone)
             listed = tuple(self.sessions)
             if listed != self._live:
                 self._live = listed
@@ -159,6 +200,8 @@ class ViewerSink:
         """Marked views whose interval has passed, and how long until the next one is due."""
         now, due, wait_s = time.monotonic(), [], 1.0
         for view in self.views.values():
+            if view.choices.seeking_to is not None and now - view.last_render > SEEK_REDRAW_S:
+                view.dirty = True  # no snapshot comes during a seek: show its progress
             if not view.dirty:
                 continue
             left = view.last_render + self.min_interval_s - now

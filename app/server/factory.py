@@ -5,7 +5,8 @@ the sessions journaled in the data folder, makes ``serve``'s own session (pinned
 journaled, not deletable), and stops every session on shutdown (their journals stay). Every
 refusal is an ``ErrorBody`` (``app.server.errors``). The routes live in
 ``app.server.routers`` (one router per resource), their dependencies in
-``app.server.auth``. REST is under ``/api`` (see ``/docs``); the websockets under ``/ws``.
+``app.server.auth``. REST is under ``/api`` (see ``/docs`` or ``/redoc``, both served from
+packaged assets: no CDN); the websockets under ``/ws``; ``/`` redirects to the viewer.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 from fastapi.concurrency import run_in_threadpool
+from fastapi_offline import FastAPIOffline
 
 from app.server import access_log, errors
 from app.server.errors import STATUS, status_of
@@ -46,7 +48,9 @@ def create_app(
         yield
         await run_in_threadpool(manager.close)
 
-    app = FastAPI(
+    # Swagger UI and ReDoc from fastapi-offline's packaged assets: /docs works without a
+    # network (FastAPI's own pages load them from a CDN).
+    app = FastAPIOffline(
         title="semantic-maps",
         lifespan=lifespan,
         summary="Semantic maps from narrated robot tours: sessions, replay control, exports",

@@ -42,8 +42,17 @@ def test_only_utterances_make_rows_and_a_reset_clears_them():
     assert len(history.rows) == 1
     history.add([state(4, reset=True)])
     assert history.rows == [] and history.seen == set()
-    history.add([said(1, "labelled", 2)])  # seq numbers count again after the reset
+    history.add([said(1, "labelled", 2)])  # from before the reset, late: stale
+    assert history.rows == []
+    history.add([said(5, "labelled", 2)])  # the re-run's words (the hub counts on)
     assert history.rows == [HistoryRow(TEXT, "labelled", 2)]
+
+
+def test_an_undo_replaces_the_outcome_row():
+    history = UtteranceHistory()
+    history.add([said(1, "received", None), said(2, "labelled", 4)])
+    history.add([said(3, "undone", 4, detail="taken back")])
+    assert history.rows == [HistoryRow(TEXT, "undone", 4, "taken back")]
 
 
 def test_history_html_lists_the_newest_first_with_status_and_detail():

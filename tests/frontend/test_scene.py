@@ -7,14 +7,15 @@ from core.mapping.occupancy import OCCUPIED, UNKNOWN, OccupancyGrid
 from core.mapping.snapshot import EdgeSnapshot, NodeSnapshot, ParticleSnapshot
 from core.mapping.topology import labelled_regions
 from frontend import colours as palette
+from frontend.camera import CANVAS_ASPECT as CANVAS
+from frontend.camera import FIELD_OF_VIEW_RAD as FOV
+from frontend.camera import MAP_SHARE as SHARE
+from frontend.camera import top_down_camera
 from frontend.geometry import ellipse_segments
 from frontend.map_layers import grid_image
 from frontend.node_layers import PIE_GAP_M, spaced_pies
 from frontend.region_labels import region_names
-from frontend.scene import CANVAS_ASPECT as CANVAS
-from frontend.scene import FIELD_OF_VIEW_RAD as FOV
-from frontend.scene import MAP_SHARE as SHARE
-from frontend.scene import MapScene, top_down_camera
+from frontend.scene import MapScene
 from tests.frontend.conftest import local_maps
 
 
@@ -198,7 +199,7 @@ def test_a_map_before_its_first_node_is_empty(server, later):
 def test_the_camera_fits_the_browsers_canvas_left_of_the_panel():
     from types import SimpleNamespace
 
-    from frontend.scene import PANEL_PX, view_of
+    from frontend.camera import PANEL_PX, view_of
 
     assert view_of(None) == (CANVAS, SHARE, FOV)
     reported = SimpleNamespace(update_timestamp=1.0, image_width=1024, aspect=1024 / 768, fov=1.2)
@@ -218,7 +219,8 @@ def test_layers_hide_as_groups(server, later):
 
     scene = MapScene(server.scene)
     scene.update(later.snapshot, local_maps(later))
-    assert set(scene.layers) == set(LAYERS) and all(f.visible for f in scene.layers.values())
+    groups = {group for group in LAYERS.values() if group is not None}
+    assert set(scene.layers) == groups and all(f.visible for f in scene.layers.values())
     scene.show_layer("pies", False)
     assert scene.layers["pies"].visible is False and scene.layers["grid"].visible is True
     # every pie hangs under the group frame that was hidden

@@ -7,16 +7,30 @@ a valid one becomes the ``semantic_maps_token`` cookie (HttpOnly, SameSite=Stric
 browser goes on to the viewer. Cookies belong to a host, not a port, so the viewer's
 websocket handshake carries it and ``frontend.access`` grants the token's role. A POST from
 another site's page is refused (403).
+
+``export_files`` makes the viewer's export downloads with the REST exports' own code
+(``app.server.exports``, ``core.formats``) on the session's worker; ``serve`` hands it to
+the viewer as ``ViewerCallbacks.on_export``.
 """
 
 from __future__ import annotations
 
+import json
+from collections.abc import Callable
+from typing import Any, cast, get_args
 from urllib.parse import parse_qs, urlsplit
 
 from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
+from app.server import exports, worker
 from app.server.auth import SettingsDep
+from app.session.driver import ReplayDriver
+from app.session.errors import SessionConflict
+from app.session.session import Session
+from core.config import Mode
+from core.formats import ros_map
+from core.mapping.engine import Engine
 
 COOKIE = "semantic_maps_token"  # frontend.access.COOKIE: the viewer reads this name
 COOKIE_MAX_AGE_S = 12 * 3600
@@ -107,3 +121,40 @@ async def sign_in(request: Request, settings: SettingsDep) -> Response:
 
 def _error(text: str) -> str:
     return f"<p class='error'>{text}</p>"
+
+
+EXPORT_KINDS = ("result", "map", "g2o", "regions")
+
+
+def export_files(
+    session: Session, kind: str, mode: str, timeout_s: float
+) -> list[tuple[str, bytes]]:
+    """The files of one export of ``session``'s run ``mode``, as the REST routes make them:
+    ``result`` (result.json), ``map`` (map.pgm and map.yaml), ``g2o``, ``regions``.
+
+    Blocks until the session's worker answered (at most ``timeout_s``): call it from a
+    viewer thread, never the event loop. Refusals are ``SemanticMapsError``s."""
+    if mode not in get_args(Mode):
+        raise SessionConflict(f"no run called {mode!r}")
+    run = cast(Mode, mode)
+    stem = f"{session.id}_{run}"
+
+    def on_worker(fn: Callable[[Engine, ReplayDriver], Any]) -> Any:
+        future = session.query(lambda driver: fn(worker.engine_of(driver, run), driver))
+        return future.result(timeout=timeout_s)
+
+    if kind == "result":
+        result = on_worker(
+            lambda e, d: exports.result_dict(d.source.name, e, d.source.header, d.truth)
+        )
+        return [(f"{stem}_result.json", json.dumps(result, indent=1).encode())]
+    if kind == "map":
+        grid = on_worker(lambda e, d: exports.top_grid(e))
+        yaml = ros_map.map_yaml(grid, image=f"{stem}_map.pgm")
+        return [(f"{stem}_map.pgm", ros_map.pgm_bytes(grid)), (f"{stem}_map.yaml", yaml.encode())]
+    if kind == "g2o":
+        return [(f"{stem}_graph.g2o", on_worker(lambda e, d: exports.g2o_text(e)).encode())]
+    if kind == "regions":
+        regions = exports.regions(worker.published(session, run))
+        return [(f"{stem}_regions.json", json.dumps(regions, indent=1).encode())]
+    raise SessionConflict(f"no export called {kind!r} (one of {', '.join(EXPORT_KINDS)})")
