@@ -3,9 +3,11 @@
 Read once at the edge (``create_app``, ``app.cli.serve``) and handed down. The sample tours
 folder is not a field: ``tours_dir()`` asks ``core.tours.samples``, the one reader of
 ``SEMANTIC_MAPS_TOURS``. With no tokens set the server is the local demo: everyone may send
-input and control. When either token is set, every request needs one (``?token=`` or
-``Authorization: Bearer``): the guide token may send input and control, the reviewer token
-only reads.
+input and control. When either token is set, every request needs one (``Authorization:
+Bearer``, a websocket's ``semantic-maps.token.<token>`` subprotocol, or ``?token=``): the
+guide token may send input and control, the reviewer token only reads. A browser request
+from another origin (``Origin`` neither the ``Host`` nor in ``allowed_origins``) is
+refused whatever its token (``app.server.origins``).
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 Role = Literal["guide", "reviewer"]
+APP_SUBPROTOCOL = "semantic-maps"  # what a websocket offering a token is accepted with
+TOKEN_SUBPROTOCOL = "semantic-maps.token."  # + the token: a websocket subprotocol
 
 
 class Settings(BaseSettings):
@@ -92,6 +96,16 @@ class Settings(BaseSettings):
         ),
     )
     command_timeout_s: float = Field(default=120.0, gt=0.0)
+    reap_every_s: float = Field(
+        default=60.0, gt=0.0, description="how often expired sessions are looked for"
+    )
+    allowed_origins: list[str] = Field(
+        default=[],
+        description=(
+            "browser origins besides the server's own (scheme://host[:port]) that may call"
+            " the API; JSON list in the environment"
+        ),
+    )
 
     def data_folder(self) -> Path:
         """Where journals and uploads are kept (see ``data_dir``)."""
@@ -136,10 +150,14 @@ class Settings(BaseSettings):
 
     @staticmethod
     def token_from(headers: Mapping[str, str], query: Mapping[str, str]) -> str | None:
-        """The bearer token of a request: ``Authorization: Bearer`` first, else ``?token=``."""
+        """The bearer token of a request: ``Authorization: Bearer`` first, then a websocket
+        subprotocol ``semantic-maps.token.<token>``, else ``?token=``."""
         header = headers.get("authorization", "")
         if header.lower().startswith("bearer "):
             return header[7:].strip()
+        for offered in subprotocols(headers):
+            if offered.startswith(TOKEN_SUBPROTOCOL):
+                return offered[len(TOKEN_SUBPROTOCOL) :]
         return query.get("token")
 
     @staticmethod
@@ -152,3 +170,18 @@ class Settings(BaseSettings):
         from core.tours.samples import sample_tours_dir
 
         return sample_tours_dir().resolve()
+
+
+def subprotocols(headers: Mapping[str, str]) -> list[str]:
+    """The websocket subprotocols a handshake offers (``Sec-WebSocket-Protocol``)."""
+    offered = headers.get("sec-websocket-protocol", "")
+    return [p.strip() for p in offered.split(",") if p.strip()]
+
+
+def chosen_subprotocol(headers: Mapping[str, str]) -> str | None:
+    """The subprotocol to accept a websocket with: ``semantic-maps`` when offered (beside a
+    token), else a token subprotocol offered alone (a client must get one it offered)."""
+    offered = subprotocols(headers)
+    if APP_SUBPROTOCOL in offered:
+        return APP_SUBPROTOCOL
+    return next((p for p in offered if p.startswith(TOKEN_SUBPROTOCOL)), None)

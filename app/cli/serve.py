@@ -37,6 +37,7 @@ def main_serve(
     token_file: Path | None = None,
     ssl_certfile: Path | None = None,
     ssl_keyfile: Path | None = None,
+    allowed_origins: list[str] | None = None,
 ) -> int:
     """``semantic-maps serve``: the API and the viser viewer, replaying a tour at once.
 
@@ -50,6 +51,7 @@ def main_serve(
     from core.tours.samples import DEFAULT_TOUR
 
     given: dict[str, Any] = {"host": host, "port": port, "viser_port": viser_port}
+    given["allowed_origins"] = allowed_origins or None
     settings = Settings(**{k: v for k, v in given.items() if v is not None})
     try:
         if token_file is not None and not settings.auth_enabled:
@@ -69,7 +71,7 @@ def main_serve(
     def start(manager: SessionManager) -> None:
         session = manager.create(source, play=True)
         print(f"session {session.id}: replaying {source.name}")
-        _start_viewer(manager, settings)
+        _start_viewer(manager, settings, "https" if ssl_certfile else "http")
 
     scheme = "https" if ssl_certfile else "http"
     print(f"API: {scheme}://{settings.host}:{settings.port}/docs")
@@ -138,7 +140,7 @@ def tokens_from_file(path: Path) -> dict[str, str]:
     return {f"{role}_token": token for role, token in made.items()}
 
 
-def _start_viewer(manager: SessionManager, settings: Settings) -> None:
+def _start_viewer(manager: SessionManager, settings: Settings, api_scheme: str = "http") -> None:
     """The viser viewer as a scene sink, behind the API's tokens."""
     try:
         from frontend import Access, ViewerCallbacks, start_viewer
@@ -146,9 +148,14 @@ def _start_viewer(manager: SessionManager, settings: Settings) -> None:
         print(f"viser viewer skipped: the frontend is not available ({error})")
         return
     access = Access(role_of=settings.role_of, auth_enabled=settings.auth_enabled)
+    import dataclasses
+
+    callbacks = dataclasses.replace(
+        viewer_callbacks(manager, ViewerCallbacks), api_port=settings.port, api_scheme=api_scheme
+    )
     sink = start_viewer(
         settings.viser_port,
-        viewer_callbacks(manager, ViewerCallbacks),
+        callbacks,
         settings.host,
         access=access,
     )
@@ -198,6 +205,15 @@ def viewer_callbacks(manager: SessionManager, callbacks: type) -> Any:
         except SemanticMapsError:
             return None
 
+    def export(session_id: str, kind: str, mode: str) -> Any:
+        from app.server.routers.viewer import export_files
+
+        timeout_s = manager.settings.command_timeout_s
+        return export_files(manager.get(session_id), kind, mode, timeout_s)
+
+    def undo(session_id: str) -> None:
+        manager.get(session_id).undo_last_utterance().result(manager.settings.command_timeout_s)
+
     return callbacks(
         on_utterance=say,
         on_play=lambda sid: control(sid, PlayControl()),
@@ -207,6 +223,9 @@ def viewer_callbacks(manager: SessionManager, callbacks: type) -> Any:
         on_speed=lambda sid, factor: control(sid, SpeedControl(factor=clamp_speed(factor))),
         live_sessions=lambda: [session.id for session in manager.list()],
         session_info=info,
+        events_of=lambda sid: manager.get(sid).hub,
+        on_export=export,
+        on_undo=undo,
     )
 
 
@@ -220,6 +239,7 @@ def _serve(args: argparse.Namespace) -> int:
         args.token_file,
         args.ssl_certfile,
         args.ssl_keyfile,
+        args.allowed_origin,
     )
 
 
@@ -258,6 +278,13 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         "needs it; localhost does not)",
     )
     serve.add_argument("--ssl-keyfile", type=Path, help="the certificate's PEM private key")
+    serve.add_argument(
+        "--allowed-origin",
+        action="append",
+        metavar="ORIGIN",
+        help="a browser origin (scheme://host[:port]) besides the server's own that may "
+        "call the API and its websockets; repeatable (default: none)",
+    )
     serve.set_defaults(run=_serve)
 
     stream = commands.add_parser(

@@ -10,7 +10,7 @@ from __future__ import annotations
 import asyncio
 from collections.abc import Callable
 from concurrent.futures import Future
-from typing import Any, Literal
+from typing import Any
 
 from fastapi.concurrency import run_in_threadpool
 
@@ -19,10 +19,9 @@ from app.session.errors import SessionConflict
 from app.session.protocol import Control
 from app.session.session import Session
 from app.settings import Settings
+from core.config import Mode
 from core.mapping.engine import Engine
 from core.mapping.snapshot import Snapshot
-
-Mode = Literal["semantic", "baseline"]
 
 
 async def answer(future: Future, settings: Settings) -> Any:
@@ -48,17 +47,28 @@ async def query(
 
 
 def engine_of(driver: ReplayDriver, mode: Mode) -> Engine:
-    """The driver's semantic or baseline engine; SessionConflict if it runs no such engine."""
-    engine = driver.engine if mode == "semantic" else driver.baseline
+    """The driver's engine of the run ``mode``: its own (semantic, labels or baseline, as
+    the session was made) or the baseline beside it; SessionConflict if it runs no such."""
+    engine = (
+        driver.engine
+        if mode == driver.config.mode
+        else (driver.baseline if mode == "baseline" else None)
+    )
     if engine is None:
-        raise SessionConflict(f"this session has no {mode} engine")
+        raise SessionConflict(f"this session has no {mode} run ({_runs(driver.config.mode)})")
     return engine
 
 
 def published(session: Session, mode: Mode) -> Snapshot:
     """The session's latest published snapshot of ``mode`` (read on the event loop)."""
-    current = session.published
-    snapshot = current.snapshot if mode == "semantic" else current.baseline
+    current, own = session.published, session.config.mode
+    snapshot = (
+        current.snapshot if mode == own else (current.baseline if mode == "baseline" else None)
+    )
     if snapshot is None:
-        raise SessionConflict("this session runs no baseline")
+        raise SessionConflict(f"this session has no {mode} run ({_runs(own)})")
     return snapshot
+
+
+def _runs(own: Mode) -> str:
+    return f"its run is {own}" + ("" if own == "baseline" else ", maybe with the baseline")

@@ -90,6 +90,7 @@ class ReplayDriver:
             id=self.id,
             kind=self.source.kind,
             tour=self.source.name,
+            mode=self.config.mode,
             state=self.state,
             speed="max" if math.isinf(self.pacer.speed) else self.pacer.speed,
             particles=self.config.particles,
@@ -265,8 +266,7 @@ class ReplayDriver:
     # --- publishing ---
     def _emit(self, events: list[_Event]) -> None:
         if events and not self.quiet:
-            self.publisher.emit(events)
-            self._events += events
+            self._events += self.publisher.emit(events)
 
     def _set_state(self, state: SessionState, reset: bool = False) -> None:
         if state != self.state or state == "finished":

@@ -7,7 +7,8 @@ there is restored; uploads no journal names are deleted. Shutting down stops the
 keeps their files; deleting a session removes them. Sessions made while ``pinning()`` (the
 server's own, from ``serve``) are not journaled or reaped, and with tokens not deletable.
 Finished and failed sessions give up their slot to a new session, and are reaped after
-``finished_ttl_s``; any other session idle for ``idle_ttl_s`` is reaped too.
+``finished_ttl_s``; any other session idle for ``idle_ttl_s`` is reaped too, with its files:
+by a background thread every ``reap_every_s``, and whenever a session is made.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from app.session.scene import SceneSink
 from app.session.session import Session
 from app.session.tour_sources import TourSource
 from app.settings import Settings
-from core.config import EngineConfig
+from core.config import EngineConfig, Mode
 from core.errors import SemanticMapsError
 
 log = logging.getLogger(__name__)
@@ -49,6 +50,9 @@ class SessionManager:
         self.sessions_dir = self.data_dir  # the older name
         for folder in ("uploads", "sessions"):
             (self.data_dir / folder).mkdir(parents=True, exist_ok=True)
+        self._closed = threading.Event()
+        self._reaper = threading.Thread(target=self._reap_every, name="reaper", daemon=True)
+        self._reaper.start()
 
     def add_sink(self, sink: SceneSink) -> None:
         """Publish every session's updates to ``sink`` too (the viewer, once it is up)."""
@@ -92,14 +96,18 @@ class SessionManager:
         speed: float | str = 1.0,
         play: bool = False,
         baseline: bool = True,
+        mode: Mode = "semantic",
     ) -> Session:
-        """Start a session on ``source``; SessionLimit when the server holds enough."""
+        """Start a session on ``source`` whose engine makes the run ``mode`` (semantic,
+        labels or baseline; ``baseline``: the baseline run beside it); SessionLimit when
+        the server holds enough."""
         options = {
             "particles": particles or self.settings.particles,
             "seed": self.settings.seed if seed is None else seed,
             "speed": speed,
             "play": play,
             "baseline": baseline,
+            "mode": mode,
         }
         pinned = self._pinning
         if not pinned:
@@ -121,6 +129,7 @@ class SessionManager:
         pinned: bool = False,
     ) -> Session:
         config = EngineConfig(particles=options["particles"], seed=options["seed"])
+        config = config.for_mode(options.get("mode", "semantic"))
         session = Session(
             session_id,
             source,
@@ -156,7 +165,7 @@ class SessionManager:
             claimed.add(making.source.path)
             options = {k: getattr(making, k) for k in ("particles", "seed", "speed", "play")}
             journal = Journal(path, self.settings.journal_fsync_s)
-            options["baseline"] = making.baseline
+            options["baseline"], options["mode"] = making.baseline, making.mode
             restored.append(self._start(making.id, making.source, options, journal, records))
         for upload in (self.data_dir / "uploads").glob("*"):
             if upload not in claimed:
@@ -209,9 +218,18 @@ class SessionManager:
                 log.info("session %s reaped after %.0f s idle", session.id, idle_s)
                 self._remove(session.id)
 
+    def _reap_every(self) -> None:
+        """Reap every ``reap_every_s`` until the manager closes (its background thread)."""
+        while not self._closed.wait(self.settings.reap_every_s):
+            try:
+                self.reap()
+            except Exception:  # noqa: BLE001 - reaping again next time beats a dead reaper
+                log.exception("reaping sessions failed")
+
     def close(self, timeout_s: float = 10.0) -> None:
         """Stop every session (server shutdown) once it has applied what is queued, all
         within ``timeout_s``; their journals stay for the next start."""
+        self._closed.set()
         sessions = self.list()
         for session in sessions:
             session.stop(drain=True, timeout_s=timeout_s)

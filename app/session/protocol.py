@@ -31,6 +31,7 @@ from app.session.controls import _Model as _Model
 from app.session.controls import speed_factor as speed_factor
 from app.session.errors import ProtocolError as ProtocolError  # re-exported for callers
 from app.session.utterance_input import UtteranceInput as UtteranceInput  # re-exported
+from core.config import Mode
 from core.tours.format import (
     OdometryMessage,
     ScanMessage,
@@ -82,6 +83,7 @@ class SessionInfo(_Model):
     id: str
     kind: Literal["sample", "upload", "live"]
     tour: str
+    mode: Mode = Field(default="semantic", description="the run of the session's engine")
     state: SessionState
     speed: Speed
     particles: int
@@ -98,7 +100,16 @@ class SessionInfo(_Model):
 
 class _Event(_Model):
     session: str
-    seq: int = Field(description="per-session event counter, increasing")
+    seq: int | None = Field(
+        default=None,
+        description="per-session broadcast counter: 0, 1, 2, ... with no gaps, so a gap is "
+        "a dropped event; None on events sent to one socket only (acks, refusals, greetings)",
+    )
+    socket_seq: int | None = Field(
+        default=None,
+        description="per-socket counter of the events sent to that socket only (acks, "
+        "refusals, greetings): 0, 1, 2, ...; None on broadcast events",
+    )
 
 
 class EdgeInfo(_Model):
@@ -212,6 +223,12 @@ class CreateSession(_Model):
     seed: int | None = None
     speed: Speed = 1.0
     play: bool = Field(default=False, description="start playing at once (replay sessions)")
+    mode: Mode = Field(
+        default="semantic",
+        description="the session's run: semantic (language proposes edges and labels the "
+        "map), labels (language only labels it, allocentric descriptions included) or "
+        "baseline (egocentric labels only)",
+    )
     baseline: bool = Field(default=True, description="run the baseline engine alongside")
 
     @model_validator(mode="after")

@@ -54,10 +54,9 @@ class Publisher:
             raise RuntimeError(f"session {self.session_id} has published nothing yet")
         return self._published
 
-    def emit(self, events: Sequence[_Event]) -> None:
-        """Hand events to the hub's subscribers, in order."""
-        for event in events:
-            self.hub.publish(event)
+    def emit(self, events: Sequence[_Event]) -> list[_Event]:
+        """Hand events to the hub's subscribers, in order; returns them numbered."""
+        return [e for e in (self.hub.publish(event) for event in events) if e is not None]
 
     def error_event(self, reason: str, message_type: str | None = None) -> ErrorEvent:
         """An ``error`` event of this session (not yet sent)."""

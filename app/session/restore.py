@@ -19,6 +19,7 @@ from app.session.driver import ReplayDriver
 from app.session.journal import NULL_JOURNAL
 from app.session.protocol import Control, CreateSession, SessionState
 from app.session.tour_sources import TourSource, live_source, sample_source, upload_source
+from core.config import MODES, Mode
 from core.errors import SemanticMapsError
 from core.tours.format import MESSAGE_ADAPTER, TourHeader
 
@@ -37,6 +38,7 @@ class Making:
     speed: float | str
     play: bool
     baseline: bool
+    mode: Mode = "semantic"  # journals from before the labels-only run had no mode
 
 
 def making_record(session_id: str, source: TourSource, options: dict[str, Any]) -> dict:
@@ -54,6 +56,9 @@ def making_of(record: dict, tours_dir: Path) -> Making:
     """The session a first record describes; SemanticMapsError if its source is gone."""
     source, kind = record["source"], record["source"]["kind"]
     options = CreateSession.model_validate({"tour": "x", "speed": record["speed"]})
+    mode = record.get("mode", "semantic")
+    if mode not in MODES:
+        raise SemanticMapsError(f"the journal names no run {mode!r}")
     if kind == "live":
         tour = live_source(TourHeader.model_validate(source["header"]))
     elif kind == "sample":
@@ -68,6 +73,7 @@ def making_of(record: dict, tours_dir: Path) -> Making:
         options.speed,
         bool(record["play"]),
         bool(record["baseline"]),
+        mode,
     )
 
 

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from core.mapping.particles import Particle, normalized_weights
+from core.mapping.pose_graph import PoseGraph
 
 
 @dataclass(frozen=True)
@@ -80,6 +81,16 @@ class Snapshot:
         return asdict(self)
 
 
+def _fresh_marginals(graph: PoseGraph) -> np.ndarray:
+    """Every node's marginal covariance (n, 3, 3) as of now, read without touching the
+    graph's marginal cache: taking a snapshot must not change what the engine reads later
+    (its cache refreshes on its own schedule), so a run's map does not depend on when or how
+    often it was looked at (a restored session publishes at other times)."""
+    cached = graph._marginals if graph._stale_since is None else graph._marginals[:0]
+    fresh = [graph.marginal_covariance(k) for k in range(len(cached), graph.node_count)]
+    return np.concatenate([cached, np.array(fresh).reshape(-1, 3, 3)])
+
+
 def _node_snapshots(
     particle: Particle, times: list[float], vocabulary: tuple[str, ...], with_covariance: bool
 ) -> tuple[NodeSnapshot, ...]:
@@ -87,7 +98,7 @@ def _node_snapshots(
     distributions = particle.labels.distributions(len(vocabulary))
     evidence = particle.labels.evidence(len(vocabulary))
     covariances = (
-        particle.pose_graph.marginal_covariances()
+        _fresh_marginals(particle.pose_graph)
         if with_covariance
         else np.full((len(poses), 3, 3), np.nan)
     )
@@ -112,7 +123,7 @@ def take_snapshot(
     vocabulary: tuple[str, ...],
     with_covariance: bool = True,
 ) -> Snapshot:
-    """Freeze the particle set; covariances come from each pose graph's marginal cache."""
+    """Freeze the particle set; covariances are every node's marginal now (the cache unchanged)."""
     weights = normalized_weights(np.array([p.log_weight for p in particles]))
     snapshots = tuple(
         ParticleSnapshot(

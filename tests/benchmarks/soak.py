@@ -81,13 +81,12 @@ class Tally:
     duplicates: int = 0
     refused: list[str] = field(default_factory=list)
     ack_ms: list[float] = field(default_factory=list)
-    # event seq numbers sent to one socket only: acks, refusals, each subscriber's greeting
-    private: set[int] = field(default_factory=set)
     seen: set[int] = field(default_factory=set)  # event seq numbers a subscriber got
 
 
 async def subscribe(url: str, tally: Tally, session: Tally, stop: asyncio.Event) -> None:
-    """Record the ``seq`` of every event a subscriber gets (its greeting's is private)."""
+    """Record the ``seq`` of every broadcast event a subscriber gets (its greeting, sent to
+    it alone, has none)."""
     import websockets
 
     async with websockets.connect(url, max_size=None) as socket:
@@ -97,9 +96,8 @@ async def subscribe(url: str, tally: Tally, session: Tally, stop: asyncio.Event)
             except TimeoutError:
                 continue
             seq = json.loads(raw)["seq"]
-            if not tally.seen:
-                session.private.add(seq)
-            tally.seen.add(seq)
+            if seq is not None:
+                tally.seen.add(seq)
 
 
 async def stream(
@@ -116,7 +114,6 @@ async def stream(
         async def receive() -> None:
             async for raw in socket:
                 event = json.loads(raw)
-                tally.private.add(event["seq"])
                 seq = event.get("input_seq")
                 if seq not in sent_at:
                     continue
@@ -183,13 +180,13 @@ async def soak(served: ServedTour, args: argparse.Namespace) -> None:
     report(args, tallies, subscribers, elapsed, rss)
 
 
-def missed_events(subscriber: Tally, session: Tally) -> int:
-    """Event numbers a subscriber never got between its first and last: acks, refusals and
-    greetings take numbers from the same per-session counter but go to one socket only."""
+def missed_events(subscriber: Tally) -> int:
+    """Event numbers a subscriber never got between its first and last: a session's
+    broadcast events are numbered without gaps (acks, refusals, greetings are not)."""
     if not subscriber.seen:
         return 0
     span = set(range(min(subscriber.seen), max(subscriber.seen) + 1))
-    return len(span - subscriber.seen - session.private)
+    return len(span - subscriber.seen)
 
 
 def report(
@@ -219,12 +216,11 @@ def report(
         f"refused: {len(refused)} {refused[:5]}; duplicates: {sum(t.duplicates for t in tallies)}"
     )
     events = sum(len(s.seen) for s in subscribers)
-    missed = sum(
-        missed_events(s, tallies[i // args.subscribers]) for i, s in enumerate(subscribers)
-    )
+    missed = sum(missed_events(s) for s in subscribers)
     print(f"events: {events} received ({events / elapsed:.1f}/s over all subscribers)")
     print(f"dropped: inputs {lost}, events {missed}")
     print("server RSS MB: " + "  ".join(f"{t:.0f}s {mb:.0f}" for t, mb in rss))
+    assert lost == 0 and missed == 0, f"dropped {lost} inputs and {missed} events"
 
 
 def main() -> None:

@@ -40,7 +40,6 @@ class Server:
             **os.environ,
             "SEMANTIC_MAPS_DATA_DIR": str(data_dir),
             "SEMANTIC_MAPS_PARTICLES": "2",
-            "SEMANTIC_MAPS_SNAPSHOT_INTERVAL_S": "0",
         }
         command = [*SERVE, "--tour", str(tour), "--port", str(self.port)]
         self.process = subprocess.Popen(

@@ -106,6 +106,7 @@ def test_openapi_documents_every_route(client: TestClient) -> None:
         (f"{sessions}/upload", "post"),
         (one, "get"),
         (one, "delete"),
+        (f"{one}/utterances/undo", "post"),
         *((f"{one}/replay/{verb}", "post") for verb in ("play", "pause", "step", "seek", "speed")),
         (f"{one}/snapshot", "get"),
         (f"{one}/route", "get"),

@@ -1,14 +1,19 @@
 """``/api/sessions``: create (a sample tour, a live header, an upload), list, get, delete.
 
-A slot is checked before an upload is read; a refused upload leaves no file behind.
+A slot is checked before an upload is read; a refused upload leaves no file behind. A JSON
+body is read as a stream and refused (413) once it passes ``max_message_bytes``, before it
+is parsed; nesting too deep for the decoder is a 400.
 """
 
 from __future__ import annotations
 
-from typing import Annotated
+import json
+from collections.abc import Callable, Coroutine
+from typing import Annotated, Any
 
-from fastapi import APIRouter, Query, Request, Response
+from fastapi import APIRouter, HTTPException, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
+from fastapi.routing import APIRoute
 
 from app.server import worker
 from app.server.auth import GuideOnly, ManagerDep, ReviewerOrGuide, SessionDep, SettingsDep
@@ -32,7 +37,47 @@ UPLOAD_BODY = {
     }
 }
 
-router = APIRouter(prefix="/api/sessions", tags=["sessions"])
+
+class BoundedRequest(Request):
+    """A request whose JSON body is read at most ``max_message_bytes`` at a time."""
+
+    async def body(self) -> bytes:
+        if not hasattr(self, "_body"):
+            limit = self.app.state.settings.max_message_bytes
+            declared = self.headers.get("content-length", "")
+            if declared.isdigit() and int(declared) > limit:
+                raise HTTPException(413, f"the body exceeds the limit of {limit} bytes")
+            chunks, size = [], 0
+            async for chunk in self.stream():
+                size += len(chunk)
+                if size > limit:
+                    raise HTTPException(413, f"the body exceeds the limit of {limit} bytes")
+                chunks.append(chunk)
+            self._body = b"".join(chunks)
+        return self._body
+
+    async def json(self) -> Any:
+        if not hasattr(self, "_json"):
+            try:
+                self._json = json.loads(await self.body())
+            except RecursionError:  # Python's decoder recurses per level: a refusal, no crash
+                raise HTTPException(400, "the JSON body is nested too deep") from None
+        return self._json
+
+
+class BoundedBodyRoute(APIRoute):
+    """Routes whose body FastAPI reads through a ``BoundedRequest``."""
+
+    def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
+        handler = super().get_route_handler()
+
+        async def bounded(request: Request) -> Response:
+            return await handler(BoundedRequest(request.scope, request.receive))
+
+        return bounded
+
+
+router = APIRouter(prefix="/api/sessions", tags=["sessions"], route_class=BoundedBodyRoute)
 
 
 CREATED = responses(400, 401, 403, 404, 413, 422, 429, 503)  # 400: a body that is not JSON
@@ -52,7 +97,14 @@ async def create_session(
         else await run_in_threadpool(sample_source, str(body.tour), settings.tours_dir())
     )
     created = await run_in_threadpool(
-        manager.create, source, body.particles, body.seed, body.speed, body.play, body.baseline
+        manager.create,
+        source,
+        body.particles,
+        body.seed,
+        body.speed,
+        body.play,
+        body.baseline,
+        body.mode,
     )
     return created.info()
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import itertools
 from collections.abc import Callable
 from concurrent.futures import Future
 from functools import partial
@@ -19,7 +20,7 @@ from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 from fastapi.concurrency import run_in_threadpool
 
 from app.server import worker
-from app.server.auth import manager_of, settings_of
+from app.server.auth import foreign_origin, manager_of, settings_of
 from app.session.decoding import parse_numbered
 from app.session.events import CLOSED, GONE, _offer
 from app.session.protocol import (
@@ -31,7 +32,7 @@ from app.session.protocol import (
     UtteranceInput,
 )
 from app.session.session import DUPLICATE, Session
-from app.settings import Role, Settings
+from app.settings import Role, Settings, chosen_subprotocol
 from core.errors import SemanticMapsError
 from core.tours.format import OdometryMessage, ScanMessage, UtteranceMessage
 
@@ -44,8 +45,9 @@ router = APIRouter(prefix="/ws/sessions/{session_id}")
 async def _open(websocket: WebSocket, session_id: str, need: Role) -> Session | None:
     """Accept, then check the token and the session; on refusal an error event and a close."""
     settings = settings_of(websocket)
-    await websocket.accept()
-    denied = settings.denial(settings.token_from(websocket.headers, websocket.query_params), need)
+    await websocket.accept(subprotocol=chosen_subprotocol(websocket.headers))
+    token = settings.token_from(websocket.headers, websocket.query_params)
+    denied = foreign_origin(websocket, settings) or settings.denial(token, need)
     session = None
     if denied is None:
         try:
@@ -53,7 +55,7 @@ async def _open(websocket: WebSocket, session_id: str, need: Role) -> Session | 
         except SemanticMapsError as error:
             denied = (404, str(error))
     if denied is not None:
-        event = ErrorEvent(session=session_id, seq=0, reason=denied[1])
+        event = ErrorEvent(session=session_id, socket_seq=0, reason=denied[1])
         await websocket.send_text(event.model_dump_json())
         await websocket.close(CLOSE_CODES[denied[0]], denied[1][:120])
     return session
@@ -87,7 +89,7 @@ async def events(websocket: WebSocket, session_id: str) -> None:
     queue = session.hub.subscribe(asyncio.get_running_loop())
     watcher = asyncio.create_task(_watch_client(websocket, queue))
     try:
-        hello = session.hub.make(SessionStateEvent, status=session.info())
+        hello = session.hub.make(SessionStateEvent, status=session.info(), socket_seq=0)
         await websocket.send_text(hello.model_dump_json())
         while (event := await queue.get()) is not GONE:
             if event is CLOSED:
@@ -149,5 +151,6 @@ def _answer(
 async def _send_replies(websocket: WebSocket, replies: asyncio.Queue) -> None:
     """Send refusals and acks back on the input socket, in order (a task beside the reader)."""
     with contextlib.suppress(WebSocketDisconnect, RuntimeError):
-        while True:
-            await websocket.send_text((await replies.get()).model_dump_json())
+        for k in itertools.count():  # replies are numbered per socket, outside the events'
+            event = (await replies.get()).model_copy(update={"socket_seq": k})
+            await websocket.send_text(event.model_dump_json())
