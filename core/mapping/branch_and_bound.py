@@ -12,6 +12,7 @@ off every node of that angle; a node covers one angle, so its bound stays a boun
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -20,9 +21,11 @@ from core.mapping.match_grids import (
     LikelihoodField,
     PooledPyramid,
     flat_bases,
+    pooled_levels,
     pooled_pyramid,
     pooled_sums,
 )
+from core.mapping.match_kernels import bnb_search
 
 
 class Optimum(NamedTuple):
@@ -112,6 +115,8 @@ def branch_and_bound(
     half_rc: tuple[int, int],
     max_level: int,
     angle_penalty: np.ndarray | None = None,
+    compiled: bool = True,
+    levels: Callable[[int], np.ndarray] | None = None,
 ) -> Optimum:
     """The exhaustive search's optimum over the window of +-half_rc cells at every angle.
 
@@ -121,11 +126,19 @@ def branch_and_bound(
     Level by level, every node whose bound could still beat the incumbent is expanded in
     one vectorized batch; before each level a greedy dive from the most promising node
     tightens the incumbent, as Hess et al.'s depth-first best-child order would.
+    ``compiled``: the same optimum from the compiled depth-first search
+    (``match_kernels.bnb_search``; ``evaluated`` then counts its nodes) over the pyramid
+    ``levels(top)`` gives (a memo's), else ``pooled_levels(field, top)``.
     """
     shape = (2 * half_rc[0] + 1, 2 * half_rc[1] + 1)
     top = min(max_level, max(0, math.ceil(math.log2(max(shape)))))
-    pyramid = pooled_pyramid(field, half_rc, top)
     penalty = np.zeros(rows.shape[0], dtype=np.int64) if angle_penalty is None else angle_penalty
+    if compiled:
+        grids = pooled_levels(field, top) if levels is None else levels(top)
+        rows, cols = np.ascontiguousarray(rows, np.int64), np.ascontiguousarray(cols, np.int64)
+        found = bnb_search(grids, rows, cols, penalty.astype(np.int64), *half_rc, top)
+        return Optimum(*(int(v) for v in found))
+    pyramid = pooled_pyramid(field, half_rc, top)
     search = _Search(pyramid, flat_bases(pyramid, rows, cols), shape, penalty)
     nodes = _roots(rows.shape[0], shape, top)
     best_sum, best_key, best_leaf = -1, -1, nodes[0]

@@ -29,7 +29,9 @@ from core.mapping.particles import (
     Edge,
     Particle,
     effective_sample_size,
+    mark_shared,
     normalized_weights,
+    split_writers,
     systematic_resample,
 )
 from core.mapping.pose_graph import Constraint, PoseGraph
@@ -41,9 +43,10 @@ from core.mapping.proposals import (
     semantic_probabilities,
     world_position_covariances,
 )
+from core.mapping.retraction import Retraction, retract
 from core.mapping.scan_matching import ScanMatcher
 from core.mapping.snapshot import Snapshot, take_snapshot
-from core.tours.format import Message, TourHeader
+from core.tours.format import Message, TourHeader, UtteranceMessage
 
 DEFAULT_SPACING_M = 2.0
 
@@ -82,6 +85,7 @@ class Engine:
         self.particles: list[Particle] = []
         self.timings: list[NodeTiming] = []
         self.language: list[LanguageEvent] = []
+        self._step_memo: dict[int, tuple[PoseGraph, np.ndarray]] = {}  # per graph, this node
 
     def feed(self, message: Message) -> list[Node]:
         """Take one message; returns the nodes it completed (already in the map)."""
@@ -102,6 +106,7 @@ class Engine:
         (a ``time.perf_counter()`` reading), else from now."""
         started = time.perf_counter() if due is None else due
         self.nodes.append(node)
+        self._step_memo = {}
         heard = hear(node, self.vocabulary)
         self.language.extend(heard.events)
         if node.id == 0:
@@ -121,11 +126,13 @@ class Engine:
             self._extend(particle, node, temporal, heard)
             proposed.append(self._propose(particle, node))
         measurements = _distinct(proposed)
-        for particle, own in zip(self.particles, proposed):
+        for particle in self.particles:
             # 4. Weight by the new measurements under the pose distribution before them
             particle.log_weight += sum(log_likelihood(particle.pose_graph, m) for m in measurements)
-            # 2. Update the metric map with the accepted edges
-            particle.pose_graph.add_constraints([m.constraint() for m in own])
+        # 2. Update the metric map with the accepted edges, once per distinct graph and edges
+        for k in split_writers(self.particles, [_edge_key(own) for own in proposed]):
+            self.particles[k].pose_graph.add_constraints([m.constraint() for m in proposed[k]])
+        for particle, own in zip(self.particles, proposed):
             # 3. Update the labels: propagation along new edges, then allocentric language
             self._update_labels(particle, node, own)
         self._log_groundings(node)
@@ -140,7 +147,8 @@ class Engine:
             self.particles.append(particle)
 
     def _extend(self, particle: Particle, node: Node, temporal: Constraint, heard: Heard) -> None:
-        particle.pose_graph.add_node(temporal)
+        if particle.pose_graph.node_count == temporal.j:  # not yet added via a sharing sibling
+            particle.pose_graph.add_node(temporal)
         particle.add_edge(Edge.between(temporal.i, temporal.j, "temporal"))
         particle.labels.add_node()
         particle.labels.propagate(temporal.i, temporal.j, self.config.labels.propagated_delta)
@@ -164,7 +172,17 @@ class Engine:
         old = node.id - settings.min_node_gap
         if old <= 0:
             return []
-        graph = particle.pose_graph
+        p = self._distance_probabilities(particle.pose_graph, node, old)
+        eligible = particle.unconnected(node.id, old)
+        chosen = sample_edges(p, eligible, settings.distance_samples, self.rng)
+        return [Candidate(node.id, int(j), "metric", float(p[j])) for j in chosen]
+
+    def _distance_probabilities(self, graph: PoseGraph, node: Node, old: int) -> np.ndarray:
+        """Eqs. 6-8 for the new node against nodes 0..old-1; once per distinct graph."""
+        known = self._step_memo.get(id(graph))
+        if known is not None and known[0] is graph:
+            return known[1]
+        settings = self.config.proposals
         poses = graph.poses()
         covariances = world_position_covariances(
             poses, graph.marginal_covariances(settings.marginal_refresh_nodes)
@@ -176,9 +194,8 @@ class Engine:
             covariances[:old],
             settings.gamma,
         )
-        eligible = particle.unconnected(node.id, old)
-        chosen = sample_edges(p, eligible, settings.distance_samples, self.rng)
-        return [Candidate(node.id, int(j), "metric", float(p[j])) for j in chosen]
+        self._step_memo[id(graph)] = (graph, p)
+        return p
 
     def _semantic_candidates(self, particle: Particle) -> list[Candidate]:
         settings = self.config.proposals
@@ -229,7 +246,9 @@ class Engine:
         if effective_sample_size(weights) >= self.config.resample_threshold * len(weights):
             return False
         keep = systematic_resample(weights, self.rng)
-        self.particles = [self.particles[k].copy() for k in keep]
+        share = self.config.share_particle_work
+        self.particles = [self.particles[k].copy(share) for k in keep]
+        mark_shared(self.particles)
         for particle in self.particles:
             particle.log_weight = 0.0
         return True
@@ -238,11 +257,24 @@ class Engine:
         latency_ms = (time.perf_counter() - started) * 1e3
         self.timings.append(NodeTiming(node.id, latency_ms, closures, resampled))
 
+    def retract_utterance(self, utterance: UtteranceMessage) -> Retraction | None:
+        """Take back all ``utterance`` (the object fed) did, in every particle (a guide's
+        undo: ``core.mapping.retraction``); None if it never reached this engine."""
+        return retract(self, utterance)
+
     def snapshot(self, with_covariance: bool = True) -> Snapshot:
         """The particle set frozen now (empty before the first node)."""
         return take_snapshot(
             self.particles, [n.t for n in self.nodes], self.vocabulary.labels, with_covariance
         )
+
+
+def _edge_key(measurements: list[Measurement]) -> tuple:
+    """What a particle's accepted edges write to its pose graph, as a hashable key."""
+    return tuple(
+        (m.candidate.old, m.candidate.new, m.T_old_new.tobytes(), m.covariance_ref.tobytes())
+        for m in measurements
+    )
 
 
 def _distinct(proposed: list[list[Measurement]]) -> list[Measurement]:

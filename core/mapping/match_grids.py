@@ -13,12 +13,15 @@ Cells are indexed [row, col] = [y, x]; ``origin_xy`` is the corner of cell [0, 0
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
 from core.mapping.local_maps import rasterize_points
+from core.mapping.match_kernels import pool_levels, stamp_field, window_sums
 
 FIELD_SCALE = 255  # a query point exactly on a reference point scores this much
 _MARGIN_SIGMAS = 4.0  # the field is cut to 0 beyond this many sigmas (exp(-8) ~ 3e-4)
@@ -35,21 +38,46 @@ class LikelihoodField:
 
 
 def likelihood_field(
-    points_ref: np.ndarray, resolution_m: float, sigma_m: float
+    points_ref: np.ndarray, resolution_m: float, sigma_m: float, compiled: bool = True
 ) -> LikelihoodField:
-    """The quantized likelihood field of reference points (n, 2), reference frame."""
+    """The quantized likelihood field of reference points (n, 2), reference frame.
+
+    ``compiled``: stamped around each occupied cell from a table by squared cell distance
+    (``match_kernels.stamp_field``); else from OpenCV's exact distance transform. The same
+    values: the nearest occupied cell decides both.
+    """
     occupied, origin_xy = rasterize_points(
         points_ref, resolution_m, margin_m=_MARGIN_SIGMAS * sigma_m
     )
+    if compiled:
+        table = _field_table(resolution_m, sigma_m)
+        values = stamp_field(occupied, table, math.isqrt(len(table) - 1) + 1)
+        values.flags.writeable = False
+        return LikelihoodField(values, origin_xy, resolution_m)
     free = np.where(occupied > 0, 0, 255).astype(np.uint8)
     distance = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-    distance_m = np.asarray(distance, dtype=np.float32)  # already float32: no copy
-    distance_m *= np.float32(resolution_m)  # float32 keeps exp() cheap on big grids
-    likelihood = np.exp(np.float32(-0.5 / sigma_m**2) * distance_m**2)
-    likelihood[distance_m > _MARGIN_SIGMAS * sigma_m] = 0.0
-    values = np.rint(likelihood * FIELD_SCALE).astype(np.uint8)
+    values = _quantized(np.asarray(distance, dtype=np.float32), resolution_m, sigma_m)
     values.flags.writeable = False
     return LikelihoodField(values, origin_xy, resolution_m)
+
+
+def _quantized(distance_cells: np.ndarray, resolution_m: float, sigma_m: float) -> np.ndarray:
+    """uint8 field values of float32 distances in cells (float32 keeps exp() cheap)."""
+    distance_m = distance_cells * np.float32(resolution_m)
+    likelihood = np.exp(np.float32(-0.5 / sigma_m**2) * distance_m**2)
+    likelihood[distance_m > _MARGIN_SIGMAS * sigma_m] = 0.0
+    return np.rint(likelihood * FIELD_SCALE).astype(np.uint8)
+
+
+@functools.lru_cache(maxsize=32)
+def _field_table(resolution_m: float, sigma_m: float) -> np.ndarray:
+    """Field value by squared cell distance d2 = dr^2 + dc^2, up to the last non-zero."""
+    reach = math.ceil(_MARGIN_SIGMAS * sigma_m / resolution_m) + 1
+    d2 = np.arange(reach * reach + 1)
+    table = _quantized(np.sqrt(d2.astype(np.float32)), resolution_m, sigma_m)
+    table = table[: int(np.flatnonzero(table)[-1]) + 1] if table.any() else table[:1]
+    table.flags.writeable = False
+    return table
 
 
 def point_cells(
@@ -86,6 +114,19 @@ def field_sums(
         values = np.where(inside, flat[np.where(inside, r * n_cols + c, 0)], 0)
         sums[start : start + per_chunk] = values.sum(axis=1, dtype=np.int64)
     return sums
+
+
+def all_field_sums(
+    field: LikelihoodField,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    offsets_rc: np.ndarray,
+    compiled: bool = True,
+) -> np.ndarray:
+    """``field_sums`` for every angle: rows, cols (angles, n) -> sums (angles, k) int64."""
+    if compiled:
+        return window_sums(field.values, rows, cols, np.ascontiguousarray(offsets_rc))
+    return np.stack([field_sums(field, rows[a], cols[a], offsets_rc) for a in range(len(rows))])
 
 
 @dataclass(frozen=True)
@@ -134,6 +175,15 @@ def pooled_pyramid(field: LikelihoodField, half_rc: tuple[int, int], top: int) -
         (pad_r, pad_c),
         grid.shape[1],
     )
+
+
+def pooled_levels(field: LikelihoodField, top: int) -> np.ndarray:
+    """The compiled search's pyramid (``match_kernels.pool_levels``): levels 0..top, each
+    (rows + 2^top, cols + 2^top) with the field 2^top cells in; it depends on the field and
+    ``top`` only, not on the window, so one serves every search of that reference."""
+    levels = pool_levels(np.ascontiguousarray(field.values), top)
+    levels.flags.writeable = False
+    return levels
 
 
 def flat_bases(pyramid: PooledPyramid, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:

@@ -14,7 +14,9 @@ import numpy as np
 
 from core.config import MatcherSettings
 from core.mapping.local_maps import LocalMap, voxel_downsample
-from core.mapping.match_grids import LikelihoodField, likelihood_field
+from core.mapping.match_grids import LikelihoodField, likelihood_field, pooled_levels
+
+_LEVELS_KEPT = 24
 
 _T = TypeVar("_T")
 
@@ -28,13 +30,35 @@ class MapMemo:
         self.size = size
         self._fields: dict[int, tuple[np.ndarray, LikelihoodField]] = {}
         self._points: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        # pyramids are (levels x field) large: fewer kept, by (map, top level)
+        self._levels: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self.levels_size = max(1, min(size, _LEVELS_KEPT))
 
     def field(self, local_map: LocalMap) -> LikelihoodField:
         return self._get(
             self._fields,
             local_map,
-            lambda points: likelihood_field(points, self.config.resolution_m, self.config.sigma_m),
+            lambda points: likelihood_field(
+                points,
+                self.config.resolution_m,
+                self.config.sigma_m,
+                self.config.kernels == "compiled",
+            ),
         )
+
+    def levels(self, local_map: LocalMap, top: int) -> np.ndarray:
+        """The compiled search's pyramid of the map's field up to ``top``
+        (``match_grids.pooled_levels``), kept for later searches of this reference."""
+        key = (id(local_map.points_node), top)
+        hit = self._levels.get(key)
+        if hit is None or hit[0] is not local_map.points_node:
+            if len(self._levels) >= self.levels_size:
+                self._levels.pop(next(iter(self._levels)))
+            hit = self._levels[key] = (
+                local_map.points_node,
+                pooled_levels(self.field(local_map), top),
+            )
+        return hit[1]
 
     def points(self, local_map: LocalMap) -> np.ndarray:
         return self._get(

@@ -7,6 +7,7 @@ weight. ``copy()`` is deep: after resampling, siblings share nothing mutable.
 
 from __future__ import annotations
 
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -43,6 +44,13 @@ class Particle:
         self.queue: list = []
         self.groundings: list = []  # descriptions applied so far, when and where
         self.log_weight = 0.0
+        self.graph_shared = False  # another particle holds this same pose graph
+
+    def writable_pose_graph(self) -> PoseGraph:
+        """The pose graph, first made this particle's own if siblings share it."""
+        if self.graph_shared:
+            self.pose_graph, self.graph_shared = self.pose_graph.copy(), False
+        return self.pose_graph
 
     def has_edge(self, a: int, b: int) -> bool:
         return (min(a, b), max(a, b)) in self._pairs
@@ -64,8 +72,11 @@ class Particle:
         mask[neighbours] = False
         return mask
 
-    def copy(self) -> Particle:
-        twin = Particle(self.pose_graph.copy(), self.labels.copy())
+    def copy(self, share_pose_graph: bool = False) -> Particle:
+        """A deep copy; with ``share_pose_graph`` both hold the one graph, copy-on-write."""
+        graph = self.pose_graph if share_pose_graph else self.pose_graph.copy()
+        twin = Particle(graph, self.labels.copy())
+        twin.graph_shared = self.graph_shared = share_pose_graph or self.graph_shared
         twin.edges = list(self.edges)
         twin._pairs = set(self._pairs)
         twin._adjacent = {node: set(others) for node, others in self._adjacent.items()}
@@ -73,6 +84,33 @@ class Particle:
         twin.groundings = list(self.groundings)
         twin.log_weight = self.log_weight
         return twin
+
+
+def mark_shared(particles: Sequence[Particle]) -> None:
+    """Set ``graph_shared`` from who holds which graph (after resampling drops particles)."""
+    holders: dict[int, int] = {}
+    for particle in particles:
+        holders[id(particle.pose_graph)] = holders.get(id(particle.pose_graph), 0) + 1
+    for particle in particles:
+        particle.graph_shared = holders[id(particle.pose_graph)] > 1
+
+
+def split_writers(particles: Sequence[Particle], writes: Sequence[Hashable]) -> list[int]:
+    """Copy-on-write for a batch: particles sharing a graph that will write different
+    things (``writes[k]``, equal when the writes are) get their own copy first. Returns one
+    particle index per distinct graph: apply its write there and every holder has it."""
+    by_graph: dict[int, dict[Hashable, list[int]]] = {}
+    for k, (particle, write) in enumerate(zip(particles, writes)):
+        by_graph.setdefault(id(particle.pose_graph), {}).setdefault(write, []).append(k)
+    writers = []
+    for groups in by_graph.values():
+        for n, members in enumerate(groups.values()):
+            graph = particles[members[0]].pose_graph
+            graph = graph if n == 0 else graph.copy()
+            for k in members:
+                particles[k].pose_graph, particles[k].graph_shared = graph, len(members) > 1
+            writers.append(members[0])
+    return sorted(writers)
 
 
 def normalized_weights(log_weights: np.ndarray) -> np.ndarray:

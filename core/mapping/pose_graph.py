@@ -47,6 +47,7 @@ class PoseGraph:
         self._poses = np.zeros((0, 3))
         self._marginals = np.zeros((0, 3, 3))
         self._stale_since: int | None = None  # node count when a loop closure made them stale
+        self._relatives: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         if T_world_first is not None:
             graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
             graph.add(
@@ -89,6 +90,7 @@ class PoseGraph:
 
     def _update(self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values) -> None:
         self._isam.update(graph, values)
+        self._relatives = {}
         estimate = self._isam.calculateEstimate()
         count = self.node_count + values.size()
         self._poses = np.array([_array(estimate.atPose2(k)) for k in range(count)])
@@ -133,7 +135,14 @@ class PoseGraph:
         return np.asarray(self._isam.jointMarginalCovariance(keys).fullMatrix())
 
     def relative(self, i: int, j: int) -> tuple[np.ndarray, np.ndarray]:
-        """Mean and 3x3 covariance of T_i_j, linearized: the prior for matching i and j."""
+        """Mean and 3x3 covariance of T_i_j, linearized: the prior for matching i and j.
+        Kept until the next update (verification and weighting both ask; copies too)."""
+        known = self._relatives.get((i, j))
+        if known is None:
+            known = self._relatives[(i, j)] = self._relative(i, j)
+        return known[0].copy(), known[1].copy()
+
+    def _relative(self, i: int, j: int) -> tuple[np.ndarray, np.ndarray]:
         pose_i, pose_j = _pose(self._poses[i]), _pose(self._poses[j])
         T_i_j = pose_i.between(pose_j)
         # d(T_i_j) = -Ad(T_j_i) d(T_i) + d(T_j), both in the nodes' own tangent spaces
@@ -149,4 +158,5 @@ class PoseGraph:
         twin._poses = self._poses.copy()
         twin._marginals = self._marginals.copy()
         twin._stale_since = self._stale_since
+        twin._relatives = dict(self._relatives)  # values are never handed out, only copies
         return twin

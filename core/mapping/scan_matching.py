@@ -34,7 +34,7 @@ from core.mapping.local_maps import LocalMap
 from core.mapping.match_grids import (
     FIELD_SCALE,
     LikelihoodField,
-    field_sums,
+    all_field_sums,
     point_cells,
 )
 from core.mapping.match_memo import MapMemo
@@ -93,7 +93,17 @@ class ScanMatcher:
         field, search, points = _prepare(reference, query, prior, window, self.config, self._memo)
         rows, cols = point_cells(field, points, search.thetas, search.t_xy)
         penalty = _heading_penalty(search, len(points), heading_sigma_rad, self.config)
-        found = branch_and_bound(field, rows, cols, search.half_rc, self.config.levels - 1, penalty)
+        compiled = self.config.kernels == "compiled"
+        found = branch_and_bound(
+            field,
+            rows,
+            cols,
+            search.half_rc,
+            self.config.levels - 1,
+            penalty,
+            compiled,
+            lambda top: self._memo.levels(reference, top),
+        )
         found = found._replace(best_sum=found.best_sum + int(penalty[found.angle]))
         return _result(field, points, search, found, self.config)
 
@@ -131,9 +141,7 @@ def exhaustive_match(
         np.arange(-half_r, half_r + 1), np.arange(-half_c, half_c + 1), indexing="ij"
     )
     offsets_rc = np.stack([grid_r.ravel(), grid_c.ravel()], axis=1)
-    sums = np.stack(
-        [field_sums(field, rows[a], cols[a], offsets_rc) for a in range(len(search.thetas))]
-    )
+    sums = all_field_sums(field, rows, cols, offsets_rc, config.kernels == "compiled")
     penalty = _heading_penalty(search, len(points), heading_sigma_rad, config)
     best = int(np.argmax(sums - penalty[:, None]))  # first maximum: lowest (angle, row, col)
     angle, cell = divmod(best, len(offsets_rc))
@@ -238,9 +246,8 @@ def _covariance(
     rows, cols = point_cells(field, points, pose[2] + d_theta, pose[:2])
     grid_r, grid_c = np.meshgrid(cells, cells, indexing="ij")
     offsets_rc = np.stack([grid_r.ravel(), grid_c.ravel()], axis=1)
-    scores = np.stack(
-        [field_sums(field, rows[a], cols[a], offsets_rc) for a in range(len(d_theta))]
-    ) / (FIELD_SCALE * len(points))
+    compiled = config.kernels == "compiled"
+    scores = all_field_sums(field, rows, cols, offsets_rc, compiled) / (FIELD_SCALE * len(points))
     weights = np.exp((scores - scores.max()) / config.covariance_temperature).ravel()
     samples = np.column_stack(
         [

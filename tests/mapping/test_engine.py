@@ -62,6 +62,26 @@ def test_same_tour_seed_and_config_give_the_same_snapshot() -> None:
     assert first.snapshot().to_dict() == second.snapshot().to_dict()
 
 
+def test_sharing_work_between_copies_changes_nothing() -> None:
+    """Copy-on-write pose graphs after resampling: the same map as deep copies, with fewer
+    graphs to update while copies agree, and a graph never held by two once they differ."""
+    snapshots, fewest = [], []
+    for share in (True, False):
+        with TourReader(resolve_tour("stata_floor1")) as reader:
+            engine = Engine(reader.header, EngineConfig(particles=6, share_particle_work=share))
+            graphs = []
+            for message in reader:  # the first resampling comes late in the tour
+                if engine.feed(message):
+                    holders = [id(p.pose_graph) for p in engine.particles]
+                    graphs.append(len(set(holders)))
+                    for p in engine.particles:
+                        assert p.graph_shared == (holders.count(id(p.pose_graph)) > 1)
+        snapshots.append(engine.snapshot().to_dict())
+        fewest.append(min(graphs[1:]))
+    assert snapshots[0] == snapshots[1]
+    assert fewest[0] < 6 and fewest[1] == 6
+
+
 def test_baseline_never_adds_semantic_edges() -> None:
     engine = run(2000, proposals={"semantic": False})
     assert engine.config.mode == "baseline"

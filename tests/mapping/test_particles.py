@@ -10,7 +10,9 @@ from core.mapping.particles import (
     Edge,
     Particle,
     effective_sample_size,
+    mark_shared,
     normalized_weights,
+    split_writers,
     systematic_resample,
 )
 from core.mapping.pose_graph import Constraint, PoseGraph
@@ -65,3 +67,23 @@ def test_copies_share_nothing_mutable() -> None:
     np.testing.assert_allclose(original.labels.alphas(4), fresh.labels.alphas(4))
     assert original.edges == fresh.edges and not original.has_edge(0, 2)
     assert original.queue == ["the lab is down the hall"] and original.log_weight == 0.0
+
+
+def test_shared_copies_split_before_either_writes() -> None:
+    original = make_particle()
+    twins = [original.copy(share_pose_graph=True) for _ in range(3)]
+    assert all(t.pose_graph is original.pose_graph and t.graph_shared for t in twins)
+    assert twins[0].labels is not original.labels  # only the pose graph is shared
+    loop = Constraint(0, 2, np.array([1.9, 0.1, 0.0]), np.eye(3) * 1e-3)
+    writes = [(), ("loop",), ("loop",)]
+    writers = split_writers(twins, writes)
+    assert writers == [0, 1]  # one per distinct graph: twins 1 and 2 write the same edge
+    assert twins[0].pose_graph is not twins[1].pose_graph is twins[2].pose_graph
+    assert not twins[0].graph_shared and twins[1].graph_shared
+    twins[1].pose_graph.add_constraints([loop])
+    np.testing.assert_array_equal(twins[2].pose_graph.poses(), twins[1].pose_graph.poses())
+    assert not np.array_equal(twins[0].pose_graph.poses(), twins[1].pose_graph.poses())
+    own = twins[2].writable_pose_graph()
+    assert own is not twins[1].pose_graph and not twins[2].graph_shared
+    mark_shared(twins)
+    assert [t.graph_shared for t in twins] == [False, False, False]

@@ -1,0 +1,103 @@
+"""The compiled matcher kernels give bit for bit what the numpy reference path gives: the
+likelihood field, the pyramid, branch and bound, the covariance surface, and a whole map."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from core.config import EngineConfig, MatcherSettings
+from core.mapping.branch_and_bound import branch_and_bound
+from core.mapping.engine import Engine
+from core.mapping.local_maps import LocalMap
+from core.mapping.match_grids import likelihood_field, point_cells, pooled_levels
+from core.mapping.scan_matching import ScanMatcher, exhaustive_match
+from core.tours.io import TourReader
+from core.tours.samples import resolve_tour
+
+NUMPY = {"kernels": "numpy"}
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_stamped_field_equals_the_distance_transform_field(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(-rng.uniform(0.5, 8), rng.uniform(0.5, 8), (rng.integers(1, 400), 2))
+    for resolution_m, sigma_m in ((0.05, 0.1), (0.1, 0.2), (0.05, 0.05), (0.07, 0.13)):
+        stamped = likelihood_field(points, resolution_m, sigma_m, compiled=True)
+        transformed = likelihood_field(points, resolution_m, sigma_m, compiled=False)
+        assert np.array_equal(stamped.values, transformed.values)
+        assert np.array_equal(stamped.origin_xy, transformed.origin_xy)
+        assert stamped.values.max() == 255
+
+
+def test_pooled_levels_hold_the_window_maximum() -> None:
+    field = likelihood_field(np.random.default_rng(3).uniform(-1, 1, (40, 2)), 0.05, 0.1)
+    levels, size = pooled_levels(field, 3), 8
+    padded = np.zeros((field.values.shape[0] + 2 * size, field.values.shape[1] + 2 * size))
+    padded[size:-size, size:-size] = field.values
+    for h in range(4):
+        for r, c in ((0, 0), (size - 1, size + 3), (20, 31), (size + 5, 2)):
+            window = padded[r : r + (1 << h), c : c + (1 << h)]
+            assert levels[h, r, c] == window.max()
+
+
+@pytest.mark.parametrize(
+    ("seed", "half_rc", "max_level"),
+    [(0, (6, 9), 6), (1, (30, 4), 4), (2, (0, 0), 2), (3, (45, 40), 6)],
+)
+def test_compiled_search_equals_the_numpy_search(seed: int, half_rc, max_level: int) -> None:
+    rng = np.random.default_rng(seed)
+    reference = rng.uniform(-4.0, 4.0, (300, 2))
+    query = reference[:120] + rng.normal(0.0, 0.02, (120, 2)) - [0.3, -0.2]
+    field = likelihood_field(reference, 0.05, 0.1)
+    rows, cols = point_cells(field, query, np.linspace(-0.2, 0.2, 21), np.zeros(2))
+    penalty = rng.integers(0, 2000, 21)
+    for angle_penalty in (None, penalty):
+        fast = branch_and_bound(field, rows, cols, half_rc, max_level, angle_penalty, True)
+        slow = branch_and_bound(field, rows, cols, half_rc, max_level, angle_penalty, False)
+        assert fast[:4] == slow[:4]
+
+
+point_sets = st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3)), min_size=12, max_size=80)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    point_sets,
+    st.tuples(st.floats(-0.4, 0.4), st.floats(-0.4, 0.4), st.floats(-0.3, 0.3)),
+    st.sampled_from([1, 3, 7]),
+    st.sampled_from([None, 0.05]),
+    st.sampled_from([(0.35, 0.25, 0.15), (1.2, 0.6, 0.3)]),
+)
+def test_compiled_match_equals_numpy_and_exhaustive(points, offset, levels, sigma, window) -> None:
+    reference_points = np.array(points)
+    c, s = math.cos(offset[2]), math.sin(offset[2])
+    query_points = (reference_points - offset[:2]) @ np.array([[c, -s], [s, c]])
+    reference, query = LocalMap(reference_points), LocalMap(query_points)
+    config = MatcherSettings(angular_step_rad=0.05, levels=levels, min_points=1)
+    compiled = ScanMatcher(config).match(reference, query, (0, 0, 0), window, sigma)
+    numpy_path = ScanMatcher(config.model_copy(update=NUMPY)).match(
+        reference, query, (0, 0, 0), window, sigma
+    )
+    slow = exhaustive_match(reference, query, (0, 0, 0), window, config, sigma)
+    for other in (numpy_path, slow):
+        assert np.array_equal(compiled.pose, other.pose) and compiled.score == other.score
+        assert np.array_equal(compiled.covariance, other.covariance)
+
+
+def test_a_real_tour_maps_identically_on_both_paths() -> None:
+    snapshots = []
+    for matcher in ({}, NUMPY):
+        with TourReader(resolve_tour("stata_floor1")) as reader:
+            config = EngineConfig(particles=3, matcher=MatcherSettings(**matcher))
+            engine = Engine(reader.header, config)
+            for message in itertools.islice(reader, 4000):
+                engine.feed(message)
+        assert engine.verifier.matches_run > 0
+        snapshots.append(engine.snapshot().to_dict())
+    assert snapshots[0] == snapshots[1]
