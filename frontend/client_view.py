@@ -101,36 +101,38 @@ class ClientView:
                     api_base = api_base_of(
                         self.handshake, self.callbacks.api_scheme, self.callbacks.api_port
                     )
-                    self.guide = GuidePanel(self.gui, self._say, self._refuse, api_base)
-                    if self.callbacks.on_undo is not None:
-                        undo = self.gui.add_button("Undo my last words")
-                        undo.on_click(lambda _e: self._undo())
+                    undo = self._undo if self.callbacks.on_undo is not None else None
+                    self.guide = GuidePanel(self.gui, self._say, self._refuse, api_base, undo)
             with tabs.add_tab("Review"):
                 self.review = ReviewPanel(
                     self.gui,
                     lambda run: self._set(run=run),
                     lambda index: self._set(particle=index),
                     lambda label: self._set(route=label),
+                    self._workbench,
                 )
-                if self.side is None:  # the second pane's scene nodes outlive a rebuild
-                    self.side = ReviewSide(
-                        self.gui,
-                        self.scene_api,
-                        self.scene,
-                        self.callbacks,
-                        self._set,
-                        lambda: (self.choices.session, self.choices.run),
-                        self.download,
-                        self._unfollow,
-                    )
-                else:
-                    self.side.rebuild(self.gui)
                 self._layer_toggles()
             with tabs.add_tab("Replay"):
                 self.timeline = self.gui.add_html("")
                 self.replay = ReplayPanel(self.gui, self._controls())
             self._drawn_session = None
         self._mark(self)
+
+    def _workbench(self) -> None:
+        """The reviewer's workbench, under the Run choice (in the Review tab)."""
+        if self.side is None:  # the second pane's scene nodes outlive a rebuild
+            self.side = ReviewSide(
+                self.gui,
+                self.scene_api,
+                self.scene,
+                self.callbacks,
+                self._set,
+                lambda: (self.choices.session, self.choices.run),
+                self.download,
+                self._unfollow,
+            )
+        else:
+            self.side.rebuild(self.gui)
 
     def _layer_toggles(self) -> None:
         with self.gui.add_folder("Layers", expand_by_default=False):

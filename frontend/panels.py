@@ -95,10 +95,15 @@ class GuidePanel:
         on_say: Callable[[str], None],
         on_refused: Callable[[str, str], None],
         api_base: str | None = None,
+        on_undo: Callable[[], None] | None = None,
     ) -> None:
         with gui.add_form(None) as self.form:  # a form: Enter in the text box submits it
             self.text = gui.add_text("Say", initial_value="", hint="e.g. “this is the gym”")
             self.send = gui.add_button("Send")
+        self.undo: viser.GuiButtonHandle | None = None
+        if on_undo is not None:  # takes back the guide's last words (the owner's undo)
+            self.undo = gui.add_button("Undo my last words", color="gray")
+            self.undo.on_click(lambda _event: on_undo())
         gui.add_html(HELP)
         self.api_base = api_base
         self.microphone = gui.add_html(microphone_html(api_base, None))

@@ -103,6 +103,11 @@ class ReplayPanel:
         text = readout(info, seeking_to)
         if self.status.content != text:
             self.status.content = text
+        speed = info.speed if info is not None else None
+        if self.seek is not None and isinstance(speed, int | float) and SPEED_RANGE[0] <= speed:
+            shown = min(float(speed), SPEED_RANGE[1])  # the session's speed, set from anywhere
+            if abs(self.speed.value - shown) > 1e-6:
+                self.speed.value = shown
         fraction = progress_of(info) if info is not None else None
         if self.seek is not None and fraction is not None and seeking_to is None:
             if abs(self.seek.value - fraction) > 1e-4:

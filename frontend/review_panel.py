@@ -98,9 +98,12 @@ class ReviewPanel:
         on_run: Callable[[str], None],
         on_particle: Callable[[int | None], None],
         on_route: Callable[[str], None],
+        under_run: Callable[[], None] = lambda: None,
     ) -> None:
+        """``under_run`` adds controls right under the run choice (the workbench)."""
         self.run = gui.add_dropdown("Run", RUNS, initial_value=RUNS[0])
         self.note = gui.add_html("")  # e.g. "this session has no baseline"
+        under_run()
         self.particle = gui.add_dropdown("Particle", (TOP,), initial_value=TOP)
         self.route_text = gui.add_text("Route to", initial_value="", hint="a label, e.g. gym")
         self.route_button = gui.add_button("Show route")

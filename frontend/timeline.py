@@ -28,6 +28,7 @@ class Timeline:
     loops: list[tuple[float, int, int]] = field(default_factory=list)
     seen: set[int] = field(default_factory=set)
     floor: int = -1  # seq of the last reset
+    _typed: set[str] = field(default_factory=set)  # texts already marked
 
     def add(self, events: Iterable[Event]) -> None:
         """Fold events in (deduplicated by ``seq``); a reset (seek) starts over."""
@@ -40,6 +41,7 @@ class Timeline:
                 for marks in (self.nodes, self.said, self.loops):
                     marks.clear()
                 self.seen.clear()
+                self._typed.clear()
                 self.floor = event.seq or 0
             if (
                 event.seq in self.seen
@@ -54,6 +56,13 @@ class Timeline:
             elif isinstance(event, UtteranceEvent) and event.status == "received":
                 if event.t is not None:
                     self.said.append((event.t, event.text))
+                    self._typed.add(event.text)
+            elif isinstance(event, UtteranceEvent) and event.node is not None:
+                # the tour's own words (no "received": not typed) at their node's time
+                made = {node: node_t for node_t, node in self.nodes}
+                if event.text not in self._typed and event.node in made:
+                    self._typed.add(event.text)
+                    self.said.append((made[event.node], event.text))
 
     def node_at(self, t: float) -> int | None:
         """The newest node made at or before ``t``."""
@@ -105,7 +114,7 @@ def timeline_html(
         )
     for k in range(5):  # time and node number at five ticks
         at = start + k * length / 4
-        node = timeline.node_at(at)
+        node = timeline.node_at(at) if t is None or at <= t + 1e-6 else None
         anchor = ("start", "middle", "middle", "middle", "end")[k]
         label = _clock(at - start) + (f" n{node}" if node is not None else "")
         parts.append(

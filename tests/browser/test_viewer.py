@@ -132,9 +132,12 @@ def test_two_browsers_have_their_own_views_and_the_guide_gets_answers(tmp_path: 
         wait_for(lambda: "elevator lobby" in text_of(b), 5, "stata's legend")
         choose(b, "Session", other["id"])
         wait_for(lambda: "elevator lobby" not in text_of(b), 5, "the legend to reset", b.content)
-        tab(b, "Review")
-        choose(b, "Run", "baseline")
-        wait_for(lambda: "has no baseline run" in text_of(b), 5, "the no-baseline note")
+        tab(b, "Review")  # the Run choice offers only the runs this session has
+        field(b, "Run").click()
+        options = b.get_by_role("option")
+        wait_for(lambda: options.count() > 0, 5, "the run options")
+        assert options.all_inner_texts() == ["semantic"], options.all_inner_texts()
+        b.keyboard.press("Escape")
         assert "elevator lobby" in text_of(a)  # A still looks at stata
         shot(b, tmp_path, "b_corridors_baseline")
 

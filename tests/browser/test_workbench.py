@@ -23,6 +23,7 @@ from tests.browser.pages import (  # noqa: E402
     MAP_SHARE,
     changed,
     choose,
+    dismiss_notifications,
     field,
     launch,
     open_page,
@@ -53,6 +54,7 @@ def test_the_baseline_beside_the_map_and_the_timeline(tmp_path: Path) -> None:
         page = open_page(browser, served.viser)
         tab(page, "Review")
         page.wait_for_timeout(1500)
+        dismiss_notifications(page)  # the software-WebGL toast, if it came late
         single = shot(page, tmp_path, "review_single")
         choose(page, "Beside it", "baseline")
         page.wait_for_timeout(2500)  # renders, and the camera reframed onto both maps
@@ -87,6 +89,8 @@ def test_the_baseline_beside_the_map_and_the_timeline(tmp_path: Path) -> None:
         box.press("Enter")
         wait_for(lambda: OUTCOME.search(text_of(page)), 30, "the outcome row", served.log_tail)
         shot(page, tmp_path, "guide_view")
+        page.get_by_role("button", name="Undo my last words", exact=True).click()
+        wait_for(lambda: "“This is the lobby” undone" in text_of(page), 15, "the undone row")
         page.set_viewport_size({"width": 1024, "height": 768})
         tab(page, "Review")
         page.wait_for_timeout(2500)
