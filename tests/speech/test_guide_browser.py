@@ -59,15 +59,12 @@ def _wait_up(base: str, process: subprocess.Popen, log: Path) -> None:
     raise RuntimeError(f"server did not come up:\n{log.read_text()[-2000:]}")
 
 
-# Timing-dependent: the press on Chromium's looped fake microphone sometimes lands after the
-# first words ("the copy room far"); it passed in one CI run and failed in the next. Not
-# strict until the take is synchronised with the clip (the next session's first fix).
-@pytest.mark.xfail(reason="fake-microphone take timing cuts the first words (flaky)", strict=False)
 def test_fake_microphone_speech_labels_a_place(tmp_path: Path) -> None:
+    # Chromium loops the clip from wherever it is when the microphone opens: hands-free
+    # mode waits for a moment of quiet, so it hears the sentence whole on its next round
     speech = speak(SAID, "en-us", 150)
-    clip = tmp_path / "guide.wav"  # the fake microphone loops it from when it is opened
-    write_wav(clip, bytes(32_000) + speech + bytes(32_000 * 4))
-    loop_ms = 1000 * (5 * 32_000 + len(speech)) / 32_000
+    clip = tmp_path / "guide.wav"
+    write_wav(clip, bytes(32_000) + speech + bytes(32_000 * 3))
     port = free_port()
     base, log = f"http://127.0.0.1:{port}", tmp_path / "server.log"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
@@ -94,21 +91,12 @@ def test_fake_microphone_speech_labels_a_place(tmp_path: Path) -> None:
             page = browser.new_page()
             page.goto(f"{base}/guide?session={sid}")
             page.get_by_text("ready: hold to talk").wait_for(timeout=30_000)
-            # press half a second before the speech comes round in the loop
-            page.evaluate(
-                "async (loop) => { const phase = (performance.now() - guide.micOpenedAt) % loop;"
-                " await new Promise((r) => setTimeout(r, (500 - phase + 2 * loop) % loop));"
-                " await guide.startTalking(); }",
-                loop_ms,
-            )
-            page.wait_for_timeout(500 + 1000 * len(speech) // 32_000 + 400)
-            page.evaluate("guide.stopTalking()")
+            page.get_by_label("hands-free", exact=False).check()
             page.locator("#alternatives li").first.wait_for(timeout=60_000)
             heard = page.locator("#alternatives li.chosen").inner_text()
-            assert heard.startswith(SAID), heard
-            # through Chromium's capture a false word may follow in the trailing silence
-            # ("copy room far"): the label starts with what was said
-            assert page.locator("#parse").inner_text().startswith("here is copy room")
+            assert heard.startswith(f"{SAID} ("), heard
+            assert page.locator("#parse").inner_text() == "here is copy room"
+            page.get_by_label("hands-free", exact=False).uncheck()  # no second round
             page.get_by_role("button", name="Apply").click()
             page.get_by_text(f"applied: {SAID}", exact=False).wait_for(timeout=30_000)
             for line in lines[400:]:

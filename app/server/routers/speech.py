@@ -41,7 +41,12 @@ from core.tours.format import MAX_ALTERNATIVE_CHARS, MAX_ALTERNATIVES, SpokenAlt
 
 MAX_UTTERANCE_S = 30.0
 STATIC = Path(__file__).resolve().parents[1] / "static" / "guide"
-PAGES = {"guide.js": "text/javascript", "capture.js": "text/javascript", "guide.css": "text/css"}
+PAGES = {
+    "guide.js": "text/javascript",
+    "capture.js": "text/javascript",
+    "vad.js": "text/javascript",
+    "guide.css": "text/css",
+}
 _RECOGNIZER_LOCK = asyncio.Lock()
 
 router = APIRouter()

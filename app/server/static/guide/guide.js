@@ -1,6 +1,8 @@
-// The guide page: push-to-talk over /ws/sessions/{id}/speech, the transcript shown at once,
-// corrected or applied; the session's events below. Reads ?session=ID (and ?token=T); a
+// The guide page: push-to-talk (or hands-free, see vad.js) over /ws/sessions/{id}/speech,
+// the transcript shown at once, corrected or applied; the session's events below. Reads ?session=ID (and ?token=T); a
 // server with tokens that refuses the socket gets the guide token asked for, kept for the tab.
+import { VoiceDetector } from "/guide/vad.js";
+
 const TOKEN_KEY = "semantic_maps_guide_token";
 const params = new URLSearchParams(location.search);
 const session = params.get("session");
@@ -9,6 +11,21 @@ const $ = (id) => document.getElementById(id);
 const base = `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}`;
 const query = token ? `?token=${encodeURIComponent(token)}` : "";
 let socket, context, node, talking = false, streaming = false;
+const detector = new VoiceDetector({
+  onStart: (preroll) => {
+    socket.send(JSON.stringify({ type: "start", auto_apply_above: autoApply() }));
+    preroll.forEach((frame) => socket.send(frame.buffer));
+    $("talk").classList.add("live");
+    status("hearing speech…");
+  },
+  onAudio: (frame) => socket.send(frame.buffer),
+  onEnd: () => {
+    detector.pause(true); // until the transcript is back
+    $("talk").classList.remove("live");
+    socket.send(JSON.stringify({ type: "stop" }));
+    status("decoding…");
+  },
+});
 
 function status(text, refused = false) {
   $("status").textContent = text;
@@ -52,6 +69,7 @@ function askForToken(reason) {
 }
 
 function show(message) {
+  if (message.type === "transcript" || message.type === "error") detector.pause(false);
   if (message.type === "error") return status(message.reason, true);
   if (message.type === "listening") return status("listening…");
   if (message.type === "applied") return status(`applied: ${message.text}`);
@@ -91,22 +109,37 @@ async function openMicrophone() {
   await context.audioWorklet.addModule("/guide/capture.js");
   node = new AudioWorkletNode(context, "capture-16k");
   node.port.onmessage = (event) => {
-    if (streaming && socket.readyState === WebSocket.OPEN) socket.send(event.data);
+    if (socket.readyState !== WebSocket.OPEN) return;
+    if ($("handsfree").checked) detector.feed(new Int16Array(event.data));
+    else if (streaming) socket.send(event.data);
   };
   context.createMediaStreamSource(stream).connect(node);
-  window.guide.micOpenedAt = performance.now();
 }
 
 async function startTalking() {
-  if (talking || !socket || socket.readyState !== WebSocket.OPEN) return;
+  if (talking || $("handsfree").checked || !socket || socket.readyState !== WebSocket.OPEN) return;
   talking = true;
   $("talk").classList.add("live");
   await openMicrophone();
   await context.resume();
-  const auto = $("auto").checked ? Number($("threshold").value) : null;
-  socket.send(JSON.stringify({ type: "start", auto_apply_above: auto }));
+  socket.send(JSON.stringify({ type: "start", auto_apply_above: autoApply() }));
   streaming = true; // frames only between start and stop
   if (!talking) stopTalking(true); // released while the microphone was opening
+}
+
+function autoApply() {
+  return $("auto").checked ? Number($("threshold").value) : null;
+}
+
+async function handsFree() {
+  // a click: the gesture that lets the audio context run; push-to-talk is off meanwhile
+  const on = $("handsfree").checked;
+  $("talk").disabled = on;
+  if (on) { detector.pause(false); await context.resume(); status("hands-free: listening for speech"); }
+  else {
+    if (detector.inSpeech) detector.finish(); // turned off mid-utterance: send what was said
+    status("ready: hold to talk");
+  }
 }
 
 function stopTalking(late = false) {
@@ -119,6 +152,7 @@ function stopTalking(late = false) {
   status("decoding…");
 }
 
+$("handsfree").addEventListener("change", handsFree);
 $("talk").addEventListener("pointerdown", startTalking);
 $("talk").addEventListener("pointerup", stopTalking);
 $("talk").addEventListener("pointerleave", stopTalking);
@@ -130,5 +164,5 @@ $("correct").addEventListener("submit", (e) => {
   $("apply").disabled = true;
 });
 $("cancel").addEventListener("click", () => socket.send(JSON.stringify({ type: "cancel" })));
-window.guide = { startTalking, stopTalking, micOpenedAt: null };
+window.guide = { startTalking, stopTalking };
 connect();
