@@ -140,7 +140,8 @@ class Settings(BaseSettings):
         role = self.role_of(token)
         if role is None:
             return 401, (
-                "a token is required: ?token= or Authorization: Bearer"
+                "a token is required: Authorization: Bearer, a websocket subprotocol "
+                "semantic-maps.token.<token>, or ?token="
                 if token is None
                 else "the token is not valid"
             )

@@ -80,9 +80,9 @@ def making_of(record: dict, tours_dir: Path) -> Making:
 def refeed(driver: ReplayDriver, records: list[dict]) -> None:
     """Build the driver's engines and apply the journal's records (after the first).
 
-    The driver publishes as it did the first time: a snapshot reads the pose graphs'
-    marginals through a cache the engine reads too, so skipping the snapshots would change
-    the last bits of the covariances."""
+    The driver publishes while it re-feeds, at other times than the first run did; that is
+    harmless: taking a snapshot leaves the engine's state alone (``core.mapping.snapshot``
+    reads the marginals without touching the pose graphs' cache), so the map is the same."""
     journal, driver.journal = driver.journal, NULL_JOURNAL
     try:
         driver.build()

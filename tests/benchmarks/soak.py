@@ -84,7 +84,7 @@ class Tally:
     seen: set[int] = field(default_factory=set)  # event seq numbers a subscriber got
 
 
-async def subscribe(url: str, tally: Tally, session: Tally, stop: asyncio.Event) -> None:
+async def subscribe(url: str, tally: Tally, stop: asyncio.Event) -> None:
     """Record the ``seq`` of every broadcast event a subscriber gets (its greeting, sent to
     it alone, has none)."""
     import websockets
@@ -151,9 +151,7 @@ async def soak(served: ServedTour, args: argparse.Namespace) -> None:
     subscribers = [Tally() for _ in ids for _ in range(args.subscribers)]
     stop, rss = asyncio.Event(), [(0.0, rss_mb(pid))]
     listeners = [
-        asyncio.create_task(
-            subscribe(f"{ws}/ws/sessions/{sid}/events", tally, tallies[index], stop)
-        )
+        asyncio.create_task(subscribe(f"{ws}/ws/sessions/{sid}/events", tally, stop))
         for index, sid in enumerate(ids)
         for tally in subscribers[index * args.subscribers : (index + 1) * args.subscribers]
     ]

@@ -130,7 +130,7 @@ def test_the_reaper_removes_idle_sessions_and_their_files(tmp_path: Path) -> Non
         folder = tmp_path / "sessions" / session.id
         assert folder.is_dir()
         for _ in range(50):
-            if not manager.list():
+            if not manager.list() and not folder.exists():  # the files go after the worker
                 break
             time.sleep(0.1)
         assert manager.list() == [] and not folder.exists()

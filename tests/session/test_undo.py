@@ -23,7 +23,7 @@ HEADER, LINES = stata_lines(400)
 
 
 def settings(folder: Path) -> Settings:
-    return Settings(particles=2, data_dir=folder, snapshot_interval_s=0)
+    return Settings(particles=2, data_dir=folder)  # the default snapshot interval
 
 
 def stream(session: Session, lines: list[str], say: dict[int, str] | None = None) -> None:
