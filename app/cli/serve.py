@@ -38,6 +38,7 @@ def main_serve(
     ssl_certfile: Path | None = None,
     ssl_keyfile: Path | None = None,
     allowed_origins: list[str] | None = None,
+    mode: str = "semantic",
 ) -> int:
     """``semantic-maps serve``: the API and the viser viewer, replaying a tour at once.
 
@@ -69,8 +70,8 @@ def main_serve(
         print(f"WARNING: no tokens on {settings.host}: anyone who reaches it may speak and control")
 
     def start(manager: SessionManager) -> None:
-        session = manager.create(source, play=True)
-        print(f"session {session.id}: replaying {source.name}")
+        session = manager.create(source, play=True, mode=mode)
+        print(f"session {session.id}: replaying {source.name} ({mode} run, baseline beside)")
         _start_viewer(manager, settings, "https" if ssl_certfile else "http")
 
     scheme = "https" if ssl_certfile else "http"
@@ -240,6 +241,7 @@ def _serve(args: argparse.Namespace) -> int:
         args.ssl_certfile,
         args.ssl_keyfile,
         args.allowed_origin,
+        args.mode,
     )
 
 
@@ -278,6 +280,13 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         "needs it; localhost does not)",
     )
     serve.add_argument("--ssl-keyfile", type=Path, help="the certificate's PEM private key")
+    serve.add_argument(
+        "--mode",
+        choices=("semantic", "labels", "baseline"),  # core.config.MODES, imported late
+        default="semantic",
+        help="the run of the replayed session (labels: language only labels the map, "
+        "allocentric descriptions included; baseline: egocentric labels only)",
+    )
     serve.add_argument(
         "--allowed-origin",
         action="append",

@@ -11,9 +11,9 @@ import pytest
 
 from app.session.errors import SessionConflict
 from app.session.manager import SessionManager
-from app.session.protocol import FinishControl, UtteranceInput
+from app.session.protocol import FinishControl, SeekControl, StepControl, UtteranceInput
 from app.session.session import Session
-from app.session.tour_sources import live_source
+from app.session.tour_sources import live_source, sample_source
 from app.settings import Settings
 from core.tours.format import MESSAGE_ADAPTER, TourHeader
 from tests.server.conftest import stata_lines
@@ -110,3 +110,28 @@ def test_undo_and_restart_give_the_map_of_a_run_without_the_words(tmp_path: Path
     finally:
         second.close()
         whole.close()
+
+
+def test_undo_in_a_replay_survives_seeking_back(manager: SessionManager) -> None:
+    session = manager.create(sample_source("stata_floor1", manager.settings.tours_dir()))
+    session.control(StepControl(nodes=4)).result(TIMEOUT_S)
+    session.accept_input(UtteranceInput(text="This is the kitchen")).result(TIMEOUT_S)
+    session.control(StepControl(nodes=4)).result(TIMEOUT_S)
+    assert max(kitchen_counts(session)) == 1.0
+    session.undo_last_utterance().result(TIMEOUT_S)
+    session.control(SeekControl(node=1)).result(TIMEOUT_S)  # a re-run: the words stay out
+    session.control(StepControl(nodes=8)).result(TIMEOUT_S)
+    assert max(kitchen_counts(session)) == 0.0
+
+
+def test_undo_of_words_a_seek_put_ahead_again(manager: SessionManager) -> None:
+    session = manager.create(sample_source("stata_floor1", manager.settings.tours_dir()))
+    session.control(StepControl(nodes=4)).result(TIMEOUT_S)
+    session.accept_input(UtteranceInput(text="This is the kitchen")).result(TIMEOUT_S)
+    session.control(StepControl(nodes=4)).result(TIMEOUT_S)
+    session.control(SeekControl(node=1)).result(TIMEOUT_S)  # the words are ahead again
+    events = collect(session, lambda: session.undo_last_utterance().result(TIMEOUT_S))
+    (undone,) = [e for e in events if e.type == "utterance"]
+    assert undone.node is None and "before it was heard" in undone.detail
+    session.control(StepControl(nodes=8)).result(TIMEOUT_S)
+    assert max(kitchen_counts(session)) == 0.0

@@ -28,6 +28,7 @@ from app.session.tour_sources import (
     upload_source,
 )
 from app.session.upload_bounds import UploadBounds
+from core.config import Mode
 
 # the upload is read as a stream, so FastAPI cannot describe its body by itself
 UPLOAD_BODY = {
@@ -124,15 +125,20 @@ async def upload_session(
     particles: Annotated[int | None, Query(ge=1, le=1000)] = None,
     seed: int | None = None,
     play: bool = False,
+    mode: Mode = "semantic",
+    baseline: bool = True,
 ) -> SessionInfo:
     """A tour file as the raw body (gzip or not); its size once decompressed and every line
-    are checked first."""
+    are checked first. ``mode``: the session's run (semantic, labels, baseline);
+    ``baseline``: the baseline run beside it."""
     shown = upload_name(name)
     manager.check_capacity()  # before a byte is read
     path = await save_upload(request.stream(), manager.upload_path(), settings.max_upload_bytes)
     try:
         source = await run_in_threadpool(upload_source, path, shown, UploadBounds.of(settings))
-        created = await run_in_threadpool(manager.create, source, particles, seed, 1.0, play)
+        created = await run_in_threadpool(
+            manager.create, source, particles, seed, 1.0, play, baseline, mode
+        )
     except BaseException:
         path.unlink(missing_ok=True)
         raise
