@@ -11,8 +11,8 @@ built cannot be driven, and every action checks the role again before it reaches
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from threading import Lock
 from typing import Any
 
@@ -21,7 +21,7 @@ import viser
 from core.errors import SemanticMapsError
 from frontend.access import Access, Handshake, Role, api_base_of
 from frontend.callbacks import ViewerCallbacks
-from frontend.frame import Frame, draw_route, take_frame
+from frontend.frame import Choices, Frame, draw_route, take_frame
 from frontend.history import Echo, UtteranceHistory
 from frontend.panels import GuidePanel, Legend, SessionPicker
 from frontend.replay_panel import ReplayControls, ReplayPanel
@@ -32,20 +32,6 @@ from frontend.sign_in import SignInPanel
 from frontend.store import SessionView
 
 log = logging.getLogger(__name__)
-
-
-@dataclass
-class Choices:
-    """What this browser chose to look at."""
-
-    session: str | None = None
-    run: str = "semantic"
-    particle: int | None = None
-    route: str = ""
-    beside: str = ""  # the run drawn beside the map ("": none)
-    seeking_to: float | None = None  # a seek this browser asked for, until the tour re-ran
-    resets_at_seek: int = 0
-    notice: str = ""  # the owner's refusal of this browser's last control
 
 
 class ClientView:
@@ -74,7 +60,8 @@ class ClientView:
         self.shows: dict[str, bool] = {}  # layer toggles this browser set
         self._drawn_session: str | None = None
         self._canvas: tuple[int, int] | None = None
-        self._draw_lock = Lock()
+        self._draw_lock, self._rows_lock = Lock(), Lock()  # taken in this order
+        self._frame_taken = self._rows_drawn_at = 0.0
         self.guide: GuidePanel | None = None
         self.review: ReviewPanel | None = None
         self.side: ReviewSide | None = None
@@ -83,7 +70,7 @@ class ClientView:
     # --- panels ---
     def build(self, message: str = "") -> None:
         """(Re)build the panels for the current role."""
-        with self._draw_lock:
+        with self._draw_lock, self._rows_lock:
             self.gui.reset()
             self.guide = self.review = None
             trusted = self.access.trusted(self.handshake)
@@ -230,13 +217,23 @@ class ClientView:
                 self.echo.refuse(text, str(refusal))
             else:
                 self.echo.sent(text, self._history_of(session))
+        self.show_history_now(self._history_of(session) if session else UtteranceHistory())
         self._mark(self)
+
+    def show_history_now(self, history: UtteranceHistory) -> None:
+        """Redraw the guide's history at once, outside the throttled render: a guide's row
+        must not wait for the next frame (any thread)."""
+        with self._rows_lock:  # not the draw lock: a draw may be building a grid
+            if self.guide is not None:
+                self.guide.show_history(self.echo.rows(history))
+                self._rows_drawn_at = time.monotonic()
 
     # --- drawing (the sink's render thread) ---
     def frame(self, sessions: dict[str, SessionView], live: tuple[str, ...]) -> Frame | None:
         """What to draw now (the sink's lock held); None when signed out."""
         if self.role is None:
             return None
+        self._frame_taken = time.monotonic()
         choices = self.choices
         if choices.session not in live:
             choices.session = live[0] if live else None
@@ -268,7 +265,9 @@ class ClientView:
                 self.replay.status.content += f" · refused: {frame.notice}"
             if self.guide is not None:
                 self.guide.show_session(frame.current)
-                self.guide.show_history(frame.history)
+                with self._rows_lock:  # unless newer rows were drawn since the frame
+                    if self._rows_drawn_at < self._frame_taken:
+                        self.guide.show_history(frame.history)
             if frame.snapshot is None:
                 return
             self.scene.update(

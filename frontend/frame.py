@@ -19,9 +19,23 @@ from frontend.store import SessionView
 from frontend.timeline import timeline_html
 
 if TYPE_CHECKING:
-    from frontend.client_view import Choices
     from frontend.review_panel import ReviewPanel
     from frontend.scene import MapScene
+
+
+@dataclass
+class Choices:
+    """What this browser chose to look at."""
+
+    session: str | None = None
+    run: str = "semantic"
+    particle: int | None = None
+    route: str = ""
+    beside: str = ""  # the run drawn beside the map ("": none)
+    seeking_to: float | None = None  # a seek this browser asked for, until the tour re-ran
+    resets_at_seek: int = 0
+    notice: str = ""  # the owner's refusal of this browser's last control
+
 
 NO_BASELINE = "this session has no baseline run: the map shows the semantic run"
 NO_BASELINE_YET = "the baseline has no map yet: the map shows the semantic run"

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import viser
 
+from app.session.protocol import UtteranceEvent
 from app.session.scene import SceneUpdate
 from frontend.access import Access, Handshake, handshake_of
 from frontend.callbacks import ViewerCallbacks
@@ -134,9 +135,12 @@ class ViewerSink:
             if view is None:
                 return
             view.take_events(events)
-            for client in self.views.values():
-                if client.choices.session == session_id:
-                    self._mark(client)
+            watching = [c for c in self.views.values() if c.choices.session == session_id]
+            for client in watching:
+                self._mark(client)
+        if any(isinstance(event, UtteranceEvent) for event in events):
+            for client in watching:  # the guide's rows at once, not at the next frame
+                client.show_history_now(view.history)
 
     def render_now(self) -> None:
         """Draw every browser at once, in this thread (tests, scripts)."""
