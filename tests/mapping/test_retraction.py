@@ -87,6 +87,7 @@ def test_a_description_is_dequeued_or_its_grounding_subtracted(never_said: Engin
     retraction = engine.retract_utterance(lab)
     assert retraction is not None and retraction.labels == ()
     assert retraction.queued + retraction.grounded == len(engine.particles)
+    assert retraction.grounded > 0  # this tour grounds it (seed 0): the Δα is subtracted
     assert all(not p.queue and not p.groundings for p in engine.particles)
     assert_same_labels(engine, never_said)
 
