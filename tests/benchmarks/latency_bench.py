@@ -89,8 +89,11 @@ def _say_box(page):
     return row.last.locator("input:not([type=hidden])").first
 
 
-def measure(served: ServedTour, texts: Sequence[str], spacing_s: float, timeout_s: float):
-    """Type each text, Enter; ms to its received row and to its outcome row; frames/s."""
+def measure(
+    served: ServedTour, texts: Sequence[str], spacing_s: float, timeout_s: float, paused: bool
+):
+    """Type each text, Enter; ms to its received row and (playing) to its outcome row;
+    frames/s."""
     from playwright.sync_api import TimeoutError as PlaywrightTimeout
     from playwright.sync_api import sync_playwright
 
@@ -114,6 +117,8 @@ def measure(served: ServedTour, texts: Sequence[str], spacing_s: float, timeout_
                     timeout=timeout_s * 1000,
                 )
                 acks.append((time.perf_counter() - sent) * 1e3)
+                if paused:  # no node is finished: no outcome comes
+                    continue
                 page.wait_for_function(
                     ROW_JS, arg=[text, list(OUTCOMES)], polling="raf", timeout=timeout_s * 1000
                 )
@@ -137,9 +142,14 @@ def summary_ms(values: Sequence[float]) -> str:
 def run_speed(args: argparse.Namespace, speed: float) -> None:
     with serve_tour(args.tour, args.particles) as served:
         served.control("speed", factor=speed)
+        if args.paused:  # the engine idle: what the viewer's own path costs
+            time.sleep(10)
+            served.control("pause")
         before = served.info()
         texts = utterance_texts(args.utterances)
-        acks, outcomes, missed, rate = measure(served, texts, args.spacing, args.timeout)
+        acks, outcomes, missed, rate = measure(
+            served, texts, args.spacing, args.timeout, args.paused
+        )
         after = served.info()
     print(
         f"{before['tour']}, {before['particles']} particles, {speed:g}x: nodes "
@@ -163,6 +173,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--tour", default="stata_floor1")
     parser.add_argument("--particles", type=int, default=10)
     parser.add_argument("--timeout", type=float, default=15.0, help="s to wait for a row")
+    parser.add_argument(
+        "--paused", action="store_true", help="pause the replay first: the ack path alone"
+    )
     args = parser.parse_args(argv)
     if not CHROMIUM.exists():
         print(f"{CHROMIUM} is missing: the latency bench needs a browser")
