@@ -134,3 +134,25 @@ def test_an_outcome_shows_without_a_snapshot(server, later):
         assert _wait(lambda: "tour" not in sink.feed.following())
     finally:
         sink.close()
+
+
+def test_a_seek_shows_its_progress_and_ends_on_the_hubs_reset(server, later):
+    from frontend.replay_panel import readout
+
+    info = state(1, reset=False).status  # 40 of 100 messages, t 1.0 of 0..10 s
+    assert readout(info, 0.8).endswith("at 10 %, 12 nodes")
+    hub = EventHub("tour")
+    sink = ViewerSink(server, ViewerCallbacks(events_of=lambda _sid: hub))
+    try:
+        view = sink.add_view(1, server.gui, server.scene)
+        sink.publish(SceneUpdate("tour", later.snapshot, None, (state(1, reset=False),)))
+        sink.render_now()
+        view.choices.seeking_to = 0.8
+        sink.render_now()
+        assert "seeking to 80 %" in view.replay.status.content
+        assert _wait(lambda: "tour" in sink.feed.following())
+        hub.publish(hub.make(type(state(0, True)), status=info, reset=True))  # the seek ended
+        assert _wait(lambda: (sink.render_now() or view.choices.seeking_to) is None)
+        assert "seeking" not in view.replay.status.content
+    finally:
+        sink.close()
