@@ -35,17 +35,21 @@ class Job:
     seed: int
     particles: int
     figure: Path | None  # where the side-by-side map goes; None: no plot
+    modes: tuple[str, ...] = MODES  # a scaling job replays the semantic mode only
 
 
-def plan_tours(quick: bool, workdir: Path) -> dict[str, Path]:
-    """Tour name -> file to replay; in quick mode, prefixes written into ``workdir``."""
+def plan_tours(
+    quick: bool, workdir: Path, quick_tours: dict[str, int | None] | None = None
+) -> dict[str, Path]:
+    """Tour name -> file to replay; in quick mode, prefixes written into ``workdir``
+    (``quick_tours``: name -> messages, QUICK_TOURS unless given)."""
     from core.tours.samples import list_sample_tours, resolve_tour
 
     if not quick:
         return {name: resolve_tour(name) for name in list_sample_tours()}
     return {
         name: truncated_tour(resolve_tour(name), limit, workdir / f"{name}.jsonl.gz")
-        for name, limit in QUICK_TOURS.items()
+        for name, limit in (QUICK_TOURS if quick_tours is None else quick_tours).items()
     }
 
 
@@ -93,6 +97,15 @@ def plan_jobs(
     ]
 
 
+def plan_scaling_jobs(tours: dict[str, Path], counts: list[int]) -> list[Job]:
+    """Seed 0, semantic mode only, per tour and particle count: how many keep up."""
+    return [
+        Job(name, path, 0, count, None, ("semantic",))
+        for count in sorted(counts, reverse=True)
+        for name, path in tours.items()
+    ]
+
+
 def run_mode(
     path: Path, tour: str, seed: int, particles: int, mode: str, duration_s: float
 ) -> tuple[ReplayResult, dict]:
@@ -127,13 +140,20 @@ def run_job(job: Job) -> dict:
 
     duration_s = summarize_tour(job.path).duration_s
     results, records = {}, {}
-    for mode in MODES:
+    for mode in job.modes:
         results[mode], records[mode] = run_mode(
             job.path, job.tour, job.seed, job.particles, mode, duration_s
         )
     figure = None
-    if job.figure is not None:
+    if job.figure is not None and job.modes == MODES:
         from app.plots import plot_side_by_side
 
         figure = str(plot_side_by_side(results["baseline"], results["semantic"], job.figure))
-    return {"tour": job.tour, "seed": job.seed, "figure": figure, **records}
+    return {
+        "tour": job.tour,
+        "seed": job.seed,
+        "particles": job.particles,
+        "scaling": job.modes != MODES,
+        "figure": figure,
+        **records,
+    }

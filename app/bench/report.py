@@ -34,7 +34,8 @@ def machine_section(bench: dict) -> list[str]:
         "## Machine and configuration",
         "",
         f"- {machine['platform']}, {machine['cpu_count']} CPUs, Python {machine['python']}, "
-        f"run {machine['date']}; {machine['workers']} jobs at a time",
+        f"run {machine['date']}; {machine['workers']} jobs at a time "
+        f"({run.get('executor', 'process pool')})",
         f"- {versions}",
         f"- {'quick' if run['quick'] else 'full'} run: {run['particles']} particles, "
         f"seeds 0..{run['seeds'] - 1}, {run['elapsed_s']:.0f} s in all; messages per tour "
@@ -47,6 +48,34 @@ def machine_section(bench: dict) -> list[str]:
         "```",
         "",
     ]
+
+
+def scaling_section(bench: dict) -> list[str]:
+    """Per tour, the semantic replay speed at each particle count of ``--scaling`` and the
+    largest count that keeps up with real time (seed 0)."""
+    scaling = bench.get("scaling")
+    if not scaling:
+        return []
+    counts = bench["bench"]["scaling_particles"]
+    lines = [
+        "## Particles that keep up with real time",
+        "",
+        "Semantic mode, seed 0: replay speed (tour duration / wall time) and mean node "
+        "latency at each particle count, and the largest count with speed >= 1.",
+        "",
+        "| tour | " + " | ".join(f"{n} particles" for n in counts) + " | largest real time |",
+        "|---|" + "---|" * (len(counts) + 1),
+    ]
+    for tour, block in scaling.items():
+        cells = [
+            f"{block['counts'][str(n)]['replay_speed']:.1f}x, "
+            f"{block['counts'][str(n)]['node_latency_ms']['mean']:.0f} ms"
+            if str(n) in block["counts"]
+            else "-"
+            for n in counts
+        ]
+        lines.append(f"| {tour} | " + " | ".join(cells) + f" | {block['largest_real_time']} |")
+    return [*lines, ""]
 
 
 def _json(value: dict) -> str:
@@ -79,6 +108,7 @@ def write_report(bench: dict, runs: list[dict], path: Path) -> Path:
             else []
         ),
         *speed_section(tours),
+        *scaling_section(bench),
         *delay_section(tours),
         *accuracy_section(tours),
         *grounding_section(tours),

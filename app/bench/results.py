@@ -91,15 +91,35 @@ def _version(package: str) -> str | None:
 
 
 def bench_document(runs: list[dict], particles: int, run_info: dict, workers: int) -> dict:
-    """bench.json: machine, effective config, how it ran, per-tour results."""
+    """bench.json: machine, effective config, how it ran, per-tour results, and with
+    scaling runs (``plan_scaling_jobs``) how many particles keep up with real time."""
     from core.config import EngineConfig
 
-    return {
+    scaling = [run for run in runs if run.get("scaling")]
+    document = {
         "machine": machine_info(workers),
         "config": EngineConfig(particles=particles).model_dump(),
         "bench": run_info,
-        "tours": summarize_runs(runs),
+        "tours": summarize_runs([run for run in runs if not run.get("scaling")]),
     }
+    return document | ({"scaling": scaling_block(scaling)} if scaling else {})
+
+
+def scaling_block(runs: list[dict]) -> dict:
+    """Per tour: each particle count's semantic replay speed and node latency, and the
+    largest count that keeps up with real time (replay speed >= 1; None: not even one)."""
+    tours: dict[str, dict] = {}
+    for run in sorted(runs, key=lambda run: (run["tour"], run["particles"])):
+        counts = tours.setdefault(run["tour"], {"counts": {}})["counts"]
+        record = run["semantic"]
+        counts[str(run["particles"])] = {
+            "replay_speed": record["replay_speed"],
+            "node_latency_ms": record["latency_ms"],
+        }
+    for block in tours.values():
+        keeping = [int(n) for n, v in block["counts"].items() if v["replay_speed"] >= 1.0]
+        block["largest_real_time"] = max(keeping) if keeping else None
+    return tours
 
 
 def summary_line(tour: str, mode: str, block: dict) -> str:

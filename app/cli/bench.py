@@ -25,6 +25,8 @@ def _bench(args: argparse.Namespace) -> int:
             Path(args.out) if args.out else None,
             Path(args.report) if args.report else None,
             progress=progress,
+            ray_address=args.ray,
+            scaling=[int(n) for n in args.scaling.split(",") if n] if args.scaling else None,
         )
     print(text)
     return code
@@ -42,4 +44,17 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     bench.add_argument("--seeds", type=int, default=3)
     bench.add_argument("--out", default="bench.json", help="JSON results")
     bench.add_argument("--report", help="Markdown report, e.g. docs/BENCHMARKS.md")
+    bench.add_argument(
+        "--scaling",
+        metavar="COUNTS",
+        help="particle counts, e.g. 10,30,100: the largest that keeps up with real time",
+    )
+    bench.add_argument(
+        "--ray",
+        nargs="?",
+        const="local",
+        metavar="ADDRESS",
+        help="run the jobs on Ray: a local instance without ADDRESS, else that cluster "
+        "(e.g. auto, ray://head:10001); needs the 'ray' extra",
+    )
     bench.set_defaults(run=_bench)

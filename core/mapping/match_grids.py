@@ -21,7 +21,7 @@ import cv2
 import numpy as np
 
 from core.mapping.local_maps import rasterize_points
-from core.mapping.match_kernels import pool_levels, stamp_field, window_sums
+from core.mapping.match_kernels import cells_of_points, pool_levels, stamp_field, window_sums
 
 FIELD_SCALE = 255  # a query point exactly on a reference point scores this much
 _MARGIN_SIGMAS = 4.0  # the field is cut to 0 beyond this many sigmas (exp(-8) ~ 3e-4)
@@ -85,9 +85,20 @@ def point_cells(
     points_query: np.ndarray,
     thetas_rad: np.ndarray,
     t_ref_query_xy: np.ndarray,
+    compiled: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Field cells (rows, cols), each (angles, n) int64, of query points (n, 2) placed
-    with rotation thetas_rad (angles,) and translation t_ref_query_xy (2,)."""
+    with rotation thetas_rad (angles,) and translation t_ref_query_xy (2,).
+    ``compiled``: the same cells from ``match_kernels.cells_of_points``."""
+    if compiled:
+        return cells_of_points(
+            np.cos(thetas_rad),
+            np.sin(thetas_rad),
+            np.ascontiguousarray(points_query, dtype=np.float64),
+            float(t_ref_query_xy[0] - field.origin_xy[0]),
+            float(t_ref_query_xy[1] - field.origin_xy[1]),
+            float(field.resolution_m),
+        )
     c, s = np.cos(thetas_rad)[:, None], np.sin(thetas_rad)[:, None]
     qx, qy = points_query[:, 0][None, :], points_query[:, 1][None, :]
     x = c * qx - s * qy + (t_ref_query_xy[0] - field.origin_xy[0])

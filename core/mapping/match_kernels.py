@@ -159,3 +159,28 @@ def pool_levels(values: np.ndarray, top: int) -> np.ndarray:
             for c in range(n_cols):
                 current[r, c] = across[r, c]
     return levels
+
+
+@numba.njit(nogil=True, cache=True)
+def cells_of_points(
+    cos_t: np.ndarray,
+    sin_t: np.ndarray,
+    points: np.ndarray,
+    shift_x: float,
+    shift_y: float,
+    resolution_m: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Field cells (rows, cols), each (angles, n) int64, of points (n, 2) rotated by each
+    angle (cos_t, sin_t (angles,)) and shifted; the float operations of
+    ``match_grids.point_cells`` in its order, so the cells are the same."""
+    rows = np.empty((cos_t.shape[0], points.shape[0]), dtype=np.int64)
+    cols = np.empty((cos_t.shape[0], points.shape[0]), dtype=np.int64)
+    for a in range(cos_t.shape[0]):
+        c, s = cos_t[a], sin_t[a]
+        for p in range(points.shape[0]):
+            qx, qy = points[p, 0], points[p, 1]
+            x = c * qx - s * qy + shift_x
+            y = s * qx + c * qy + shift_y
+            rows[a, p] = np.int64(np.floor(y / resolution_m))
+            cols[a, p] = np.int64(np.floor(x / resolution_m))
+    return rows, cols

@@ -93,7 +93,8 @@ class PoseGraph:
         self._relatives = {}
         estimate = self._isam.calculateEstimate()
         count = self.node_count + values.size()
-        self._poses = np.array([_array(estimate.atPose2(k)) for k in range(count)])
+        # keys are 0..count-1, and extractPose2 lists (x, y, theta) in key order
+        self._poses = np.asarray(gtsam.utilities.extractPose2(estimate)).reshape(count, 3)
 
     def poses(self) -> np.ndarray:
         """Mean node poses T_world_node, shape (n, 3). A copy: callers cannot mutate us."""

@@ -91,9 +91,9 @@ class ScanMatcher:
         """Best T_ref_query within prior +- window (half_x_m, half_y_m, half_theta_rad),
         under a Gaussian heading prior of ``heading_sigma_rad`` when given."""
         field, search, points = _prepare(reference, query, prior, window, self.config, self._memo)
-        rows, cols = point_cells(field, points, search.thetas, search.t_xy)
-        penalty = _heading_penalty(search, len(points), heading_sigma_rad, self.config)
         compiled = self.config.kernels == "compiled"
+        rows, cols = point_cells(field, points, search.thetas, search.t_xy, compiled)
+        penalty = _heading_penalty(search, len(points), heading_sigma_rad, self.config)
         found = branch_and_bound(
             field,
             rows,
@@ -243,10 +243,10 @@ def _covariance(
     cells = stride_t * np.arange(-4, 5)
     d_theta = stride_a * angle_step * np.arange(-3, 4)
     points = points_query[:: max(1, len(points_query) // config.covariance_points)]
-    rows, cols = point_cells(field, points, pose[2] + d_theta, pose[:2])
+    compiled = config.kernels == "compiled"
+    rows, cols = point_cells(field, points, pose[2] + d_theta, pose[:2], compiled)
     grid_r, grid_c = np.meshgrid(cells, cells, indexing="ij")
     offsets_rc = np.stack([grid_r.ravel(), grid_c.ravel()], axis=1)
-    compiled = config.kernels == "compiled"
     scores = all_field_sums(field, rows, cols, offsets_rc, compiled) / (FIELD_SCALE * len(points))
     weights = np.exp((scores - scores.max()) / config.covariance_temperature).ravel()
     samples = np.column_stack(

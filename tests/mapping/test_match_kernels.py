@@ -35,6 +35,17 @@ def test_stamped_field_equals_the_distance_transform_field(seed: int) -> None:
         assert stamped.values.max() == 255
 
 
+def test_compiled_point_cells_are_the_numpy_cells() -> None:
+    rng = np.random.default_rng(5)
+    field = likelihood_field(rng.uniform(-5, 5, (50, 2)), 0.05, 0.1)
+    for _ in range(20):
+        points = rng.uniform(-12, 12, (300, 2))
+        thetas, t_xy = rng.uniform(-np.pi, np.pi, 40), rng.uniform(-3, 3, 2)
+        compiled = point_cells(field, points, thetas, t_xy, compiled=True)
+        reference = point_cells(field, points, thetas, t_xy)
+        assert all(np.array_equal(a, b) for a, b in zip(compiled, reference))
+
+
 def test_pooled_levels_hold_the_window_maximum() -> None:
     field = likelihood_field(np.random.default_rng(3).uniform(-1, 1, (40, 2)), 0.05, 0.1)
     levels, size = pooled_levels(field, 3), 8
