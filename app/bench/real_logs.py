@@ -19,13 +19,16 @@ MODES = ("semantic", "baseline")
 
 
 def _closures(metrics: dict) -> tuple[str, str]:
-    """(accepted loop closures, disagreeing / checked) as mean ± std text."""
+    """(accepted loop closures, disagreeing / checked) as mean ± std text; with the count
+    of false measurements among them when the run recorded it."""
     check = metrics.get("loop_closures", {})
     disagree = (
         f"{pm(check['disagree'], digits=1)} of {pm(check['checked'], digits=1)}"
         if "checked" in check
         else "no reference"
     )
+    if "checked" in check and "disagree_measured" in check:
+        disagree += f" ({pm(check['disagree_measured'], digits=1)} measured off)"
     return pm(check.get("accepted"), digits=1), disagree
 
 
@@ -59,7 +62,8 @@ def real_logs_section(tours: dict, runs: list[dict], folder: Path) -> list[str]:
         "not surveyed truth; each node at its first scan with a reference pose, rigidly "
         "aligned). Relation error: Kümmerle et al. 2009's mean translational error on the "
         "Freiburg relations (ACES only). A loop closure disagrees when the estimate's "
-        "relative pose of its two nodes is off the reference's by more than 0.5 m or 5°. "
+        "relative pose of its two nodes is off the reference's by more than 0.5 m or 5°; "
+        '"measured off" counts those whose matched relative pose itself is that far off. '
         "Latency per node in ms. Kümmerle et al. 2009 published the mean translational "
         "relation error (m) of scan matching / RBPF (GMapping) / graph mapping on each log.",
         "",

@@ -24,7 +24,7 @@ import numpy as np
 
 from core.evaluation.ground_truth import GroundTruth
 from core.mapping.snapshot import EdgeSnapshot, ParticleSnapshot, Snapshot
-from core.se2 import between, compose, wrap_angle
+from core.se2 import between, compose, inverse, wrap_angle
 
 REVISIT_RADIUS_M = 3.0
 EDGE_ERROR_M = 2.0
@@ -237,10 +237,17 @@ def reference_ate_rmse(T_world_nodes: np.ndarray, truth: GroundTruth) -> float:
     return ate_rmse(estimated[:, :2], truth.reference_poses[truth.referenced, :2])
 
 
-def loop_closure_check(particle: ParticleSnapshot, truth: GroundTruth) -> dict[str, int]:
+def loop_closure_check(
+    particle: ParticleSnapshot,
+    truth: GroundTruth,
+    measured: dict[tuple[int, int], tuple[np.ndarray, float]] | None = None,
+) -> dict[str, int]:
     """Accepted loop closures by kind; with a reference, how many were checked (both nodes
     referenced) and how many disagree: the estimate's relative pose between the two
-    reference scans is more than LOOP_ERROR_M / LOOP_ERROR_RAD from the reference's."""
+    reference scans is more than LOOP_ERROR_M / LOOP_ERROR_RAD from the reference's. With
+    ``measured`` (the verifier's accepted T_old_new by pair), ``disagree_measured`` counts
+    the closures whose measurement itself is that far off: false matches, as opposed to
+    right ones that the rest of the graph pulls away."""
     loops = [edge for edge in particle.edges if edge.kind != "temporal"]
     report = {
         "accepted": len(loops),
@@ -251,6 +258,12 @@ def loop_closure_check(particle: ParticleSnapshot, truth: GroundTruth) -> dict[s
     estimated = reference_scan_poses(particle.poses(), truth)
     checked = [edge for edge in loops if truth.referenced[edge.i] and truth.referenced[edge.j]]
     wrong = [edge for edge in checked if _disagrees(estimated, truth.reference_poses, edge)]
+    if measured is not None:
+        report["disagree_measured"] = sum(
+            _measurement_disagrees(measured[edge.i, edge.j][0], truth, edge)
+            for edge in checked
+            if (edge.i, edge.j) in measured
+        )
     return report | {
         "checked": len(checked),
         "disagree": len(wrong),
@@ -262,10 +275,21 @@ def loop_closure_check(particle: ParticleSnapshot, truth: GroundTruth) -> dict[s
 
 
 def _disagrees(estimated: np.ndarray, reference: np.ndarray, edge: EdgeSnapshot) -> bool:
-    error = between(
-        between(reference[edge.i], reference[edge.j]),
-        between(estimated[edge.i], estimated[edge.j]),
+    return _off(
+        between(reference[edge.i], reference[edge.j]), between(estimated[edge.i], estimated[edge.j])
     )
+
+
+def _measurement_disagrees(T_i_j: np.ndarray, truth: GroundTruth, edge: EdgeSnapshot) -> bool:
+    """Whether a measured node-to-node pose, taken to the two reference scans, is off."""
+    T_ref_i, T_ref_j = truth.T_node_reference[edge.i], truth.T_node_reference[edge.j]
+    measured = compose(compose(inverse(T_ref_i), T_i_j), T_ref_j)
+    reference = truth.reference_poses
+    return _off(between(reference[edge.i], reference[edge.j]), measured)
+
+
+def _off(expected: np.ndarray, got: np.ndarray) -> bool:
+    error = between(expected, got)
     return (
         math.hypot(error[0], error[1]) > LOOP_ERROR_M or abs(wrap_angle(error[2])) > LOOP_ERROR_RAD
     )

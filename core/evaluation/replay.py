@@ -139,7 +139,7 @@ def evaluate(engine: Engine, snapshot: Snapshot, truth: GroundTruth) -> dict:
         if summary["descriptions"]:
             metrics["allocentric"] = summary
     if top.nodes:
-        metrics["loop_closures"] = loop_closure_check(top, truth)
+        metrics["loop_closures"] = loop_closure_check(top, truth, engine.verifier.measured)
     if truth.relations:
         metrics["relation_error"] = relation_error(
             robot_poses(engine, top.poses()), list(truth.relations)

@@ -158,3 +158,13 @@ def local_map_from_points(
     for points_base, T_node_base in scans:
         chunks.append(transform_points(points_base, T_node_base))
     return LocalMap(voxel_downsample(np.concatenate(chunks), voxel_m))
+
+
+def merged_map(
+    maps: Sequence[LocalMap], T_centre_maps: Sequence[PoseLike], voxel_m: float = DEFAULT_VOXEL_M
+) -> LocalMap:
+    """Several local maps joined in one frame: each map's points through its pose in that
+    frame (the centre node's), the union voxel-downsampled at ``voxel_m``."""
+    return local_map_from_points(
+        [(m.points_node, T) for m, T in zip(maps, T_centre_maps, strict=True)], voxel_m
+    )

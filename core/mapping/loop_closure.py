@@ -6,6 +6,14 @@ kept when its score is high enough and the matched transform is plausible under 
 distribution (eq. 22's Gaussian). Results are cached by pair, prior and window, so
 particles that share a topology share the work.
 
+What is matched is two submaps, not two single local maps: the old node's map joined with
+its neighbours' on each side, and the new node's with the ones before it, each placed by
+the front end's trajectory (sensor processing, the same for every particle). A revisit
+seldom passes the same spot at the same heading; a single node's map then shares too
+little with the new one (on real 180 degree scans, across a turn) to reach ``min_score``,
+and the neighbours add the walls seen just before and after. The free-space check stays
+on the two nodes' own maps: their seen area is a star around each node's origin.
+
 Frames: ``T_old_new`` is the new node's pose in the old node's frame. GTSAM covariances
 live in the tangent space at T_old_new (translation in the new node's frame); windows,
 matcher covariances and gating use the old node's frame; ``to_reference`` converts.
@@ -20,12 +28,20 @@ import numpy as np
 
 from core.config import MatcherSettings, OdometryModel
 from core.mapping.covariances import odometry_covariance, to_reference, to_tangent
+from core.mapping.local_maps import LocalMap, merged_map
 from core.mapping.map_consistency import SeenSpace, seen_space, violation_share
 from core.mapping.nodes import Node
 from core.mapping.pose_graph import Constraint, PoseGraph
 from core.mapping.proposals import Candidate
 from core.mapping.scan_matching import MatchResult, ScanMatcher
 from core.se2 import between, wrap_angle
+
+# Loop closures match submaps: a node's local map joined with this many neighbours on
+# each side (the new node: those before it), placed by the front end's trajectory; 0:
+# single local maps. On ACES (seeds 0/1/2) one neighbour took the accepted closures from
+# 10/11/10 to 17/15/20 and the relation error from 0.064/0.071/0.076 to 0.062/0.051/0.051 m.
+SUBMAP_NEIGHBOURS = 1
+SUBMAP_MEMO = 512  # submaps kept (old and new roles of the most recent nodes)
 
 
 @dataclass(frozen=True)
@@ -56,7 +72,13 @@ def log_likelihood(graph: PoseGraph, measurement: Measurement) -> float:
 class LoopClosureVerifier:
     """Scan-matches candidates and gates them; caches matches shared across particles."""
 
-    def __init__(self, matcher: ScanMatcher, settings: MatcherSettings, gate: float) -> None:
+    def __init__(
+        self,
+        matcher: ScanMatcher,
+        settings: MatcherSettings,
+        gate: float,
+        submap_neighbours: int = SUBMAP_NEIGHBOURS,
+    ) -> None:
         self.matcher = matcher
         self.coarse = ScanMatcher(
             matcher.config.model_copy(
@@ -69,8 +91,14 @@ class LoopClosureVerifier:
         )
         self.settings = settings
         self.gate = gate
+        self.submap_neighbours = submap_neighbours
         self._cache: dict[tuple, MatchResult] = {}
         self._seen: dict[int, SeenSpace] = {}
+        self._submaps: dict[tuple[int, bool], LocalMap] = {}
+        # accepted T_old_new by (old, new), the best-scoring of any particle: what the
+        # evaluation checks against a reference (a particle's estimate also moves with
+        # every other edge)
+        self.measured: dict[tuple[int, int], tuple[np.ndarray, float]] = {}
         self.matches_run = 0
 
     def window(self, covariance_ref: np.ndarray, limit_m: float) -> tuple[float, float, float]:
@@ -99,7 +127,12 @@ class LoopClosureVerifier:
         region = self.search_region(mean, self.window(predicted_ref, self._limit(candidate)))
         if region is None:
             return None
-        result = self._match(old, new, *region)
+        result = self._match(
+            self._submap(nodes, old.id, True),
+            self._submap(nodes, new.id, False),
+            (old.id, new.id),
+            *region,
+        )
         if (
             result.score < self.settings.min_score
             or np.hypot(*result.pose[:2]) > self.settings.max_loop_length_m
@@ -112,6 +145,9 @@ class LoopClosureVerifier:
         distance2 = float(innovation @ np.linalg.solve(combined, innovation))
         if distance2 > self.gate:
             return None
+        pair = (candidate.old, candidate.new)
+        if pair not in self.measured or result.score > self.measured[pair][1]:
+            self.measured[pair] = (np.asarray(result.pose, dtype=float), result.score)
         return Measurement(
             candidate,
             np.asarray(result.pose, dtype=float),
@@ -156,13 +192,38 @@ class LoopClosureVerifier:
         half = (high - low) / 2
         return centre, (float(half[0]), float(half[1]), window[2])
 
+    def _submap(self, nodes: list[Node], k: int, as_old: bool) -> LocalMap:
+        """Node k's local map joined with its neighbours' (``loop_submap_nodes`` on each
+        side; as the new node, only those before it), placed by the front end's trajectory.
+        A single node's map overlaps a revisit only where the two passes saw the same walls
+        from nearly the same place; its neighbours add what the robot saw just before and
+        after, which is shared by every particle (front-end poses are not a particle's)."""
+        span = self.submap_neighbours
+        if span == 0:
+            return nodes[k].local_map
+        key = (k, as_old)
+        if key not in self._submaps:
+            last = min(k + span, len(nodes) - 1) if as_old else k
+            members = nodes[max(k - span, 0) : last + 1]
+            T_centre = nodes[k].T_odom_node
+            self._submaps[key] = merged_map(
+                [m.local_map for m in members], [between(T_centre, m.T_odom_node) for m in members]
+            )
+            while len(self._submaps) > SUBMAP_MEMO:
+                self._submaps.pop(next(iter(self._submaps)))
+        return self._submaps[key]
+
     def _match(
-        self, old: Node, new: Node, prior: np.ndarray, window: tuple[float, float, float]
+        self,
+        old: LocalMap,
+        new: LocalMap,
+        pair: tuple[int, int],
+        prior: np.ndarray,
+        window: tuple[float, float, float],
     ) -> MatchResult:
         # coarse keys: particles whose priors differ by centimetres search the same poses
         key = (
-            old.id,
-            new.id,
+            *pair,
             *np.round(prior / [0.25, 0.25, 0.05]).astype(int),
             *np.round(np.array(window) / [0.5, 0.5, 0.1]).astype(int),
         )
@@ -172,19 +233,19 @@ class LoopClosureVerifier:
         return self._cache[key]
 
     def _search(
-        self, old: Node, new: Node, prior: np.ndarray, window: tuple[float, float, float]
+        self, old: LocalMap, new: LocalMap, prior: np.ndarray, window: tuple[float, float, float]
     ) -> MatchResult:
         """Wide windows: a coarse grid first (a clear miss stops there), then the fine grid
         around its best pose."""
         if max(window[:2]) <= self.settings.coarse_above_m:
-            return self.matcher.match(old.local_map, new.local_map, prior, window)
-        coarse = self.coarse.match(old.local_map, new.local_map, prior, window)
+            return self.matcher.match(old, new, prior, window)
+        coarse = self.coarse.match(old, new, prior, window)
         if coarse.score < self.settings.coarse_reject_score:
             return coarse
         step = 2 * self.settings.coarse_resolution_m
         return self.matcher.match(
-            old.local_map,
-            new.local_map,
+            old,
+            new,
             coarse.pose,
             (step, step, max(2 * coarse.angular_step_rad, 0.02)),
         )

@@ -17,7 +17,7 @@ from core.evaluation.metrics import (
 )
 from core.mapping.nodes import Node
 from core.mapping.snapshot import EdgeSnapshot, NodeSnapshot, ParticleSnapshot
-from core.se2 import compose, wrap_angle
+from core.se2 import between, compose, wrap_angle
 from core.tours.format import LaserGeometry, Provenance, TourHeader, TruePoseMessage
 
 HEADER = TourHeader(
@@ -137,3 +137,26 @@ def test_without_reference_poses_only_the_counts_are_reported() -> None:
     truth = TruthRecorder().ground_truth(HEADER, _nodes(), reach_m=20.0)
     check = loop_closure_check(_particle(TRUE_NODES, [(0, 20, "metric")]), truth)
     assert check == {"accepted": 1, "metric": 1, "semantic": 0}
+
+
+def test_a_measured_closure_is_checked_by_its_own_transform() -> None:
+    truth = _truth({3, 12})  # node 3's and 12's reference is their second scan
+    estimate = _moved(TRUE_NODES)
+    estimate[17] = compose(estimate[17], [0.8, 0.0, 0.0])  # the graph pulled node 17 away
+    loops = [(2, 17, "metric"), (3, 12, "semantic")]
+
+    def measured(i: int, j: int, error=(0.0, 0.0, 0.0)) -> np.ndarray:
+        return compose(between(TRUE_NODES[i], TRUE_NODES[j]), error)
+
+    right = {(2, 17): (measured(2, 17), 0.8), (3, 12): (measured(3, 12), 0.7)}
+    check = loop_closure_check(_particle(estimate, loops), truth, right)
+    # the estimate disagrees at (2, 17), but what the matcher measured was right
+    assert check["disagree"] == 1 and check["disagree_measured"] == 0
+    # a measurement 0.6 m off along the corridor, or 6 deg off, is a false closure; a
+    # reference taken at a node's second scan is carried through the node's frame
+    wrong = {(2, 17): (measured(2, 17, (0.6, 0.0, 0.0)), 0.8), (3, 12): right[3, 12]}
+    assert loop_closure_check(_particle(estimate, loops), truth, wrong)["disagree_measured"] == 1
+    turned = {(2, 17): right[2, 17], (3, 12): (measured(3, 12, (0.0, 0.0, 0.105)), 0.7)}
+    assert loop_closure_check(_particle(estimate, loops), truth, turned)["disagree_measured"] == 1
+    # a closure no measurement is known for is not counted either way
+    assert loop_closure_check(_particle(estimate, loops), truth, {})["disagree_measured"] == 0

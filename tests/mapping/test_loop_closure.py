@@ -3,18 +3,25 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from core.config import MatcherSettings
+from core.config import EngineConfig, MatcherSettings
+from core.mapping.front_end import FrontEnd
 from core.mapping.local_maps import LocalMap
 from core.mapping.loop_closure import LoopClosureVerifier, to_reference, to_tangent
 from core.mapping.map_consistency import seen_space, violation_share
-from core.mapping.nodes import Node
+from core.mapping.nodes import Node, NodeBuilder
 from core.mapping.pose_graph import Constraint, PoseGraph
 from core.mapping.proposals import Candidate
 from core.mapping.scan_matching import MatchResult, ScanMatcher
+from core.se2 import between
+from core.tours.io import TourReader
+from core.tours.log_readers.conversion import convert_log
+
+DATA = Path(__file__).parents[1] / "data"
 
 
 def corridor_points(doors_every_m: float = 4.0, half_length_m: float = 10.0) -> np.ndarray:
@@ -26,12 +33,13 @@ def corridor_points(doors_every_m: float = 4.0, half_length_m: float = 10.0) -> 
     return np.vstack([left, right])
 
 
-def node(node_id: int, points: np.ndarray) -> Node:
+def node(node_id: int, points: np.ndarray, pose=(0.0, 0.0, 0.0)) -> Node:
+    """A node with its local map and its pose on the front end's trajectory."""
     return Node(
         id=node_id,
         t=float(node_id),
         t_due=float(node_id),
-        T_odom_node=np.zeros(3),
+        T_odom_node=np.array(pose, dtype=float),
         local_map=LocalMap(points),
     )
 
@@ -67,7 +75,8 @@ def test_real_matcher_finds_the_true_offset_inside_its_window() -> None:
     world = corridor_points(half_length_m=14.0)
     reference = world[np.abs(world[:, 0]) < 12.0]
     query = world[np.abs(world[:, 0] - 1.0) < 8.0] - [1.0, 0.0]  # the node 1 m further on
-    nodes = [node(0, reference), node(1, query)]
+    # the node 1 m on, as the front end placed it (loop closures match submaps built on it)
+    nodes = [node(0, reference), node(1, query, (1.0, 0.0, 0.0))]
     matcher = ScanMatcher(MatcherSettings(max_query_points=1000, min_score=0.5))
     verifier = LoopClosureVerifier(matcher, MatcherSettings(), gate=16.27)
     candidate = Candidate(new=1, old=0, kind="metric", probability=0.5)
@@ -94,3 +103,54 @@ def test_covariance_frames_round_trip() -> None:
     )
     rotated = to_reference(np.diag([4.0, 1.0, 0.1]), math.pi / 2)
     np.testing.assert_allclose(rotated, np.diag([1.0, 4.0, 0.1]), atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def aces_nodes(tmp_path_factory: pytest.TempPathFactory) -> list[Node]:
+    """Nodes every 0.5 m over the real ACES excerpt, placed by the front end: the robot
+    drives 1 m, turns about 130 degrees, and drives on."""
+    tour = tmp_path_factory.mktemp("aces") / "aces_head.jsonl"
+    convert_log(DATA / "aces_head.clf", tour)
+    config = EngineConfig()
+    with TourReader(tour) as reader:
+        front_end = FrontEnd(config.front_end, config.matcher, config.odometry)
+        builder = NodeBuilder(reader.header.laser, 0.5, config.local_map_max_range_m, front_end)
+        nodes = [node for message in reader for node in builder.feed(message)]
+    return nodes
+
+
+def chained_graph(nodes: list[Node], sigma_m: float = 0.2, sigma_rad: float = 0.05) -> PoseGraph:
+    graph = PoseGraph(nodes[0].T_odom_node)
+    for previous, node in zip(nodes, nodes[1:]):
+        step = between(previous.T_odom_node, node.T_odom_node)
+        graph.add_node(
+            Constraint(previous.id, node.id, step, np.diag([sigma_m**2, sigma_m**2, sigma_rad**2]))
+        )
+    return graph
+
+
+def test_submaps_close_across_a_turn_where_single_node_maps_overlap_too_little(
+    aces_nodes: list[Node],
+) -> None:
+    assert len(aces_nodes) >= 5
+    old, new = aces_nodes[0], aces_nodes[4]  # before and after the turn
+    candidate = Candidate(new=new.id, old=old.id, kind="metric", probability=1.0)
+    found = {}
+    for span in (0, 1):
+        settings = MatcherSettings()
+        verifier = LoopClosureVerifier(ScanMatcher(settings), settings, 16.27, span)
+        found[span] = verifier.verify(candidate, chained_graph(aces_nodes), aces_nodes)
+        # the submaps are the nodes' maps joined with their neighbours' (the new node: the
+        # one before it), each placed where the front end put it
+        sizes = (
+            len(verifier._submap(aces_nodes, 0, True)),
+            len(verifier._submap(aces_nodes, 4, False)),
+        )
+        assert (sizes > (len(old.local_map), len(new.local_map))) == (span == 1) or span == 0
+    # node 0's own map shares too little with node 4's to reach min_score; with the walls
+    # its neighbours saw, the match is accepted, where the front end put the two nodes
+    assert found[0] is None
+    assert found[1] is not None and found[1].score >= MatcherSettings().min_score
+    front_end_step = between(old.T_odom_node, new.T_odom_node)
+    offset = between(front_end_step, found[1].T_old_new)
+    assert math.hypot(offset[0], offset[1]) < 0.1 and abs(offset[2]) < math.radians(2.0)
