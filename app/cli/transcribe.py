@@ -34,7 +34,7 @@ def _transcribe(args: argparse.Namespace) -> int:
 
 
 def _bench_speech(args: argparse.Namespace) -> int:
-    from core.speech.benchmark import NOISE_DB, run_benchmark, score
+    from core.speech.benchmark import NOISE_DB, condition_of, run_benchmark, score
     from core.speech.synthesis import available
 
     missing = available()
@@ -52,6 +52,11 @@ def _bench_speech(args: argparse.Namespace) -> int:
 
     results = run_benchmark(args.count, noise, progress)
     print(format_speech_scores(score(results)))
+    if args.by_voice:
+        print()
+        print(format_speech_scores(score(results, lambda c: f"{c.voice} {condition_of(c)}")))
+        print()
+        print(format_speech_scores(score(results, lambda c: f"{c.words_per_minute} wpm")))
     return 0
 
 
@@ -72,12 +77,12 @@ def format_transcript(transcript: Transcript, choice: Choice | None) -> str:
 def format_speech_scores(scores: list[ConditionScores]) -> str:
     """One line per noise condition: WER, parse accuracy spoken/typed, latency."""
     lines = [
-        f"{'condition':<12} {'n':>4} {'WER':>6} {'spoken':>7} {'typed':>6} {'ratio':>6} "
+        f"{'condition':<22} {'n':>4} {'WER':>6} {'spoken':>7} {'typed':>6} {'ratio':>6} "
         f"{'p50 s':>6} {'p95 s':>6}"
     ]
     for s in scores:
         lines.append(
-            f"{s.condition:<12} {s.utterances:>4} {s.word_error_rate:>6.3f} "
+            f"{s.condition:<22} {s.utterances:>4} {s.word_error_rate:>6.3f} "
             f"{s.spoken_accuracy:>7.3f} {s.typed_accuracy:>6.3f} {s.spoken_over_typed:>6.3f} "
             f"{s.latency_p50_s:>6.2f} {s.latency_p95_s:>6.2f}"
         )
@@ -106,4 +111,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     bench.add_argument("--count", type=int, default=160, help="paraphrases per condition")
     bench.add_argument("--clean-only", action="store_true", help="skip the noisy conditions")
     bench.add_argument("--verbose", action="store_true", help="progress on stderr")
+    bench.add_argument(
+        "--by-voice", action="store_true", help="also score per voice and condition, per speed"
+    )
     bench.set_defaults(run=_bench_speech)

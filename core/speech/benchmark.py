@@ -127,15 +127,23 @@ def run_case(recognizer: Recognizer, case: SpokenCase, seed: int = 0) -> CaseRes
     )
 
 
-def score(results: Sequence[CaseResult]) -> list[ConditionScores]:
-    """Scores per noise condition, clean first."""
+def condition_of(case: SpokenCase) -> str:
+    """The noise condition's name: "clean" or "20 dB SNR"."""
+    return "clean" if case.snr_db is None else f"{case.snr_db:g} dB SNR"
+
+
+def score(
+    results: Sequence[CaseResult], group: Callable[[SpokenCase], str] = condition_of
+) -> list[ConditionScores]:
+    """Scores per group of cases (by default the noise condition, clean first); e.g.
+    ``lambda c: f"{c.voice} {condition_of(c)}"`` for where the errors come from."""
     out = []
-    for snr in dict.fromkeys(r.case.snr_db for r in results):
-        rows = [r for r in results if r.case.snr_db == snr]
+    for name in dict.fromkeys(group(r.case) for r in results):
+        rows = [r for r in results if group(r.case) == name]
         latencies = np.array([r.latency_s for r in rows])
         out.append(
             ConditionScores(
-                "clean" if snr is None else f"{snr:g} dB SNR",
+                name,
                 len(rows),
                 sum(r.word_errors for r in rows) / max(sum(r.words for r in rows), 1),
                 float(np.mean([r.spoken_correct for r in rows])),

@@ -65,9 +65,10 @@ class Recognizer:
         return True
 
     def transcribe(self, pcm: bytes) -> Transcript:
-        """The n-best of one whole clip."""
+        """The n-best of one whole clip (normalized over the whole of it, not as it comes:
+        on the spoken sample tour's first clips the live estimate had not settled)."""
         with self.stream() as stream:
-            stream.feed(pcm)
+            stream.feed(pcm, full_utt=True)
             return stream.finish()
 
     def stream(self) -> Stream:
@@ -115,13 +116,14 @@ class Stream:
             self._open = False
         self._recognizer.lock.release()
 
-    def feed(self, pcm: bytes) -> None:
-        """Decode a chunk of 16-bit PCM (an ``AudioError`` if it splits a sample)."""
+    def feed(self, pcm: bytes, full_utt: bool = False) -> None:
+        """Decode a chunk of 16-bit PCM (an ``AudioError`` if it splits a sample);
+        ``full_utt``: the chunk is the whole utterance (normalized over all of it)."""
         check_pcm(pcm)
         pcm = with_floor(pcm, self._rng)
         self._samples += len(pcm) // 2
-        self._recognizer.decoder.process_raw(pcm)
-        self._recognizer.general.process_raw(pcm)
+        self._recognizer.decoder.process_raw(pcm, full_utt=full_utt)
+        self._recognizer.general.process_raw(pcm, full_utt=full_utt)
 
     @property
     def duration_s(self) -> float:

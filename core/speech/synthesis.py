@@ -42,7 +42,7 @@ def speak(text: str, voice: str = "en-us", words_per_minute: int = 160) -> bytes
         raw, clip = Path(folder) / "raw.wav", Path(folder) / "clip.wav"
         _run(["espeak-ng", "-v", voice, "-s", str(words_per_minute), "-w", str(raw), text])
         _run(
-            ["sox", str(raw), "-r", str(SAMPLE_RATE), "-c", "1", "-b", "16", str(clip)]
+            ["sox", "-D", str(raw), "-r", str(SAMPLE_RATE), "-c", "1", "-b", "16", str(clip)]
             + ["pad", str(PAD_S), str(PAD_S)]
         )
         return read_wav(clip)

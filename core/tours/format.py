@@ -1,4 +1,4 @@
-"""The narrated-tour log format, version 1: JSON Lines, optionally gzip.
+"""The narrated-tour log format, versions 1 and 2 (2: utterances may name audio clips).
 
 A tour file is one header line followed by time-ordered messages, one JSON object a line,
 each tagged by ``type``. Every line is a pydantic model below; ``docs/tour_format.md``
@@ -29,7 +29,8 @@ from pydantic import (
 )
 
 FORMAT_NAME: Final = "semantic-maps-tour"
-FORMAT_VERSION: Final = 1
+FORMAT_VERSION: Final = 1  # what tours are written as, unless an utterance names audio:
+AUDIO_VERSION: Final = 2  # the version whose utterances may name an audio clip
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 
@@ -88,7 +89,7 @@ class LaserGeometry(_Value):
 
 
 class FrameConventions(_Value):
-    """The conventions every number in the file follows (fixed for version 1)."""
+    """The conventions every number in the file follows (fixed since version 1)."""
 
     standard: Literal["REP-103"] = "REP-103"
     x_axis: Literal["forward"] = "forward"
@@ -133,7 +134,7 @@ class TourHeader(_Value):
 
     type: Literal["header"] = "header"
     format: Literal["semantic-maps-tour"] = FORMAT_NAME
-    version: Literal[1] = FORMAT_VERSION
+    version: Literal[1, 2] = 1  # FORMAT_VERSION; AUDIO_VERSION when utterances name clips
     name: str = Field(min_length=1)
     description: str = ""
     laser: LaserGeometry
@@ -224,8 +225,8 @@ class SpokenAlternative(_Value):
 
 
 class UtteranceMessage(_Message):
-    """Something the guide said (``speech``, transcribed) or typed. Speech may carry the
-    n-best ``alternatives``, the one ``chosen`` as ``text`` and its ``confidence``; absent,
+    """Said (``speech``) or typed. Speech may carry its n-best ``alternatives``, the one
+    ``chosen`` as ``text``, its ``confidence`` and (version 2) an ``audio`` clip; absent,
     they are left out of the JSON, so older tours are written exactly as before."""
 
     type: Literal["utterance"] = "utterance"
@@ -235,12 +236,13 @@ class UtteranceMessage(_Message):
     confidence: float | None = Field(default=None, ge=0.0, le=1.0)
     alternatives: list[SpokenAlternative] = Field(default=[], max_length=MAX_ALTERNATIVES)
     chosen: int | None = Field(default=None, ge=0, description="index into alternatives")
+    audio: str | None = Field(default=None, min_length=1, description="clip, tour-relative")
 
     @model_validator(mode="after")
     def _speech_fields_fit(self) -> UtteranceMessage:
         spoken = self.confidence is not None or self.alternatives or self.chosen is not None
-        if spoken and self.source != "speech":
-            raise ValueError("confidence, alternatives and chosen need source 'speech'")
+        if (spoken or self.audio is not None) and self.source != "speech":
+            raise ValueError("confidence, alternatives, chosen and audio need source 'speech'")
         if self.chosen is not None and self.chosen >= len(self.alternatives):
             raise ValueError(f"chosen {self.chosen}: only {len(self.alternatives)} alternatives")
         return self
@@ -248,8 +250,8 @@ class UtteranceMessage(_Message):
     @model_serializer(mode="wrap")
     def _without_absent_speech(self, handler: SerializerFunctionWrapHandler) -> dict:
         data = handler(self)
-        for key, absent in (("confidence", None), ("alternatives", []), ("chosen", None)):
-            if data.get(key, absent) == absent:
+        for key in ("confidence", "alternatives", "chosen", "audio"):
+            if data.get(key) in (None, []):
                 data.pop(key, None)
         return data
 
@@ -292,8 +294,5 @@ def tour_json_schema() -> dict:
     line = TypeAdapter(Annotated[TourHeader | Message, Field(discriminator="type")])
     schema = line.json_schema()
     schema["title"] = f"{FORMAT_NAME} v{FORMAT_VERSION} line"
-    schema["description"] = (
-        "One line of a tour file. The first line is a header; every later line is a "
-        "message. Missing scan returns are null."
-    )
+    schema["description"] = "One line of a tour file: a header first, then messages."
     return schema

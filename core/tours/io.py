@@ -13,12 +13,19 @@ import json
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from types import TracebackType
-from typing import IO
+from typing import IO, Any
 
 from pydantic import ValidationError
 
 from core.errors import TourFormatError
-from core.tours.format import MESSAGE_ADAPTER, Message, ScanMessage, TourHeader
+from core.tours.format import (
+    AUDIO_VERSION,
+    MESSAGE_ADAPTER,
+    Message,
+    ScanMessage,
+    TourHeader,
+    UtteranceMessage,
+)
 
 GZIP_MAGIC = b"\x1f\x8b"
 
@@ -93,11 +100,16 @@ class TourReader:
 
     Checks, per line: valid JSON, a known ``type``, every field valid, time non-decreasing,
     and scans with the header's beam count (or their own ``laser``'s, which the model
-    checks). Iterate once; use as a context manager.
+    checks). An utterance naming an ``audio`` clip (version 2) is yielded as heard
+    (``core.speech.tour_clips``: its n-best, no clip) unless ``transcribe`` is False (then
+    as written, so reading and writing back keeps such a file byte for byte). Iterate
+    once; use as a context manager.
     """
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, transcribe: bool = True) -> None:
         self.path = Path(path)
+        self.transcribe = transcribe
+        self._clips: Any = None
         try:
             self._file = _open_text(self.path)
         except OSError as error:
@@ -141,7 +153,26 @@ class TourReader:
                     f"scan: {len(message.ranges)} ranges, the header's laser has {beams} beams",
                 )
             last_t = message.t
+            if isinstance(message, UtteranceMessage) and message.audio is not None:
+                message = self._spoken(message)
             yield message
+
+    def _spoken(self, message: UtteranceMessage) -> UtteranceMessage:
+        if self.header.version < AUDIO_VERSION:
+            where = f"version {self.header.version}"
+            reason = f"utterance: audio needs version {AUDIO_VERSION} (the header says {where})"
+            raise TourFormatError(self.path, self._line_number, reason)
+        if not self.transcribe:
+            return message
+        from core.errors import SemanticMapsError
+        from core.speech.tour_clips import ClipTranscriber
+
+        if self._clips is None:
+            self._clips = ClipTranscriber(self.path.parent)
+        try:
+            return self._clips.transcribe(message)
+        except SemanticMapsError as error:
+            raise TourFormatError(self.path, self._line_number, f"utterance: {error}") from error
 
     def close(self) -> None:
         self._file.close()

@@ -105,6 +105,17 @@ class NarrationEntry(_Spec):
     text: str
     source: Literal["typed", "speech"] = "typed"
     meaning: UtteranceMeaning | None = None
+    audio: str | None = Field(
+        default=None, description="a clip of the text spoken (speech), relative to the tour file"
+    )
+
+
+class SpeechSpec(_Spec):
+    """How ``make-tours`` speaks a narration's clips (espeak-ng; sox without dither, so a
+    clip is made the same each time), written beside the tours."""
+
+    voice: str = "en-us"
+    words_per_minute: int = Field(default=150, gt=0)
 
 
 class NarrationSpec(_Spec):
@@ -149,6 +160,7 @@ class SimulatedRecipe(_Spec):
     seed: int = 0
     license: str = "CC0-1.0"
     attribution: str | None = None
+    speech: SpeechSpec | None = Field(default=None, description="for entries with audio")
 
 
 class ConvertedRecipe(_Spec):

@@ -226,8 +226,8 @@ def test_bad_header(tmp_path: Path, content: str, reason: str) -> None:
 
 
 def test_newer_version_is_refused(tmp_path: Path) -> None:
-    data = json.loads(encode_line(make_header())) | {"version": 2}
-    path = tmp_path / "v2.jsonl"
+    data = json.loads(encode_line(make_header())) | {"version": 3}
+    path = tmp_path / "v3.jsonl"
     path.write_text(json.dumps(data) + "\n")
     with pytest.raises(TourFormatError, match="header: version"):
         TourReader(path)

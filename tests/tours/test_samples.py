@@ -22,6 +22,7 @@ from core.tours.summary import summarize_tour
 EXPECTED = {
     "stata_floor1",
     "stata_floor1_allocentric",
+    "stata_floor1_spoken",
     "stata_floor8",
     "campus_large",
     "offices",

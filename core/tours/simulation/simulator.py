@@ -5,7 +5,9 @@ Messages, merged in time order (ties: odometry, true_pose, scan, utterance):
 * ``odometry`` at ``odometry.rate_hz``: the dead-reckoned pose, odometry frame, from (0, 0, 0);
 * ``scan`` at ``laser.rate_hz``, carrying ``odom``, the dead-reckoned pose at that instant;
 * ``true_pose`` at every scan time, world frame;
-* ``utterance`` when the route reaches the entry's ``at_waypoint`` (or at scan ``at_scan``).
+* ``utterance`` when the route reaches the entry's ``at_waypoint`` (or at scan ``at_scan``);
+  an entry with ``audio`` is spoken by espeak-ng into that clip, beside the sample tours
+  (the recipe folder's parent), and the tour is version 2.
 
 Laser convention: the field of view is split into ``beam_count`` equal sectors and beam k
 points at the centre of sector k, so ``angle_increment = fov / beam_count`` and
@@ -26,6 +28,8 @@ import numpy as np
 
 from core.errors import ConfigError
 from core.tours.format import (
+    AUDIO_VERSION,
+    FORMAT_VERSION,
     LaserGeometry,
     Message,
     OdometryMessage,
@@ -116,7 +120,11 @@ def _utterances(
             )
         messages.append(
             UtteranceMessage(
-                t=float(times[index]), text=entry.text, source=entry.source, meaning=entry.meaning
+                t=float(times[index]),
+                text=entry.text,
+                source="speech" if entry.audio else entry.source,
+                meaning=entry.meaning,
+                audio=entry.audio,
             )
         )
     return messages
@@ -150,6 +158,7 @@ def simulate(recipe: SimulatedRecipe, recipe_dir: Path) -> tuple[TourHeader, lis
     route = load_spec(recipe_dir / recipe.route, RouteSpec)
     narration = load_spec(recipe_dir / recipe.narration, NarrationSpec)
     world = world_from_spec(world_spec, world_path.parent)
+    spoken = _speak_clips(recipe, narration, recipe_dir.parent)
     # 2. Walk the route at the odometry rate; dead-reckon it with drift.
     trajectory = follow_route(
         route, world, recipe.odometry.rate_hz, where=str(recipe_dir / recipe.route)
@@ -168,7 +177,22 @@ def simulate(recipe: SimulatedRecipe, recipe_dir: Path) -> tuple[TourHeader, lis
     messages += _scan_messages(scan_t, ranges, odom_at_scan)
     messages += _utterances(narration, trajectory, scan_t, str(recipe_dir / recipe.narration))
     messages.sort(key=lambda m: (m.t, _ORDER[m.type]))
-    return _header(recipe, recipe_dir, world_spec, laser, world.regions), messages
+    header = _header(recipe, recipe_dir, world_spec, laser, world.regions, spoken)
+    return header, messages
+
+
+def _speak_clips(recipe: SimulatedRecipe, narration: NarrationSpec, tours_dir: Path) -> bool:
+    """Speak the entries that name a clip; whether there were any."""
+    entries = [entry for entry in narration.entries if entry.audio is not None]
+    if not entries:
+        return False
+    if recipe.speech is None:
+        raise ConfigError(f"{recipe.name}: narration names audio clips: give the recipe speech")
+    from core.speech.tour_clips import make_clips
+
+    texts, names = [e.text for e in entries], [e.audio or "" for e in entries]
+    make_clips(texts, tours_dir, names, recipe.speech.voice, recipe.speech.words_per_minute)
+    return True
 
 
 def _header(
@@ -177,8 +201,10 @@ def _header(
     world_spec: object,
     laser: LaserGeometry,
     regions: tuple[Region, ...],
+    spoken: bool = False,
 ) -> TourHeader:
     return TourHeader(
+        version=AUDIO_VERSION if spoken else FORMAT_VERSION,
         name=recipe.name,
         description=recipe.description,
         laser=laser,
