@@ -11,12 +11,14 @@ from x to L's nearest node):
   within 6 m after leaving it, ahead of the robot (cos(θ, exit − r) > 0.3).
   Negative: P misses L, or after > 10 m, or inside < 3 m, or the exit is behind.
 - through: r ∉ L, or r ∈ L ≥ 2 m from c_L ("across the lobby" said in it); P passes
-  through L and f lies within 8 m after it (negative: P misses L or after > 14 m).
+  through L and f lies within 8 m after it (negative: P misses L, after > 14 m, or f on
+  the robot's side of L, cos(r − c_L, f − c_L) > 0.5; said inside L: behind the robot,
+  cos(θ, f − r) < −0.5).
 - across: as through, and f on the opposite side: cos(r − c_L, f − c_L) < −0.5, and when
   r ∈ L also ahead of the robot, cos(θ, f − r) > 0.5 (negative: P misses L, after > 14 m,
   or either cos on the wrong side of 0).
-- past: r as for through, P passes through L, 2 m ≤ after ≤ 15 m (negative: misses L or
-  > 22 m).
+- past: r as for through, P passes through L, 2 m ≤ after ≤ 15 m (negative: misses L,
+  > 22 m, or f on the robot's side of L, as for through).
 - beyond: f in the 90° cone behind c_L as seen from r, 3 m past it and ≤ 20 m from L
   (negative: f not past c_L along r → c_L).
 - near: d_L(f) ≤ 5 m (negative ≥ 10 m); next to: d_L(f) ≤ 3 m and graph distance ≤ 4 m
@@ -124,12 +126,18 @@ def relation_labels(
         side = _cos(xy[r] - c_l, xy - c_l)
         if in_l[r]:  # said inside L: the far side is the one the robot faces
             side = np.maximum(side, -_cos(u_head, xy - xy[r]))
+        # through and past: the figure is beyond the landmark, never back on the robot's side
+        # of it (said inside L, where either side may be ahead: behind the robot)
+        if in_l[r]:
+            behind = _cos(u_head, xy - xy[r]) < -0.5
+        else:
+            behind = _cos(xy[r] - c_l, xy - c_l) > 0.5
         if relation == "through":
-            put(passes & (after <= 8), ~passes | (after > 14))
+            put(passes & (after <= 8), ~passes | (after > 14) | behind)
         elif relation == "across":
             put(passes & (after <= 8) & (side < -0.5), ~passes | (after > 14) | (side > 0))
         else:
-            put(passes & (after >= 2) & (after <= 15), ~passes | (after > 22))
+            put(passes & (after >= 2) & (after <= 15), ~passes | (after > 22) | behind)
     elif relation == "beyond" and np.hypot(*(c_l - xy[r])) >= 3.0:
         u = (c_l - xy[r]) / np.hypot(*(c_l - xy[r]))
         along = (xy - c_l) @ u

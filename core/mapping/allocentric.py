@@ -20,11 +20,13 @@ A description names a figure by its relation to a landmark. For one particle:
   only that place is it. A description of a place never reached stays queued.
 - The description waits in the particle's queue, and is retried whenever the map grows or
   labels change, until it is *settled* (``_settled``): the best figure reaches
-  ``threshold`` (0.2), the robot has left the place where the words were said, and none of
+  ``threshold`` (0.2), the robot has left the place where the words were said, none of
   the newest ``SETTLE_NODES`` fits the words half as well as the best (a place further on
-  might fit better). Anticipatory descriptions, of places not yet in the map, therefore
-  wait until the robot has been there and gone on. Particles may apply a description at
-  different times.
+  might fit better), and the place not yet in the map (``figure_places.with_frontier``, a
+  virtual node a step past the newest, scored by the same model and rules, its figure prior
+  that of an unlabelled node) fits them no better than the best. Anticipatory
+  descriptions, of places not yet in the map, therefore wait until the robot has been
+  there and gone on. Particles may apply a description at different times.
 - Each node then gains Δα = its figure likelihood, where that is within ``RELATIVE_FLOOR``
   of the best and above ``MIN_DELTA``.
 
@@ -46,9 +48,9 @@ from core.language.grounding import (
     load_default,
 )
 from core.language.grounding_graph import GroundingGraph, lane, path_run, within
-from core.language.lexicon import RELATIONS
 from core.language.parser import Clause
 from core.language.relation_geometry import TOO_FAR_M
+from core.mapping.figure_places import NAMED_PLACE_M, figure_places, with_frontier
 from core.mapping.labels import Vocabulary
 from core.mapping.particles import Particle
 
@@ -58,11 +60,6 @@ HERE_NODES = 1  # nodes either side of the robot's that count as where it stands
 LANDMARK_REACH_M = 20.0  # landmarks farther from where the words were said are not meant
 FIGURE_REACH_M = 60.0  # nor are figures farther than this
 SETTLE_NODES = 3  # a likeliest figure among the newest nodes may still be bettered: wait
-# A label names the place around the node that heard it: the nodes within this (half a
-# room; the evaluation counts nodes this close as one place, REVISIT_RADIUS_M).
-NAMED_PLACE_M = 3.0
-# Relations whose figure lies ahead, past or through the landmark, not behind the robot.
-AHEAD = frozenset(RELATIONS) - {"near", "next to"}
 
 
 @dataclass(frozen=True)
@@ -98,11 +95,13 @@ class Grounding:
 
 @dataclass(frozen=True)
 class _Fit:
-    """One description in one particle: figure likelihoods (n,), and the place (n,) bool
-    the guide stood in when saying it (``lane``)."""
+    """One description in one particle: figure likelihoods (n,), the place (n,) bool the
+    guide stood in when saying it (``lane``), and the likelihood that the figure is a place
+    not yet in the map (``with_frontier``)."""
 
     likelihoods: np.ndarray
     place: np.ndarray
+    frontier: float
 
 
 class AllocentricGrounder:
@@ -135,8 +134,9 @@ class AllocentricGrounder:
     def _settled(self, fit: _Fit, description: QueuedDescription, current_node: int) -> bool:
         """A grounding is kept once it is confident (``threshold``) and the map has grown
         past it: the robot left the place where the words were said and went on at least
-        ``SETTLE_NODES``, and none of the newest ``SETTLE_NODES`` fits the words half as
-        well as the best (a place still ahead might fit better)."""
+        ``SETTLE_NODES``, none of the newest ``SETTLE_NODES`` fits the words half as
+        well as the best, and a place not yet in the map would not fit them better (a
+        place still ahead might)."""
         best = fit.likelihoods.max()
         newest = fit.likelihoods[current_node - SETTLE_NODES + 1 :]
         return (
@@ -144,6 +144,7 @@ class AllocentricGrounder:
             and not fit.place[current_node]
             and current_node - description.robot_node >= SETTLE_NODES
             and newest.max() < RELATIVE_FLOOR * best
+            and fit.frontier <= best
         )
 
     def _fit(self, particle: Particle, description: QueuedDescription) -> _Fit | None:
@@ -172,7 +173,12 @@ class AllocentricGrounder:
         if relation is None:  # only allocentric clauses queue, and they all have one
             return None
         size = len(self.vocabulary)
-        poses = particle.pose_graph.poses()
+        n = len(particle.pose_graph.poses())
+        # the last node is the frontier, a place not yet in the map (``with_frontier``)
+        poses, edges = with_frontier(
+            particle.pose_graph.poses(), tuple((e.i, e.j) for e in particle.edges)
+        )
+        heard = (*particle.labels.direct_labels(), frozenset())
         near = np.linalg.norm(poses[:, :2] - poses[description.robot_node, :2], axis=1)
         landmark = self.vocabulary.find(description.clause.landmark or "")
         # the guide points at a landmark in view: labelled nodes near the robot, nearer ones
@@ -182,15 +188,14 @@ class AllocentricGrounder:
         # along that hallway ("the lobby is at the end of the hallway")
         xy, said = poses[:, :2], description.robot_node
         figure = self.vocabulary.find(description.clause.figure)
-        named = np.array([figure in heard for heard in particle.labels.direct_labels()])
+        named = np.array([figure in labels for labels in heard])
         run = path_run(xy, said)
         here = run | (lane(xy, said) & ~within(xy, named, NAMED_PLACE_M))
-        labelled = (
-            particle.labels.evidence(size)[:, landmark] > 0
-            if landmark is not None
-            else np.zeros(len(poses), dtype=bool)
-        )
+        labelled = np.zeros(len(poses), dtype=bool)
+        if landmark is not None:
+            labelled[:n] = particle.labels.evidence(size)[:, landmark] > 0
         candidates = (labelled & (near <= LANDMARK_REACH_M)) | run
+        candidates[n] = False  # the frontier is a figure hypothesis, never a landmark
         p_landmark = np.where(
             candidates,
             _label_probability(particle, landmark, size) * np.exp(-near / LANDMARK_SCALE_M),
@@ -199,7 +204,7 @@ class AllocentricGrounder:
         if not p_landmark.any():
             return None
         p_landmark = p_landmark / p_landmark.sum()
-        graph = GroundingGraph(poses[:, :2], tuple((e.i, e.j) for e in particle.edges), poses[:, 2])
+        graph = GroundingGraph(poses[:, :2], edges, poses[:, 2])
         likelihoods = self.model.figure_likelihoods(
             relation,
             graph,
@@ -214,7 +219,7 @@ class AllocentricGrounder:
         likelihoods[max(here_node - HERE_NODES, 0) : here_node + HERE_NODES + 1] = 0.0
         # ... and it is a place within sight of where the words were said
         likelihoods = np.where(near <= FIGURE_REACH_M, likelihoods, 0.0)
-        allowed = self._figure_places(particle, description, xy, run, named)
+        allowed = figure_places(xy, heard, named, said, run, relation)
         likelihoods = likelihoods * allowed
         # ... and not surely too far from every landmark candidate for "near" / "next to"
         too_far = TOO_FAR_M.get(canonical_relation(relation))
@@ -224,54 +229,27 @@ class AllocentricGrounder:
         # places, one already named so is likelier the figure than one named otherwise
         if likelihoods.any():
             p_figure = np.where(likelihoods > 0, _label_probability(particle, figure, size), 0.0)
-            likelihoods = likelihoods * p_figure / p_figure.max()
-            # a named instance is one place: when the likeliest figure lies in a place named
-            # so, the description is about that place, not also about others that fit
+            in_map = p_figure[:n].max()
+            likelihoods = likelihoods * p_figure / (in_map if in_map > 0 else p_figure.max())
+            # a named instance is one place: when the likeliest figure in the map lies in a
+            # place named so, the description is about that place, not also about others
+            # that fit (the frontier, a place not yet seen, still competes with it)
             best = np.zeros(len(poses), dtype=bool)
-            best[np.argmax(likelihoods)] = True
-            instance = named & within(poses[:, :2], best, NAMED_PLACE_M)
+            best[np.argmax(likelihoods[:n])] = True
+            instance = named & within(xy, best, NAMED_PLACE_M)
             if instance.any():
-                likelihoods = np.where(
-                    within(poses[:, :2], instance, NAMED_PLACE_M), likelihoods, 0.0
-                )
-        return _Fit(likelihoods, here)
-
-    def _figure_places(
-        self,
-        particle: Particle,
-        description: QueuedDescription,
-        xy: np.ndarray,
-        run: np.ndarray,
-        named: np.ndarray,
-    ) -> np.ndarray:
-        """The nodes (n,) bool that may be the figure, given the run of the path the words
-        were said in and the nodes that heard the figure's label (``named``).
-
-        The figure is a place named so (an instance: ``NAMED_PLACE_M`` around a named node)
-        or a new place (first reached after the words, away from every place reached before
-        them), never a place named otherwise; and for relations that point ahead
-        (``AHEAD``), not the run the robot came through into the one the words were said
-        in. A description of a place not yet in the map thus waits for one instead of
-        landing on what exists."""
-        said = description.robot_node
-        heard = particle.labels.direct_labels()
-        otherwise = np.array([bool(labels) for labels in heard], dtype=bool) & ~named
-        instance = within(xy, named, NAMED_PLACE_M)
-        earlier = (np.arange(len(xy)) <= said) & ~instance
-        allowed = (instance | ~within(xy, earlier, NAMED_PLACE_M)) & ~(
-            within(xy, otherwise, NAMED_PLACE_M) & ~instance
-        )
-        start = int(np.argmax(run))  # the first node of the run the words were said in
-        if canonical_relation(description.clause.relation or "") in AHEAD and start > 0:
-            came = path_run(xy, start - 1) & (np.arange(len(xy)) < start)
-            allowed &= ~within(xy, came, NAMED_PLACE_M)
-        return allowed
+                keep = within(xy, instance, NAMED_PLACE_M)
+                keep[n] = True
+                likelihoods = np.where(keep, likelihoods, 0.0)
+        return _Fit(likelihoods[:n], here[:n], float(likelihoods[n]))
 
 
 def _label_probability(particle: Particle, label: int | None, size: int) -> np.ndarray:
-    """p(label) (n,) of every node under its Dirichlet, the vocabulary open: a label never
-    heard (None) has the prior's share of a new one, less at nodes named something."""
+    """p(label) (n + 1,) of every node and the frontier (a node with the prior only) under
+    its Dirichlet, the vocabulary open: a label never heard (None) has the prior's share of
+    a new one, less at nodes named something."""
     alphas = particle.labels.alphas(size)
+    alphas = np.vstack([alphas, np.full((1, alphas.shape[1]), particle.labels.alpha0)])
     totals = alphas.sum(axis=1)
     if label is None:
         return particle.labels.alpha0 / (totals + particle.labels.alpha0)

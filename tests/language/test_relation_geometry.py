@@ -37,3 +37,16 @@ def test_near_is_within_5_m_of_the_landmark_and_not_10_m() -> None:
     assert near[3] == 1 and near[11] == 1 and near[12] == 1
     assert near[13] == -1 and near[0] == 0 and np.all(near[15:] == 0)
     assert np.all(near[HALLWAY] == 0)  # the landmark is not near itself
+
+
+def test_through_and_past_are_beyond_the_landmark_never_back_on_the_robot_s_side() -> None:
+    # a door L (nodes 9-11) in the corridor; the robot at node 6 faces it (+x)
+    door = np.arange(9, 12)
+    tree = shortest_path_tree(GRAPH, 6)
+    for relation in ("through", "past"):
+        found = relation_labels(relation, GRAPH, 6, 0.0, door, False, tree)
+        assert found[13] == 1  # just beyond the door
+        assert np.all(found[:6] == 0)  # behind the robot, on its side of the door
+    # said inside the door, facing on: behind the robot is the near side
+    inside = relation_labels("through", GRAPH, 11, 0.0, door, False, shortest_path_tree(GRAPH, 11))
+    assert inside[14] == 1 and np.all(inside[:8] == 0)
