@@ -56,6 +56,8 @@ def test_machine_and_effective_config_are_recorded(bench) -> None:
         "seeds": 1,
         "elapsed_s": 0,
         "tour_messages": QUICK_TOURS,
+        "executor": "process pool",
+        "scaling_particles": [],
     }
 
 
