@@ -195,9 +195,8 @@ def test_a_place_named_otherwise_is_not_the_figure() -> None:
     particle.labels.observe(2, vocabulary.index("hallway"), 1.0)
     particle.queue.append(describe("The lab is down the hallway", node=3))
     # nodes 4-7 down the corridor, 8-10 into the kitchen and about, 11-15 on down the
-    # corridor, 16-23 the room at its end (the description settles once the newest nodes
-    # fit it less than half as well as the room's entry)
-    steps = [STEP] * 4 + [TURN, STEP, AROUND, TURN] + [STEP] * 5 + [TURN] + [STEP] * 7
+    # corridor, 16-20 the room at its end
+    steps = [STEP] * 4 + [TURN, STEP, AROUND, TURN] + [STEP] * 5 + [TURN] + [STEP] * 4
     (grounding,) = named_walk(grounder, particle, vocabulary, steps, {9: "kitchen"})
     xy = particle.pose_graph.poses()[:, :2]
     kitchen = np.linalg.norm(xy - xy[9], axis=1)[: len(grounding.deltas())]

@@ -161,14 +161,11 @@ def geometric_examples(tw: TourWorld, rng: np.random.Generator) -> list[tuple]:
     for r in map(int, robots):
         heading, robot_tree = float(tw.heading_rad[r]), feat.tree(r)
         for relation in RELATIONS:
-            # each (robot, relation) draws from its own stream, so a change to one
-            # relation's definition leaves every other relation's examples as they were
-            rng_r = np.random.default_rng(rng.integers(2**63))
             groups = 0
             # the region the robot stands in first: guides often name it (and the engine
             # tries it whether or not it was labelled)
             own = [k for k in region_ids if k == tw.region[r]]
-            for k in own + [k for k in rng_r.permutation(region_ids) if k not in own]:
+            for k in own + [k for k in rng.permutation(region_ids) if k not in own]:
                 nodes = np.flatnonzero(tw.region == k)
                 hallway = any(w in tw.regions[k].type for w in _HALLWAY_WORDS)
                 labels = relation_labels(relation, tw.graph, r, heading, nodes, hallway, robot_tree)
@@ -178,13 +175,13 @@ def geometric_examples(tw: TourWorld, rng: np.random.Generator) -> list[tuple]:
                     continue
                 rows += _group(
                     feat,
-                    rng_r,
+                    rng,
                     relation,
                     r,
                     heading,
                     nodes,
                     positives,
-                    _negatives(labels, in_l, rng_r),
+                    _negatives(labels, in_l, rng),
                     human=False,
                 )
                 groups += 1
