@@ -117,7 +117,8 @@ def closed(
 
 def topology_mass(snapshot: Snapshot, truth: GroundTruth, min_gap: int) -> float:
     events = true_revisits(truth.node_xy, truth.matchable, min_gap)
-    return float(sum(p.weight for p in snapshot.particles if consistent(p, truth, events, min_gap)))
+    mass = sum(p.weight for p in snapshot.particles if consistent(p, truth, events, min_gap))
+    return min(float(mass), 1.0)  # normalized weights can sum to 1 + 1e-16
 
 
 def rigid_alignment(source_xy: np.ndarray, target_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
