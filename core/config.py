@@ -89,6 +89,10 @@ class MatcherSettings(_Section):
         ),
     )
     min_temporal_score: float = Field(default=0.3, description="else use odometry alone")
+    kernels: Literal["compiled", "numpy"] = Field(
+        default="compiled",
+        description="compiled: numba inner loops; numpy: the reference path (same results)",
+    )
 
     @model_validator(mode="after")
     def _check_search(self) -> MatcherSettings:
@@ -205,6 +209,11 @@ class EngineConfig(_Section):
     )
     resample_threshold: float = Field(default=0.5, description="resample when N_eff < this*N")
     local_map_max_range_m: float = 12.0
+    share_particle_work: bool = Field(
+        default=True,
+        description="resampled copies share one pose graph until their edges differ "
+        "(copy-on-write): the same results with less work; False: deep copies",
+    )
     matcher: MatcherSettings = MatcherSettings()
     odometry: OdometryModel = OdometryModel()
     front_end: FrontEndSettings = FrontEndSettings()

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from core.evaluation.stata_directions import DirectionsScores
     from core.language.parser import ParseResult
     from core.language.stata_phrases import PhraseScores
     from core.language.stata_sentences import ParserScores
@@ -35,6 +36,19 @@ def _eval_parser(args: argparse.Namespace) -> int:
     print(f"corpus: {folder}\nsentence level:")
     print(format_sentence_scores(evaluate_parser(sdcs)))
     print(format_phrase_scores(evaluate_phrases(sdcs)))
+    return 0
+
+
+def _eval_directions(args: argparse.Namespace) -> int:
+    from core.evaluation.stata_directions import evaluate_directions
+    from core.evaluation.stata_floor import floor_map
+    from core.language.grounding import GroundingModel, load_default
+    from core.language.stata_corpus import default_corpus_dir, read_corpus
+
+    folder = Path(args.corpus) if args.corpus else default_corpus_dir()
+    model = GroundingModel.load(args.weights) if args.weights else load_default()
+    scores = evaluate_directions(read_corpus(folder), floor_map(1), model)
+    print(f"corpus: {folder}\n{format_directions_scores(scores)}")
     return 0
 
 
@@ -110,6 +124,22 @@ def format_phrase_scores(scores: PhraseScores) -> str:
     )
 
 
+def format_directions_scores(scores: DirectionsScores) -> str:
+    """The followers' scores on the Stata floor-1 directions, one follower a line."""
+    relations = ", ".join(f"{relation} {count}" for relation, count in scores.relations)
+    lines = [
+        f"Stata floor 1: {scores.directions} directions, {scores.groundable_sdcs} SDCs whose "
+        f"landmark the map tags, {scores.model_sdcs} with a model relation ({relations})",
+        f"{'follower':<14} {'within 10 m':>11} {'in region':>10} {'median to goal':>15}",
+    ]
+    for f in scores.followers:
+        lines.append(
+            f"{f.name:<14} {f.success:>11.3f} {f.in_goal_region:>10.3f} {f.median_final_m:>13.1f} m"
+        )
+    lines.append(f"directions where G3 and distance only end apart: {scores.differing}")
+    return "\n".join(lines)
+
+
 def format_fit(fit: GroundingFit, out: Path) -> str:
     """Held-out accuracy per relation, model next to the distance-only rule."""
     lines = [
@@ -143,6 +173,15 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     )
     evaluate.add_argument("--corpus", help="corpus folder (default: the shipped copy)")
     evaluate.set_defaults(run=_eval_parser)
+
+    directions = commands.add_parser(
+        "eval-directions",
+        help="follow the Stata floor-1 route directions with the G3 model and a "
+        "distance-only rule on the real map; score the end against the goal region",
+    )
+    directions.add_argument("--corpus", help="corpus folder (default: the shipped copy)")
+    directions.add_argument("--weights", help="grounding weights (default: the shipped ones)")
+    directions.set_defaults(run=_eval_directions)
 
     train = commands.add_parser(
         "train-grounding",

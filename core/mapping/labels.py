@@ -110,6 +110,10 @@ class NodeLabels:
         changed, self._changed = self._changed, set()
         return changed
 
+    def forget_direct(self, node: int, label: int) -> None:
+        """The node no longer heard ``label`` directly (its utterance was undone)."""
+        self._direct[node] = self._direct[node] - {label}
+
     def directly_observed(self, node: int) -> frozenset[int]:
         return self._direct[node]
 
