@@ -38,10 +38,7 @@ class MatcherSettings(_Section):
     min_angular_step_rad: float = 0.002
     min_points: int = Field(default=10, description="fewer points in a local map: no match")
     max_query_points: int | None = Field(
-        default=500,
-        description=(
-            "query points scored per match (adaptive voxel filter); fewer is faster; None: all"
-        ),
+        default=500, description="query points scored per match (voxel filter); None: all"
     )
     covariance_temperature: float = 0.02
     covariance_half_m: float = 0.3
@@ -52,8 +49,7 @@ class MatcherSettings(_Section):
     loop_window_sigmas: float = 3.0
     loop_window_min_m: float = 1.0
     loop_window_max_m: float = Field(
-        default=6.0,
-        description=("distance-based candidates: a local search, as a metric SLAM front end does"),
+        default=6.0, description="distance-based candidates: a local search, as in metric SLAM"
     )
     semantic_window_max_m: float = Field(
         default=60.0,
@@ -64,14 +60,11 @@ class MatcherSettings(_Section):
     )
     loop_window_min_rad: float = 0.3
     coarse_resolution_m: float = Field(
-        default=0.15,
-        description=(
-            "windows wider than coarse_above_m are searched on this grid first, then refined"
-        ),
+        default=0.15, description="windows over coarse_above_m: this grid first, then refined"
     )
     coarse_above_m: float = 0.8
     coarse_reject_score: float = Field(
-        default=0.3, description=("a coarse best below this is a miss: the fine search is skipped")
+        default=0.3, description="a coarse best below this is a miss: the fine search is skipped"
     )
     min_score: float = Field(default=0.45, description="accept a loop closure above this")
     max_free_space_violations: float = Field(
