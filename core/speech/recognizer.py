@@ -1,15 +1,16 @@
 """Offline recognition with pocketsphinx: the domain model first, the general one behind it.
 
-Two pocketsphinx ``Decoder`` objects (the English acoustic model and dictionary the wheel
-ships): one searches "domain", the trigram model of ``core.speech.language_model`` over
-this session's places, the other the general English model. Both decode the audio while it
-arrives; when none of the domain n-best is understood by the parser, the general n-best is
-appended, so speech outside the forms still reaches the guide as words. Decoding the
-general model only after the domain pass failed put a second whole decode between the end
-of speech and the transcript (p95 1.3-1.9 s on the speech benchmark, and on 160 clean
-clips it never gave the parse meant): decoding both as the audio arrives costs the CPU of
-the second decode while the guide speaks instead. Decoders are not thread-safe: every
-utterance holds the recognizer's lock.
+One pocketsphinx ``Decoder`` (the English acoustic model and dictionary the wheel ships)
+holds two searches: "domain", the trigram model of ``core.speech.language_model`` over this
+session's places, and the general English model it was created with. A clip is decoded
+with the domain model while it arrives; when none of its n-best is understood by the
+parser, the same audio is decoded again with the general model and its n-best appended,
+so speech outside the forms still reaches the guide as words (at about twice the cost:
+only then). Decoding the general model alongside, as the audio arrives, was tried and
+measured: on 40 clean benchmark clips in one run the same accuracy (0.75) and WER, latency
+p50/p95 0.07/1.04 s against 0.02/0.10 s for this (the second decoder's CPU is spent on
+every utterance, and under load it falls behind the audio). A decoder is not thread-safe:
+every utterance holds the recognizer's lock.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import numpy as np
 import pocketsphinx
 
 from core.language.parser import parse
-from core.speech.audio import SAMPLE_RATE, check_pcm, with_floor
+from core.speech.audio import check_pcm, duration_s, with_floor
 from core.speech.hypotheses import read_hypotheses
 from core.speech.language_model import DomainModel, build_model
 from core.speech.transcript import Transcript
@@ -44,9 +45,9 @@ class Recognizer:
         # bestpath: word posteriors for confidences; no flat-lexicon pass: a third of the
         # time for the same accuracy on the speech benchmark; dither (seeded: the same clip
         # gives the same words) so digital silence does not upset the features
-        settings = {"bestpath": True, "fwdflat": False, "dither": True, "seed": 1}
-        self.decoder = pocketsphinx.Decoder(**settings, loglevel="FATAL")
-        self.general = pocketsphinx.Decoder(**settings, loglevel="FATAL")
+        self.decoder = pocketsphinx.Decoder(
+            bestpath=True, fwdflat=False, dither=True, seed=1, loglevel="FATAL"
+        )
         self._vocabulary: frozenset[str] = frozenset()
         self.model: DomainModel = self._load(vocabulary)
 
@@ -90,13 +91,13 @@ class Recognizer:
 
 
 class Stream:
-    """One utterance: decoded with both models chunk by chunk as ``feed`` gets them, so
-    ``finish`` at the end of speech only closes the searches. Holds the recognizer's lock
-    from entering to leaving the ``with`` block."""
+    """One utterance: decoded with the domain model chunk by chunk as ``feed`` gets them,
+    so ``finish`` at the end of speech only closes the search. Holds the recognizer's
+    lock from entering to leaving the ``with`` block."""
 
     def __init__(self, recognizer: Recognizer) -> None:
         self._recognizer = recognizer
-        self._samples = 0
+        self._chunks: list[bytes] = []
         self._open = False
         self._rng = np.random.default_rng(0)  # the same clip gives the same words
 
@@ -105,14 +106,12 @@ class Stream:
         decoder = self._recognizer.decoder
         decoder.activate_search(DOMAIN)
         decoder.start_utt()
-        self._recognizer.general.start_utt()
         self._open = True
         return self
 
     def __exit__(self, *exc: object) -> None:
         if self._open:
             self._recognizer.decoder.end_utt()
-            self._recognizer.general.end_utt()
             self._open = False
         self._recognizer.lock.release()
 
@@ -121,25 +120,27 @@ class Stream:
         ``full_utt``: the chunk is the whole utterance (normalized over all of it)."""
         check_pcm(pcm)
         pcm = with_floor(pcm, self._rng)
-        self._samples += len(pcm) // 2
+        self._chunks.append(pcm)
         self._recognizer.decoder.process_raw(pcm, full_utt=full_utt)
-        self._recognizer.general.process_raw(pcm, full_utt=full_utt)
 
     @property
     def duration_s(self) -> float:
         """Seconds of audio fed so far."""
-        return self._samples / SAMPLE_RATE
+        return sum(duration_s(chunk) for chunk in self._chunks)
 
     def finish(self) -> Transcript:
         """The transcript: the domain n-best, then the general model's when none of it is
-        understood."""
-        recognizer, nbest = self._recognizer, self._recognizer.nbest
-        recognizer.decoder.end_utt()
-        recognizer.general.end_utt()
+        understood (the audio decoded again)."""
+        decoder, nbest = self._recognizer.decoder, self._recognizer.nbest
+        decoder.end_utt()
         self._open = False
-        alternatives = read_hypotheses(recognizer.decoder, nbest, "domain")
+        alternatives = read_hypotheses(decoder, nbest, "domain")
         if not any(parse(alternative.text).understood for alternative in alternatives):
+            decoder.activate_search(None)
+            decoder.start_utt()
+            decoder.process_raw(b"".join(self._chunks), full_utt=True)
+            decoder.end_utt()
             texts = {alternative.text for alternative in alternatives}
-            general = read_hypotheses(recognizer.general, nbest, "general")
+            general = read_hypotheses(decoder, nbest, "general")
             alternatives += tuple(a for a in general if a.text not in texts)
         return Transcript(alternatives, self.duration_s)
