@@ -82,6 +82,8 @@ def check_message(message: Message) -> None:
             check_laser(message.laser, "scan.laser")
     elif isinstance(message, UtteranceMessage) and len(message.text) > MAX_UTTERANCE_CHARS:
         raise ProtocolError(f"utterance: text longer than {MAX_UTTERANCE_CHARS} characters")
+    elif isinstance(message, UtteranceMessage) and message.audio is not None:  # a tour's own
+        raise ProtocolError("utterance: an audio clip is for tour files: send its transcript")
 
 
 def check_time(kind: str, t: float, last_t: float | None, horizon_s: float) -> None:

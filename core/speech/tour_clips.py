@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from core.speech.audio import read_wav, write_wav
+from core.speech.audio import AudioError, read_wav, write_wav
 from core.speech.recognizer import Recognizer
 from core.speech.synthesis import speak
 from core.speech.transcript import best_understood
@@ -46,7 +46,10 @@ class ClipTranscriber:
         if self._recognizer is None:  # loaded on the first clip: tours without clips never load it
             self._recognizer = Recognizer(sorted(self.labels))
         self._recognizer.set_vocabulary(self.labels)
-        transcript = self._recognizer.transcribe(read_wav(self.folder / message.audio))
+        clip = (self.folder / message.audio).resolve()
+        if not clip.is_relative_to(self.folder.resolve()):  # a tour (an upload) names its own
+            raise AudioError(f"{message.audio}: a clip must lie in the tour's folder")
+        transcript = self._recognizer.transcribe(read_wav(clip))
         heard = [
             SpokenAlternative(text=a.text, confidence=round(a.confidence, 4), model=a.model)
             for a in transcript.alternatives

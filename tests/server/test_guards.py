@@ -39,6 +39,25 @@ def test_a_foreign_origin_is_refused_with_or_without_tokens(
             assert closed.value.code == 4403
 
 
+def test_the_speech_socket_checks_origin_and_takes_a_subprotocol_token(
+    secured: TestClient,
+) -> None:
+    auth = {"Authorization": "Bearer g-secret"}
+    created = secured.post("/api/sessions", json={"header": HEADER}, headers=auth).json()
+    path = f"/ws/sessions/{created['id']}/speech"
+    with secured.websocket_connect(path, headers={**EVIL, **auth}) as ws:
+        assert "evil.example" in ws.receive_json()["reason"]
+        with pytest.raises(WebSocketDisconnect) as closed:
+            ws.receive_json()
+        assert closed.value.code == 4403
+    with secured.websocket_connect(
+        path, subprotocols=["semantic-maps", "semantic-maps.token.g-secret"]
+    ) as ws:
+        assert ws.accepted_subprotocol == "semantic-maps"
+        ws.send_text(json.dumps({"type": "start"}))
+        assert ws.receive_json() == {"type": "listening"}
+
+
 def test_an_allowed_origin_passes(tmp_path: Path) -> None:
     settings = Settings(particles=1, data_dir=tmp_path, allowed_origins=["http://evil.example"])
     with TestClient(create_app(settings)) as test_client:

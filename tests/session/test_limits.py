@@ -57,6 +57,10 @@ def test_implausible_lasers_are_refused(laser: dict, reason: str) -> None:
         (OdometryMessage(t=0, x=0, y=0, theta=1e300), "theta must be within"),
         (ScanMessage(t=0, ranges=[1.0], odom=Pose2(x=0, y=-1e200, theta=0)), "scan.odom"),
         (UtteranceMessage(t=0, text="gym " * 1000), "longer than 500 characters"),
+        (
+            UtteranceMessage(t=0, text="gym", source="speech", audio="/etc/a.wav"),
+            "audio clip is for tour files",
+        ),
     ],
 )
 def test_implausible_messages_are_refused(message: object, reason: str) -> None:

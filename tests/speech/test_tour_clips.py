@@ -41,6 +41,20 @@ def test_a_version_1_tour_may_not_name_a_clip(tmp_path: Path) -> None:
         list(reader)
 
 
+@pytest.mark.parametrize("clip", ["../outside.wav", "/etc/outside.wav", "a/../../outside.wav"])
+def test_a_clip_outside_the_tours_folder_is_refused(tmp_path: Path, clip: str) -> None:
+    (tmp_path / "outside.wav").write_bytes(b"")  # an upload may not read the server's files
+    folder = tmp_path / "tour"
+    folder.mkdir()
+    said = UtteranceMessage(t=0.0, text="this is the gym", source="speech", audio=clip)
+    write_tour(folder / "tour.jsonl", _header(2), [said])
+    with (
+        TourReader(folder / "tour.jsonl") as reader,
+        pytest.raises(TourFormatError, match="must lie in the tour's folder"),
+    ):
+        list(reader)
+
+
 @needs_synthesis
 def test_a_clip_is_read_as_its_n_best(tmp_path: Path) -> None:
     write_wav(tmp_path / "clip.wav", speak("this is the copy room", "en-us", 150))

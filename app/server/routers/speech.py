@@ -31,9 +31,10 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import FileResponse
 from starlette.applications import Starlette
 
-from app.server.auth import manager_of, settings_of
+from app.server.auth import foreign_origin, manager_of, settings_of
 from app.session.protocol import UtteranceInput
 from app.session.session import Session
+from app.settings import chosen_subprotocol
 from core.errors import SemanticMapsError
 from core.speech.recognizer import Recognizer, Stream
 from core.speech.transcript import Alternative, Choice, best_understood
@@ -95,11 +96,12 @@ async def speech(websocket: WebSocket, session_id: str) -> None:
 
 
 async def _open(websocket: WebSocket, session_id: str) -> Session | None:
-    """Accept, then check the guide token and the session; on refusal an error and a close."""
+    """Accept, then check the Origin, the guide token (header, subprotocol or query) and the
+    session, as the other session sockets do; on refusal an error and a close."""
     settings = settings_of(websocket)
-    await websocket.accept()
+    await websocket.accept(subprotocol=chosen_subprotocol(websocket.headers))
     token = settings.token_from(websocket.headers, websocket.query_params)
-    denied = settings.denial(token, "guide")
+    denied = foreign_origin(websocket, settings) or settings.denial(token, "guide")
     if denied is None:
         try:
             return manager_of(websocket).get(session_id)
