@@ -22,7 +22,10 @@ def clip(tmp_path_factory: pytest.TempPathFactory) -> Path:
     if available() is not None:
         pytest.skip(f"speech synthesis: {available()}")
     path = tmp_path_factory.mktemp("clips") / "welcome.wav"
-    write_wav(path, speak("welcome everyone to the loading dock", "en-us+f3", 180))
+    # en-us+f3 at 180 wpm is heard "we'll come ..." since clips are normalized whole: a
+    # recognition miss kept as a strict xfail in tests/speech/test_recognizer.py; this file
+    # tests the command's output, so it speaks the sentence in the voice heard best
+    write_wav(path, speak("welcome everyone to the loading dock", "en-us", 160))
     return path
 
 
