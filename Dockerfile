@@ -41,6 +41,14 @@ RUN groupadd --system --gid 10001 semantic \
     && mkdir -p /data && chown 10001:10001 /data
 VOLUME ["/data"]
 USER 10001:10001
+# Compile the matcher's numba kernels now, into this user's cache (~/.cache/numba; the
+# installed package is read-only to it; -P: the installed package, not ./core): the first
+# replay of a container does not wait for them
+RUN python -P -c "from itertools import islice; from core.config import EngineConfig; \
+from core.mapping.engine import Engine; from core.tours.io import TourReader; \
+from core.tours.samples import resolve_tour; tour = TourReader(resolve_tour('stata_floor1')); \
+engine = Engine(tour.header, EngineConfig(particles=1)); \
+print(sum(len(engine.feed(m)) for m in islice(tour, 1500)), 'nodes: kernels compiled')"
 
 EXPOSE 8000 8080
 HEALTHCHECK --interval=30s --timeout=5s --start-period=60s --retries=3 \
