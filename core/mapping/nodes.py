@@ -81,6 +81,15 @@ class NodeBuilder:
         self._pending: list[UtteranceMessage] = []
         self._next_id = 0
 
+    def drop_unheard(self, utterance: UtteranceMessage) -> bool:
+        """Take back words not yet in a finished node (undo); whether they were there."""
+        for waiting in (self._open.utterances if self._open else [], self._pending):
+            for k, candidate in enumerate(waiting):
+                if candidate is utterance:
+                    del waiting[k]
+                    return True
+        return False
+
     def feed(self, message: Message) -> Iterator[Node]:
         """Take one message; yields the node it finishes, if any."""
         if isinstance(message, OdometryMessage):

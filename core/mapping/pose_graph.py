@@ -130,6 +130,13 @@ class PoseGraph:
             self._marginals = np.concatenate([self._marginals, np.array(fresh)])
         return self._marginals.copy()
 
+    def current_marginals(self) -> np.ndarray:
+        """Every node's marginal (n, 3, 3) as of now, leaving the cache as it is: what a
+        snapshot reads, so that looking at the map never changes what the engine reads."""
+        cached = self._marginals if self._stale_since is None else self._marginals[:0]
+        fresh = [self.marginal_covariance(k) for k in range(len(cached), self.node_count)]
+        return np.concatenate([cached, np.array(fresh).reshape(-1, 3, 3)])
+
     def joint_covariance(self, i: int, j: int) -> np.ndarray:
         """6x6 joint covariance of nodes i and j (i's block first)."""
         keys = gtsam.KeyVector([i, j])

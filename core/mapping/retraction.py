@@ -53,7 +53,7 @@ class Retraction:
 def retract(engine: Engine, utterance: UtteranceMessage) -> Retraction | None:
     """Take ``utterance`` (the very object fed) out of the engine; None if it never reached
     it. Every particle loses the utterance's Δα, its queued descriptions and its groundings."""
-    if _drop_unfinished(engine, utterance):
+    if engine.builder.drop_unheard(utterance):  # still in the node being built
         return Retraction(utterance.text, None)
     node = _node_of(engine, utterance)
     if node is None:
@@ -68,18 +68,6 @@ def retract(engine: Engine, utterance: UtteranceMessage) -> Retraction | None:
         q, g = _retract_descriptions(particle, engine.vocabulary, descriptions)
         queued, grounded = queued + q, grounded + g
     return Retraction(utterance.text, node, labels, queued, grounded)
-
-
-def _drop_unfinished(engine: Engine, utterance: UtteranceMessage) -> bool:
-    """Remove the utterance from the node being built (or waiting for the first one)."""
-    builder = engine.builder
-    open_node = builder._open  # the node builder's own lists: the words are not heard yet
-    for waiting in (open_node.utterances if open_node else [], builder._pending):
-        for k, candidate in enumerate(waiting):
-            if candidate is utterance:
-                del waiting[k]
-                return True
-    return False
 
 
 def _node_of(engine: Engine, utterance: UtteranceMessage) -> int | None:

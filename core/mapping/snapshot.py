@@ -12,7 +12,6 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from core.mapping.particles import Particle, normalized_weights
-from core.mapping.pose_graph import PoseGraph
 
 
 @dataclass(frozen=True)
@@ -81,16 +80,6 @@ class Snapshot:
         return asdict(self)
 
 
-def _fresh_marginals(graph: PoseGraph) -> np.ndarray:
-    """Every node's marginal covariance (n, 3, 3) as of now, read without touching the
-    graph's marginal cache: taking a snapshot must not change what the engine reads later
-    (its cache refreshes on its own schedule), so a run's map does not depend on when or how
-    often it was looked at (a restored session publishes at other times)."""
-    cached = graph._marginals if graph._stale_since is None else graph._marginals[:0]
-    fresh = [graph.marginal_covariance(k) for k in range(len(cached), graph.node_count)]
-    return np.concatenate([cached, np.array(fresh).reshape(-1, 3, 3)])
-
-
 def _node_snapshots(
     particle: Particle, times: list[float], vocabulary: tuple[str, ...], with_covariance: bool
 ) -> tuple[NodeSnapshot, ...]:
@@ -98,7 +87,7 @@ def _node_snapshots(
     distributions = particle.labels.distributions(len(vocabulary))
     evidence = particle.labels.evidence(len(vocabulary))
     covariances = (
-        _fresh_marginals(particle.pose_graph)
+        particle.pose_graph.current_marginals()
         if with_covariance
         else np.full((len(poses), 3, 3), np.nan)
     )
