@@ -34,7 +34,7 @@ def _transcribe(args: argparse.Namespace) -> int:
 
 
 def _bench_speech(args: argparse.Namespace) -> int:
-    from core.speech.benchmark import NOISE_DB, condition_of, run_benchmark, score
+    from core.speech.benchmark import MODES, NOISE_DB, condition_of, run_benchmark, score
     from core.speech.synthesis import available
 
     missing = available()
@@ -50,14 +50,26 @@ def _bench_speech(args: argparse.Namespace) -> int:
         if args.verbose:
             print(f"  {done} clips decoded", file=sys.stderr)
 
-    results = run_benchmark(args.count, noise, progress)
-    print(format_speech_scores(score(results)))
-    if args.by_voice:
-        print()
-        print(format_speech_scores(score(results, lambda c: f"{c.voice} {condition_of(c)}")))
-        print()
-        print(format_speech_scores(score(results, lambda c: f"{c.words_per_minute} wpm")))
+    modes = MODES if args.lm == "both" else (args.lm,)
+    runs = run_benchmark(args.count, noise, progress, modes)
+    for index, (mode, results) in enumerate(runs.items()):
+        if index:
+            print()
+        spoken = len(results) // len(noise)
+        print(f"language model: {mode} ({_MODE_NOTES[mode]}); {spoken} sentences spoken")
+        print(format_speech_scores(score(results)))
+        if args.by_voice:
+            print()
+            print(format_speech_scores(score(results, lambda c: f"{c.voice} {condition_of(c)}")))
+            print()
+            print(format_speech_scores(score(results, lambda c: f"{c.words_per_minute} wpm")))
     return 0
+
+
+_MODE_NOTES = {
+    "held-out": "built without the spoken sentences and their forms",
+    "in-domain": "built with them, as the live recognizer's model is",
+}
 
 
 def format_transcript(transcript: Transcript, choice: Choice | None) -> str:
@@ -108,7 +120,18 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         "bench-speech",
         help="speak paraphrases with espeak-ng (clean, 20 and 10 dB SNR) and score recognition",
     )
-    bench.add_argument("--count", type=int, default=160, help="paraphrases per condition")
+    bench.add_argument(
+        "--count",
+        type=int,
+        default=160,
+        help="paraphrases per condition (at most the held-out set)",
+    )
+    bench.add_argument(
+        "--lm",
+        choices=("held-out", "in-domain", "both"),
+        default="held-out",
+        help="domain model without the spoken sentences (default), with them, or both in turn",
+    )
     bench.add_argument("--clean-only", action="store_true", help="skip the noisy conditions")
     bench.add_argument("--verbose", action="store_true", help="progress on stderr")
     bench.add_argument(

@@ -8,27 +8,39 @@ accuracy of the same text typed; and latency from the end of speech to the parse
 Audio is fed in ``CHUNK_S`` chunks as it would arrive; latency is what decoding had not
 caught up with when speech ended, plus closing the search, the fallback when needed and
 parsing. The recognizer knows the places of the set (a session knows the labels heard).
+
+The sentences spoken are the held-out half of the paraphrase set
+(``paraphrases.held_out_forms``: every other form of each family, both its fillings, and
+every other written sentence). Mode "held-out" builds the domain model without them, as a
+guide's unseen phrasing meets it; "in-domain" builds it with them (every form, as the live
+recognizer does), which overstates what unseen phrasing gets. Both modes decode the same
+audio, one case after the other.
 """
 
 from __future__ import annotations
 
+import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Iterable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+import pocketsphinx
 
 from core.language.lexicon import tokens
 from core.language.parser import parse
 from core.speech.audio import duration_s
-from core.speech.paraphrases import Meaning, Paraphrase, paraphrase_set
-from core.speech.recognizer import Recognizer
+from core.speech.language_model import DomainModel, build_model
+from core.speech.paraphrases import Meaning, Paraphrase, held_out_forms, paraphrase_set
+from core.speech.recognizer import DOMAIN, Recognizer
 from core.speech.synthesis import VOICES, speak, with_noise
 from core.speech.transcript import best_understood
 
 CHUNK_S = 0.1
 SPEEDS_WPM = (140, 160, 180)
 NOISE_DB: tuple[float | None, ...] = (None, 20.0, 10.0)
+MODES = ("held-out", "in-domain")
 
 
 @dataclass(frozen=True)
@@ -74,10 +86,48 @@ class ConditionScores:
         return self.spoken_accuracy / self.typed_accuracy if self.typed_accuracy else 0.0
 
 
+class HeldOutRecognizer(Recognizer):
+    """A ``Recognizer`` whose domain model is built without the ``held_out`` forms and
+    sentences (``language_model.build_model``'s ``held_out``)."""
+
+    def __init__(self, vocabulary: Iterable[str], held_out: Collection[str]) -> None:
+        self.held_out = frozenset(held_out)
+        super().__init__(vocabulary)
+
+    def _load(self, vocabulary: Iterable[str]) -> DomainModel:
+        decoder = self.decoder
+        model = build_model(
+            vocabulary, lambda word: decoder.lookup_word(word) is not None, self.held_out
+        )
+        with tempfile.TemporaryDirectory() as folder:
+            path = Path(folder) / "domain.arpa"
+            path.write_text(model.arpa)
+            language_model = pocketsphinx.NGramModel(decoder.config, decoder.logmath, str(path))
+        decoder.add_lm(DOMAIN, language_model)
+        self._vocabulary = frozenset(vocabulary)
+        return model
+
+
+def held_out_set() -> list[Paraphrase]:
+    """The meaningful paraphrases of the held-out forms: the sentences the bench speaks."""
+    forms = held_out_forms()
+    return [p for p in paraphrase_set() if p.meaning and p.form in forms]
+
+
+def recognizer_for(mode: str, cases: Sequence[SpokenCase]) -> Recognizer:
+    """The recognizer of a mode ("held-out" or "in-domain") knowing the cases' places."""
+    if mode not in MODES:
+        raise ValueError(f"unknown mode {mode!r}: one of {', '.join(MODES)}")
+    if mode == "in-domain":
+        return Recognizer(vocabulary_of(cases))
+    spoken = {c.paraphrase.text for c in cases}
+    return HeldOutRecognizer(vocabulary_of(cases), held_out_forms() | spoken)
+
+
 def spoken_cases(count: int, noise: Sequence[float | None] = NOISE_DB) -> list[SpokenCase]:
-    """``count`` meaningful paraphrases, spread over the set, each in every noise condition;
-    voices and speeds rotate."""
-    meant = [p for p in paraphrase_set() if p.meaning]
+    """``count`` (at most all) held-out paraphrases, spread over the set, each in every noise
+    condition; voices and speeds rotate."""
+    meant = held_out_set()
     step = max(len(meant) / max(count, 1), 1.0)
     chosen = [meant[int(i * step)] for i in range(min(count, len(meant)))]
     return [
@@ -94,11 +144,17 @@ def vocabulary_of(cases: Sequence[SpokenCase]) -> list[str]:
     return sorted(labels - {"here"})
 
 
-def run_case(recognizer: Recognizer, case: SpokenCase, seed: int = 0) -> CaseResult:
-    """Speak, stream and parse one case."""
+def case_audio(case: SpokenCase, seed: int = 0) -> bytes:
+    """The case spoken (and its noise mixed in)."""
     pcm = speak(case.paraphrase.text, case.voice, case.words_per_minute)
-    if case.snr_db is not None:
-        pcm = with_noise(pcm, case.snr_db, seed)
+    return pcm if case.snr_db is None else with_noise(pcm, case.snr_db, seed)
+
+
+def run_case(
+    recognizer: Recognizer, case: SpokenCase, seed: int = 0, pcm: bytes | None = None
+) -> CaseResult:
+    """Speak (unless ``pcm`` is given), stream and parse one case."""
+    pcm = case_audio(case, seed) if pcm is None else pcm
     chunk = int(CHUNK_S * 16_000) * 2
     with recognizer.stream() as stream:
         started = time.perf_counter()
@@ -159,15 +215,19 @@ def run_benchmark(
     count: int,
     noise: Sequence[float | None] = NOISE_DB,
     progress: Callable[[CaseResult], None] | None = None,
-) -> list[CaseResult]:
-    """Every case of ``spoken_cases(count, noise)`` through one recognizer."""
+    modes: Sequence[str] = ("held-out",),
+) -> dict[str, list[CaseResult]]:
+    """Every case of ``spoken_cases(count, noise)`` through one recognizer per mode; each
+    clip is spoken once and decoded by every mode's recognizer in turn."""
     cases = spoken_cases(count, noise)
-    recognizer = Recognizer(vocabulary_of(cases))
-    results = []
+    recognizers = {mode: recognizer_for(mode, cases) for mode in modes}
+    results: dict[str, list[CaseResult]] = {mode: [] for mode in modes}
     for seed, case in enumerate(cases):
-        results.append(run_case(recognizer, case, seed))
-        if progress is not None:
-            progress(results[-1])
+        pcm = case_audio(case, seed)
+        for mode, recognizer in recognizers.items():
+            results[mode].append(run_case(recognizer, case, seed, pcm))
+            if progress is not None:
+                progress(results[mode][-1])
     return results
 
 

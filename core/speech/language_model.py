@@ -7,13 +7,14 @@ types and synonyms and the session's vocabulary (labels heard so far). Each temp
 filled with a rotating handful of places and each place with a few short frames, so every
 place is seen in every slot's context without the model growing with their product. Words
 the pronouncing dictionary lacks cannot be decoded: their sentences are left out and the
-words reported.
+words reported. ``held_out``: forms and sentences to build it without (the held-out speech
+benchmark speaks them; no sentence of the model equals one of them).
 """
 
 from __future__ import annotations
 
 import io
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass
 
 from pocketsphinx.lm import ArpaBoLM
@@ -43,10 +44,11 @@ class DomainModel:
     unknown_words: tuple[str, ...]
 
 
-def domain_sentences(vocabulary: Iterable[str] = ()) -> list[str]:
-    """Normalized sentences (lower case, no punctuation) in the parser's forms."""
+def domain_sentences(vocabulary: Iterable[str] = (), held_out: Collection[str] = ()) -> list[str]:
+    """Normalized sentences (lower case, no punctuation) in the parser's forms, without the
+    templates and written sentences of ``held_out`` and any sentence equal to one of them."""
     places = _places(vocabulary)
-    templates = _templates()
+    templates = [template for template in _templates() if template not in held_out]
     sentences = {
         _normal(template.format(x=places[i], y=places[-1 - i], X=places[i], x_cut=places[i][:3]))
         for index, template in enumerate(templates)
@@ -55,15 +57,18 @@ def domain_sentences(vocabulary: Iterable[str] = ()) -> list[str]:
     for i, place in enumerate(places):
         other = places[(i + 1) % len(places)]
         sentences |= {_normal(frame.format(x=place, y=other)) for frame in _FRAMES}
-    sentences |= {_normal(text) for text, _ in forms.WRITTEN}
-    sentences |= {_normal(text) for text in forms.REFUSALS}
+    sentences |= {_normal(text) for text, _ in forms.WRITTEN if text not in held_out}
+    sentences |= {_normal(text) for text in forms.REFUSALS if text not in held_out}
+    sentences -= {_normal(text) for text in held_out}
     return sorted(sentence for sentence in sentences if sentence)
 
 
-def build_model(vocabulary: Iterable[str], known: Callable[[str], bool]) -> DomainModel:
+def build_model(
+    vocabulary: Iterable[str], known: Callable[[str], bool], held_out: Collection[str] = ()
+) -> DomainModel:
     """The domain model over ``vocabulary``; ``known(word)``: the dictionary has it."""
     sentences, unknown = [], set()
-    for sentence in domain_sentences(vocabulary):
+    for sentence in domain_sentences(vocabulary, held_out):
         missing = {word for word in sentence.split() if not known(word)}
         unknown |= missing
         if not missing:

@@ -63,6 +63,7 @@ class Paraphrase:
     text: str
     meaning: tuple[Meaning, ...]
     family: str
+    form: str = ""  # the template it was filled from (a written sentence: itself)
 
 
 HALLS = (("hall", "hallway"), ("corridor", "hallway"), ("east wing", "east wing"))
@@ -97,12 +98,32 @@ def paraphrase_set() -> tuple[Paraphrase, ...]:
         out.append(_entry(form, "sided", x=x, y=y, meaning=meaning))
     out += _disfluent()
     out += _run_together()
-    out += [Paraphrase(text, (), "refusal") for text in REFUSALS]
+    out += [Paraphrase(text, (), "refusal", text) for text in REFUSALS]
     out += [
-        Paraphrase(text, tuple(_written(m) for m in meaning), "written")
+        Paraphrase(text, tuple(_written(m) for m in meaning), "written", text)
         for text, meaning in WRITTEN
     ]
     return tuple(out)
+
+
+def held_out_forms() -> frozenset[str]:
+    """Every other form of each table and every other written sentence (odd positions):
+    what the held-out speech benchmark speaks and the language model is built without.
+    Deterministic, and the same share of every family."""
+    tables: tuple[tuple[str | tuple[object, ...], ...], ...] = (
+        EGO_FORMS,
+        DESCRIBED_FORMS,
+        ALLO_FORMS,
+        DEICTIC_FORMS,
+        POINTING_FORMS,
+        SIDED_FORMS,
+        DISFLUENT_FORMS,
+        RUN_TOGETHER,
+        WRITTEN,
+    )
+    return frozenset(
+        row if isinstance(row, str) else str(row[0]) for table in tables for row in table[1::2]
+    )
 
 
 def _disfluent() -> list[Paraphrase]:
@@ -156,4 +177,4 @@ def _landmark_for(relation: str, index: int) -> tuple[str, str]:
 
 def _entry(form: str, family: str, x: str, meaning: tuple[Meaning, ...], y: str = "") -> Paraphrase:
     text = form.format(x=x, y=y, X=x.upper(), x_cut=x[:3])
-    return Paraphrase(text, meaning, family)
+    return Paraphrase(text, meaning, family, form)

@@ -87,3 +87,18 @@ def test_format_speech_scores_one_line_per_condition() -> None:
         + lines[0].split()[3:]
     )
     assert lines[1].split() == ["clean", "160", "0.250", "0.500", "1.000", "0.500", "0.20", "0.90"]
+
+
+@needs_synthesis
+def test_bench_speech_runs_both_modes_on_a_tiny_count(capsys: pytest.CaptureFixture) -> None:
+    assert main(["bench-speech", "--count", "2", "--clean-only", "--lm", "both"]) == 0
+    blocks = capsys.readouterr().out.strip().split("\n\n")
+    assert [block.splitlines()[0].split(" (")[0] for block in blocks] == [
+        "language model: held-out",
+        "language model: in-domain",
+    ]
+    for block in blocks:
+        header, row = block.splitlines()[1:]
+        assert header.split()[:3] == ["condition", "n", "WER"]
+        assert row.split()[:2] == ["clean", "2"]
+        assert row.split()[4] == "1.000"  # the typed text parses as meant
