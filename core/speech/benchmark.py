@@ -19,21 +19,17 @@ audio, one case after the other.
 
 from __future__ import annotations
 
-import tempfile
 import time
-from collections.abc import Callable, Collection, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
-import pocketsphinx
 
 from core.language.lexicon import tokens
 from core.language.parser import parse
 from core.speech.audio import duration_s
-from core.speech.language_model import DomainModel, build_model
 from core.speech.paraphrases import Meaning, Paraphrase, held_out_forms, paraphrase_set
-from core.speech.recognizer import DOMAIN, Recognizer
+from core.speech.recognizer import Recognizer
 from core.speech.synthesis import VOICES, speak, with_noise
 from core.speech.transcript import best_understood
 
@@ -86,28 +82,6 @@ class ConditionScores:
         return self.spoken_accuracy / self.typed_accuracy if self.typed_accuracy else 0.0
 
 
-class HeldOutRecognizer(Recognizer):
-    """A ``Recognizer`` whose domain model is built without the ``held_out`` forms and
-    sentences (``language_model.build_model``'s ``held_out``)."""
-
-    def __init__(self, vocabulary: Iterable[str], held_out: Collection[str]) -> None:
-        self.held_out = frozenset(held_out)
-        super().__init__(vocabulary)
-
-    def _load(self, vocabulary: Iterable[str]) -> DomainModel:
-        decoder = self.decoder
-        model = build_model(
-            vocabulary, lambda word: decoder.lookup_word(word) is not None, self.held_out
-        )
-        with tempfile.TemporaryDirectory() as folder:
-            path = Path(folder) / "domain.arpa"
-            path.write_text(model.arpa)
-            language_model = pocketsphinx.NGramModel(decoder.config, decoder.logmath, str(path))
-        decoder.add_lm(DOMAIN, language_model)
-        self._vocabulary = frozenset(vocabulary)
-        return model
-
-
 def held_out_set() -> list[Paraphrase]:
     """The meaningful paraphrases of the held-out forms: the sentences the bench speaks."""
     forms = held_out_forms()
@@ -121,7 +95,7 @@ def recognizer_for(mode: str, cases: Sequence[SpokenCase]) -> Recognizer:
     if mode == "in-domain":
         return Recognizer(vocabulary_of(cases))
     spoken = {c.paraphrase.text for c in cases}
-    return HeldOutRecognizer(vocabulary_of(cases), held_out_forms() | spoken)
+    return Recognizer(vocabulary_of(cases), held_out=held_out_forms() | spoken)
 
 
 def spoken_cases(count: int, noise: Sequence[float | None] = NOISE_DB) -> list[SpokenCase]:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import logging
 import tempfile
 import threading
-from collections.abc import Iterable
+from collections.abc import Collection, Iterable
 from pathlib import Path
 
 import numpy as np
@@ -39,8 +39,13 @@ DOMAIN = "domain"
 class Recognizer:
     """Decodes 16 kHz mono 16-bit PCM into a ``Transcript`` (n-best with confidences)."""
 
-    def __init__(self, vocabulary: Iterable[str] = (), nbest: int = NBEST) -> None:
+    def __init__(
+        self, vocabulary: Iterable[str] = (), nbest: int = NBEST, held_out: Collection[str] = ()
+    ) -> None:
+        """``held_out``: forms and sentences the domain model must not learn (the speech
+        benchmark's, so that it scores phrasing the model has not seen)."""
         self.nbest = nbest
+        self.held_out = frozenset(held_out)
         self.lock = threading.Lock()
         # bestpath: word posteriors for confidences; no flat-lexicon pass: a third of the
         # time for the same accuracy on the speech benchmark; dither (seeded: the same clip
@@ -78,7 +83,9 @@ class Recognizer:
 
     def _load(self, vocabulary: Iterable[str]) -> DomainModel:
         decoder = self.decoder
-        model = build_model(vocabulary, lambda word: decoder.lookup_word(word) is not None)
+        model = build_model(
+            vocabulary, lambda word: decoder.lookup_word(word) is not None, self.held_out
+        )
         if model.unknown_words:
             logger.info("not in the pronouncing dictionary: %s", ", ".join(model.unknown_words))
         with tempfile.TemporaryDirectory() as folder:
