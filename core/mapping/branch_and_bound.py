@@ -7,6 +7,10 @@ the exhaustive search, ties included: the lowest (angle, row, col) among equal s
 
 An optional per-angle penalty (a heading prior's negative log, in field-sum units) is taken
 off every node of that angle; a node covers one angle, so its bound stays a bound.
+
+The compiled search has a budget (``SEARCH_BUDGET_NODES``): past it, it descends to the
+best open node's best leaf instead of proving the optimum, so one search never takes more
+than a bounded time however wide its window. No search of the sample tours comes near it.
 """
 
 from __future__ import annotations
@@ -26,6 +30,11 @@ from core.mapping.match_grids import (
     pooled_sums,
 )
 from core.mapping.match_kernels import bnb_search
+
+# Nodes a compiled search scores before it stops proving the optimum (about 0.1-0.2 s on
+# this machine). At 10 particles the most any search scored was 2,213 on campus_large and
+# 15,419 on mit_csail (seed 0; front-end and loop-closure searches).
+SEARCH_BUDGET_NODES = 50_000
 
 
 class Optimum(NamedTuple):
@@ -117,6 +126,7 @@ def branch_and_bound(
     angle_penalty: np.ndarray | None = None,
     compiled: bool = True,
     levels: Callable[[int], np.ndarray] | None = None,
+    budget: int = SEARCH_BUDGET_NODES,
 ) -> Optimum:
     """The exhaustive search's optimum over the window of +-half_rc cells at every angle.
 
@@ -128,7 +138,8 @@ def branch_and_bound(
     tightens the incumbent, as Hess et al.'s depth-first best-child order would.
     ``compiled``: the same optimum from the compiled depth-first search
     (``match_kernels.bnb_search``; ``evaluated`` then counts its nodes) over the pyramid
-    ``levels(top)`` gives (a memo's), else ``pooled_levels(field, top)``.
+    ``levels(top)`` gives (a memo's), else ``pooled_levels(field, top)``; past ``budget``
+    nodes it returns the best open node's best leaf (the module's docstring).
     """
     shape = (2 * half_rc[0] + 1, 2 * half_rc[1] + 1)
     top = min(max_level, max(0, math.ceil(math.log2(max(shape)))))
@@ -136,7 +147,7 @@ def branch_and_bound(
     if compiled:
         grids = pooled_levels(field, top) if levels is None else levels(top)
         rows, cols = np.ascontiguousarray(rows, np.int64), np.ascontiguousarray(cols, np.int64)
-        found = bnb_search(grids, rows, cols, penalty.astype(np.int64), *half_rc, top)
+        found = bnb_search(grids, rows, cols, penalty.astype(np.int64), *half_rc, top, budget)
         return Optimum(*(int(v) for v in found))
     pyramid = pooled_pyramid(field, half_rc, top)
     search = _Search(pyramid, flat_bases(pyramid, rows, cols), shape, penalty)

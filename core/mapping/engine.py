@@ -86,6 +86,7 @@ class Engine:
         self.timings: list[NodeTiming] = []
         self.language: list[LanguageEvent] = []
         self._step_memo: dict[int, tuple[PoseGraph, np.ndarray]] = {}  # per graph, this node
+        self._verified: dict[tuple[PoseGraph, Candidate], Measurement | None] = {}  # this node
 
     def feed(self, message: Message) -> list[Node]:
         """Take one message; returns the nodes it completed (already in the map)."""
@@ -106,7 +107,7 @@ class Engine:
         (a ``time.perf_counter()`` reading), else from now."""
         started = time.perf_counter() if due is None else due
         self.nodes.append(node)
-        self._step_memo = {}
+        self._step_memo, self._verified = {}, {}
         heard = hear(node, self.vocabulary)
         self.language.extend(heard.events)
         if node.id == 0:
@@ -126,9 +127,13 @@ class Engine:
             self._extend(particle, node, temporal, heard)
             proposed.append(self._propose(particle, node))
         measurements = _distinct(proposed)
+        weights: dict[PoseGraph, float] = {}  # per distinct graph: siblings sharing one agree
         for particle in self.particles:
             # 4. Weight by the new measurements under the pose distribution before them
-            particle.log_weight += sum(log_likelihood(particle.pose_graph, m) for m in measurements)
+            graph = particle.pose_graph
+            if graph not in weights:
+                weights[graph] = sum(log_likelihood(graph, m) for m in measurements)
+            particle.log_weight += weights[graph]
         # 2. Update the metric map with the accepted edges, once per distinct graph and edges
         for k in split_writers(self.particles, [_edge_key(own) for own in proposed]):
             self.particles[k].pose_graph.add_constraints([m.constraint() for m in proposed[k]])
@@ -164,8 +169,15 @@ class Engine:
         candidates = self._distance_candidates(particle, node)
         if self.config.proposals.semantic:
             candidates += self._semantic_candidates(particle)
-        verified = [self.verifier.verify(c, particle.pose_graph, self.nodes) for c in candidates]
+        verified = [self._verify(c, particle.pose_graph) for c in candidates]
         return [m for m in verified if m is not None]
+
+    def _verify(self, candidate: Candidate, graph: PoseGraph) -> Measurement | None:
+        """The verifier's answer, once per distinct graph and candidate at this node (the
+        graph does not change while particles propose; siblings sharing it get the same)."""
+        if (graph, candidate) not in self._verified:
+            self._verified[graph, candidate] = self.verifier.verify(candidate, graph, self.nodes)
+        return self._verified[graph, candidate]
 
     def _distance_candidates(self, particle: Particle, node: Node) -> list[Candidate]:
         settings = self.config.proposals

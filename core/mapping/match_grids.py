@@ -21,7 +21,7 @@ import cv2
 import numpy as np
 
 from core.mapping.local_maps import rasterize_points
-from core.mapping.match_kernels import cells_of_points, pool_levels, stamp_field, window_sums
+from core.mapping.match_kernels import cells_of_points, stamp_field, window_sums
 
 FIELD_SCALE = 255  # a query point exactly on a reference point scores this much
 _MARGIN_SIGMAS = 4.0  # the field is cut to 0 beyond this many sigmas (exp(-8) ~ 3e-4)
@@ -189,10 +189,22 @@ def pooled_pyramid(field: LikelihoodField, half_rc: tuple[int, int], top: int) -
 
 
 def pooled_levels(field: LikelihoodField, top: int) -> np.ndarray:
-    """The compiled search's pyramid (``match_kernels.pool_levels``): levels 0..top, each
-    (rows + 2^top, cols + 2^top) with the field 2^top cells in; it depends on the field and
-    ``top`` only, not on the window, so one serves every search of that reference."""
-    levels = pool_levels(np.ascontiguousarray(field.values), top)
+    """The compiled search's pyramid (``match_kernels.bnb_search``): levels 0..top, each
+    (rows + 2^top, cols + 2^top) with the field 2^top cells in (zeros before it), level h
+    the max over the 2^h x 2^h window anchored at each cell (zeros past the far edges). It
+    depends on the field and ``top`` only, not on the window, so one serves every search
+    of that reference. Level h is level h - 1 dilated by a square of 2^(h-1) + 1 cells
+    anchored at its corner (OpenCV's vectorized dilation): the max of the two windows
+    2^(h-1) apart on each axis, which together cover the 2^h window."""
+    size = 1 << top
+    n_rows, n_cols = field.values.shape
+    levels = np.zeros((top + 1, n_rows + size, n_cols + size), dtype=np.uint8)
+    levels[0, size:, size:] = field.values
+    for h in range(1, top + 1):
+        kernel = np.ones(((1 << (h - 1)) + 1,) * 2, dtype=np.uint8)
+        levels[h] = cv2.dilate(
+            levels[h - 1], kernel, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT, borderValue=0
+        )
     levels.flags.writeable = False
     return levels
 

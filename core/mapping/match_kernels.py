@@ -47,15 +47,18 @@ def bnb_search(
     half_r: int,
     half_c: int,
     top: int,
+    budget: int,
 ) -> tuple[int, int, int, int, int]:
     """(angle, row, col, best_sum, evaluated) over the window of +-half cells at every
-    angle: ``levels (top + 1, rows, cols)`` from ``pool_levels`` (the field placed 2^top
-    cells in), ``rows, cols (angles, n)`` the points' field cells at offset zero,
-    ``penalty (angles,)`` taken off every sum at that angle.
+    angle: ``levels (top + 1, rows, cols)`` from ``match_grids.pooled_levels`` (the field
+    placed 2^top cells in), ``rows, cols (angles, n)`` the points' field cells at offset
+    zero, ``penalty (angles,)`` taken off every sum at that angle.
 
     Best first: nodes are popped by (bound, lowest key); the first leaf popped is the
     optimum under the tie rule (every pose a node covers has no higher sum and no lower
-    key), and only nodes that could beat it are ever expanded.
+    key), and only nodes that could beat it are ever expanded. A search that has scored
+    ``budget`` nodes without finishing descends from the best open node, best child
+    first, to a leaf and returns it with its sum: a bounded cost, not surely the optimum.
     """
     n_angles, size = rows.shape[0], 1 << top
     shape_r, shape_c = 2 * half_r + 1, 2 * half_c + 1
@@ -75,6 +78,10 @@ def bnb_search(
         if level == 0:
             best_sum = (-rank) // span
             return a, r, c, best_sum, evaluated
+        if evaluated >= budget:
+            return _dive(
+                levels, rows, cols, penalty, (level, a, r, c), (shape_r, shape_c), evaluated
+            )
         half = 1 << (level - 1)
         for dr in (0, half):
             for dc in (0, half):
@@ -85,6 +92,38 @@ def bnb_search(
                     rank_kid = _rank(kid, a, rr, cc, shape_r, shape_c, span)
                     heapq.heappush(heap, (rank_kid, level - 1, a, rr, cc))
                     evaluated += 1
+
+
+@numba.njit(nogil=True, cache=True)
+def _dive(
+    levels: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    penalty: np.ndarray,
+    node: tuple[int, int, int, int],
+    shape: tuple[int, int],
+    evaluated: int,
+) -> tuple[int, int, int, int, int]:
+    """The leaf reached from ``node`` (level, angle, row, col) by taking the best child
+    (highest bound, then lowest key) at every level, as ``bnb_search`` returns it."""
+    level, a, r, c = node
+    size, (shape_r, shape_c) = 1 << (levels.shape[0] - 1), shape
+    shift_r, shift_c = size - (shape_r - 1) // 2, size - (shape_c - 1) // 2
+    span = rows.shape[0] * shape_r * shape_c
+    best_rank = 0
+    while level > 0:
+        half, best_rank, best_r, best_c = 1 << (level - 1), 1 << 62, r, c
+        for dr in (0, half):
+            for dc in (0, half):
+                rr, cc = r + dr, c + dc
+                if rr < shape_r and cc < shape_c:
+                    kid = _score(levels[level - 1], rows, cols, a, rr + shift_r, cc + shift_c)
+                    rank_kid = _rank(kid - penalty[a], a, rr, cc, shape_r, shape_c, span)
+                    evaluated += 1
+                    if rank_kid < best_rank:
+                        best_rank, best_r, best_c = rank_kid, rr, cc
+        level, r, c = level - 1, best_r, best_c
+    return a, r, c, (-best_rank) // span, evaluated
 
 
 @numba.njit(nogil=True, cache=True)
@@ -132,33 +171,6 @@ def stamp_field(occupied: np.ndarray, table: np.ndarray, reach: int) -> np.ndarr
                     if 0 <= cc < n_cols and d2 < table.shape[0] and table[d2] > field[rr, cc]:
                         field[rr, cc] = table[d2]
     return field
-
-
-@numba.njit(nogil=True, cache=True)
-def pool_levels(values: np.ndarray, top: int) -> np.ndarray:
-    """(top + 1, rows + 2^top, cols + 2^top) uint8: the field ``values`` placed 2^top cells
-    from the top-left (zeros before it), level h the max over the 2^h x 2^h window anchored
-    at each cell, clipped at the far edges (the same as zeros there)."""
-    size = 1 << top
-    n_rows, n_cols = values.shape[0] + size, values.shape[1] + size
-    levels = np.zeros((top + 1, n_rows, n_cols), dtype=np.uint8)
-    levels[0, size:, size:] = values
-    across = np.empty((n_rows, n_cols), dtype=np.uint8)
-    for h in range(1, top + 1):
-        step = 1 << (h - 1)
-        previous, current = levels[h - 1], levels[h]
-        for r in range(n_rows):
-            for c in range(n_cols - step):
-                across[r, c] = max(previous[r, c], previous[r, c + step])
-            for c in range(max(0, n_cols - step), n_cols):
-                across[r, c] = previous[r, c]
-        for r in range(n_rows - step):
-            for c in range(n_cols):
-                current[r, c] = max(across[r, c], across[r + step, c])
-        for r in range(max(0, n_rows - step), n_rows):
-            for c in range(n_cols):
-                current[r, c] = across[r, c]
-    return levels
 
 
 @numba.njit(nogil=True, cache=True)

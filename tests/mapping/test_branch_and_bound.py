@@ -44,3 +44,20 @@ def test_a_window_scoring_zero_everywhere_picks_its_first_pose() -> None:
     field = likelihood_field(np.array([[0.0, 0.0], [0.1, 0.0]]), 0.05, 0.1)
     far = np.full((3, 20), 10_000, dtype=np.int64)  # every point far off the grid
     assert branch_and_bound(field, far, far, (4, 5), 6)[:4] == (0, 0, 0, 0)
+
+
+def test_a_search_past_its_budget_stops_early_at_a_real_pose() -> None:
+    rng = np.random.default_rng(4)
+    reference = rng.uniform(-3.0, 3.0, (150, 2))
+    query = reference[:90] + rng.normal(0.0, 0.02, (90, 2)) + [0.4, -0.3]
+    field = likelihood_field(reference, 0.05, 0.1)
+    rows, cols = point_cells(field, query, np.linspace(-0.1, 0.1, 9), np.zeros(2))
+    half_rc = (30, 30)
+    proven = branch_and_bound(field, rows, cols, half_rc, 6)
+    cut = branch_and_bound(field, rows, cols, half_rc, 6, budget=proven.evaluated // 4)
+    assert cut.evaluated < proven.evaluated
+    # its sum is that pose's own (the exhaustive sum there), never above the optimum
+    offset = np.array([[cut.row - half_rc[0], cut.col - half_rc[1]]])
+    assert cut.best_sum == field_sums(field, rows[cut.angle], cols[cut.angle], offset)[0]
+    assert cut.best_sum <= proven.best_sum
+    assert branch_and_bound(field, rows, cols, half_rc, 6, budget=10**9) == proven

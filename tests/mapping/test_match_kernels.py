@@ -46,15 +46,18 @@ def test_compiled_point_cells_are_the_numpy_cells() -> None:
         assert all(np.array_equal(a, b) for a, b in zip(compiled, reference))
 
 
-def test_pooled_levels_hold_the_window_maximum() -> None:
-    field = likelihood_field(np.random.default_rng(3).uniform(-1, 1, (40, 2)), 0.05, 0.1)
-    levels, size = pooled_levels(field, 3), 8
+@pytest.mark.parametrize("top", [0, 1, 3, 5])
+def test_pooled_levels_hold_the_window_maximum(top: int) -> None:
+    field = likelihood_field(np.random.default_rng(top).uniform(-1, 1, (40, 2)), 0.05, 0.1)
+    levels, size = pooled_levels(field, top), 1 << top
     padded = np.zeros((field.values.shape[0] + 2 * size, field.values.shape[1] + 2 * size))
     padded[size:-size, size:-size] = field.values
-    for h in range(4):
-        for r, c in ((0, 0), (size - 1, size + 3), (20, 31), (size + 5, 2)):
-            window = padded[r : r + (1 << h), c : c + (1 << h)]
-            assert levels[h, r, c] == window.max()
+    for h in range(top + 1):
+        pooled = np.zeros_like(levels[h])
+        for r in range(levels.shape[1]):
+            for c in range(levels.shape[2]):
+                pooled[r, c] = padded[r : r + (1 << h), c : c + (1 << h)].max()
+        np.testing.assert_array_equal(levels[h], pooled)
 
 
 @pytest.mark.parametrize(

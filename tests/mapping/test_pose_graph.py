@@ -72,3 +72,41 @@ def test_cached_marginals_match_fresh_ones_after_loop_closure() -> None:
     graph.add_node(Constraint(5, 6, np.array([1.0, 0.0, 0.0]), STEP_COV))
     fresh = np.array([graph.marginal_covariance(k) for k in range(7)])
     np.testing.assert_allclose(graph.marginal_covariances(), fresh, atol=1e-12)
+
+
+def test_stale_marginals_are_recomputed_a_share_per_node_and_replaced_at_once() -> None:
+    graph = chain(12)
+    stale = graph.marginal_covariances(5)
+    graph.add_constraints([Constraint(0, 11, np.array([1.0, 0.0, math.pi / 2]), STEP_COV)])
+    asked: list[int] = []
+
+    def counted(k: int) -> np.ndarray:
+        asked.append(k)
+        return PoseGraph.marginal_covariance(graph, k)
+
+    graph.marginal_covariance = counted  # type: ignore[method-assign]
+    for step in range(1, 5):  # the four nodes after the closure: a quarter of them each
+        graph.add_node(Constraint(10 + step, 11 + step, np.array([1.0, 0.0, 0.0]), STEP_COV))
+        before = len(asked)
+        marginals = graph.marginal_covariances(5)
+        assert len(asked) - before <= 3 + step  # a quarter of 12, and the nodes since
+        if step < 4:  # the stale ones are used until the refresh is due
+            np.testing.assert_array_equal(marginals[:12], stale)
+    fresh = np.array([PoseGraph.marginal_covariance(graph, k) for k in range(16)])
+    np.testing.assert_allclose(marginals, fresh, atol=1e-12)
+    assert not np.allclose(marginals[:12], stale)
+    before = len(asked)
+    graph.marginal_covariances(5)
+    assert asked[before:] == []  # all fresh now: nothing more until the next closure
+
+
+def test_a_closure_during_the_refresh_is_in_the_marginals_it_replaces() -> None:
+    graph = chain(8)
+    graph.marginal_covariances(3)
+    graph.add_constraints([Constraint(0, 7, np.array([1.0, 0.0, math.pi / 2]), STEP_COV)])
+    graph.add_node(Constraint(7, 8, np.array([1.0, 0.0, 0.0]), STEP_COV))
+    graph.marginal_covariances(3)  # half the fresh ones computed
+    graph.add_constraints([Constraint(2, 8, np.array([1.0, 0.0, 0.0]), STEP_COV)])
+    graph.add_node(Constraint(8, 9, np.array([1.0, 0.0, 0.0]), STEP_COV))
+    fresh = np.array([graph.marginal_covariance(k) for k in range(10)])
+    np.testing.assert_allclose(graph.marginal_covariances(3), fresh, atol=1e-12)
