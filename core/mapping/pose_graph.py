@@ -120,14 +120,17 @@ class PoseGraph:
         shrinks them. With ``refresh_every`` k > 1 the older ones are replaced only k - 1
         nodes after a loop closure: until then they are a little too large, which errs
         towards proposing (distance-based proposals are their only use). The fresh ones
-        are computed over those nodes, a share per node, oldest first, and used from node
-        k - 1 on, all at once (the cost is spread, the values are those of one refresh
-        then); a loop closure meanwhile discards the share computed before it.
+        are computed over the last half of those nodes, a share per node, oldest first,
+        and used from node k - 1 on, all at once (the cost is spread, the values are those
+        of one refresh then); a loop closure meanwhile discards the share computed before
+        it (so the shares come late: a closure early in the wait wastes nothing).
         """
         if self._stale_since is not None:
             wait = max(refresh_every - 1, 0)
+            spread = max(wait // 2, 1)
             elapsed, stale = self.node_count - self._stale_since, self._stale_since
-            due = self.node_count if elapsed >= wait else -(-stale * elapsed // wait)  # ceil
+            share = max(elapsed - (wait - spread), 0)
+            due = self.node_count if elapsed >= wait else -(-stale * share // spread)  # ceil
             done = len(self._pending)
             if due > done:
                 fresh = [self.marginal_covariance(k) for k in range(done, due)]
