@@ -198,12 +198,18 @@ def pooled_levels(field: LikelihoodField, top: int) -> np.ndarray:
     2^(h-1) apart on each axis, which together cover the 2^h window."""
     size = 1 << top
     n_rows, n_cols = field.values.shape
-    levels = np.zeros((top + 1, n_rows + size, n_cols + size), dtype=np.uint8)
+    levels = np.empty((top + 1, n_rows + size, n_cols + size), dtype=np.uint8)
+    levels[0, :size], levels[0, size:, :size] = 0, 0
     levels[0, size:, size:] = field.values
-    for h in range(1, top + 1):
+    for h in range(1, top + 1):  # each level written in place, every cell
         kernel = np.ones(((1 << (h - 1)) + 1,) * 2, dtype=np.uint8)
-        levels[h] = cv2.dilate(
-            levels[h - 1], kernel, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT, borderValue=0
+        cv2.dilate(
+            levels[h - 1],
+            kernel,
+            dst=levels[h],
+            anchor=(0, 0),
+            borderType=cv2.BORDER_CONSTANT,
+            borderValue=0,
         )
     levels.flags.writeable = False
     return levels
