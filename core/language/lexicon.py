@@ -173,7 +173,8 @@ RELATION_MODIFIERS = frozenset(
 MODIFIER_PHRASES = (("all", "the", "way"), ("a", "little", "bit"), ("a", "little"), ("a", "bit"))
 """Several-word modifiers ("all the way down the hall", "a little past the lab")."""
 _TRAILING = frozenset(
-    "again here there now today everyone everybody folks guys over right from".split()
+    "again here there now today everyone everybody folks guys over right from "
+    "welcome thanks".split()
 )
 _WORD = re.compile(r"[a-z0-9\u00e9]+(?:['-][a-z0-9\u00e9]+)*")
 

@@ -105,3 +105,18 @@ def test_a_transcript_without_punctuation_or_case() -> None:
 def test_questions_and_chit_chat_are_refused(text: str, reason: str) -> None:
     result = parse(text)
     assert not result.understood and reason in (result.reason or "")
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "here we are in the server room welcome",
+        "here we are in the server room, welcome",
+        "here we are in the server room welcome everyone",
+        "this is the server room thanks",
+    ],
+)
+def test_a_trailing_greeting_does_not_rename_the_place(text: str) -> None:
+    # transcripts have no comma before "welcome"; typed text often does
+    (clause,) = parse(text).clauses
+    assert (clause.kind, clause.figure) == ("egocentric", "server room")
