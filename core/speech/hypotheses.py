@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import pocketsphinx
 
+from core.speech.language_model import COMPOUND
 from core.speech.transcript import Alternative, Model
 
 RANK_DECAY = 0.5
@@ -25,12 +26,12 @@ def read_hypotheses(
     hypothesis = decoder.hyp()
     if hypothesis is None or not hypothesis.hypstr.strip():
         return ()
-    best = hypothesis.hypstr.strip()
+    best = _words(hypothesis.hypstr)
     texts = [best]
     for other in decoder.nbest():
         if len(texts) >= nbest:
             break
-        text = other.hypstr.strip()
+        text = _words(other.hypstr)
         if text and text not in texts:
             texts.append(text)
     confidence = word_posterior(decoder)
@@ -48,3 +49,8 @@ def word_posterior(decoder: pocketsphinx.Decoder) -> float:
         if segment.word.split("(")[0] not in _NOT_WORDS and not segment.word.startswith("[")
     ]
     return sum(posteriors) / len(posteriors) if posteriors else 0.0
+
+
+def _words(hypothesis: str) -> str:
+    """A hypothesis as words: the language model's joined places ("robotics_lab") split."""
+    return hypothesis.replace(COMPOUND, " ").strip()

@@ -14,6 +14,7 @@ benchmark speaks them; no sentence of the model equals one of them).
 from __future__ import annotations
 
 import io
+import re
 from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass
 
@@ -23,6 +24,7 @@ from core.language.lexicon import RELATION_PHRASES, SYNONYM_PHRASES, TYPE_WORDS,
 from core.speech import paraphrase_forms as forms
 
 PLACES_PER_TEMPLATE = 6
+COMPOUND = "_"  # joins a several-word place into one dictionary word
 DISCOUNT_MASS = 0.02  # little mass for unseen n-grams: the guide speaks in these forms
 _FRAMES = (
     "this is the {x}",
@@ -42,6 +44,7 @@ class DomainModel:
     arpa: str
     sentences: tuple[str, ...]
     unknown_words: tuple[str, ...]
+    compounds: tuple[str, ...] = ()
 
 
 def domain_sentences(vocabulary: Iterable[str] = (), held_out: Collection[str] = ()) -> list[str]:
@@ -64,12 +67,23 @@ def domain_sentences(vocabulary: Iterable[str] = (), held_out: Collection[str] =
 
 
 def build_model(
-    vocabulary: Iterable[str], known: Callable[[str], bool], held_out: Collection[str] = ()
+    vocabulary: Iterable[str],
+    known: Callable[[str], bool],
+    held_out: Collection[str] = (),
+    compound: bool = True,
 ) -> DomainModel:
-    """The domain model over ``vocabulary``; ``known(word)``: the dictionary has it."""
+    """The domain model over ``vocabulary``; ``known(word)``: the dictionary has it.
+
+    ``compound``: every several-word place is one word of the model ("robotics_lab",
+    pronounced as its words in turn; the recognizer adds it to the dictionary), so the
+    decoder picks a place as a whole or not at all: no "robotics lobby" from the parts of
+    two places. False: the places' words separately (as before; kept to compare)."""
     sentences, unknown = [], set()
+    names = [place for place in _places(vocabulary) if " " in place] if compound else []
     for sentence in domain_sentences(vocabulary, held_out):
-        missing = {word for word in sentence.split() if not known(word)}
+        sentence = compounded(sentence, names)
+        parts = {part for word in sentence.split() for part in word.split(COMPOUND)}
+        missing = {part for part in parts if not known(part)}
         unknown |= missing
         if not missing:
             sentences.append(sentence)
@@ -77,7 +91,18 @@ def build_model(
     model.compute()
     out = io.StringIO()
     model.write(out)
-    return DomainModel(out.getvalue(), tuple(sentences), tuple(sorted(unknown)))
+    used = sorted({word for sentence in sentences for word in sentence.split() if COMPOUND in word})
+    return DomainModel(out.getvalue(), tuple(sentences), tuple(sorted(unknown)), tuple(used))
+
+
+def compounded(sentence: str, names: Iterable[str]) -> str:
+    """``sentence`` with every several-word place of ``names`` joined into one word
+    ("the robotics_lab"), longest first."""
+    ordered = sorted(set(names), key=len, reverse=True)
+    if not ordered:
+        return sentence
+    pattern = r"(?<!\S)(?:" + "|".join(re.escape(name) for name in ordered) + r")(?!\S)"
+    return re.sub(pattern, lambda match: match.group(0).replace(" ", COMPOUND), sentence)
 
 
 def _places(vocabulary: Iterable[str]) -> list[str]:

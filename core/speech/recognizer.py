@@ -1,16 +1,17 @@
 """Offline recognition with pocketsphinx: the domain model first, the general one behind it.
 
-One pocketsphinx ``Decoder`` (the English acoustic model and dictionary the wheel ships)
-holds two searches: "domain", the trigram model of ``core.speech.language_model`` over this
-session's places, and the general English model it was created with. A clip is decoded
-with the domain model while it arrives; when none of its n-best is understood by the
-parser, the same audio is decoded again with the general model and its n-best appended,
-so speech outside the forms still reaches the guide as words (at about twice the cost:
-only then). Decoding the general model alongside, as the audio arrives, was tried and
-measured: on 40 clean benchmark clips in one run the same accuracy (0.75) and WER, latency
-p50/p95 0.07/1.04 s against 0.02/0.10 s for this (the second decoder's CPU is spent on
-every utterance, and under load it falls behind the audio). A decoder is not thread-safe:
-every utterance holds the recognizer's lock.
+The domain search is the trigram model of ``core.speech.language_model`` over this
+session's places, in one pocketsphinx ``Decoder`` (the English acoustic model and
+dictionary the wheel ships); a clip is decoded with it while it arrives. When none of its
+n-best is understood by the parser, the same audio is decoded again by a second decoder
+with the general English model and its n-best appended, so speech outside the forms still
+reaches the guide as words. That decoder's search is narrower than pocketsphinx's defaults
+(``FALLBACK_BEAMS``): the fallback is what the slowest utterances wait for. Decoding the
+general model alongside, as the audio arrives, was tried and measured: on 40 clean
+benchmark clips in one run the same accuracy (0.75) and WER, latency p50/p95 0.07/1.04 s
+against 0.02/0.10 s for this (the second decoder's CPU is spent on every utterance, and
+under load it falls behind the audio). A decoder is not thread-safe: every utterance holds
+the recognizer's lock.
 """
 
 from __future__ import annotations
@@ -27,23 +28,36 @@ import pocketsphinx
 from core.language.parser import parse
 from core.speech.audio import check_pcm, duration_s, with_floor
 from core.speech.hypotheses import read_hypotheses
-from core.speech.language_model import DomainModel, build_model
+from core.speech.language_model import COMPOUND, DomainModel, build_model
 from core.speech.transcript import Transcript
 
 logger = logging.getLogger(__name__)
 
 NBEST = 10
 DOMAIN = "domain"
+# The general model's fallback search, narrower than pocketsphinx's defaults (beam and
+# pbeam 1e-48, wbeam 7e-29, 30000 HMMs a frame): on the 18 fallbacks of 64 held-out clean
+# benchmark clips it took 0.6-0.9 s instead of 1.3-2.7 s, with words no worse to correct.
+FALLBACK_BEAMS = {"beam": 1e-40, "pbeam": 1e-40, "wbeam": 1e-24, "maxhmmpf": 8000}
 
 
 class Recognizer:
     """Decodes 16 kHz mono 16-bit PCM into a ``Transcript`` (n-best with confidences)."""
 
     def __init__(
-        self, vocabulary: Iterable[str] = (), nbest: int = NBEST, held_out: Collection[str] = ()
+        self,
+        vocabulary: Iterable[str] = (),
+        nbest: int = NBEST,
+        held_out: Collection[str] = (),
+        compound: bool = True,
+        fallback_beams: dict[str, float] | None = None,
     ) -> None:
         """``held_out``: forms and sentences the domain model must not learn (the speech
-        benchmark's, so that it scores phrasing the model has not seen)."""
+        benchmark's, so that it scores phrasing the model has not seen); ``compound``:
+        several-word places are single words of the domain model (``build_model``);
+        ``fallback_beams``: the general model's search (default ``FALLBACK_BEAMS``; ``{}``:
+        pocketsphinx's defaults)."""
+        self.compound = compound
         self.nbest = nbest
         self.held_out = frozenset(held_out)
         self.lock = threading.Lock()
@@ -52,6 +66,11 @@ class Recognizer:
         # gives the same words) so digital silence does not upset the features
         self.decoder = pocketsphinx.Decoder(
             bestpath=True, fwdflat=False, dither=True, seed=1, loglevel="FATAL"
+        )
+        # the fallback's own decoder, so its search can be narrower than the domain one's
+        beams = FALLBACK_BEAMS if fallback_beams is None else fallback_beams
+        self.general = pocketsphinx.Decoder(
+            bestpath=True, fwdflat=False, dither=True, seed=1, loglevel="FATAL", **beams
         )
         self._vocabulary: frozenset[str] = frozenset()
         self.model: DomainModel = self._load(vocabulary)
@@ -84,8 +103,15 @@ class Recognizer:
     def _load(self, vocabulary: Iterable[str]) -> DomainModel:
         decoder = self.decoder
         model = build_model(
-            vocabulary, lambda word: decoder.lookup_word(word) is not None, self.held_out
+            vocabulary,
+            lambda word: decoder.lookup_word(word) is not None,
+            self.held_out,
+            self.compound,
         )
+        new = [word for word in model.compounds if decoder.lookup_word(word) is None]
+        for index, word in enumerate(new):  # its parts' pronunciations, one after the other
+            phones = " ".join(decoder.lookup_word(part) for part in word.split(COMPOUND))
+            decoder.add_word(word, phones, update=index == len(new) - 1)
         if model.unknown_words:
             logger.info("not in the pronouncing dictionary: %s", ", ".join(model.unknown_words))
         with tempfile.TemporaryDirectory() as folder:
@@ -143,11 +169,11 @@ class Stream:
         self._open = False
         alternatives = read_hypotheses(decoder, nbest, "domain")
         if not any(parse(alternative.text).understood for alternative in alternatives):
-            decoder.activate_search(None)
-            decoder.start_utt()
-            decoder.process_raw(b"".join(self._chunks), full_utt=True)
-            decoder.end_utt()
+            general_decoder = self._recognizer.general
+            general_decoder.start_utt()
+            general_decoder.process_raw(b"".join(self._chunks), full_utt=True)
+            general_decoder.end_utt()
             texts = {alternative.text for alternative in alternatives}
-            general = read_hypotheses(decoder, nbest, "general")
+            general = read_hypotheses(general_decoder, nbest, "general")
             alternatives += tuple(a for a in general if a.text not in texts)
         return Transcript(alternatives, self.duration_s)

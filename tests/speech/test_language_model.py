@@ -5,7 +5,7 @@ from __future__ import annotations
 import pocketsphinx
 
 from core.language.parser import parse
-from core.speech.language_model import build_model, domain_sentences
+from core.speech.language_model import build_model, compounded, domain_sentences
 
 
 def test_sentences_carry_the_session_vocabulary_in_the_parsers_forms() -> None:
@@ -24,3 +24,21 @@ def test_words_the_dictionary_lacks_are_left_out_and_reported() -> None:
     assert not any("zorblax" in sentence for sentence in model.sentences)
     assert model.arpa.startswith("\\data\\") or "\\data\\" in model.arpa[:200]
     assert "\\3-grams:" in model.arpa
+
+
+def test_several_word_places_are_single_words_of_the_model() -> None:
+    decoder = pocketsphinx.Decoder(loglevel="FATAL")
+    model = build_model(["robot garage"], lambda w: decoder.lookup_word(w) is not None)
+    assert "robot_garage" in model.compounds and "robotics_lab" in model.compounds
+    assert "this is the robot_garage" in model.sentences
+    assert not any(" garage" in sentence for sentence in model.sentences)
+    separate = build_model(
+        ["robot garage"], lambda w: decoder.lookup_word(w) is not None, (), False
+    )
+    assert not separate.compounds and "this is the robot garage" in separate.sentences
+
+
+def test_compounded_joins_the_longest_place_first() -> None:
+    names = ["elevator lobby", "elevator lobby area", "lobby"]
+    assert compounded("the elevator lobby area is here", names) == "the elevator_lobby_area is here"
+    assert compounded("past the elevator lobby", names) == "past the elevator_lobby"

@@ -39,6 +39,7 @@ def test_clear_speech_is_heard_and_understood(
     assert all(0.0 <= c <= 1.0 for c in domain) and sum(domain) <= 1.0 + 1e-9
     assert domain[0] == max(domain) > 0.5
     assert len({a.text for a in transcript.alternatives}) == len(transcript.alternatives)
+    assert not any("_" in a.text for a in transcript.alternatives)  # places split into words
     choice = best_understood(transcript.alternatives)
     assert choice is not None and choice.result.understood
     assert choice.result.clauses[0].figure == figure
@@ -82,6 +83,7 @@ def test_a_chunk_that_splits_a_sample_is_refused(recognizer: Recognizer) -> None
 def test_new_labels_rebuild_the_model(recognizer: Recognizer) -> None:
     assert not recognizer.set_vocabulary(["copy room"])
     fresh = Recognizer()
-    assert "robot garage" not in " ".join(fresh.model.sentences)
+    assert "robot_garage" not in " ".join(fresh.model.sentences)
     assert fresh.set_vocabulary(["robot garage"])
-    assert "this is the robot garage" in fresh.model.sentences
+    assert "this is the robot_garage" in fresh.model.sentences
+    assert fresh.decoder.lookup_word("robot_garage") == "R OW B AA T G ER AA ZH"
