@@ -14,8 +14,14 @@ wider, so the window stays small for the scans that need no more. Both searches 
 Gaussian heading prior (``heading_sigma_rad``) so that far headings must earn their place:
 where a scan scores alike at many headings (a round hall) the search would otherwise take
 whichever one quantization favours (on ACES, one seed of three then ended at 0.22 m
-relation error instead of 0.076 m). The front end also keeps the tangent covariance of
-the trajectory since the last ``start_segment`` (a node's start), for temporal edges.
+relation error instead of 0.076 m). The grid optimum is not polished between cells here
+(``core.mapping.refinement``, as loop closures are): on the ACES prefix of the tests that
+took the relations' rotation error from 0.65 to 0.92 degrees. A rejected match (too low a
+score) leaves the scan at its odometry prediction and out of the submap, unless several in
+a row were rejected: a scan placed by a bad prediction would pull every later match after
+it (on MIT CSAIL one such scan turned the rest of the trajectory by 17 degrees). The front
+end also keeps the tangent covariance of the trajectory since the last ``start_segment``
+(a node's start), for temporal edges.
 """
 
 from __future__ import annotations
@@ -33,6 +39,12 @@ from core.mapping.scan_matching import ScanMatcher
 from core.se2 import between, compose, transform_points, wrap_angle
 
 logger = logging.getLogger(__name__)
+
+# A scan whose match is rejected keeps the odometry prediction but stays out of the submap
+# until this many in a row were rejected (new ground, not a bad prediction). Inserted at a
+# wrong pose, it pulls the next scans' matches after it: on MIT CSAIL one rejected scan
+# predicted by odometry 10 degrees off turned the rest of the trajectory by 17 degrees.
+REJECTED_BEFORE_INSERT = 3
 
 
 class PoseSource(Protocol):
@@ -88,6 +100,7 @@ class FrontEnd:
         self._segment_at_match = np.zeros((3, 3))  # segment covariance at that scan
         self.matched = 0
         self.rejected = 0
+        self._rejected_run = 0  # consecutive rejected matches
         self.widened = 0
 
     def correct(self, odom: np.ndarray, points_base: np.ndarray) -> np.ndarray:
@@ -129,8 +142,7 @@ class FrontEnd:
         predicted_cov = odometry_covariance(since_match, self.odometry)
         query = LocalMap(points_base)
         if not self.matcher.can_match(self._reference, query):
-            self.rejected += 1
-            self._accept(self._pose, points_base, predicted_cov)
+            self._reject(points_base, predicted_cov)
             return
         s = self.settings
         window = (s.window_m, s.window_m, s.window_rad)
@@ -143,10 +155,10 @@ class FrontEnd:
             )
             self.widened += 1
         if result.score < s.min_score:
-            self.rejected += 1
-            self._accept(self._pose, points_base, predicted_cov)
+            self._reject(points_base, predicted_cov)
             return
         self.matched += 1
+        self._rejected_run = 0
         # the match in the predicted pose's tangent space, fused with the odometry prior
         innovation = between(self._pose, result.pose)
         match_cov = to_tangent(result.covariance, float(self._pose[2]))
@@ -155,6 +167,16 @@ class FrontEnd:
         step = gain @ innovation
         step[2] = wrap_angle(step[2])
         self._accept(compose(self._pose, step), points_base, fused_cov)
+
+    def _reject(self, points_base: np.ndarray, predicted_cov: np.ndarray) -> None:
+        """A scan the submap does not confirm: the prediction stands; the scan joins the
+        submap only after ``REJECTED_BEFORE_INSERT`` rejections in a row, else the next scan
+        is matched again from the last matched one."""
+        assert self._pose is not None
+        self.rejected += 1
+        self._rejected_run += 1
+        if self._rejected_run >= REJECTED_BEFORE_INSERT:
+            self._accept(self._pose, points_base, predicted_cov)
 
     def _accept(self, pose: np.ndarray, points_base: np.ndarray, step_cov: np.ndarray) -> None:
         since_match = between(self._matched_pose, pose)

@@ -12,7 +12,9 @@ the front end's trajectory (sensor processing, the same for every particle). A r
 seldom passes the same spot at the same heading; a single node's map then shares too
 little with the new one (on real 180 degree scans, across a turn) to reach ``min_score``,
 and the neighbours add the walls seen just before and after. The free-space check stays
-on the two nodes' own maps: their seen area is a star around each node's origin.
+on the two nodes' own maps: their seen area is a star around each node's origin. A match
+that may be accepted is polished between grid cells (``core.mapping.refinement``), and so
+is a temporal edge's.
 
 Frames: ``T_old_new`` is the new node's pose in the old node's frame. GTSAM covariances
 live in the tangent space at T_old_new (translation in the new node's frame); windows,
@@ -42,6 +44,9 @@ from core.se2 import between, wrap_angle
 # 10/11/10 to 17/15/20 and the relation error from 0.064/0.071/0.076 to 0.062/0.051/0.051 m.
 SUBMAP_NEIGHBOURS = 1
 SUBMAP_MEMO = 512  # submaps kept (old and new roles of the most recent nodes)
+# Matches that may be accepted, temporal edges' too, are polished between grid cells
+# (``core.mapping.refinement``).
+REFINE = True
 
 
 @dataclass(frozen=True)
@@ -228,7 +233,10 @@ class LoopClosureVerifier:
             *np.round(np.array(window) / [0.5, 0.5, 0.1]).astype(int),
         )
         if key not in self._cache:
-            self._cache[key] = self._search(old, new, prior, window)
+            found = self._search(old, new, prior, window)
+            if REFINE and found.score >= self.settings.min_score:
+                found = self.matcher.refine(old, new, found)
+            self._cache[key] = found
             self.matches_run += 1
         return self._cache[key]
 
@@ -278,6 +286,8 @@ def temporal_measurement(
     result = matcher.match(previous.local_map, node.local_map, T_odom, window)
     if result.score < settings.min_temporal_score:
         return Constraint(previous.id, node.id, T_odom, odometry_cov)
+    if REFINE:
+        result = matcher.refine(previous.local_map, node.local_map, result)
     pose = np.asarray(result.pose, dtype=float)
     floor = np.diag([odometry.floor_var, odometry.floor_var, odometry.floor_var / 10])
     return Constraint(

@@ -23,7 +23,7 @@ first angle by the tie rule. The reported score is the match's own.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -38,7 +38,10 @@ from core.mapping.match_grids import (
     point_cells,
 )
 from core.mapping.match_memo import MapMemo
+from core.mapping.refinement import refine_pose
 from core.se2 import PoseLike, as_pose, wrap_angle
+
+REFINE_CELLS = 2.0
 
 
 class ScanMatchingError(SemanticMapsError):
@@ -106,6 +109,20 @@ class ScanMatcher:
         )
         found = found._replace(best_sum=found.best_sum + int(penalty[found.angle]))
         return _result(field, points, search, found, self.config)
+
+    def refine(self, reference: LocalMap, query: LocalMap, result: MatchResult) -> MatchResult:
+        """``result`` with its pose polished between grid cells (``core.mapping.refinement``):
+        within ``REFINE_CELLS`` cells and angle steps of the grid's optimum (whose angle can
+        be a step or two off where translation and rotation trade); score and covariance
+        stay the grid's."""
+        pose = refine_pose(
+            self._memo.field(reference),
+            self._memo.points(query),
+            np.asarray(result.pose, dtype=float),
+            (REFINE_CELLS * self.config.resolution_m, REFINE_CELLS * result.angular_step_rad),
+        )
+        pose.flags.writeable = False
+        return replace(result, pose=pose)
 
     def can_match(self, reference: LocalMap, query: LocalMap) -> bool:
         """Whether both maps have enough points to match (outdoors they may have none)."""

@@ -10,7 +10,7 @@ import pytest
 
 from core.config import EngineConfig
 from core.evaluation.metrics import relation_error
-from core.mapping.front_end import FrontEnd, NoFrontEnd, PoseSource
+from core.mapping.front_end import REJECTED_BEFORE_INSERT, FrontEnd, NoFrontEnd, PoseSource
 from core.mapping.local_maps import scan_points_base, voxel_downsample
 from core.mapping.nodes import Node, NodeBuilder
 from core.se2 import between, compose, transform_points
@@ -195,3 +195,43 @@ def test_a_match_on_the_window_edge_is_searched_wider(tmp_path: Path) -> None:
     assert abs(between(expected, widened)[2]) < np.radians(1.0)
     assert np.hypot(*between(expected, widened)[:2]) < 0.05
     assert abs(between(expected, stuck)[2]) > 0.1
+
+
+def test_a_rejected_scan_stays_out_of_the_submap(tmp_path: Path) -> None:
+    """A real CSAIL scan whose odometry heading is a radian off is rejected: it keeps the
+    prediction but leaves the submap as it was, so the next scan (true odometry) lands
+    where it lands without the bad one. Rejected ``REJECTED_BEFORE_INSERT`` times in a row
+    (new ground, not a bad prediction), scans enter the submap again."""
+    tour = tmp_path / "csail_head.jsonl"
+    convert_log(DATA / "csail_head.clf", tour)
+    with TourReader(tour) as reader:
+        laser = reader.header.laser
+        scans = [m for m in reader if isinstance(m, ScanMessage) and m.odom is not None][:2]
+    mount = (laser.mount.x, laser.mount.y, laser.mount.theta)
+    points = [
+        scan_points_base(s.ranges_m(laser.range_max), laser.beam_angles_rad(), mount, 12.0)
+        for s in scans
+    ]
+    odoms = [np.array([s.odom.x, s.odom.y, s.odom.theta]) for s in scans]
+    turned = compose(odoms[1], np.array([0.0, 0.0, 1.0]))
+
+    clean = front_end()
+    clean.correct(odoms[0], points[0])
+    expected = clean.correct(odoms[1], points[1])
+
+    poses = front_end()
+    poses.correct(odoms[0], points[0])
+    before = poses.submap_points().copy()
+    poses.correct(turned, points[1])
+    assert poses.rejected == 1
+    assert np.array_equal(poses.submap_points(), before)
+    placed = poses.correct(odoms[1], points[1])
+    assert np.hypot(*between(expected, placed)[:2]) < 0.01
+    assert abs(between(expected, placed)[2]) < np.radians(0.1)
+
+    stale = front_end()
+    stale.correct(odoms[0], points[0])
+    for _ in range(REJECTED_BEFORE_INSERT):
+        stale.correct(turned, points[1])
+    assert stale.rejected == REJECTED_BEFORE_INSERT
+    assert len(stale.submap_points()) > len(before)

@@ -51,6 +51,9 @@ class AliasedMatcher(ScanMatcher):
         pose = np.asarray(prior, dtype=float) + [4.0, 0.0, 0.0]
         return MatchResult(pose, 0.9, np.diag([0.01, 0.01, 1e-4]), 1, True, 0.01)
 
+    def refine(self, reference, query, result) -> MatchResult:
+        return result  # the alias is this matcher's answer, not a grid optimum to polish
+
 
 def graph_with(prior: np.ndarray, sigma_m: float) -> PoseGraph:
     graph = PoseGraph(np.zeros(3))

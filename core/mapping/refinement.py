@@ -1,0 +1,90 @@
+"""Sub-cell refinement of a correlative match (Hector SLAM's Gauss-Newton on the map).
+
+The correlative search returns the best pose of a grid: translations in whole cells
+(5 cm) and angles in whole steps. Its error is then at least the quantization's, about
+res / sqrt(12) per axis and match, and a front end chains hundreds of matches. This module
+polishes such a pose: the likelihood field is read between cell centres by bilinear
+interpolation, and Gauss-Newton minimizes sum (1 - f(T p))^2 over the query points (Kohlbrecher
+et al. 2011). The refined pose is kept only when it stays within one cell and one angle step
+of the grid's optimum (the best of the iterations, the grid's own pose included): a polish
+of the optimum found, never a jump to another one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from core.mapping.match_grids import FIELD_SCALE, LikelihoodField
+
+ITERATIONS = 10
+DAMPING = 1e-3  # Levenberg term, of the mean curvature: a corridor's free axis stays put
+
+
+def interpolated(field: LikelihoodField, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Field values in [0, 1] (n,) and their gradients (n, 2) per metre at points (n, 2),
+    bilinear between cell centres; 0 (and no gradient) off the grid."""
+    res = field.resolution_m
+    u = (xy[:, 0] - field.origin_xy[0]) / res - 0.5
+    v = (xy[:, 1] - field.origin_xy[1]) / res - 0.5
+    c0, r0 = np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
+    fu, fv = u - c0, v - r0
+    rows, cols = field.values.shape
+    inside = (c0 >= 0) & (r0 >= 0) & (c0 + 1 < cols) & (r0 + 1 < rows)
+    c0, r0 = np.where(inside, c0, 0), np.where(inside, r0, 0)
+    grid = field.values
+    f00 = grid[r0, c0].astype(float)
+    f01 = grid[r0, c0 + 1].astype(float)
+    f10 = grid[r0 + 1, c0].astype(float)
+    f11 = grid[r0 + 1, c0 + 1].astype(float)
+    value = (1 - fv) * ((1 - fu) * f00 + fu * f01) + fv * ((1 - fu) * f10 + fu * f11)
+    d_du = (1 - fv) * (f01 - f00) + fv * (f11 - f10)
+    d_dv = (1 - fu) * (f10 - f00) + fu * (f11 - f01)
+    scale = np.where(inside, 1.0 / FIELD_SCALE, 0.0)
+    gradient = np.stack([d_du, d_dv], axis=1) * (scale / res)[:, None]
+    return value * scale, gradient
+
+
+def _placed(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return points @ np.array([[c, s], [-s, c]]) + pose[:2]
+
+
+def mean_value(field: LikelihoodField, points: np.ndarray, pose: np.ndarray) -> float:
+    """Mean interpolated field value of query points (n, 2) placed at pose."""
+    return float(interpolated(field, _placed(points, pose))[0].mean())
+
+
+def refine_pose(
+    field: LikelihoodField,
+    points: np.ndarray,
+    pose: np.ndarray,
+    max_shift: tuple[float, float],
+) -> np.ndarray:
+    """The pose (x, y, theta) of query points (n, 2) refined on ``field`` from ``pose``;
+    the best-scoring iterate, and ``pose`` itself unless that lies within ``max_shift``
+    (metres, radians) of it."""
+    start = np.asarray(pose, dtype=float)
+    current, best, best_value = start.copy(), start, -1.0
+    for _ in range(ITERATIONS):
+        value, gradient = interpolated(field, _placed(points, current))
+        if value.mean() > best_value:
+            best, best_value = current, float(value.mean())
+        c, s = math.cos(current[2]), math.sin(current[2])
+        d_theta = np.stack(
+            [-s * points[:, 0] - c * points[:, 1], c * points[:, 0] - s * points[:, 1]], axis=1
+        )
+        jacobian = np.column_stack([gradient, np.sum(gradient * d_theta, axis=1)])
+        hessian = jacobian.T @ jacobian
+        hessian += (DAMPING * np.trace(hessian) / 3 + 1e-12) * np.eye(3)
+        step = np.linalg.solve(hessian, jacobian.T @ (1.0 - value))
+        if not np.all(np.isfinite(step)):
+            break
+        current = current + step
+    if mean_value(field, points, current) > best_value:
+        best = current
+    offset = best - start
+    if np.hypot(offset[0], offset[1]) > max_shift[0] or abs(offset[2]) > max_shift[1]:
+        return start
+    return best
