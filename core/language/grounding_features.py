@@ -23,7 +23,13 @@ import math
 
 import numpy as np
 
-from core.language.grounding_graph import GroundingGraph, ShortestPathTree
+from core.language.grounding_graph import (
+    WAY_HALF_WIDTH_M,
+    WAY_SPREAD,
+    GroundingGraph,
+    ShortestPathTree,
+    way_ahead,
+)
 from core.se2 import wrap_angle
 
 FEATURE_NAMES: tuple[str, ...] = (
@@ -46,10 +52,24 @@ FEATURE_NAMES: tuple[str, ...] = (
     "away_gain_10m",  # d(l,f) - d(l,r): figure farther from the landmark than robot
     "figure_is_landmark",
     "figure_is_robot",
+    "way_past_figure_10m",  # how far the figure is from the far end of the way ahead
 )
 N_FEATURES = len(FEATURE_NAMES)
 _LENGTH_M = 10.0
 _MAX_SCALED = 6.0
+
+
+def way_past_figure(xy_m: np.ndarray, robot_node: int, heading_rad: float) -> np.ndarray:
+    """Per node (n,): how far (m) the node is from the far end of the way the robot faces
+    (``way_ahead``): how far the way goes on past it along the heading (about 0 at the far
+    end of the hallway ahead, negative past its end), plus how far it lies off to the side
+    of the way's band (a room around a corner, well away from the end, is not at it)."""
+    along, way = way_ahead(xy_m, robot_node, heading_rad)
+    heading = np.array([math.cos(heading_rad), math.sin(heading_rad)])
+    offset = xy_m - xy_m[robot_node]
+    lateral = np.abs(offset[:, 0] * heading[1] - offset[:, 1] * heading[0])
+    aside = np.maximum(lateral - (WAY_HALF_WIDTH_M + WAY_SPREAD * np.maximum(along, 0.0)), 0.0)
+    return (float(along[way].max()) if way.any() else 0.0) - along + aside
 
 
 def _leg(xy: np.ndarray, path: list[int]) -> tuple[float, float, float | None, float | None]:
@@ -97,6 +117,7 @@ def path_features(
         np.array([turn_after]),
         np.array([f == lm]),
         np.array([f == r]),
+        way_past_figure(xy, r, robot_heading_rad)[[f]],
     )
     return columns[0]
 
@@ -149,6 +170,7 @@ def landmarks_features(
         np.concatenate(turn_after),
         (nodes[None, :] == sources[:, None]).ravel(),
         np.tile(nodes == r, len(sources)),
+        np.tile(way_past_figure(xy, r, robot_heading_rad), len(sources)),
     )
     return rows.reshape(len(sources), n, -1)
 
@@ -186,10 +208,12 @@ def _assemble(
     turn_after: np.ndarray,
     f_is_l: np.ndarray,
     f_is_r: np.ndarray,
+    way_past_m: np.ndarray,
 ) -> np.ndarray:
     """The feature matrix (m, N_FEATURES) from per-row path quantities (metres, radians):
     the robot's position ``xy_r (2,)`` and heading, and per row the landmark ``xy_l (m, 2)``,
-    the direction into it ``into_l (m,)`` and the figure ``xy_f (m, 2)``."""
+    the direction into it ``into_l (m,)``, the figure ``xy_f (m, 2)`` and how far the way
+    ahead goes on past it ``way_past_m (m,)`` (``way_past_figure``)."""
 
     def length(v: np.ndarray, low: float = 0.0) -> np.ndarray:
         return np.clip(np.nan_to_num(v / _LENGTH_M, posinf=_MAX_SCALED), low, _MAX_SCALED)
@@ -226,5 +250,6 @@ def _assemble(
         length(d_lf_finite - d_rl, low=-_MAX_SCALED),
         f_is_l.astype(float),
         f_is_r.astype(float),
+        np.clip(way_past_m / _LENGTH_M, -1.0, 3.0),
     ]
     return np.stack(columns, axis=1)

@@ -6,7 +6,8 @@ lengths and directions (radians, REP-103); ``shortest_path_tree`` is Dijkstra fr
 ``astar_path`` one shortest path by A* with the Euclidean heuristic, as in the paper.
 ``path_run``, ``lane`` and ``within`` are the places the robot's path shows: the straight
 run of nodes through one node, every node along that run's axis (the whole hallway, also
-where the robot came back into it), and the nodes near any of a set.
+where the robot came back into it), and the nodes near any of a set; ``way_ahead`` the
+nodes along the line a robot faces, up to where the way ends.
 """
 
 from __future__ import annotations
@@ -22,6 +23,12 @@ from core.se2 import wrap_angle
 PLACE_TURN_RAD = math.radians(40.0)  # a run of the path ends where the path turns
 PLACE_REACH_M = 20.0  # ... or this far along it
 LANE_HALF_WIDTH_M = 1.0  # half a hallway: nodes this close to a run's axis are in it
+# The way ahead (``way_ahead``): nodes within this of the line the robot faces, the band
+# widening by WAY_SPREAD per metre ahead (heading noise), up to the first gap of WAY_GAP_M
+# along it (more than a node spacing: the way ends there).
+WAY_HALF_WIDTH_M = 3.0
+WAY_SPREAD = 0.1
+WAY_GAP_M = 6.0
 
 
 @dataclass(frozen=True)
@@ -173,3 +180,18 @@ def within(xy: np.ndarray, of: np.ndarray, radius_m: float) -> np.ndarray:
         return np.zeros(len(xy), dtype=bool)
     distances = np.linalg.norm(xy[:, None, :] - xy[None, of, :], axis=2)
     return distances.min(axis=1) <= radius_m
+
+
+def way_ahead(xy: np.ndarray, node: int, heading_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """The way a robot at ``node`` facing ``heading_rad`` sees ahead: every node's distance
+    along the heading ``along_m (n,)``, and the nodes (n,) bool of the way, those in a band
+    along the line of sight (``WAY_*``) from the robot up to the first gap along it."""
+    heading = np.array([math.cos(heading_rad), math.sin(heading_rad)])
+    offset = xy - xy[node]
+    along = offset @ heading
+    lateral = np.abs(offset[:, 0] * heading[1] - offset[:, 1] * heading[0])
+    band = (along >= 0.0) & (lateral <= WAY_HALF_WIDTH_M + WAY_SPREAD * along)
+    ahead = np.sort(along[band])
+    cut = np.flatnonzero(np.diff(np.concatenate([[0.0], ahead])) > WAY_GAP_M)
+    reach = ahead[cut[0] - 1] if len(cut) and cut[0] > 0 else (0.0 if len(cut) else math.inf)
+    return along, band & (along <= reach)

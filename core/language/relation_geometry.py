@@ -26,8 +26,9 @@ from x to L's nearest node):
 - away from: P avoids L, graph distance from L grows by ≥ 6 m and d_L by ≥ 3 m from r to f
   (negative: f closer to L than r, or P enters L).
 - at the end of: L a hallway with r within 6 m of it; its end e is L's node farthest
-  along the graph from r (ahead of the robot, ≥ 8 m away); f within 5 m of e and not
-  before it (negative: ≥ 9 m from e).
+  along the way the robot faces (``way_ahead``: the hallway's far end, ≥ 8 m ahead,
+  however the hallway connects elsewhere); f within 5 m of e and not before it
+  (negative: ≥ 9 m from e).
 
 Nodes in the gap between positive and negative are left out; nodes of L are negatives
 when some node outside L is positive.
@@ -40,7 +41,12 @@ import math
 
 import numpy as np
 
-from core.language.grounding_graph import GroundingGraph, ShortestPathTree, shortest_path_tree
+from core.language.grounding_graph import (
+    GroundingGraph,
+    ShortestPathTree,
+    shortest_path_tree,
+    way_ahead,
+)
 
 # Straight-line distance from the landmark at which a figure is surely not "near" / "next
 # to" it: the definitions' negatives (the engine also vetoes such figures).
@@ -153,10 +159,10 @@ def relation_labels(
         if d_l[r] <= 20:
             put(~passes & (d_l >= d_l[r] + 6) & (d_eu >= d_eu[r] + 3), (d_l <= d_l[r]) | passes)
     elif relation == "at the end of" and hallway and d_eu[r] <= 6:
-        end = landmark_nodes[
-            np.argmax(np.where(np.isfinite(d_r[landmark_nodes]), d_r[landmark_nodes], -1))
-        ]
-        if d_r[end] >= 8 and (xy[end] - xy[r]) @ u_head > 0:
+        along, way = way_ahead(xy, r, heading_rad)
+        ends = np.flatnonzero(way & in_l & np.isfinite(d_r))
+        end = ends[np.argmax(along[ends])] if len(ends) else r
+        if along[end] >= 8:
             d_e = shortest_path_tree(graph, int(end)).dist_m
             put((d_e <= 5) & (d_r >= d_r[end] - 0.5), d_e >= 9)
     labels[in_l] = 0 if np.any((labels == 1) & ~in_l) else -1

@@ -7,12 +7,17 @@ A description names a figure by its relation to a landmark. For one particle:
   guide stands in (``path_run``: the run of the path through the robot's node up to where
   it turns), since guides name the hallway they are in ("down the hallway") whether or not
   it was ever labelled. Each is weighted by its label distribution and by
-  exp(-distance / ``LANDMARK_SCALE_M``): the guide points at what is in view.
-- The G³ model scores every figure node (within ``FIGURE_REACH_M``) by the path from the
-  robot's node through each landmark, and eq. 19 marginalizes the landmarks. The figure is
-  neither the landmark nor the place the guide stands in (its run and its whole hallway:
-  ``lane``), and (G³'s figure factor) a node already named as the figure is likelier than
-  one named otherwise.
+  exp(-distance / ``LANDMARK_SCALE_M``): the guide points at what is in view. A repeated
+  description (its figure already named in sight) may describe the way to that place
+  through the run the path turns into next (``_next_run``), a hallway in view.
+- The G³ model scores every figure node in sight (within ``FIGURE_REACH_M``) by the path
+  from the robot's node through each landmark, and eq. 19 marginalizes the landmarks. The
+  figure is neither the landmark nor the place the guide stands in (its run and its whole
+  hallway: ``lane``), and (G³'s figure factor) its label's probability there counts,
+  relative to the likeliest place that fits the words and the label may name (a named
+  instance, else an unnamed place): a place labelled otherwise is a poorer figure than an
+  unnamed one, and beside a named instance that fits a new place is the figure only by
+  the prior's odds.
 - Where the figure may be (``_figure_places``): a place named so, or a place first reached
   after the words, never a place named otherwise, nor (for relations pointing ahead) the
   place the robot came through; "near" / "next to" figures are not surely too far from
@@ -30,8 +35,8 @@ A description names a figure by its relation to a landmark. For one particle:
 - Each node then gains Δα = its figure likelihood, where that is within ``RELATIVE_FLOOR``
   of the best and above ``MIN_DELTA``.
 
-Results are cached by topology, poses, the label columns used and the labels heard, so
-particles that share them share the work.
+Results are cached by topology, poses, the label columns used, every node's total evidence
+and the labels heard, so particles that share them share the work.
 """
 
 from __future__ import annotations
@@ -157,10 +162,12 @@ class AllocentricGrounder:
             )
             if k is not None
         ]
-        key = (
+        evidence = particle.labels.evidence(size)
+        key = (  # the figure prior p(label) = α_label / Σα: the columns used and the totals
             description,
             particle.pose_graph.poses().round(4).tobytes(),
-            particle.labels.evidence(size)[:, columns].tobytes(),
+            evidence[:, columns].tobytes(),
+            evidence.sum(axis=1).tobytes(),
             particle.labels.direct_labels(),
             particle.topology_key(),
         )
@@ -181,8 +188,6 @@ class AllocentricGrounder:
         heard = (*particle.labels.direct_labels(), frozenset())
         near = np.linalg.norm(poses[:, :2] - poses[description.robot_node, :2], axis=1)
         landmark = self.vocabulary.find(description.clause.landmark or "")
-        # the guide points at a landmark in view: labelled nodes near the robot, nearer ones
-        # likelier, or the place the guide stands in ("down the hallway" said in it)
         # the place the guide stands in: its run of the path (also a landmark candidate) and,
         # where the figure may not be, its hallway, but not a place named as the figure
         # along that hallway ("the lobby is at the end of the hallway")
@@ -194,7 +199,12 @@ class AllocentricGrounder:
         labelled = np.zeros(len(poses), dtype=bool)
         if landmark is not None:
             labelled[:n] = particle.labels.evidence(size)[:, landmark] > 0
+        in_sight = near <= FIGURE_REACH_M  # figures are within sight of the words
         candidates = (labelled & (near <= LANDMARK_REACH_M)) | run
+        if (named & in_sight).any():
+            # a place named so in sight: the words may describe the way to it, through the
+            # hallway the path turns into next
+            candidates |= _next_run(xy, run, near)
         candidates[n] = False  # the frontier is a figure hypothesis, never a landmark
         p_landmark = np.where(
             candidates,
@@ -218,19 +228,19 @@ class AllocentricGrounder:
         here_node = description.robot_node
         likelihoods[max(here_node - HERE_NODES, 0) : here_node + HERE_NODES + 1] = 0.0
         # ... and it is a place within sight of where the words were said
-        likelihoods = np.where(near <= FIGURE_REACH_M, likelihoods, 0.0)
-        allowed = figure_places(xy, heard, named, said, run, relation)
-        likelihoods = likelihoods * allowed
+        likelihoods = np.where(in_sight, likelihoods, 0.0)
+        likelihoods = likelihoods * figure_places(xy, heard, named, said, run, relation)
         # ... and not surely too far from every landmark candidate for "near" / "next to"
         too_far = TOO_FAR_M.get(canonical_relation(relation))
         if too_far is not None:
             likelihoods = np.where(within(xy, p_landmark > 0, too_far), likelihoods, 0.0)
-        # the figure phrase grounds like the landmark's (G³'s figure factor): among those
-        # places, one already named so is likelier the figure than one named otherwise
+        # G³'s figure factor, relative to the likeliest place that fits and the label may
+        # name (a named instance, else an unnamed place: the frontier's prior; module text)
         if likelihoods.any():
-            p_figure = np.where(likelihoods > 0, _label_probability(particle, figure, size), 0.0)
-            in_map = p_figure[:n].max()
-            likelihoods = likelihoods * p_figure / (in_map if in_map > 0 else p_figure.max())
+            p_label = _label_probability(particle, figure, size)
+            fits = np.where(likelihoods >= MIN_DELTA, p_label, 0.0)[:n]
+            reference = max(fits.max(), _label_probability(particle, figure, size)[n])
+            likelihoods = likelihoods * np.where(likelihoods > 0, p_label, 0.0) / reference
             # a named instance is one place: when the likeliest figure in the map lies in a
             # place named so, the description is about that place, not also about others
             # that fit (the frontier, a place not yet seen, still competes with it)
@@ -242,6 +252,19 @@ class AllocentricGrounder:
                 keep[n] = True
                 likelihoods = np.where(keep, likelihoods, 0.0)
         return _Fit(likelihoods[:n], here[:n], float(likelihoods[n]))
+
+
+def _next_run(xy: np.ndarray, run: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """The run of the path (n + 1,) bool the robot turned into after the one the words were
+    said in, as far as it lies within ``LANDMARK_REACH_M`` of where they were said: at a
+    junction the guide may name the hallway in view ahead. None while the map (its last
+    node being the frontier) has no node past the run."""
+    after = int(np.flatnonzero(run)[-1]) + 1
+    ahead = np.zeros(len(xy), dtype=bool)
+    if after < len(xy) - 1:
+        ahead = path_run(xy, after) & (np.arange(len(xy)) >= after) & (near <= LANDMARK_REACH_M)
+        ahead[-1] = False
+    return ahead
 
 
 def _label_probability(particle: Particle, label: int | None, size: int) -> np.ndarray:

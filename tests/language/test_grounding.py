@@ -20,8 +20,18 @@ from core.language.grounding import (
     load_default,
     terms,
 )
-from core.language.grounding_features import FEATURE_NAMES, batch_features, path_features
-from core.language.grounding_graph import GroundingGraph, astar_path, shortest_path_tree
+from core.language.grounding_features import (
+    FEATURE_NAMES,
+    batch_features,
+    path_features,
+    way_past_figure,
+)
+from core.language.grounding_graph import (
+    GroundingGraph,
+    astar_path,
+    shortest_path_tree,
+    way_ahead,
+)
 
 
 def corridor(n: int = 21, spacing_m: float = 2.0) -> GroundingGraph:
@@ -64,6 +74,22 @@ def test_features_on_a_corridor_have_the_known_values() -> None:
     assert behind["turn_after_landmark_pi"] == pytest.approx(1.0)
     assert behind["detour_10m"] == pytest.approx(1.2)  # 10 + 6 - 4 m
     assert rows[5][FEATURE_NAMES.index("figure_is_landmark")] == 1.0
+    way = rows[:, FEATURE_NAMES.index("way_past_figure_10m")]  # the corridor ends at x=20
+    np.testing.assert_allclose(way, (20.0 - 2.0 * np.arange(11)) / 10.0)
+
+
+def test_the_way_ahead_ends_where_the_nodes_along_the_line_of_sight_stop() -> None:
+    # a corridor along +x to x=20, a turn up +y, and a separate stretch far on at x=40
+    xy = np.array([[2.0 * k, 0.0] for k in range(11)] + [[20.0, 2.0 * k] for k in range(1, 6)])
+    xy = np.vstack([xy, [[40.0, 0.0]]])
+    along, way = way_ahead(xy, 2, 0.0)
+    assert way[2:11].all() and not way[:2].any()  # ahead up to the corridor's end
+    assert not way[-1]  # 20 m past a gap: another way
+    past = way_past_figure(xy, 2, 0.0)
+    assert past[10] == pytest.approx(0.0) and past[5] == pytest.approx(10.0)
+    assert past[-1] == pytest.approx(-20.0)  # beyond the end
+    # up the turn at the end: 10 m off the line, the band there 3 + 1.6 m wide
+    assert past[15] == pytest.approx(10.0 - 4.6)
 
 
 def random_graph(seed: int, n: int = 60) -> GroundingGraph:

@@ -50,3 +50,23 @@ def test_through_and_past_are_beyond_the_landmark_never_back_on_the_robot_s_side
     # said inside the door, facing on: behind the robot is the near side
     inside = relation_labels("through", GRAPH, 11, 0.0, door, False, shortest_path_tree(GRAPH, 11))
     assert inside[14] == 1 and np.all(inside[:8] == 0)
+
+
+def test_the_end_of_the_hallway_is_its_far_end_along_the_way_the_robot_faces() -> None:
+    # a hallway along +x (nodes 0-10) with a room at its end (11-12, up +y), and a loop back
+    # from the room along y=10 to the hallway's start: along the graph, the hallway's
+    # farthest node from the robot is not its end, along the way ahead it is
+    xy = np.array(
+        [[2.0 * k, 0.0] for k in range(11)]
+        + [[20.0, 2.0], [20.0, 4.0]]
+        + [[20.0 - 4.0 * k, 10.0] for k in range(6)]
+    )
+    edges = [(i, i + 1) for i in range(len(xy) - 1)] + [(len(xy) - 1, 0)]
+    graph = GroundingGraph(xy, tuple(edges))
+    hallway = np.arange(0, 11)
+    end = relation_labels(
+        "at the end of", graph, 2, 0.0, hallway, True, shortest_path_tree(graph, 2)
+    )
+    assert end[11] == 1 and end[12] == 1  # the room at the far end
+    assert np.all(end[hallway[hallway != 2]] == 0)  # the hallway itself is not the figure
+    assert np.all(end[15:] == 0)  # the way back, far from the end

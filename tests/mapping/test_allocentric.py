@@ -29,6 +29,15 @@ def corridor_particle(nodes: int) -> Particle:
     return particle
 
 
+def lab_down_the_hallway(vocabulary: Vocabulary) -> Particle:
+    """A 4-node corridor, the hallway named at node 2, and "The lab is down the hallway"
+    queued as said at node 3."""
+    particle = corridor_particle(4)
+    particle.labels.observe(2, vocabulary.index("hallway"), 1.0)
+    particle.queue.append(describe("The lab is down the hallway", node=3))
+    return particle
+
+
 def extend(particle: Particle, step: np.ndarray = STEP) -> int:
     j = particle.labels.node_count
     particle.pose_graph.add_node(Constraint(j - 1, j, step, np.eye(3) * 1e-4))
@@ -55,9 +64,7 @@ def walk(
 def test_anticipatory_description_waits_until_the_robot_has_passed_the_place() -> None:
     vocabulary = Vocabulary()
     grounder = AllocentricGrounder(load_default(), vocabulary)
-    particle = corridor_particle(4)
-    particle.labels.observe(2, vocabulary.index("hallway"), 1.0)
-    particle.queue.append(describe("The lab is down the hallway", node=3))
+    particle = lab_down_the_hallway(vocabulary)
     # down the corridor (nodes 4-11), then a left turn at node 12 into a room (13-26)
     results = walk(grounder, particle, [STEP] * 8 + [TURN] + [STEP] * 14)
     applied_at = [node for node, applied in results if applied]
@@ -102,6 +109,21 @@ def test_a_place_already_named_so_is_the_likelier_figure() -> None:
     named = int(np.argsort(plain)[-3])  # a good fit, but not the best one
     particle.labels.observe(named, vocabulary.index("lab"), 1.0)
     assert int(np.argmax(grounder._fit(particle, particle.queue[0]).likelihoods)) == named
+
+
+def test_a_place_labelled_otherwise_is_a_poorer_figure_than_an_unnamed_one() -> None:
+    vocabulary = Vocabulary()
+    grounder = AllocentricGrounder(load_default(), vocabulary)
+    particle = corridor_then_room(vocabulary, "The lab is down the hallway")
+    particle.labels.observe(0, vocabulary.index("hallway"), 1.0)
+    plain = grounder._fit(particle, particle.queue[0]).likelihoods
+    for node in range(8, 13):  # the whole room: evidence (not heard there) of a kitchen
+        particle.labels.observe(node, vocabulary.index("kitchen"), 1.0, direct=False)
+    kitchen = grounder._fit(particle, particle.queue[0]).likelihoods
+    # p(lab), a label not yet heard, there falls from an unnamed node's 0.2 / 0.6 (hallway,
+    # kitchen, a new one) to 0.2 / 1.6; the rest of the model barely moves
+    np.testing.assert_allclose(kitchen[9:13], plain[9:13] * (0.2 / 1.6) / (0.2 / 0.6), rtol=0.03)
+    assert kitchen.max() < plain.max()
 
 
 def test_the_place_ends_where_the_path_turns() -> None:
@@ -191,9 +213,7 @@ def test_a_place_named_otherwise_is_not_the_figure() -> None:
     # as the robot looked in; the lab is the room at the end of the corridor
     vocabulary = Vocabulary()
     grounder = AllocentricGrounder(load_default(), vocabulary)
-    particle = corridor_particle(4)
-    particle.labels.observe(2, vocabulary.index("hallway"), 1.0)
-    particle.queue.append(describe("The lab is down the hallway", node=3))
+    particle = lab_down_the_hallway(vocabulary)
     # nodes 4-7 down the corridor, 8-10 into the kitchen and about, 11-15 on down the
     # corridor, 16-20 the room at its end
     steps = [STEP] * 4 + [TURN, STEP, AROUND, TURN] + [STEP] * 5 + [TURN] + [STEP] * 4

@@ -15,6 +15,7 @@ from tests.mapping.test_allocentric import (
     corridor_particle,
     describe,
     extend,
+    lab_down_the_hallway,
     named_walk,
 )
 
@@ -70,9 +71,7 @@ def test_a_description_settles_when_nothing_unseen_fits_better() -> None:
     # the robot turns around and walks back: the frontier then points back up the corridor
     vocabulary = Vocabulary()
     grounder = AllocentricGrounder(load_default(), vocabulary)
-    particle = corridor_particle(4)
-    particle.labels.observe(2, vocabulary.index("hallway"), 1.0)
-    particle.queue.append(describe("The lab is down the hallway", node=3))
+    particle = lab_down_the_hallway(vocabulary)
     steps = [STEP] * 4 + [TURN] + [STEP] * 4 + [AROUND] + [STEP] * 6
     applied = named_walk(grounder, particle, vocabulary, steps, {})
     assert len(applied) == 1 and particle.queue == []

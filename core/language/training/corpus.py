@@ -31,9 +31,13 @@ from core.language.training.worlds import TourWorld, load_tour_worlds
 from core.tours.recipes import NarrationEntry
 
 HELD_OUT_WORLD = "offices"
-ROBOT_NODES_PER_WORLD = 40
+ROBOT_NODES_PER_WORLD = 80
+END_ROBOT_NODES_PER_WORLD = 120
 LANDMARKS_PER_RELATION = 3
 PAIRS_PER_GROUP = 4
+# Relations whose figure lies past the landmark's extent: its own far nodes are the
+# negatives that teach them ("end", "other side", "beyond")
+PAST_EXTENT = frozenset({"at the end of", "across", "beyond", "past"})
 _HALLWAY_WORDS = ("hall", "corridor")
 
 
@@ -144,11 +148,26 @@ def _hard_first(
     return np.concatenate([hard, rng.choice(rest, k - len(hard), replace=False)]).astype(int)
 
 
-def _negatives(labels: np.ndarray, in_l: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Negative figures, at most two of them a node of the landmark region."""
+def _negatives(
+    labels: np.ndarray,
+    in_l: np.ndarray,
+    rng: np.random.Generator,
+    relation: str,
+    robot_dist_m: np.ndarray,
+) -> np.ndarray:
+    """Negative figures, at most two of them a node of the landmark region; for the
+    relations whose figure lies past the landmark's extent (``PAST_EXTENT``) up to
+    ``PAIRS_PER_GROUP`` of them, the landmark's far part likelier (the figure is beyond the
+    hallway's end or the courtyard's far side, not on it)."""
     outside = np.flatnonzero((labels == 0) & ~in_l)
-    inside = np.flatnonzero((labels == 0) & in_l)
-    return np.concatenate([outside, rng.choice(inside, min(2, len(inside)), replace=False)])
+    inside = np.flatnonzero((labels == 0) & in_l & np.isfinite(robot_dist_m))
+    if relation not in PAST_EXTENT or len(inside) == 0:
+        return np.concatenate([outside, rng.choice(inside, min(2, len(inside)), replace=False)])
+    weight = robot_dist_m[inside] + 1.0
+    picked = rng.choice(
+        inside, min(PAIRS_PER_GROUP, len(inside)), replace=False, p=weight / weight.sum()
+    )
+    return np.concatenate([outside, picked])
 
 
 def geometric_examples(tw: TourWorld, rng: np.random.Generator) -> list[tuple]:
@@ -158,9 +177,14 @@ def geometric_examples(tw: TourWorld, rng: np.random.Generator) -> list[tuple]:
     robots = rng.choice(
         tw.graph.n_nodes, min(ROBOT_NODES_PER_WORLD, tw.graph.n_nodes), replace=False
     )
-    for r in map(int, robots):
+    # "at the end of" holds only in a hallway with its end well ahead: more robot nodes
+    extra = rng.choice(
+        tw.graph.n_nodes, min(END_ROBOT_NODES_PER_WORLD, tw.graph.n_nodes), replace=False
+    )
+    visits = [(int(r), RELATIONS) for r in robots] + [(int(r), ("at the end of",)) for r in extra]
+    for r, relations in visits:
         heading, robot_tree = float(tw.heading_rad[r]), feat.tree(r)
-        for relation in RELATIONS:
+        for relation in relations:
             groups = 0
             # the region the robot stands in first: guides often name it (and the engine
             # tries it whether or not it was labelled)
@@ -181,7 +205,7 @@ def geometric_examples(tw: TourWorld, rng: np.random.Generator) -> list[tuple]:
                     heading,
                     nodes,
                     positives,
-                    _negatives(labels, in_l, rng),
+                    _negatives(labels, in_l, rng, relation, robot_tree.dist_m),
                     human=False,
                 )
                 groups += 1

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from core.language.grounding import RELATIONS, evaluate, load_default
-from core.language.training.corpus import build_corpus
+from core.language.training.corpus import PAIRS_PER_GROUP, _negatives, build_corpus
 from core.language.training.fitting import evaluate_distance_rule
 
 
@@ -38,3 +38,19 @@ def test_trained_model_beats_the_distance_only_rule_on_the_held_out_world(office
         assert ours[relation] > rule[relation], relation
     human = examples.where(examples.human)
     assert evaluate(model, human)["all"] > evaluate_distance_rule(radii, human)["all"]
+
+
+def test_relations_past_the_landmark_learn_from_its_own_far_nodes() -> None:
+    # ten negatives: nodes 0-5 in the landmark region (the hallway), 6-9 outside it
+    labels = np.zeros(10, dtype=int)
+    in_l = np.arange(10) < 6
+    robot_dist_m = np.array([0.0, 2, 4, 6, 30, 32, 8, 9, 10, 11])
+    far_end = []
+    for seed in range(50):
+        rng = np.random.default_rng(seed)
+        near = _negatives(labels, in_l, rng, "near", robot_dist_m)
+        assert np.count_nonzero(in_l[near]) == 2 and set(range(6, 10)) <= set(near)
+        end = _negatives(labels, in_l, rng, "at the end of", robot_dist_m)
+        assert np.count_nonzero(in_l[end]) == PAIRS_PER_GROUP and set(range(6, 10)) <= set(end)
+        far_end.append(np.isin([4, 5], end).sum())
+    assert np.mean(far_end) > 1.5  # the hallway's far part, where "the end" is confused
