@@ -47,7 +47,6 @@ class PoseGraph:
         self._poses = np.zeros((0, 3))
         self._marginals = np.zeros((0, 3, 3))
         self._stale_since: int | None = None  # node count when a loop closure made them stale
-        self._pending = np.zeros((0, 3, 3))  # fresh ones of nodes 0.. since then, not yet used
         self._relatives: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         if T_world_first is not None:
             graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
@@ -109,7 +108,6 @@ class PoseGraph:
         return np.asarray(self._isam.marginalCovariance(node))
 
     def _mark_stale(self) -> None:
-        self._pending = self._pending[:0]  # those computed so far missed this loop closure
         if self._stale_since is None:
             self._stale_since = self.node_count
 
@@ -117,27 +115,15 @@ class PoseGraph:
         """Every node's 3x3 marginal, shape (n, 3, 3); cached.
 
         Appending a node by one edge leaves the older marginals unchanged; a loop closure
-        shrinks them. With ``refresh_every`` k > 1 the older ones are replaced only k - 1
+        shrinks them. With ``refresh_every`` k > 1 the older ones are recomputed only k
         nodes after a loop closure: until then they are a little too large, which errs
-        towards proposing (distance-based proposals are their only use). The fresh ones
-        are computed over the last half of those nodes, a share per node, oldest first,
-        and used from node k - 1 on, all at once (the cost is spread, the values are those
-        of one refresh then); a loop closure meanwhile discards the share computed before
-        it (so the shares come late: a closure early in the wait wastes nothing).
+        towards proposing (distance-based proposals are their only use).
         """
-        if self._stale_since is not None:
-            wait = max(refresh_every - 1, 0)
-            spread = max(wait // 2, 1)
-            elapsed, stale = self.node_count - self._stale_since, self._stale_since
-            share = max(elapsed - (wait - spread), 0)
-            due = self.node_count if elapsed >= wait else -(-stale * share // spread)  # ceil
-            done = len(self._pending)
-            if due > done:
-                fresh = [self.marginal_covariance(k) for k in range(done, due)]
-                self._pending = np.concatenate([self._pending, np.array(fresh)])
-            if elapsed >= wait:
-                self._marginals, self._pending = self._pending, self._pending[:0]
-                self._stale_since = None
+        if (
+            self._stale_since is not None
+            and self.node_count - self._stale_since >= refresh_every - 1
+        ):
+            self._marginals, self._stale_since = self._marginals[:0], None
         known = len(self._marginals)
         if known < self.node_count:
             fresh = [self.marginal_covariance(k) for k in range(known, self.node_count)]
@@ -180,6 +166,5 @@ class PoseGraph:
         twin._poses = self._poses.copy()
         twin._marginals = self._marginals.copy()
         twin._stale_since = self._stale_since
-        twin._pending = self._pending.copy()
         twin._relatives = dict(self._relatives)  # values are never handed out, only copies
         return twin
