@@ -7,20 +7,23 @@ radians, counter-clockwise, wrapped to [-pi, pi); lengths are metres.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import overload
 
 import numpy as np
 
 PoseLike = Sequence[float] | np.ndarray
+_TWO_PI = 2.0 * math.pi
 
 
 def as_pose(pose: PoseLike) -> np.ndarray:
     """A float64 copy of ``(x, y, theta)``, shape (3,), theta wrapped."""
     array = np.asarray(pose, dtype=np.float64).reshape(-1)
-    if array.shape != (3,) or not np.all(np.isfinite(array)):
+    x, y, theta = array.tolist() if array.shape == (3,) else (math.nan,) * 3
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
         raise ValueError(f"a pose is three finite numbers (x, y, theta), got {pose!r}")
-    return np.array([array[0], array[1], wrap_angle(array[2])])
+    return np.array([x, y, wrap_angle(theta)])
 
 
 @overload
@@ -36,6 +39,9 @@ def wrap_angle(theta_rad: float | np.ndarray) -> float | np.ndarray:
     an array. The one wrap of the project: the range is half-open, so -pi stays -pi and an
     angle a hair below -pi (which ``(a + pi) % 2pi - pi`` alone rounds to +pi) becomes -pi.
     """
+    if isinstance(theta_rad, (float, int)):  # scalars without numpy's per-call overhead:
+        scalar = (float(theta_rad) + math.pi) % _TWO_PI - math.pi  # the same float64 ops
+        return scalar - _TWO_PI if scalar >= math.pi else scalar
     wrapped = (np.asarray(theta_rad, dtype=np.float64) + np.pi) % (2.0 * np.pi) - np.pi
     wrapped = np.where(wrapped >= np.pi, wrapped - 2.0 * np.pi, wrapped)  # float rounding
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
