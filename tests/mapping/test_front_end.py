@@ -165,10 +165,9 @@ def test_scans_of_either_geometry_land_on_the_same_walls(tmp_path: Path) -> None
     assert np.median(distances) < 0.015 and np.mean(distances < 0.1) > 0.98
 
 
-def test_a_match_on_the_window_edge_is_searched_wider(tmp_path: Path) -> None:
-    """A real CSAIL scan whose odometry heading is 0.3 rad off (twice the window): the
-    first search ends on the window's edge; the wider second search finds the pose the
-    unperturbed scan gets, and a front end that may not widen stays on the edge."""
+def csail_first_scans(tmp_path: Path) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The first two odometry-stamped scans of the real CSAIL excerpt: base-frame points
+    and odometry poses."""
     tour = tmp_path / "csail_head.jsonl"
     convert_log(DATA / "csail_head.clf", tour)
     with TourReader(tour) as reader:
@@ -180,6 +179,14 @@ def test_a_match_on_the_window_edge_is_searched_wider(tmp_path: Path) -> None:
         for s in scans
     ]
     odoms = [np.array([s.odom.x, s.odom.y, s.odom.theta]) for s in scans]
+    return points, odoms
+
+
+def test_a_match_on_the_window_edge_is_searched_wider(tmp_path: Path) -> None:
+    """A real CSAIL scan whose odometry heading is 0.3 rad off (twice the window): the
+    first search ends on the window's edge; the wider second search finds the pose the
+    unperturbed scan gets, and a front end that may not widen stays on the edge."""
+    points, odoms = csail_first_scans(tmp_path)
     turned = compose(odoms[1], np.array([0.0, 0.0, 0.3]))
 
     def second_pose(widen_factor: float, odom: np.ndarray) -> tuple[np.ndarray, FrontEnd]:
@@ -202,17 +209,7 @@ def test_a_rejected_scan_stays_out_of_the_submap(tmp_path: Path) -> None:
     prediction but leaves the submap as it was, so the next scan (true odometry) lands
     where it lands without the bad one. Rejected ``REJECTED_BEFORE_INSERT`` times in a row
     (new ground, not a bad prediction), scans enter the submap again."""
-    tour = tmp_path / "csail_head.jsonl"
-    convert_log(DATA / "csail_head.clf", tour)
-    with TourReader(tour) as reader:
-        laser = reader.header.laser
-        scans = [m for m in reader if isinstance(m, ScanMessage) and m.odom is not None][:2]
-    mount = (laser.mount.x, laser.mount.y, laser.mount.theta)
-    points = [
-        scan_points_base(s.ranges_m(laser.range_max), laser.beam_angles_rad(), mount, 12.0)
-        for s in scans
-    ]
-    odoms = [np.array([s.odom.x, s.odom.y, s.odom.theta]) for s in scans]
+    points, odoms = csail_first_scans(tmp_path)
     turned = compose(odoms[1], np.array([0.0, 0.0, 1.0]))
 
     clean = front_end()
