@@ -10,6 +10,8 @@ their order is all that is used.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pocketsphinx
 
 from core.speech.language_model import COMPOUND
@@ -54,3 +56,28 @@ def word_posterior(decoder: pocketsphinx.Decoder) -> float:
 def _words(hypothesis: str) -> str:
     """A hypothesis as words: the language model's joined places ("robotics_lab") split."""
     return hypothesis.replace(COMPOUND, " ").strip()
+
+
+def acoustic_score(decoder: pocketsphinx.Decoder) -> int:
+    """The acoustic log-likelihood of the last utterance's best path (its segments' sum, in
+    the decoder's log base; comparable between searches of one acoustic model on one clip;
+    0 when the search ended without a path, as a grammar's may)."""
+    return sum(int(segment.ascore) for segment in decoder.seg() or ())
+
+
+def merged(
+    leader: tuple[Alternative, ...], other: tuple[Alternative, ...]
+) -> tuple[Alternative, ...]:
+    """``leader``'s n-best, then ``other``'s alternatives it lacks; the leader's best keeps
+    its confidence and the rest of the mass (``1 - best``) is halved between the leader's
+    others and ``other``'s (in their own proportions), so the total stays at most 1."""
+    if not leader:
+        return other
+    best, texts = leader[0], {a.text for a in leader}
+    rest = [a for a in other if a.text not in texts]
+    share = 0.5 if rest and len(leader) > 1 else (0.0 if rest else 1.0)
+    left = 1.0 - best.confidence
+    rest_total = sum(a.confidence for a in rest) or 1.0
+    out = [best, *(replace(a, confidence=a.confidence * share) for a in leader[1:])]
+    out += [replace(a, confidence=left * (1 - share) * a.confidence / rest_total) for a in rest]
+    return tuple(out)

@@ -27,14 +27,23 @@ import pocketsphinx
 
 from core.language.parser import parse
 from core.speech.audio import check_pcm, duration_s, with_floor
-from core.speech.hypotheses import read_hypotheses
+from core.speech.grammar import build_grammar
+from core.speech.hypotheses import acoustic_score, merged, read_hypotheses
 from core.speech.language_model import COMPOUND, DomainModel, build_model
-from core.speech.transcript import Transcript
+from core.speech.transcript import Alternative, Transcript
 
 logger = logging.getLogger(__name__)
 
 NBEST = 10
 DOMAIN = "domain"
+GRAMMAR = "grammar"
+# decode the parser's grammar (core.speech.grammar) beside the n-gram domain model: off,
+# since on 64 held-out clean benchmark clips (one run, before/after at once) it raised parse
+# accuracy 0.516 -> 0.562 but latency p50/p95 from 0.02/0.99 s to 6.12/18.22 s
+USE_GRAMMAR = False
+# its search: pocketsphinx's default beams took 30-70 s on one 4 s clip of this grammar;
+# these 0.8 s with the same words
+GRAMMAR_BEAMS = {"beam": 1e-40, "pbeam": 1e-40, "wbeam": 1e-24, "maxhmmpf": 3000}
 # The general model's fallback search, narrower than pocketsphinx's defaults (beam and
 # pbeam 1e-48, wbeam 7e-29, 30000 HMMs a frame): on the 18 fallbacks of 64 held-out clean
 # benchmark clips it took 0.6-0.9 s instead of 1.3-2.7 s, with words no worse to correct.
@@ -51,12 +60,15 @@ class Recognizer:
         held_out: Collection[str] = (),
         compound: bool = True,
         fallback_beams: dict[str, float] | None = None,
+        grammar: bool | None = None,
     ) -> None:
         """``held_out``: forms and sentences the domain model must not learn (the speech
         benchmark's, so that it scores phrasing the model has not seen); ``compound``:
         several-word places are single words of the domain model (``build_model``);
         ``fallback_beams``: the general model's search (default ``FALLBACK_BEAMS``; ``{}``:
-        pocketsphinx's defaults)."""
+        pocketsphinx's defaults); ``grammar``: also decode with the grammar of the parser's
+        constructions over the session's places, in a third decoder fed alongside (default
+        ``USE_GRAMMAR``)."""
         self.compound = compound
         self.nbest = nbest
         self.held_out = frozenset(held_out)
@@ -71,6 +83,14 @@ class Recognizer:
         beams = FALLBACK_BEAMS if fallback_beams is None else fallback_beams
         self.general = pocketsphinx.Decoder(
             bestpath=True, fwdflat=False, dither=True, seed=1, loglevel="FATAL", **beams
+        )
+        use_grammar = USE_GRAMMAR if grammar is None else grammar
+        self.grammar = (
+            pocketsphinx.Decoder(
+                bestpath=True, dither=True, seed=1, loglevel="FATAL", **GRAMMAR_BEAMS
+            )
+            if use_grammar
+            else None
         )
         self._vocabulary: frozenset[str] = frozenset()
         self.model: DomainModel = self._load(vocabulary)
@@ -119,6 +139,13 @@ class Recognizer:
             path.write_text(model.arpa)
             language_model = pocketsphinx.NGramModel(decoder.config, decoder.logmath, str(path))
         decoder.add_lm(DOMAIN, language_model)
+        if self.grammar is not None:
+            grammar_decoder = self.grammar
+            grammar = build_grammar(
+                vocabulary, lambda word: grammar_decoder.lookup_word(word) is not None
+            )
+            grammar_decoder.add_jsgf_string(GRAMMAR, grammar.jsgf())
+            grammar_decoder.activate_search(GRAMMAR)
         self._vocabulary = frozenset(vocabulary)
         return model
 
@@ -139,12 +166,16 @@ class Stream:
         decoder = self._recognizer.decoder
         decoder.activate_search(DOMAIN)
         decoder.start_utt()
+        if self._recognizer.grammar is not None:
+            self._recognizer.grammar.start_utt()
         self._open = True
         return self
 
     def __exit__(self, *exc: object) -> None:
         if self._open:
             self._recognizer.decoder.end_utt()
+            if self._recognizer.grammar is not None:
+                self._recognizer.grammar.end_utt()
             self._open = False
         self._recognizer.lock.release()
 
@@ -155,6 +186,8 @@ class Stream:
         pcm = with_floor(pcm, self._rng)
         self._chunks.append(pcm)
         self._recognizer.decoder.process_raw(pcm, full_utt=full_utt)
+        if self._recognizer.grammar is not None:
+            self._recognizer.grammar.process_raw(pcm, full_utt=full_utt)
 
     @property
     def duration_s(self) -> float:
@@ -162,13 +195,27 @@ class Stream:
         return sum(duration_s(chunk) for chunk in self._chunks)
 
     def finish(self) -> Transcript:
-        """The transcript: the domain n-best, then the general model's when none of it is
-        understood (the audio decoded again)."""
+        """The transcript: the domain n-best (merged with the grammar's when it is on, the
+        better understood one first), then the general model's when none of the n-gram
+        model's is understood (the audio decoded again)."""
         decoder, nbest = self._recognizer.decoder, self._recognizer.nbest
-        decoder.end_utt()
+        grammar_decoder = self._recognizer.grammar
         self._open = False
+        decoder.end_utt()
+        if grammar_decoder is not None:
+            grammar_decoder.end_utt()
         alternatives = read_hypotheses(decoder, nbest, "domain")
-        if not any(parse(alternative.text).understood for alternative in alternatives):
+        # the fallback when the n-gram model heard nothing the parser reads: the grammar
+        # fits any speech to its forms, so it cannot tell what is outside them
+        fallback = not any(parse(alternative.text).understood for alternative in alternatives)
+        if grammar_decoder is not None:
+            alternatives = _with_grammar(
+                alternatives,
+                acoustic_score(decoder),
+                read_hypotheses(grammar_decoder, nbest, "domain"),
+                acoustic_score(grammar_decoder),
+            )
+        if fallback:
             general_decoder = self._recognizer.general
             general_decoder.start_utt()
             general_decoder.process_raw(b"".join(self._chunks), full_utt=True)
@@ -177,3 +224,16 @@ class Stream:
             general = read_hypotheses(general_decoder, nbest, "general")
             alternatives += tuple(a for a in general if a.text not in texts)
         return Transcript(alternatives, self.duration_s)
+
+
+def _with_grammar(
+    domain: tuple[Alternative, ...],
+    domain_score: int,
+    grammar: tuple[Alternative, ...],
+    grammar_score: int,
+) -> tuple[Alternative, ...]:
+    """Both n-bests, the one leading whose best path the parser understands (when both
+    do: the better acoustic score of the two best paths, one acoustic model on one clip)."""
+    understood = [bool(a) and parse(a[0].text).understood for a in (domain, grammar)]
+    grammar_leads = understood[1] and (not understood[0] or grammar_score > domain_score)
+    return merged(grammar, domain) if grammar_leads else merged(domain, grammar)
