@@ -10,8 +10,12 @@ reaches the guide as words. That decoder's search is narrower than pocketsphinx'
 general model alongside, as the audio arrives, was tried and measured: on 40 clean
 benchmark clips in one run the same accuracy (0.75) and WER, latency p50/p95 0.07/1.04 s
 against 0.02/0.10 s for this (the second decoder's CPU is spent on every utterance, and
-under load it falls behind the audio). A decoder is not thread-safe: every utterance holds
-the recognizer's lock.
+under load it falls behind the audio). ``grammar=True`` adds a third decoder fed alongside
+the domain one, with the finite-state grammar of ``core.speech.grammar`` (the parser's
+constructions over the same places); of the two n-bests the one whose best path the parser
+understands comes first (both: the better acoustic score). It is off by default
+(``USE_GRAMMAR``: a few more clips understood for a much slower search). A decoder is not
+thread-safe: every utterance holds the recognizer's lock.
 """
 
 from __future__ import annotations
@@ -42,8 +46,9 @@ GRAMMAR = "grammar"
 # accuracy 0.516 -> 0.562 but latency p50/p95 from 0.02/0.99 s to 6.12/18.22 s
 USE_GRAMMAR = False
 # its search: pocketsphinx's default beams took 30-70 s on one 4 s clip of this grammar;
-# these 0.8 s with the same words
-GRAMMAR_BEAMS = {"beam": 1e-40, "pbeam": 1e-40, "wbeam": 1e-24, "maxhmmpf": 3000}
+# 64 held-out clean clips in one run: maxhmmpf 1000 (beams 1e-30, wbeam 1e-20) accuracy
+# 0.578, latency p50/p95 0.87/5.22 s; these 0.562, 0.42/1.75 s
+GRAMMAR_BEAMS = {"beam": 1e-25, "pbeam": 1e-25, "wbeam": 1e-15, "maxhmmpf": 500}
 # The general model's fallback search, narrower than pocketsphinx's defaults (beam and
 # pbeam 1e-48, wbeam 7e-29, 30000 HMMs a frame): on the 18 fallbacks of 64 held-out clean
 # benchmark clips it took 0.6-0.9 s instead of 1.3-2.7 s, with words no worse to correct.
