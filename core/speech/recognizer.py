@@ -43,7 +43,9 @@ DOMAIN = "domain"
 GRAMMAR = "grammar"
 # decode the parser's grammar (core.speech.grammar) beside the n-gram domain model: off,
 # since on 64 held-out clean benchmark clips (one run, before/after at once) it raised parse
-# accuracy 0.516 -> 0.562 but latency p50/p95 from 0.02/0.99 s to 6.12/18.22 s
+# accuracy 0.516 -> 0.562 but latency p50/p95 from 0.02/0.99 s to 6.12/18.22 s; with the
+# narrower search below, on all 128 held-out sentences at once with HEAD: clean 0.570 ->
+# 0.562, 20 dB 0.539 both, 10 dB 0.391 -> 0.430, WER worse in all three, p95 1.13 -> 1.71 s
 USE_GRAMMAR = False
 # its search: pocketsphinx's default beams took 30-70 s on one 4 s clip of this grammar;
 # 64 held-out clean clips in one run: maxhmmpf 1000 (beams 1e-30, wbeam 1e-20) accuracy
