@@ -249,7 +249,16 @@ def match_relation(words: list[str], start: int) -> tuple[str, int] | None:
 
 
 def skip_modifiers(words: list[str], index: int) -> int:
-    """The index after the relation modifiers ("is just", "all the way") at ``words[index:]``."""
+    """The index after the relation modifiers ("is just", "all the way") at ``words[index:]``.
+    When no relation follows them, a modifier that begins one is kept: "further than" is
+    "beyond", while "further down from" is "further" before "down from"."""
+    start, index = index, _after_modifiers(words, index)
+    if match_relation(words, index) is None:
+        return next((k for k in range(start, index) if match_relation(words, k)), index)
+    return index
+
+
+def _after_modifiers(words: list[str], index: int) -> int:
     while index < len(words):
         if words[index] in RELATION_MODIFIERS:
             index += 1

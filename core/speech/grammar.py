@@ -128,7 +128,6 @@ def build_grammar(vocabulary: Iterable[str], known: Callable[[str], bool]) -> Gr
 
 
 def _reads(relation: Alternative) -> bool:
-    """The parser reads the relation phrase after a copula (the lexicon lists "further
-    than", which its modifier "further" swallows: "the lab is further than the gym" is not
-    read, so the grammar leaves it out)."""
+    """The parser reads the relation phrase after a copula: the grammar holds only the
+    lexicon's relation phrases that the parser actually reads."""
     return parse(" ".join(("the lab is", *relation, "the gym"))).understood

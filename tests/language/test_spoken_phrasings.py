@@ -120,3 +120,18 @@ def test_a_trailing_greeting_does_not_rename_the_place(text: str) -> None:
     # transcripts have no comma before "welcome"; typed text often does
     (clause,) = parse(text).clauses
     assert (clause.kind, clause.figure) == ("egocentric", "server room")
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "the lab is further than the gym",
+        "the lab is farther than the gym",
+        "the lab is a little further than the gym",
+        "the lab is just further than the gym",
+    ],
+)
+def test_a_modifier_that_begins_a_relation_is_read_as_the_relation(text: str) -> None:
+    # "further" is a modifier ("further down the hall") and begins "further than" (beyond)
+    (clause,) = parse(text).clauses
+    assert (clause.figure, clause.relation, clause.landmark) == ("lab", "beyond", "gym")

@@ -54,7 +54,7 @@ def test_it_holds_the_session_places_and_leaves_out_unpronounceable_words(
 def test_it_is_built_from_the_parser_tables_it_reads(grammar: Grammar) -> None:
     relations = {" ".join(phrase) for phrase in grammar.rules["relation"]}
     assert {"next to", "across from", "at the far end of", "just past"} <= relations
-    assert "further than" not in relations  # listed by the lexicon, not read by the parser
+    assert "further than" in relations  # read since a modifier may begin a relation
     presentatives = {" ".join(phrase) for phrase in grammar.rules["presentative"]}
     assert {"this is", "we are in", "here we are in", "over here is"} <= presentatives
     assert ("on", "your", "left") in grammar.rules["sided"]
