@@ -39,7 +39,7 @@ _CONTRACTIONS = dict(
         "how's=how is|there're=there are|here're=here are"
     ).split("|")
 )
-_DISFLUENCIES = frozenset("um uh uhm er erm hmm mm ah eh".split())
+DISFLUENCIES = frozenset("um uh uhm er erm hmm mm ah eh".split())
 _HEDGES = _phrases("you know|i guess|i think|i believe|kind of|sort of|basically|like|at last")
 _EDIT_TERMS = _phrases("i mean|i meant|sorry|or rather|rather|no wait|no sorry|wait|correction")
 _EDIT_TERMS += _phrases("scratch that")
@@ -51,7 +51,7 @@ _GREETINGS = set(
         "here|over here|i mean|sorry|excuse me|good|great|perfect"
     )
 )
-_REWRITES = {
+REWRITES = {
     tuple(surface.split()): tuple(canonical.split())
     for line in (
         "here we are in=we are in|here we are at=we are at|here we are inside=we are in|"
@@ -75,23 +75,23 @@ _REWRITES = {
     ).split("|")
     for surface, canonical in [line.split("=")]
 }
-_REWRITE_ORDER = sorted(_REWRITES, key=len, reverse=True)
-_SEEING = [s for s in _REWRITE_ORDER if _REWRITES[s] == ("you", "see") and s[0] == "you"]
-_SIDES: dict[tuple[str, ...], str | None] = {
+_REWRITE_ORDER = sorted(REWRITES, key=len, reverse=True)
+_SEEING = [s for s in _REWRITE_ORDER if REWRITES[s] == ("you", "see") and s[0] == "you"]
+SIDES: dict[tuple[str, ...], str | None] = {
     (prep, *det, direction, *tail): direction
     for prep in ("on", "to")
     for det in ((), ("the",), ("your",), ("my",), ("our",))
     for direction in ("left", "right")
     for tail in ((), ("hand",), ("hand", "side"), ("side",))
 }
-_SIDES |= {
+SIDES |= {
     tuple(p.split()): "ahead"
     for p in "up ahead|straight ahead|right ahead|just ahead|ahead of us|ahead".split("|")
 }
-_SIDES |= {tuple(p.split()): None for p in ("over there", "right there", "out there")}
+SIDES |= {tuple(p.split()): None for p in ("over there", "right there", "out there")}
 # only at the start: "the door in front of you" is a landmark, "in front of us is X" points
 _LEADING_SIDES = {tuple(p.split()): "ahead" for p in ("in front of us", "in front of you")}
-_SIDE_ORDER = sorted(_SIDES, key=len, reverse=True)
+_SIDE_ORDER = sorted(SIDES, key=len, reverse=True)
 _DANGLING = (
     ARTICLES | _COPULAS | frozenset("of to this at in on from near by past next just".split())
 )
@@ -128,7 +128,7 @@ def _joined_pieces(sentence: str) -> list[list[str]]:
     """Token lists between soft breaks, a piece ending in a dangling word joined to the next."""
     pieces: list[list[str]] = []
     for piece in _SOFT_BREAK.split(sentence):
-        words = [word for word in _expand(tokens(piece)) if word not in _DISFLUENCIES]
+        words = [word for word in _expand(tokens(piece)) if word not in DISFLUENCIES]
         if not words:
             continue
         if pieces and _continues(pieces[-1], words):
@@ -144,7 +144,7 @@ def take_side(words: list[str]) -> tuple[list[str], str | None, bool]:
     for index in range(len(words)):
         phrase = next((p for p in _SIDE_ORDER if tuple(words[index : index + len(p)]) == p), None)
         if phrase is not None and words[index + len(phrase) : index + len(phrase) + 1] != ["of"]:
-            return words[:index] + words[index + len(phrase) :], _SIDES[phrase], True
+            return words[:index] + words[index + len(phrase) :], SIDES[phrase], True
     return words, None, False
 
 
@@ -172,13 +172,13 @@ def _sides_last(words: list[str]) -> list[str]:
     for index in range(len(words)):
         phrase = next((p for p in _SIDE_ORDER if tuple(words[index : index + len(p)]) == p), ())
         after = index + len(phrase)
-        if phrase and _SIDES[phrase] in ("left", "right") and words[after : after + 1] == ["of"]:
-            side = ["on", "the", str(_SIDES[phrase])]
+        if phrase and SIDES[phrase] in ("left", "right") and words[after : after + 1] == ["of"]:
+            side = ["on", "the", str(SIDES[phrase])]
             return words[:index] + ["next", "to"] + words[after + 1 :] + side
     lead = _phrase_at(words, 0, (*_LEADING_SIDES, *_SIDE_ORDER))
     if not lead or len(words) == len(lead):
         return words
-    side, rest = (list(lead) if lead in _SIDES else ["up", "ahead"]), words[len(lead) :]
+    side, rest = (list(lead) if lead in SIDES else ["up", "ahead"]), words[len(lead) :]
     if rest[:1] in (["is"], ["are"]):
         rest = ["you", "see"] + rest[1:]
     elif rest[:2] in (["there", "is"], ["there", "are"]):
@@ -288,7 +288,7 @@ def _rewrite(words: list[str]) -> list[str]:
         if surface is None:
             return words
         rest = words[len(surface) :]
-        words = _strip_fillers(list(_REWRITES[surface]) + rest) if rest else []
+        words = _strip_fillers(list(REWRITES[surface]) + rest) if rest else []
     return words
 
 

@@ -34,7 +34,7 @@ from core.language.lexicon import (
     tokens,
 )
 from core.language.parser import parse
-from core.language.segments import _DISFLUENCIES, _REWRITES, _SIDES
+from core.language.segments import DISFLUENCIES, REWRITES, SIDES
 
 NAME = "guide"
 Alternative = tuple[str, ...]
@@ -102,15 +102,15 @@ def build_grammar(vocabulary: Iterable[str], known: Callable[[str], bool]) -> Gr
     heard = [tuple(tokens(label)) for label in vocabulary]
     lexicon = sorted(tuple(tokens(p)) for p in TYPE_WORDS | SYNONYM_PHRASES)
     places = keep(p for p in heard + lexicon if p)
-    sides = keep(phrase for phrase, side in _SIDES.items() if side is not None)
-    presentatives = [s for s, meaning in _REWRITES.items() if meaning in _PRESENTATIVE_MEANINGS]
+    sides = keep(phrase for phrase, side in SIDES.items() if side is not None)
+    presentatives = [s for s, meaning in REWRITES.items() if meaning in _PRESENTATIVE_MEANINGS]
     modifiers = [(word,) for word in sorted(RELATION_MODIFIERS - {"is", "are"})]
-    leading = [(word,) for word in sorted(_DISFLUENCIES)] + list(_LEADING)
+    leading = [(word,) for word in sorted(DISFLUENCIES)] + list(_LEADING)
     rules: dict[str, tuple[Alternative, ...]] = {
         "utterance": (("<clause>",), ("<clause>", "<and>", "<clause>")),
         "clause": _FORMS,
         "and": (("and",),),
-        "lead": ((), *keep(p for p in leading if p[0] in FILLERS | _DISFLUENCIES)),
+        "lead": ((), *keep(p for p in leading if p[0] in FILLERS | DISFLUENCIES)),
         "trail": ((), *keep(_TRAILING)),
         "presentative": keep([*_BARE_PRESENTATIVES, *sorted(presentatives)]),
         "copula": _COPULAS,
