@@ -239,7 +239,7 @@ class AllocentricGrounder:
         if likelihoods.any():
             p_label = _label_probability(particle, figure, size)
             fits = np.where(likelihoods >= MIN_DELTA, p_label, 0.0)[:n]
-            reference = max(fits.max(), _label_probability(particle, figure, size)[n])
+            reference = max(fits.max(), p_label[n])
             likelihoods = likelihoods * np.where(likelihoods > 0, p_label, 0.0) / reference
             # a named instance is one place: when the likeliest figure in the map lies in a
             # place named so, the description is about that place, not also about others
