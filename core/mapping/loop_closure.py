@@ -44,9 +44,6 @@ from core.se2 import between, wrap_angle
 # 10/11/10 to 17/15/20 and the relation error from 0.064/0.071/0.076 to 0.062/0.051/0.051 m.
 SUBMAP_NEIGHBOURS = 1
 SUBMAP_MEMO = 512  # submaps kept (old and new roles of the most recent nodes)
-# Matches that may be accepted, temporal edges' too, are polished between grid cells
-# (``core.mapping.refinement``).
-REFINE = True
 
 
 @dataclass(frozen=True)
@@ -198,7 +195,7 @@ class LoopClosureVerifier:
         return centre, (float(half[0]), float(half[1]), window[2])
 
     def _submap(self, nodes: list[Node], k: int, as_old: bool) -> LocalMap:
-        """Node k's local map joined with its neighbours' (``loop_submap_nodes`` on each
+        """Node k's local map joined with its neighbours' (``submap_neighbours`` on each
         side; as the new node, only those before it), placed by the front end's trajectory.
         A single node's map overlaps a revisit only where the two passes saw the same walls
         from nearly the same place; its neighbours add what the robot saw just before and
@@ -234,7 +231,7 @@ class LoopClosureVerifier:
         )
         if key not in self._cache:
             found = self._search(old, new, prior, window)
-            if REFINE and found.score >= self.settings.min_score:
+            if found.score >= self.settings.min_score:  # polished between cells
                 found = self.matcher.refine(old, new, found)
             self._cache[key] = found
             self.matches_run += 1
@@ -286,8 +283,7 @@ def temporal_measurement(
     result = matcher.match(previous.local_map, node.local_map, T_odom, window)
     if result.score < settings.min_temporal_score:
         return Constraint(previous.id, node.id, T_odom, odometry_cov)
-    if REFINE:
-        result = matcher.refine(previous.local_map, node.local_map, result)
+    result = matcher.refine(previous.local_map, node.local_map, result)
     pose = np.asarray(result.pose, dtype=float)
     floor = np.diag([odometry.floor_var, odometry.floor_var, odometry.floor_var / 10])
     return Constraint(

@@ -5,9 +5,10 @@ The correlative search returns the best pose of a grid: translations in whole ce
 res / sqrt(12) per axis and match, and a front end chains hundreds of matches. This module
 polishes such a pose: the likelihood field is read between cell centres by bilinear
 interpolation, and Gauss-Newton minimizes sum (1 - f(T p))^2 over the query points (Kohlbrecher
-et al. 2011). The refined pose is kept only when it stays within one cell and one angle step
-of the grid's optimum (the best of the iterations, the grid's own pose included): a polish
-of the optimum found, never a jump to another one.
+et al. 2011). The refined pose (the best of the iterations, the grid's own pose included) is kept
+only when it stays within the shift the caller allows (``ScanMatcher.refine``: two cells and
+two angle steps) of the grid's optimum: a polish of the optimum found, never a jump to
+another one.
 """
 
 from __future__ import annotations

@@ -83,22 +83,12 @@ class Recognizer:
         # bestpath: word posteriors for confidences; no flat-lexicon pass: a third of the
         # time for the same accuracy on the speech benchmark; dither (seeded: the same clip
         # gives the same words) so digital silence does not upset the features
-        self.decoder = pocketsphinx.Decoder(
-            bestpath=True, fwdflat=False, dither=True, seed=1, loglevel="FATAL"
-        )
+        self.decoder = _decoder(fwdflat=False)
         # the fallback's own decoder, so its search can be narrower than the domain one's
         beams = FALLBACK_BEAMS if fallback_beams is None else fallback_beams
-        self.general = pocketsphinx.Decoder(
-            bestpath=True, fwdflat=False, dither=True, seed=1, loglevel="FATAL", **beams
-        )
+        self.general = _decoder(fwdflat=False, **beams)
         use_grammar = USE_GRAMMAR if grammar is None else grammar
-        self.grammar = (
-            pocketsphinx.Decoder(
-                bestpath=True, dither=True, seed=1, loglevel="FATAL", **GRAMMAR_BEAMS
-            )
-            if use_grammar
-            else None
-        )
+        self.grammar = _decoder(**GRAMMAR_BEAMS) if use_grammar else None
         self._vocabulary: frozenset[str] = frozenset()
         self.model: DomainModel = self._load(vocabulary)
 
@@ -155,6 +145,12 @@ class Recognizer:
             grammar_decoder.activate_search(GRAMMAR)
         self._vocabulary = frozenset(vocabulary)
         return model
+
+
+def _decoder(**search: float | bool) -> pocketsphinx.Decoder:
+    """A pocketsphinx decoder as every search here uses it (bestpath, seeded dither, quiet),
+    with ``search``'s options on top."""
+    return pocketsphinx.Decoder(bestpath=True, dither=True, seed=1, loglevel="FATAL", **search)
 
 
 class Stream:
