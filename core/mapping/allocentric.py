@@ -257,8 +257,8 @@ class AllocentricGrounder:
 def _next_run(xy: np.ndarray, run: np.ndarray, near: np.ndarray) -> np.ndarray:
     """The run of the path (n + 1,) bool the robot turned into after the one the words were
     said in, as far as it lies within ``LANDMARK_REACH_M`` of where they were said: at a
-    junction the guide may name the hallway in view ahead. None while the map (its last
-    node being the frontier) has no node past the run."""
+    junction the guide may name the hallway in view ahead. All false while the map (its
+    last node being the frontier) has no node past the run."""
     after = int(np.flatnonzero(run)[-1]) + 1
     ahead = np.zeros(len(xy), dtype=bool)
     if after < len(xy) - 1:
