@@ -15,9 +15,11 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
+from core.language.graph_kernels import any_within, dijkstra
 from core.se2 import wrap_angle
 
 PLACE_TURN_RAD = math.radians(40.0)  # a run of the path ends where the path turns
@@ -52,8 +54,9 @@ class GroundingGraph:
         object.__setattr__(self, "xy_m", xy)
         object.__setattr__(self, "edges", tuple((int(i), int(j)) for i, j in self.edges))
         lists: list[list[tuple[int, float, float]]] = [[] for _ in range(len(xy))]
+        x, y = xy[:, 0].tolist(), xy[:, 1].tolist()  # Python floats: the same subtraction
         for i, j in self.edges:
-            dx, dy = xy[j] - xy[i]
+            dx, dy = x[j] - x[i], y[j] - y[i]
             length, angle = math.hypot(dx, dy), math.atan2(dy, dx)
             lists[i].append((j, length, angle))
             lists[j].append((i, length, math.atan2(-dy, -dx)))
@@ -62,6 +65,19 @@ class GroundingGraph:
     @property
     def n_nodes(self) -> int:
         return len(self.xy_m)
+
+    @cached_property
+    def csr(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``neighbours`` as arrays for the compiled searches (``graph_kernels``): node u's
+        edges are ``indptr[u]:indptr[u + 1]`` of ``target``, ``length_m``, ``direction_rad``."""
+        counts = [len(edges) for edges in self.neighbours]
+        indptr = np.zeros(len(counts) + 1, dtype=np.int64)
+        np.cumsum(counts, out=indptr[1:])
+        flat = [edge for edges in self.neighbours for edge in edges]
+        target = np.array([edge[0] for edge in flat], dtype=np.int64)
+        length = np.array([edge[1] for edge in flat], dtype=float)
+        angle = np.array([edge[2] for edge in flat], dtype=float)
+        return indptr, target, length, angle
 
 
 @dataclass(frozen=True)
@@ -78,7 +94,17 @@ class ShortestPathTree:
 
 
 def shortest_path_tree(graph: GroundingGraph, source: int) -> ShortestPathTree:
-    """Dijkstra's shortest paths from ``source`` to every node."""
+    """Dijkstra's shortest paths from ``source`` to every node (compiled:
+    ``graph_kernels.dijkstra``, the same arrays as ``reference_shortest_path_tree``)."""
+    n = graph.n_nodes
+    if not -n <= source < n:
+        raise IndexError(f"source {source} is not a node of {n}")
+    dist, prev, first, turn = dijkstra(*graph.csr, int(source) % n)
+    return ShortestPathTree(source, dist, prev, first, turn)
+
+
+def reference_shortest_path_tree(graph: GroundingGraph, source: int) -> ShortestPathTree:
+    """``shortest_path_tree`` in Python: the reference the compiled search is tested by."""
     n = graph.n_nodes
     dist, prev, first = [math.inf] * n, [-1] * n, [-1] * n
     turn, arrive = [0.0] * n, [0.0] * n  # arrive: direction of the last edge into the node
@@ -133,6 +159,30 @@ def path_run(xy: np.ndarray, node: int, reach_m: float = PLACE_REACH_M) -> np.nd
     the path shows it: the run of consecutive nodes either side of it, up to where the
     direction of travel turns by more than ``PLACE_TURN_RAD`` from the direction there, or
     ``reach_m`` away. In a hallway that is the hallway; a turn through a doorway leaves it."""
+    n = len(xy)
+    if not 0 <= node < n:
+        return reference_path_run(xy, node, reach_m)
+    place = np.zeros(n, dtype=bool)
+    place[node] = True
+    steps = np.diff(xy, axis=0)
+    if len(steps) == 0:
+        return place
+    heading = np.arctan2(steps[:, 1], steps[:, 0])  # heading[k]: node k -> k + 1
+    reference = heading[max(node - 1, 0)]  # how the robot came in (fixed as the map grows)
+    # the run ends before the first step that turns too far or reaches a node too far away
+    ends = np.abs((heading - reference + np.pi) % (2 * np.pi) - np.pi) > PLACE_TURN_RAD
+    far = np.hypot(xy[:, 0] - xy[node, 0], xy[:, 1] - xy[node, 1]) > reach_m
+    ahead = ends[node:] | far[node + 1 :]  # step node + s reaches node + s + 1
+    behind = (ends[:node] | far[:node])[::-1]  # step s back reaches node - s - 1
+    stop_ahead = int(np.argmax(ahead)) if ahead.any() else len(ahead)
+    stop_behind = int(np.argmax(behind)) if behind.any() else len(behind)
+    place[node + 1 : node + 1 + stop_ahead] = True
+    place[node - stop_behind : node] = True
+    return place
+
+
+def reference_path_run(xy: np.ndarray, node: int, reach_m: float = PLACE_REACH_M) -> np.ndarray:
+    """``path_run`` step by step: the reference it is tested by (and any node index)."""
     place = np.zeros(len(xy), dtype=bool)
     place[node] = True
     steps = np.diff(xy, axis=0)
@@ -178,8 +228,8 @@ def within(xy: np.ndarray, of: np.ndarray, radius_m: float) -> np.ndarray:
     """Nodes (n,) bool within ``radius_m`` of any node in the mask ``of (n,)``."""
     if not of.any():
         return np.zeros(len(xy), dtype=bool)
-    distances = np.linalg.norm(xy[:, None, :] - xy[None, of, :], axis=2)
-    return distances.min(axis=1) <= radius_m
+    points = np.ascontiguousarray(xy, dtype=float)
+    return any_within(points, np.ascontiguousarray(points[of]), float(radius_m))
 
 
 def way_ahead(xy: np.ndarray, node: int, heading_rad: float) -> tuple[np.ndarray, np.ndarray]:

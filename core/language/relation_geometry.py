@@ -36,11 +36,11 @@ when some node outside L is positive.
 
 from __future__ import annotations
 
-import heapq
 import math
 
 import numpy as np
 
+from core.language.graph_kernels import multi_source_dist
 from core.language.grounding_graph import (
     GroundingGraph,
     ShortestPathTree,
@@ -54,19 +54,10 @@ TOO_FAR_M = {"near": 10.0, "next to": 6.0}
 
 
 def _multi_source_dist(graph: GroundingGraph, sources: np.ndarray) -> np.ndarray:
-    """Graph distance (n,) from the nearest of ``sources``."""
-    dist = np.full(graph.n_nodes, math.inf)
-    heap = [(0.0, int(s)) for s in sources]
-    dist[sources] = 0.0
-    while heap:
-        d, u = heapq.heappop(heap)
-        if d > dist[u]:
-            continue
-        for v, length, _ in graph.neighbours[u]:
-            if d + length < dist[v]:
-                dist[v] = d + length
-                heapq.heappush(heap, (d + length, v))
-    return dist
+    """Graph distance (n,) from the nearest of ``sources`` (compiled:
+    ``graph_kernels.multi_source_dist``)."""
+    indptr, target, length, _ = graph.csr
+    return multi_source_dist(indptr, target, length, np.asarray(sources, dtype=np.int64))
 
 
 def _path_through(tree: ShortestPathTree, in_l: np.ndarray) -> tuple[np.ndarray, ...]:
