@@ -37,14 +37,15 @@ WAY_GAP_M = 6.0
 class GroundingGraph:
     """A particle's topology for grounding: node positions ``xy_m (n, 2)``, undirected edges.
 
-    ``neighbours[i]`` holds ``(j, length_m, direction_rad)`` for every edge at node i, built
-    once in ``__post_init__``; optional ``heading_rad (n,)`` are the nodes' poses' headings.
+    ``neighbours[i]`` holds ``(j, length_m, direction_rad)`` for every edge at node i, in
+    the order of ``edges``; ``csr`` the same as arrays, built once in ``__post_init__``;
+    optional ``heading_rad (n,)`` are the nodes' poses' headings.
     """
 
     xy_m: np.ndarray
     edges: tuple[tuple[int, int], ...]
     heading_rad: np.ndarray | None = None
-    neighbours: tuple[tuple[tuple[int, float, float], ...], ...] = field(
+    csr: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] = field(
         init=False, repr=False, compare=False
     )
 
@@ -53,31 +54,46 @@ class GroundingGraph:
         xy.setflags(write=False)
         object.__setattr__(self, "xy_m", xy)
         object.__setattr__(self, "edges", tuple((int(i), int(j)) for i, j in self.edges))
-        lists: list[list[tuple[int, float, float]]] = [[] for _ in range(len(xy))]
-        x, y = xy[:, 0].tolist(), xy[:, 1].tolist()  # Python floats: the same subtraction
-        for i, j in self.edges:
-            dx, dy = x[j] - x[i], y[j] - y[i]
-            length, angle = math.hypot(dx, dy), math.atan2(dy, dx)
-            lists[i].append((j, length, angle))
-            lists[j].append((i, length, math.atan2(-dy, -dx)))
-        object.__setattr__(self, "neighbours", tuple(tuple(n) for n in lists))
+        object.__setattr__(self, "csr", _edge_arrays(xy, self.edges))
 
     @property
     def n_nodes(self) -> int:
         return len(self.xy_m)
 
     @cached_property
-    def csr(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``neighbours`` as arrays for the compiled searches (``graph_kernels``): node u's
-        edges are ``indptr[u]:indptr[u + 1]`` of ``target``, ``length_m``, ``direction_rad``."""
-        counts = [len(edges) for edges in self.neighbours]
-        indptr = np.zeros(len(counts) + 1, dtype=np.int64)
-        np.cumsum(counts, out=indptr[1:])
-        flat = [edge for edges in self.neighbours for edge in edges]
-        target = np.array([edge[0] for edge in flat], dtype=np.int64)
-        length = np.array([edge[1] for edge in flat], dtype=float)
-        angle = np.array([edge[2] for edge in flat], dtype=float)
-        return indptr, target, length, angle
+    def neighbours(self) -> tuple[tuple[tuple[int, float, float], ...], ...]:
+        """Per node, ``(j, length_m, direction_rad)`` of its edges (``csr`` as tuples)."""
+        indptr, target, length, angle = (a.tolist() for a in self.csr)
+        return tuple(
+            tuple(zip(target[a:b], length[a:b], angle[a:b]))
+            for a, b in zip(indptr[:-1], indptr[1:])
+        )
+
+
+def _edge_arrays(
+    xy: np.ndarray, edges: tuple[tuple[int, int], ...]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(indptr (n + 1,), target, length_m, direction_rad (2e,)): node u's edges are
+    ``indptr[u]:indptr[u + 1]``, each edge i-j once at i (towards j) and once at j, in the
+    order of ``edges``. Lengths and directions are ``math.hypot`` and ``math.atan2`` of
+    the coordinate differences, the functions the graph has always used (numpy's differ
+    in the last bit now and then)."""
+    n = len(xy)
+    pairs = np.array(edges, dtype=np.int64).reshape(-1, 2)
+    i, j = pairs[:, 0], pairs[:, 1]
+    dx, dy = xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1]
+    dx_list, dy_list = dx.tolist(), dy.tolist()
+    length = list(map(math.hypot, dx_list, dy_list))
+    ahead = list(map(math.atan2, dy_list, dx_list))
+    back = list(map(math.atan2, (-dy).tolist(), (-dx).tolist()))
+    source = np.stack([i, j], axis=1).ravel() % max(n, 1)
+    order = np.argsort(source, kind="stable")
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(source, minlength=n)[:n], out=indptr[1:])
+    target = (np.stack([j, i], axis=1).ravel() % max(n, 1))[order]
+    lengths = np.repeat(np.array(length, dtype=float), 2)[order]
+    angles = np.stack([np.array(ahead, dtype=float), np.array(back, dtype=float)], axis=1)
+    return indptr, target, lengths, angles.ravel()[order]
 
 
 @dataclass(frozen=True)

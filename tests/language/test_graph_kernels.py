@@ -46,6 +46,17 @@ def _assert_same_tree(graph: GroundingGraph, source: int) -> None:
         assert a.dtype == b.dtype and np.array_equal(a, b), name
 
 
+def _reference_neighbours(graph: GroundingGraph) -> list[list[tuple[int, float, float]]]:
+    """The graph's edge lists as its first version built them, edge by edge."""
+    lists: list[list[tuple[int, float, float]]] = [[] for _ in range(graph.n_nodes)]
+    for i, j in graph.edges:
+        dx, dy = graph.xy_m[j] - graph.xy_m[i]
+        length, angle = math.hypot(dx, dy), math.atan2(dy, dx)
+        lists[i].append((j, length, angle))
+        lists[j].append((i, length, math.atan2(-dy, -dx)))
+    return lists
+
+
 def _reference_multi_source(graph: GroundingGraph, sources: np.ndarray) -> np.ndarray:
     dist = np.full(graph.n_nodes, math.inf)
     heap = [(0.0, int(s)) for s in sources]
@@ -64,6 +75,18 @@ def _reference_multi_source(graph: GroundingGraph, sources: np.ndarray) -> np.nd
 @pytest.fixture(scope="module")
 def lattice() -> GroundingGraph:
     return floor_map(1).graph
+
+
+def test_edge_lists_are_those_built_edge_by_edge(lattice) -> None:
+    rng = np.random.default_rng(3)
+    for graph in [lattice] + [_random_graph(rng, ties=k % 2 == 0) for k in range(40)]:
+        expected = _reference_neighbours(graph)
+        assert [list(edges) for edges in graph.neighbours] == expected
+        indptr, target, length, angle = graph.csr
+        flat = [edge for edges in expected for edge in edges]
+        assert np.array_equal(np.diff(indptr), [len(edges) for edges in expected])
+        assert target.tolist() == [e[0] for e in flat] and length.tolist() == [e[1] for e in flat]
+        assert angle.tolist() == [e[2] for e in flat]
 
 
 def test_compiled_dijkstra_matches_the_reference_on_the_stata_lattice(lattice) -> None:
