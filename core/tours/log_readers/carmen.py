@@ -27,9 +27,16 @@ Time is the logger timestamp (last token) when the scans' logger times pass
 ``check_scan_times`` (they advance on most steps and most arrive within the reorder
 window); records then pass through a ``ReorderBuffer`` (default window 2.0 s) so they come
 out in time order, and one later than the window is clamped to the last released time
-(``stats.clamped``). Otherwise, or when ``nominal_rate_hz`` is given, time is synthesized
-from file order: laser line k, and the lines between laser lines k-1 and k, at
-k / rate (``stats.synthesized_times``), with ``DEFAULT_RATE_HZ`` unless told.
+(``stats.clamped``). Laser lines keep their file order among themselves: a laser line whose
+time steps back behind the one before it is held just after it (``stats.held_scans``), so
+only the other messages are sorted around the scans. One laser writes its scans in the order
+it takes them; it is their timestamps that jitter (intel.clf: 631 steps back, by up to 0.9 s,
+in the middle of turns whose headings in file order advance monotonically). Sorted by those
+times, a scan taken 16 degrees of turn earlier would reach the front end after later ones
+(and the sorted order zigzags: 150 m more odometry travel, 6,000 degrees more turn).
+Otherwise, or when ``nominal_rate_hz`` is given, time is synthesized from file order:
+laser line k, and the lines between laser lines k-1 and k, at k / rate
+(``stats.synthesized_times``), with ``DEFAULT_RATE_HZ`` unless told.
 
 A range that is not finite, below ``range_min`` (0) or >= ``range_max`` is written as null
 (no return). ``range_max`` is, first, the ``range_max_m`` option; else ROBOTLASER1's own max
@@ -59,6 +66,7 @@ from core.tours.log_readers.carmen_lines import (
 from core.tours.log_readers.records import LogRecord, ReadStats, no_returns_as_null
 from core.tours.log_readers.reorder_buffer import (
     DEFAULT_WINDOW_S,
+    ScanClock,
     check_scan_times,
     ordered_records,
     synthesized_time,
@@ -103,6 +111,7 @@ class CarmenLog:
         self.skip_malformed = skip_malformed
         self.params: dict[str, str] = {}
         self.stats = ReadStats()
+        self._scan_clock = ScanClock()
         first, logger_times = self._survey()
         self.laser_kind = first.kind
         self.laser = self._geometry(first)
@@ -205,7 +214,8 @@ class CarmenLog:
         synthetic = None if self.rate_hz is None else synthesized_time(scan_index, self.rate_hz)
         if kind == self.laser_kind:
             line = LASER_PARSERS[kind](tokens)
-            t_s = line.logger_t if synthetic is None else synthetic
+            t_s = self._scan_clock.time(line.logger_t) if synthetic is None else synthetic
+            self.stats.held_scans = self._scan_clock.held
             return LogRecord(self._scan(line, t_s), scan_index)
         if kind == "ODOM":
             odometry = parse_odom(tokens)
@@ -232,6 +242,7 @@ class CarmenLog:
     def records(self) -> Iterator[LogRecord]:
         """Every record in time order (see the module docstring for clamping)."""
         self.stats = ReadStats(time_source=self._time_source())
+        self._scan_clock = ScanClock()
         yield from ordered_records(self._unordered(), self.reorder_window_s, self.stats)
 
     def scan_times(self, wanted: set[float]) -> tuple[dict[float, float], set[float]]:
@@ -243,6 +254,7 @@ class CarmenLog:
         """
         ipc_to_tour: dict[float, float] = {}
         logger_times: set[float] = set()
+        clock = ScanClock()
         scan_index = -1
         for _, tokens in self._lines():
             if tokens[0] != self.laser_kind:
@@ -252,11 +264,11 @@ class CarmenLog:
                 line = LASER_PARSERS[self.laser_kind](tokens)
             except MalformedLine:
                 continue  # reported by records(); a relation to it stays unmatched
-            tour_t = line.logger_t
+            tour_t = clock.time(line.logger_t)
             if self.rate_hz is not None:
                 tour_t = synthesized_time(scan_index, self.rate_hz)
             if line.ipc_t in wanted:
                 ipc_to_tour.setdefault(line.ipc_t, tour_t)
-            if line.logger_t in wanted and self.rate_hz is None:
-                logger_times.add(line.logger_t)
+            if line.logger_t in wanted and self.rate_hz is None and tour_t == line.logger_t:
+                logger_times.add(line.logger_t)  # a held scan's logger time is not its time
         return ipc_to_tour, logger_times

@@ -63,6 +63,7 @@ class ConversionReport:
     narration_unplaced: int
     clamped: int
     max_clamp_s: float
+    held_scans: int
     malformed_skipped: int
     skipped_lines: tuple[tuple[str, int], ...]
 
@@ -74,6 +75,7 @@ class ConversionReport:
             f"{self.odometry} odometry, {self.utterances} utterances, {self.true_relations} "
             f"relations ({self.relations_unmatched} unmatched), {self.true_poses} true poses "
             f"({self.references_unmatched} unmatched), {self.clamped} clamped, "
+            f"{self.held_scans} scans held in file order, "
             f"{self.malformed_skipped} malformed skipped; skipped lines: {skipped}"
         )
 
@@ -213,6 +215,7 @@ def _report(
         narration_unplaced=unplaced,
         clamped=stats.clamped,
         max_clamp_s=stats.max_clamp_s,
+        held_scans=stats.held_scans,
         malformed_skipped=stats.malformed,
         skipped_lines=tuple(sorted(stats.skipped.items())),
     )

@@ -47,6 +47,7 @@ class ReadStats:
     malformed_reasons: list[str] = field(default_factory=list)
     clamped: int = 0
     max_clamp_s: float = 0.0
+    held_scans: int = 0  # scans whose time stepped back behind the previous scan's
     null_ranges: Counter[str] = field(default_factory=Counter)
     own_geometry_scans: int = 0
     time_source: str = "log"

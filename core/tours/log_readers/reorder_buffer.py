@@ -77,6 +77,28 @@ class ReorderBuffer(Generic[T]):
         yield from self.flush()
 
 
+HOLD_STEP_S = 1e-6  # a held scan's time after the previous scan's: a microsecond, CARMEN's print
+
+
+class ScanClock:
+    """Scan times in file order made to advance: a scan whose time steps back behind the
+    previous scan's is held a microsecond after it (counted in ``held``), so one laser's
+    scans keep the order it wrote them in, however their timestamps jitter, and a held scan
+    has a time of its own (a true pose or relation at it names it alone)."""
+
+    def __init__(self) -> None:
+        self.held = 0
+        self._last_s = float("-inf")
+
+    def time(self, t_s: float) -> float:
+        """The time of the next scan, whose own timestamp is ``t_s``."""
+        if t_s < self._last_s:
+            self.held += 1
+            t_s = self._last_s + HOLD_STEP_S
+        self._last_s = t_s
+        return t_s
+
+
 def ordered_records(
     unordered: Iterable[tuple[float, LogRecord]], window_s: float, stats: ReadStats
 ) -> Iterator[LogRecord]:

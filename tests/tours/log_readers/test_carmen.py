@@ -2,6 +2,7 @@ import math
 from collections import Counter
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from core.errors import TourFormatError
@@ -54,8 +55,22 @@ def test_zero_window_clamps_every_message_behind_the_running_maximum():
     log = CarmenLog(INTEL, reorder_window_s=0.0)
     times = [record.message.t for record in log.records()]
     assert all(a <= b for a, b in zip(times, times[1:]))
-    assert log.stats.clamped == 159  # counted with awk on the excerpt
+    # counted with a script over the excerpt's FLASER/ODOM lines, scans first held in file
+    # order (159 while scans, too, were sorted by their times)
+    assert log.stats.clamped == 152
     assert log.stats.max_clamp_s == pytest.approx(0.70202, abs=1e-5)
+
+
+def test_scans_keep_file_order_when_their_times_step_back():
+    """9 of the excerpt's 152 FLASER lines step back in time; sorted by those times a scan
+    would reach the front end after later ones. Scans keep file order, each held one a
+    microsecond after the scan before it, and odometry is sorted around them."""
+    log = CarmenLog(INTEL)
+    scans = [r for r in log.records() if r.message.type == "scan"]
+    assert [r.scan_index for r in scans] == list(range(152))
+    assert log.stats.held_scans == 9
+    steps = np.diff([r.message.t for r in scans])
+    assert np.all(steps > 0) and np.sum(np.isclose(steps, 1e-6, rtol=0, atol=1e-9)) >= 1
 
 
 def test_intel_no_return_readings_become_null():

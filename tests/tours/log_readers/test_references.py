@@ -24,7 +24,7 @@ CSAIL_SCANS = [61, 64, 67, 70, 76, 83, 90, 97, 104, 111]
 
 
 def _corrected_times(path: Path) -> list[float]:
-    """The corrected log's logger timestamps (last token of its FLASER lines)."""
+    """A log's logger timestamps (last token of its FLASER lines), in file order."""
     from core.tours.log_readers.source_files import open_text
 
     with open_text(path) as lines:
@@ -60,14 +60,11 @@ def test_the_match_is_unambiguous(raw, corrected) -> None:
 
 def test_intel_times_agree_with_the_association() -> None:
     """Independent of the ranges: Intel's corrected timestamps (printed as %g, 6 digits)
-    equal the matched raw scans' logger timestamps within that precision."""
-    tour_t = {}
-    reader = open_log(INTEL_RAW)
-    for record in reader.records():
-        if record.scan_index in INTEL_SCANS:
-            tour_t[record.scan_index] = record.message.t
+    equal the matched raw scans' logger timestamps within that precision (the raw lines'
+    own timestamps: a scan held in file order has a tour time of its own)."""
+    logger_t = _corrected_times(INTEL_RAW)  # the same last token, of the raw FLASER lines
     times = _corrected_times(INTEL_CORRECTED)
-    assert max(abs(tour_t[k] - t) for k, t in zip(INTEL_SCANS, times)) < 5e-3
+    assert max(abs(logger_t[k] - t) for k, t in zip(INTEL_SCANS, times)) < 5e-3
 
 
 def test_the_corrected_odometry_fields_are_not_raw_odometry() -> None:
