@@ -145,7 +145,7 @@ def branch_and_bound(
     top = min(max_level, max(0, math.ceil(math.log2(max(shape)))))
     penalty = np.zeros(rows.shape[0], dtype=np.int64) if angle_penalty is None else angle_penalty
     if compiled:
-        grids = pooled_levels(field, top) if levels is None else levels(top)
+        grids = np.ascontiguousarray(pooled_levels(field, top) if levels is None else levels(top))
         rows, cols = np.ascontiguousarray(rows, np.int64), np.ascontiguousarray(cols, np.int64)
         found = bnb_search(grids, rows, cols, penalty.astype(np.int64), *half_rc, top, budget)
         return Optimum(*(int(v) for v in found))

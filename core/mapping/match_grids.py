@@ -136,7 +136,8 @@ def all_field_sums(
 ) -> np.ndarray:
     """``field_sums`` for every angle: rows, cols (angles, n) -> sums (angles, k) int64."""
     if compiled:
-        return window_sums(field.values, rows, cols, np.ascontiguousarray(offsets_rc))
+        values = np.ascontiguousarray(field.values)  # the kernel reads it flat
+        return window_sums(values, rows, cols, np.ascontiguousarray(offsets_rc))
     return np.stack([field_sums(field, rows[a], cols[a], offsets_rc) for a in range(len(rows))])
 
 

@@ -6,6 +6,10 @@
   result is the exhaustive search's optimum, ties included.
 * ``window_sums``: bounds-checked field sums of points at integer offsets, every angle:
   the exhaustive search and the covariance surface.
+
+Both first sort each angle's points (``_partition``): those on the grid at every offset of
+the search are summed by flat index without checks, those off it at every offset (they
+read only zeros) are dropped, and only the rest are checked; integer sums, so the same.
 * ``stamp_field``: the quantized likelihood field by stamping, per occupied cell, a table
   of values by squared cell distance and keeping the max (the nearest point wins, as a
   distance transform would say).
@@ -39,6 +43,65 @@ def _score(level: np.ndarray, rows: np.ndarray, cols: np.ndarray, a: int, dr: in
 
 
 @numba.njit(nogil=True, cache=True)
+def _partition(
+    rows: np.ndarray,
+    cols: np.ndarray,
+    low: tuple[int, int],
+    high: tuple[int, int],
+    shape_rc: tuple[int, int],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The points of each angle sorted by how their reads fall on the grid ``shape_rc`` at
+    offsets ``low`` to ``high`` (row, col): (bases (angles, n) flat cells at offset zero of
+    the points on the grid at every offset, first; their counts (angles,); rows and cols
+    (angles, n) of the points on it at some offsets, after them; their counts). Points off
+    it at every offset read only zeros and are left out: every sum is the same integer."""
+    n_angles, n = rows.shape
+    bases = np.empty((n_angles, n), dtype=np.int64)
+    edge_rc = np.empty((2, n_angles, n), dtype=np.int64)
+    n_in, n_edge = np.zeros(n_angles, dtype=np.int64), np.zeros(n_angles, dtype=np.int64)
+    spare = np.empty((2, n), dtype=np.int64)
+    for a in range(n_angles):
+        for p in range(n):
+            r, c = rows[a, p], cols[a, p]
+            if r + high[0] < 0 or r + low[0] >= shape_rc[0]:
+                continue
+            if c + high[1] < 0 or c + low[1] >= shape_rc[1]:
+                continue
+            rows_in = r + low[0] >= 0 and r + high[0] < shape_rc[0]
+            if rows_in and c + low[1] >= 0 and c + high[1] < shape_rc[1]:
+                bases[a, n_in[a]] = r * shape_rc[1] + c
+                n_in[a] += 1
+            else:
+                spare[0, n_edge[a]], spare[1, n_edge[a]] = r, c
+                n_edge[a] += 1
+        for e in range(n_edge[a]):
+            edge_rc[0, a, n_in[a] + e], edge_rc[1, a, n_in[a] + e] = spare[0, e], spare[1, e]
+    return bases, n_in, edge_rc, n_edge
+
+
+@numba.njit(nogil=True, cache=True)
+def _sorted_score(
+    grid: np.ndarray,
+    flat: np.ndarray,
+    sorted_points: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    a: int,
+    dr: int,
+    dc: int,
+) -> int:
+    """``_score`` of points sorted by ``_partition``: ``grid`` a level, ``flat`` it raveled."""
+    bases, n_in, edge_rc, n_edge = sorted_points
+    n_rows, n_cols = grid.shape
+    offset, total = dr * n_cols + dc, 0
+    for p in range(n_in[a]):
+        total += flat[bases[a, p] + offset]
+    for p in range(n_in[a], n_in[a] + n_edge[a]):
+        r, c = edge_rc[0, a, p] + dr, edge_rc[1, a, p] + dc
+        if 0 <= r < n_rows and 0 <= c < n_cols:
+            total += grid[r, c]
+    return total
+
+
+@numba.njit(nogil=True, cache=True)
 def bnb_search(
     levels: np.ndarray,
     rows: np.ndarray,
@@ -64,12 +127,17 @@ def bnb_search(
     shape_r, shape_c = 2 * half_r + 1, 2 * half_c + 1
     shift_r, shift_c = size - half_r, size - half_c  # window index -> level cell offset
     span = n_angles * shape_r * shape_c  # keys are below this
+    grid = (levels.shape[1], levels.shape[2])
+    flat = levels.reshape((levels.shape[0], grid[0] * grid[1]))
+    far = (shape_r - 1 + shift_r, shape_c - 1 + shift_c)
+    points = _partition(rows, cols, (shift_r, shift_c), far, grid)
     heap = [(0, 0, 0, 0, 0)]  # (rank, level, angle, row, col): typed by this first entry
     heap.pop()
     for a in range(n_angles):
         for r in range(0, shape_r, size):
             for c in range(0, shape_c, size):
-                bound = _score(levels[top], rows, cols, a, r + shift_r, c + shift_c) - penalty[a]
+                bound = _sorted_score(levels[top], flat[top], points, a, r + shift_r, c + shift_c)
+                bound -= penalty[a]
                 heap.append((_rank(bound, a, r, c, shape_r, shape_c, span), top, a, r, c))
     evaluated = len(heap)
     heapq.heapify(heap)
@@ -87,7 +155,9 @@ def bnb_search(
             for dc in (0, half):
                 rr, cc = r + dr, c + dc
                 if rr < shape_r and cc < shape_c:
-                    kid = _score(levels[level - 1], rows, cols, a, rr + shift_r, cc + shift_c)
+                    kid = _sorted_score(
+                        levels[level - 1], flat[level - 1], points, a, rr + shift_r, cc + shift_c
+                    )
                     kid -= penalty[a]
                     rank_kid = _rank(kid, a, rr, cc, shape_r, shape_c, span)
                     heapq.heappush(heap, (rank_kid, level - 1, a, rr, cc))
@@ -140,14 +210,15 @@ def window_sums(
     cells (rows[a] + dr_k, cols[a] + dc_k) of the points, 0 off the grid."""
     n_rows, n_cols = values.shape
     sums = np.zeros((rows.shape[0], offsets_rc.shape[0]), dtype=np.int64)
+    if offsets_rc.shape[0] == 0:
+        return sums
+    low = (offsets_rc[:, 0].min(), offsets_rc[:, 1].min())
+    high = (offsets_rc[:, 0].max(), offsets_rc[:, 1].max())
+    points = _partition(rows, cols, low, high, (n_rows, n_cols))
+    flat = values.reshape(n_rows * n_cols)
     for a in range(rows.shape[0]):
         for k in range(offsets_rc.shape[0]):
-            dr, dc, total = offsets_rc[k, 0], offsets_rc[k, 1], 0
-            for p in range(rows.shape[1]):
-                r, c = rows[a, p] + dr, cols[a, p] + dc
-                if 0 <= r < n_rows and 0 <= c < n_cols:
-                    total += values[r, c]
-            sums[a, k] = total
+            sums[a, k] = _sorted_score(values, flat, points, a, offsets_rc[k, 0], offsets_rc[k, 1])
     return sums
 
 
