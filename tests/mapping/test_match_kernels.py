@@ -15,7 +15,12 @@ from core.config import EngineConfig, MatcherSettings
 from core.mapping.branch_and_bound import branch_and_bound
 from core.mapping.engine import Engine
 from core.mapping.local_maps import LocalMap
-from core.mapping.match_grids import likelihood_field, point_cells, pooled_levels
+from core.mapping.match_grids import (
+    all_field_sums,
+    likelihood_field,
+    point_cells,
+    pooled_levels,
+)
 from core.mapping.scan_matching import ScanMatcher, exhaustive_match
 from core.tours.io import TourReader
 from core.tours.samples import resolve_tour
@@ -75,6 +80,23 @@ def test_compiled_search_equals_the_numpy_search(seed: int, half_rc, max_level: 
         fast = branch_and_bound(field, rows, cols, half_rc, max_level, angle_penalty, True)
         slow = branch_and_bound(field, rows, cols, half_rc, max_level, angle_penalty, False)
         assert fast[:4] == slow[:4]
+
+
+def test_points_on_off_and_across_the_grid_edge_sum_as_the_numpy_path() -> None:
+    # a query far wider than the reference: points always on the field, never on it,
+    # and on it only at some offsets of the window (the three kinds the kernels sort)
+    rng = np.random.default_rng(9)
+    field = likelihood_field(rng.uniform(-2.0, 2.0, (200, 2)), 0.05, 0.1)
+    query = rng.uniform(-7.0, 7.0, (150, 2))
+    rows, cols = point_cells(field, query, np.linspace(-0.3, 0.3, 9), np.array([0.4, -0.3]))
+    for half_rc in ((20, 20), (70, 5)):
+        fast = branch_and_bound(field, rows, cols, half_rc, 5, None, True)
+        assert fast[:4] == branch_and_bound(field, rows, cols, half_rc, 5, None, False)[:4]
+    offsets = np.array(list(itertools.product(range(-60, 61, 7), range(-45, 46, 9))))
+    assert np.array_equal(
+        all_field_sums(field, rows, cols, offsets, compiled=True),
+        all_field_sums(field, rows, cols, offsets, compiled=False),
+    )
 
 
 point_sets = st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3)), min_size=12, max_size=80)
