@@ -9,7 +9,7 @@ A description names a figure by its relation to a landmark. For one particle:
   it was ever labelled. Each is weighted by its label distribution and by
   exp(-distance / ``LANDMARK_SCALE_M``): the guide points at what is in view. A repeated
   description (its figure already named in sight) may describe the way to that place
-  through the run the path turns into next (``_next_run``), a hallway in view.
+  through the run the path turns into next (``figure_places.next_run``), a hallway in view.
 - The G³ model scores every figure node in sight (within ``FIGURE_REACH_M``) by the path
   from the robot's node through each landmark, and eq. 19 marginalizes the landmarks. The
   figure is neither the landmark nor the place the guide stands in (its run and its whole
@@ -32,8 +32,10 @@ A description names a figure by its relation to a landmark. For one particle:
   that of an unlabelled node) fits them no better than the best. Anticipatory
   descriptions, of places not yet in the map, therefore wait until the robot has been
   there and gone on. Particles may apply a description at different times.
-- Each node then gains Δα = its figure likelihood, where that is within ``RELATIVE_FLOOR``
-  of the best and above ``MIN_DELTA``.
+- Each node then gains Δα = its figure likelihood (eq. 19), where that is within
+  ``RELATIVE_FLOOR`` of the best and above ``MIN_DELTA``, capped by the posterior that it
+  lies in the figure's place (``place_posterior``: one place, one unit of belief shared with
+  the frontier): a description that fits a whole hallway writes a place's worth over it.
 
 Results are cached by topology, poses, the label columns used, every node's total evidence
 and the labels heard, so particles that share them share the work.
@@ -52,10 +54,25 @@ from core.language.grounding import (
     canonical_relation,
     load_default,
 )
-from core.language.grounding_graph import GroundingGraph, lane, path_run, within
+from core.language.grounding_graph import (
+    GroundingGraph,
+    lane,
+    path_run,
+    shortest_path_tree,
+    within,
+)
 from core.language.parser import Clause
 from core.language.relation_geometry import TOO_FAR_M
-from core.mapping.figure_places import NAMED_PLACE_M, figure_places, with_frontier
+from core.mapping.figure_places import (
+    NAMED_PLACE_M,
+    figure_places,
+    fold_copies,
+    label_probability,
+    next_run,
+    place_posterior,
+    via_frontier,
+    with_frontier,
+)
 from core.mapping.labels import Vocabulary
 from core.mapping.particles import Particle
 
@@ -86,16 +103,19 @@ class Grounding:
     description: QueuedDescription
     figure_likelihoods: np.ndarray
     applied_at_node: int
+    place_posterior: np.ndarray  # (n,) p(the node lies in the figure's place)
 
     @property
     def best_node(self) -> int:
         return int(np.argmax(self.figure_likelihoods))
 
     def deltas(self) -> np.ndarray:
-        """Δα (n,) written into the figure's label: likelihoods above the floors, else 0."""
+        """Δα (n,) written into the figure's label: the likelihoods above the floors, each
+        capped by the place posterior (and then still above ``MIN_DELTA``), else 0."""
         likelihoods = self.figure_likelihoods
+        deltas = np.minimum(likelihoods, self.place_posterior)
         floor = max(MIN_DELTA, RELATIVE_FLOOR * likelihoods.max())
-        return np.where(likelihoods >= floor, likelihoods, 0.0)
+        return np.where((likelihoods >= floor) & (deltas >= MIN_DELTA), deltas, 0.0)
 
 
 @dataclass(frozen=True)
@@ -107,6 +127,7 @@ class _Fit:
     likelihoods: np.ndarray
     place: np.ndarray
     frontier: float
+    posterior: np.ndarray  # ``place_posterior`` of the likelihoods and the frontier
 
 
 class AllocentricGrounder:
@@ -128,7 +149,7 @@ class AllocentricGrounder:
             if fit is None or not self._settled(fit, description, current_node):
                 waiting.append(description)
                 continue
-            grounding = Grounding(description, fit.likelihoods, current_node)
+            grounding = Grounding(description, fit.likelihoods, current_node, fit.posterior)
             particle.labels.observe_many(
                 self.vocabulary.index(description.clause.figure), grounding.deltas()
             )
@@ -204,24 +225,29 @@ class AllocentricGrounder:
         if (named & in_sight).any():
             # a place named so in sight: the words may describe the way to it, through the
             # hallway the path turns into next
-            candidates |= _next_run(xy, run, near)
+            candidates |= next_run(xy, run, near <= LANDMARK_REACH_M)
         candidates[n] = False  # the frontier is a figure hypothesis, never a landmark
         p_landmark = np.where(
             candidates,
-            _label_probability(particle, landmark, size) * np.exp(-near / LANDMARK_SCALE_M),
+            label_probability(particle.labels, landmark, size) * np.exp(-near / LANDMARK_SCALE_M),
             0.0,
         )
         if not p_landmark.any():
             return None
         p_landmark = p_landmark / p_landmark.sum()
         graph = GroundingGraph(poses[:, :2], edges, poses[:, 2])
+        # a named instance in sight that the map's paths do not reach yet may be the figure
+        # the way ahead leads to: score it through the frontier too (``via_frontier``)
+        reach = shortest_path_tree(graph, said).dist_m
+        graph, copies = via_frontier(graph, named & in_sight & (reach > FIGURE_REACH_M))
         likelihoods = self.model.figure_likelihoods(
             relation,
             graph,
             description.robot_node,
             float(poses[description.robot_node, 2]),
-            p_landmark,
+            np.concatenate([p_landmark, np.zeros(len(copies))]),
         )
+        likelihoods = fold_copies(likelihoods, copies)
         # the figure is neither the landmark (nodes surely the landmark cannot be it) nor
         # where the robot stands (that would have been said "this is the ...")
         likelihoods = likelihoods * (1.0 - p_landmark / p_landmark.max()) * ~here
@@ -237,7 +263,7 @@ class AllocentricGrounder:
         # G³'s figure factor, relative to the likeliest place that fits and the label may
         # name (a named instance, else an unnamed place: the frontier's prior; module text)
         if likelihoods.any():
-            p_label = _label_probability(particle, figure, size)
+            p_label = label_probability(particle.labels, figure, size)
             fits = np.where(likelihoods >= MIN_DELTA, p_label, 0.0)[:n]
             reference = max(fits.max(), p_label[n])
             likelihoods = likelihoods * np.where(likelihoods > 0, p_label, 0.0) / reference
@@ -251,32 +277,8 @@ class AllocentricGrounder:
                 keep = within(xy, instance, NAMED_PLACE_M)
                 keep[n] = True
                 likelihoods = np.where(keep, likelihoods, 0.0)
-        return _Fit(likelihoods[:n], here[:n], float(likelihoods[n]))
-
-
-def _next_run(xy: np.ndarray, run: np.ndarray, near: np.ndarray) -> np.ndarray:
-    """The run of the path (n + 1,) bool the robot turned into after the one the words were
-    said in, as far as it lies within ``LANDMARK_REACH_M`` of where they were said: at a
-    junction the guide may name the hallway in view ahead. All false while the map (its
-    last node being the frontier) has no node past the run."""
-    after = int(np.flatnonzero(run)[-1]) + 1
-    ahead = np.zeros(len(xy), dtype=bool)
-    if after < len(xy) - 1:
-        ahead = path_run(xy, after) & (np.arange(len(xy)) >= after) & (near <= LANDMARK_REACH_M)
-        ahead[-1] = False
-    return ahead
-
-
-def _label_probability(particle: Particle, label: int | None, size: int) -> np.ndarray:
-    """p(label) (n + 1,) of every node and the frontier (a node with the prior only) under
-    its Dirichlet, the vocabulary open: a label never heard (None) has the prior's share of
-    a new one, less at nodes named something."""
-    alphas = particle.labels.alphas(size)
-    alphas = np.vstack([alphas, np.full((1, alphas.shape[1]), particle.labels.alpha0)])
-    totals = alphas.sum(axis=1)
-    if label is None:
-        return particle.labels.alpha0 / (totals + particle.labels.alpha0)
-    return alphas[:, label] / totals
+        posterior = place_posterior(xy[:n], likelihoods[:n], float(likelihoods[n]))
+        return _Fit(likelihoods[:n], here[:n], float(likelihoods[n]), posterior)
 
 
 class NoAllocentricGrounding:

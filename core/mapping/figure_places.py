@@ -12,6 +12,17 @@ by an edge. The grounding model scores it like any other node (a leaf does not c
 other nodes' shortest paths, so their scores are unchanged), and while it fits the words
 better than every node in the map, a description waits in the queue instead of landing on
 what exists (``core.mapping.allocentric``).
+
+A named place the map holds but its paths do not reach yet (the robot came round a block
+towards it, and the loop is not closed) is not a place not yet in the map, but the way
+ahead may lead to it: ``via_frontier`` joins a copy of it to the frontier, so the model
+scores it along the way the robot faces as well (a leaf again: the other nodes' scores are
+unchanged), and ``fold_copies`` gives it the better of its two scores.
+
+``place_posterior`` turns figure likelihoods into the belief that each node lies in the
+figure's place; ``label_probability`` is the figure prior of every node and the frontier;
+``next_run`` is the hallway the path turns into after the one the words were said in (a
+landmark candidate for a repeated description).
 """
 
 from __future__ import annotations
@@ -19,8 +30,9 @@ from __future__ import annotations
 import numpy as np
 
 from core.language.grounding import canonical_relation
-from core.language.grounding_graph import path_run, within
+from core.language.grounding_graph import GroundingGraph, path_run, within
 from core.language.lexicon import RELATIONS
+from core.mapping.labels import NodeLabels
 
 # A label names the place around the node that heard it: the nodes within this (half a
 # room; the evaluation counts nodes this close as one place, REVISIT_RADIUS_M).
@@ -68,3 +80,75 @@ def figure_places(
         came = path_run(xy, start - 1) & (np.arange(len(xy)) < start)
         allowed &= ~within(xy, came, NAMED_PLACE_M)
     return np.asarray(allowed, dtype=bool)
+
+
+def place_posterior(xy: np.ndarray, likelihoods: np.ndarray, frontier: float) -> np.ndarray:
+    """p(node k lies in the figure's place) (n,) for node positions ``xy (n, 2)``.
+
+    A description names one place. Each node that fits (likelihood > 0) stands for the
+    hypothesis "the figure is the place around this node", weighted by its likelihood over
+    the number of fitting nodes within ``NAMED_PLACE_M`` (they share one place, so a place
+    counts once however many nodes it has), and the frontier (a place not yet in the map) for
+    one more; normalized together, that is their posterior. A node lies in the figure's
+    place when the figure is the place around it or around a fitting node within
+    ``NAMED_PLACE_M`` (clipped at 1). So a room that alone fits has about 1 at each of its
+    nodes, while likelihoods spread evenly along a hallway share one place's belief.
+    """
+    fits = np.flatnonzero(likelihoods > 0)
+    if not len(fits):
+        return np.zeros(len(likelihoods))
+    near = np.linalg.norm(xy[:, None, :] - xy[None, fits, :], axis=2) <= NAMED_PLACE_M
+    weight = likelihoods[fits] / near[fits].sum(axis=0)
+    posterior = weight / (weight.sum() + max(frontier, 0.0))
+    return np.minimum(near.astype(float) @ posterior, 1.0)
+
+
+def next_run(xy: np.ndarray, run: np.ndarray, in_reach: np.ndarray) -> np.ndarray:
+    """The run of the path (n + 1,) bool the robot turned into after the one the words were
+    said in (``run``), as far as it lies ``in_reach`` of where they were said: at a junction
+    the guide may name the hallway in view ahead. All false while the map (its last node
+    being the frontier) has no node past the run."""
+    after = int(np.flatnonzero(run)[-1]) + 1
+    ahead = np.zeros(len(xy), dtype=bool)
+    if after < len(xy) - 1:
+        ahead = path_run(xy, after) & (np.arange(len(xy)) >= after) & in_reach
+        ahead[-1] = False
+    return ahead
+
+
+def via_frontier(graph: GroundingGraph, unreached: np.ndarray) -> tuple[GroundingGraph, np.ndarray]:
+    """``graph`` (its last node the frontier) with a copy of every node in ``unreached``
+    (n,) bool joined to the frontier by one edge, and the nodes (m,) the copies stand for
+    (nodes n .. n + m - 1 of the new graph)."""
+    originals = np.flatnonzero(unreached)
+    if not len(originals):
+        return graph, originals
+    frontier = graph.n_nodes - 1
+    copies = tuple((frontier, graph.n_nodes + k) for k in range(len(originals)))
+    heading = None if graph.heading_rad is None else graph.heading_rad[originals]
+    return GroundingGraph(
+        np.vstack([graph.xy_m, graph.xy_m[originals]]),
+        (*graph.edges, *copies),
+        None if heading is None else np.concatenate([graph.heading_rad, heading]),
+    ), originals
+
+
+def fold_copies(likelihoods: np.ndarray, originals: np.ndarray) -> np.ndarray:
+    """Likelihoods (n + m,) of a ``via_frontier`` graph back to its n nodes: each original
+    has the better of its own and its copy's."""
+    n = len(likelihoods) - len(originals)
+    folded = likelihoods[:n].copy()
+    folded[originals] = np.maximum(folded[originals], likelihoods[n:])
+    return folded
+
+
+def label_probability(labels: NodeLabels, label: int | None, size: int) -> np.ndarray:
+    """p(label) (n + 1,) of every node and the frontier (a node with the prior only) under
+    its Dirichlet, the vocabulary open: a label never heard (None) has the prior's share of
+    a new one, less at nodes named something."""
+    alphas = labels.alphas(size)
+    alphas = np.vstack([alphas, np.full((1, alphas.shape[1]), labels.alpha0)])
+    totals = alphas.sum(axis=1)
+    if label is None:
+        return labels.alpha0 / (totals + labels.alpha0)
+    return alphas[:, label] / totals

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from core.language.grounding import load_default
-from core.mapping.allocentric import AllocentricGrounder, _Fit
-from core.mapping.figure_places import figure_places, with_frontier
+from core.mapping.allocentric import AllocentricGrounder, Grounding, _Fit
+from core.mapping.figure_places import figure_places, place_posterior, with_frontier
 from core.mapping.labels import Vocabulary
 from tests.mapping.test_allocentric import (
     AROUND,
@@ -50,8 +50,8 @@ def test_through_the_door_the_unseen_place_beyond_it_is_the_figure_not_the_one_b
     assert fit.frontier > 0.3 and fit.likelihoods.max() < fit.frontier
     # the rule: a confident fit (node 11, the robot at 14) waits while the unseen fits better
     one, place = 0.5 * (np.arange(15) == 11), np.zeros(15, dtype=bool)
-    assert grounder._settled(_Fit(one, place, frontier=0.0), description, 14)
-    assert not grounder._settled(_Fit(one, place, frontier=0.6), description, 14)
+    assert grounder._settled(_Fit(one, place, 0.0, posterior=one), description, 14)
+    assert not grounder._settled(_Fit(one, place, 0.6, posterior=one), description, 14)
 
 
 def test_a_place_named_otherwise_or_passed_before_the_words_is_not_a_figure() -> None:
@@ -76,3 +76,49 @@ def test_a_description_settles_when_nothing_unseen_fits_better() -> None:
     applied = named_walk(grounder, particle, vocabulary, steps, {})
     assert len(applied) == 1 and particle.queue == []
     assert applied[0].best_node >= 8
+
+
+def test_one_place_that_fits_keeps_its_likelihood_a_hallway_that_fits_shares_one_place() -> None:
+    # nodes 2 m apart along a line; "the lobby is at the end of the hallway"
+    xy = np.array([[2.0 * k, 0.0] for k in range(20)])
+    description = describe("The lobby is at the end of the hallway", node=0)
+    room = np.zeros(20)
+    room[[18, 19]] = [0.99, 0.82]  # only the room fits: both its nodes are the figure's place
+    posterior = place_posterior(xy, room, frontier=0.0)
+    np.testing.assert_allclose(posterior[[18, 19]], 1.0)
+    assert not posterior[:17].any()
+    deltas = Grounding(description, room, 19, posterior).deltas()
+    np.testing.assert_allclose(deltas[[18, 19]], [0.99, 0.82])  # the paper's Δα, unchanged
+    # the hallway before it fits nearly as well: one place's worth of belief over all of it
+    hallway = room.copy()
+    hallway[2:18] = np.linspace(0.76, 0.98, 16)
+    posterior = place_posterior(xy, hallway, frontier=0.0)
+    deltas = Grounding(description, hallway, 19, posterior).deltas()
+    assert deltas.sum() < 3.5 < hallway.sum() / 4  # three nodes a place, not sixteen
+    assert deltas.max() < 0.25 and np.argmax(hallway) == 18
+    # a place not yet in the map that fits as well takes its share of the belief
+    with_unseen = place_posterior(xy, room, frontier=0.99)
+    np.testing.assert_allclose(with_unseen[18], 0.5, atol=0.05)
+
+
+def test_a_named_place_ahead_that_the_map_does_not_reach_yet_is_the_figure() -> None:
+    # the lobby is named at node 1 of a corridor along +x; the robot goes round a block
+    # (40 m east, 12 m north, 40 m west), turns south into the hallway that leads back to
+    # the lobby and says "The lobby is down the hallway" with the lobby 10 m ahead, but the
+    # map's only path to it the 90 m round the block; 4 m short of it the robot turns east
+    vocabulary = Vocabulary()
+    grounder = AllocentricGrounder(load_default(), vocabulary)
+    particle = corridor_particle(2)
+    particle.labels.observe(1, vocabulary.index("lobby"), 1.0)
+    loop = [STEP] * 19 + [TURN] + [STEP] * 5 + [TURN] + [STEP] * 19 + [TURN, STEP]
+    named_walk(grounder, particle, vocabulary, loop, {})
+    said = particle.labels.node_count - 1
+    particle.queue.append(describe("The lobby is down the hallway", node=said))
+    applied = named_walk(grounder, particle, vocabulary, [STEP, TURN] + [STEP] * 4, {})
+    (grounding,) = applied
+    xy = particle.pose_graph.poses()[:, :2]
+    np.testing.assert_allclose(xy[said], [2.0, 10.0], atol=1e-6)
+    assert np.linalg.norm(xy[grounding.best_node] - xy[1]) <= 3.0  # the lobby named before
+    deltas = grounding.deltas()
+    lobby = np.linalg.norm(xy[: len(deltas)] - xy[1], axis=1) <= 3.0
+    assert deltas[lobby].sum() > 0.2 and not deltas[~lobby].any()
