@@ -18,11 +18,12 @@ A description names a figure by its relation to a landmark. For one particle:
   instance, else an unnamed place): a place labelled otherwise is a poorer figure than an
   unnamed one, and beside a named instance that fits a new place is the figure only by
   the prior's odds.
-- Where the figure may be (``_figure_places``): a place named so, or a place first reached
+- Where the figure may be (``figure_places``): a place named so, or a place first reached
   after the words, never a place named otherwise, nor (for relations pointing ahead) the
   place the robot came through; "near" / "next to" figures are not surely too far from
-  the landmark (``TOO_FAR_M``); and when the likeliest figure lies in a place named so,
-  only that place is it. A description of a place never reached stays queued.
+  the landmark (``TOO_FAR_M``), "at the end of" ones not surely short of the end of the
+  way ahead (``short_of_the_end``); and when the likeliest figure lies in a place named
+  so, only that place is it. A description of a place never reached stays queued.
 - The description waits in the particle's queue, and is retried whenever the map grows or
   labels change, until it is *settled* (``_settled``): the best figure reaches
   ``threshold`` (0.2), the robot has left the place where the words were said, none of
@@ -54,13 +55,7 @@ from core.language.grounding import (
     canonical_relation,
     load_default,
 )
-from core.language.grounding_graph import (
-    GroundingGraph,
-    lane,
-    path_run,
-    shortest_path_tree,
-    within,
-)
+from core.language.grounding_graph import GroundingGraph, lane, path_run, shortest_path_tree, within
 from core.language.parser import Clause
 from core.language.relation_geometry import TOO_FAR_M
 from core.mapping.figure_places import (
@@ -70,6 +65,7 @@ from core.mapping.figure_places import (
     label_probability,
     next_run,
     place_posterior,
+    short_of_the_end,
     via_frontier,
     with_frontier,
 )
@@ -260,6 +256,9 @@ class AllocentricGrounder:
         too_far = TOO_FAR_M.get(canonical_relation(relation))
         if too_far is not None:
             likelihoods = np.where(within(xy, p_landmark > 0, too_far), likelihoods, 0.0)
+        # ... nor, "at the end of", surely short of the end of the way ahead
+        if canonical_relation(relation) == "at the end of":
+            likelihoods *= ~short_of_the_end(xy, said, float(poses[said, 2]))
         # G³'s figure factor, relative to the likeliest place that fits and the label may
         # name (a named instance, else an unnamed place: the frontier's prior; module text)
         if likelihoods.any():

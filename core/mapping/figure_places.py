@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.language.grounding import canonical_relation
-from core.language.grounding_graph import GroundingGraph, path_run, within
+from core.language.grounding_graph import GroundingGraph, path_run, way_ahead, within
 from core.language.lexicon import RELATIONS
 from core.mapping.labels import NodeLabels
 
@@ -40,6 +40,9 @@ NAMED_PLACE_M = 3.0
 # Relations whose figure lies ahead, past or through the landmark, not behind the robot.
 AHEAD = frozenset(RELATIONS) - {"near", "next to"}
 MIN_FRONTIER_STEP_M = 1.0  # the virtual node is at least this far ahead of the newest
+# "At the end of": a figure this far or more before the far end of the way ahead is surely
+# not at it (``relation_geometry``'s definition: negatives ≥ 9 m from the end).
+SHORT_OF_THE_END_M = 9.0
 
 
 def with_frontier(
@@ -152,3 +155,14 @@ def label_probability(labels: NodeLabels, label: int | None, size: int) -> np.nd
     if label is None:
         return labels.alpha0 / (totals + labels.alpha0)
     return alphas[:, label] / totals
+
+
+def short_of_the_end(xy: np.ndarray, said: int, heading_rad: float) -> np.ndarray:
+    """The nodes (n,) bool surely not "at the end of" the hallway the guide faced: on the way
+    ahead of node ``said`` along ``heading_rad`` (``way_ahead``, as far as the map shows it)
+    and ``SHORT_OF_THE_END_M`` or more before its far end. A room off to the side is not on
+    the way, and the end moves on as the map grows along it."""
+    along, way = way_ahead(xy, said, heading_rad)
+    if not way.any():
+        return way
+    return way & (along <= along[way].max() - SHORT_OF_THE_END_M)

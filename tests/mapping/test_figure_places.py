@@ -6,7 +6,12 @@ import numpy as np
 
 from core.language.grounding import load_default
 from core.mapping.allocentric import AllocentricGrounder, Grounding, _Fit
-from core.mapping.figure_places import figure_places, place_posterior, with_frontier
+from core.mapping.figure_places import (
+    figure_places,
+    place_posterior,
+    short_of_the_end,
+    with_frontier,
+)
 from core.mapping.labels import Vocabulary
 from tests.mapping.test_allocentric import (
     AROUND,
@@ -122,3 +127,14 @@ def test_a_named_place_ahead_that_the_map_does_not_reach_yet_is_the_figure() -> 
     deltas = grounding.deltas()
     lobby = np.linalg.norm(xy[: len(deltas)] - xy[1], axis=1) <= 3.0
     assert deltas[lobby].sum() > 0.2 and not deltas[~lobby].any()
+
+
+def test_at_the_end_of_a_long_hallway_the_nodes_well_before_its_end_are_not_the_figure() -> None:
+    # a 40 m hallway along +x (nodes 0-20), and a room 8 m off to its side at x = 10
+    xy = np.vstack([[[2.0 * k, 0.0] for k in range(21)], [[10.0, 8.0]]])
+    short = short_of_the_end(xy, said=0, heading_rad=0.0)
+    assert short[:16].all()  # 31 m or more before the end at 40 m
+    assert not short[16:21].any()  # the last 9 m: at the end
+    assert not short[21]  # not on the way: the relation decides
+    # as the map grows along the way, the end moves on with it
+    assert short_of_the_end(xy[:11], said=0, heading_rad=0.0).sum() == 6
