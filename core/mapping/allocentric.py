@@ -71,6 +71,7 @@ from core.mapping.figure_places import (
 )
 from core.mapping.labels import Vocabulary
 from core.mapping.particles import Particle
+from core.mapping.recent_memo import RecentMemo
 
 MIN_DELTA = 0.05  # figure likelihoods below this are not written into the labels
 RELATIVE_FLOOR = 0.5  # ... nor those below this share of the best (keeps the smear local)
@@ -135,7 +136,7 @@ class AllocentricGrounder:
         self.model = model
         self.vocabulary = vocabulary
         self.threshold = threshold
-        self._cache: dict[tuple, _Fit | None] = {}
+        self._cache: dict[tuple, _Fit | None] = RecentMemo()  # bounded: keys change per node
 
     def retry(self, particle: Particle, current_node: int) -> list[Grounding]:
         """Try every queued description of the particle; apply and dequeue those that ground."""
