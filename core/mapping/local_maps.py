@@ -9,7 +9,7 @@ from many scans stays a few thousand points. The map is a value: read-only array
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -34,6 +34,7 @@ class LocalMap:
     """Points (n, 2) in metres in the node's own frame; n may be 0 (nothing in range)."""
 
     points_node: np.ndarray
+    _max_range_m: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         points = np.asarray(self.points_node, dtype=np.float64)
@@ -44,6 +45,9 @@ class LocalMap:
         if not np.all(np.isfinite(points)):
             raise LocalMapError("local map points must be finite")
         object.__setattr__(self, "points_node", _frozen(points))
+        # asked at every match of the map (its angular step, ``can_match``): kept once
+        reach = float(np.max(np.linalg.norm(points, axis=1))) if len(points) else 0.0
+        object.__setattr__(self, "_max_range_m", reach)
 
     def __len__(self) -> int:
         return int(self.points_node.shape[0])
@@ -51,9 +55,7 @@ class LocalMap:
     @property
     def max_range_m(self) -> float:
         """Distance from the node's origin to its farthest point (0 when empty)."""
-        if len(self) == 0:
-            return 0.0
-        return float(np.max(np.linalg.norm(self.points_node, axis=1)))
+        return float(self._max_range_m)
 
     def transformed(self, T_other_node: PoseLike) -> np.ndarray:
         """The points in another frame, shape (n, 2), given the node's pose in it."""

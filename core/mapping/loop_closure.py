@@ -35,6 +35,7 @@ from core.mapping.map_consistency import SeenSpace, seen_space, violation_share
 from core.mapping.nodes import Node
 from core.mapping.pose_graph import Constraint, PoseGraph
 from core.mapping.proposals import Candidate
+from core.mapping.recent_memo import RecentMemo
 from core.mapping.scan_matching import MatchResult, ScanMatcher
 from core.se2 import between, wrap_angle
 
@@ -96,6 +97,7 @@ class LoopClosureVerifier:
         self.submap_neighbours = submap_neighbours
         self._cache: dict[tuple, MatchResult] = {}
         self._seen: dict[int, SeenSpace] = {}
+        self._violations: RecentMemo[tuple[int, int, bytes], float] = RecentMemo(4096)
         self._submaps: dict[tuple[int, bool], LocalMap] = {}
         # accepted T_old_new by (old, new), the best-scoring of any particle: what the
         # evaluation checks against a reference (a particle's estimate also moves with
@@ -159,18 +161,22 @@ class LoopClosureVerifier:
         )
 
     def violations(self, old: Node, new: Node, T_old_new: np.ndarray) -> float:
-        """Share of either map's points in space the other saw empty (``map_consistency``)."""
-        for node in (old, new):
-            if node.id not in self._seen:
-                self._seen[node.id] = seen_space(node.local_map)
-        return violation_share(
-            self._seen[old.id],
-            self._seen[new.id],
-            old.local_map,
-            new.local_map,
-            T_old_new,
-            self.settings.free_space_clearance_m,
-        )
+        """Share of either map's points in space the other saw empty (``map_consistency``);
+        once per pair and pose (particles sharing a cached match ask again)."""
+        key = (old.id, new.id, np.asarray(T_old_new, dtype=float).tobytes())
+        if key not in self._violations:
+            for node in (old, new):
+                if node.id not in self._seen:
+                    self._seen[node.id] = seen_space(node.local_map)
+            self._violations[key] = violation_share(
+                self._seen[old.id],
+                self._seen[new.id],
+                old.local_map,
+                new.local_map,
+                T_old_new,
+                self.settings.free_space_clearance_m,
+            )
+        return self._violations[key]
 
     def _limit(self, candidate: Candidate) -> float:
         """How far from the prior the search may go: a few metres for metric candidates; for
@@ -244,9 +250,12 @@ class LoopClosureVerifier:
         around its best pose."""
         if max(window[:2]) <= self.settings.coarse_above_m:
             return self.matcher.match(old, new, prior, window)
-        coarse = self.coarse.match(old, new, prior, window)
+        # the coarse pose only seeds the fine search: no covariance, unless it is the answer
+        coarse = self.coarse.match(old, new, prior, window, with_covariance=False)
         if coarse.score < self.settings.coarse_reject_score:
-            return coarse
+            if coarse.score < self.settings.min_score:
+                return coarse  # a miss: verify reads only its score
+            return self.coarse.match(old, new, prior, window)
         step = 2 * self.settings.coarse_resolution_m
         return self.matcher.match(
             old,

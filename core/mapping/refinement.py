@@ -33,12 +33,12 @@ def interpolated(field: LikelihoodField, xy: np.ndarray) -> tuple[np.ndarray, np
     fu, fv = u - c0, v - r0
     rows, cols = field.values.shape
     inside = (c0 >= 0) & (r0 >= 0) & (c0 + 1 < cols) & (r0 + 1 < rows)
-    c0, r0 = np.where(inside, c0, 0), np.where(inside, r0, 0)
-    grid = field.values
-    f00 = grid[r0, c0].astype(float)
-    f01 = grid[r0, c0 + 1].astype(float)
-    f10 = grid[r0 + 1, c0].astype(float)
-    f11 = grid[r0 + 1, c0 + 1].astype(float)
+    corner = np.where(inside, r0 * cols + c0, 0)  # flat index of the cell below-left
+    grid = field.values.ravel()
+    f00 = grid.take(corner).astype(float)
+    f01 = grid.take(corner + 1).astype(float)
+    f10 = grid.take(corner + cols).astype(float)
+    f11 = grid.take(corner + cols + 1).astype(float)
     value = (1 - fv) * ((1 - fu) * f00 + fu * f01) + fv * ((1 - fu) * f10 + fu * f11)
     d_du = (1 - fv) * (f01 - f00) + fv * (f11 - f10)
     d_dv = (1 - fu) * (f10 - f00) + fu * (f11 - f01)

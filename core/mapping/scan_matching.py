@@ -22,6 +22,7 @@ first angle by the tie rule. The reported score is the match's own.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -90,9 +91,11 @@ class ScanMatcher:
         prior: PoseLike,
         window: tuple[float, float, float],
         heading_sigma_rad: float | None = None,
+        with_covariance: bool = True,
     ) -> MatchResult:
         """Best T_ref_query within prior +- window (half_x_m, half_y_m, half_theta_rad),
-        under a Gaussian heading prior of ``heading_sigma_rad`` when given."""
+        under a Gaussian heading prior of ``heading_sigma_rad`` when given; NaN covariance
+        without ``with_covariance`` (a coarse pass that only seeds a finer search)."""
         field, search, points = _prepare(reference, query, prior, window, self.config, self._memo)
         compiled = self.config.kernels == "compiled"
         rows, cols = point_cells(field, points, search.thetas, search.t_xy, compiled)
@@ -108,7 +111,7 @@ class ScanMatcher:
             lambda top: self._memo.levels(reference, top),
         )
         found = found._replace(best_sum=found.best_sum + int(penalty[found.angle]))
-        return _result(field, points, search, found, self.config)
+        return _result(field, points, search, found, self.config, with_covariance)
 
     def refine(self, reference: LocalMap, query: LocalMap, result: MatchResult) -> MatchResult:
         """``result`` with its pose polished between grid cells (``core.mapping.refinement``):
@@ -230,10 +233,15 @@ def _result(
     search: _Window,
     found: Optimum,
     config: MatcherSettings,
+    with_covariance: bool = True,
 ) -> MatchResult:
     pose = search.pose(found.angle, found.row, found.col, config.resolution_m)
     score = found.best_sum / (FIELD_SCALE * len(points_query))
-    covariance = _covariance(field, points_query, pose, search.angle_step, config)
+    covariance = (
+        _covariance(field, points_query, pose, search.angle_step, config)
+        if with_covariance
+        else np.full((3, 3), np.nan)
+    )
     pose.flags.writeable = False
     covariance.flags.writeable = False
     return MatchResult(
@@ -257,24 +265,35 @@ def _covariance(
     res = config.resolution_m
     stride_t = max(1, round(config.covariance_half_m / res / 4))
     stride_a = max(1, round(config.covariance_half_rad / angle_step / 3))
-    cells = stride_t * np.arange(-4, 5)
-    d_theta = stride_a * angle_step * np.arange(-3, 4)
+    d_theta = stride_a * angle_step * _COVARIANCE_ANGLES
     points = points_query[:: max(1, len(points_query) // config.covariance_points)]
     compiled = config.kernels == "compiled"
     rows, cols = point_cells(field, points, pose[2] + d_theta, pose[:2], compiled)
-    grid_r, grid_c = np.meshgrid(cells, cells, indexing="ij")
-    offsets_rc = np.stack([grid_r.ravel(), grid_c.ravel()], axis=1)
+    offsets_rc, samples_xy = _covariance_grid(stride_t, res)
     scores = all_field_sums(field, rows, cols, offsets_rc, compiled) / (FIELD_SCALE * len(points))
     weights = np.exp((scores - scores.max()) / config.covariance_temperature).ravel()
-    samples = np.column_stack(
-        [
-            np.tile(offsets_rc[:, 1] * res, len(d_theta)),
-            np.tile(offsets_rc[:, 0] * res, len(d_theta)),
-            np.repeat(d_theta, len(offsets_rc)),
-        ]
-    )
+    samples = np.column_stack([samples_xy, np.repeat(d_theta, len(offsets_rc))])
     mean = weights @ samples / weights.sum()
     centred = samples - mean
     spread = (centred * weights[:, None]).T @ centred / weights.sum()
     floor = np.diag([res**2 / 12.0, res**2 / 12.0, angle_step**2 / 12.0])
     return spread + floor
+
+
+_COVARIANCE_ANGLES = np.arange(-3, 4)
+
+
+@functools.lru_cache(maxsize=16)
+def _covariance_grid(stride_cells: int, resolution_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The covariance's offsets (81, 2) in cells (row, col), their (x, y) in metres tiled
+    over its 7 angles (567, 2): the same for every match; shared, never written."""
+    cells = stride_cells * np.arange(-4, 5)
+    grid_r, grid_c = np.meshgrid(cells, cells, indexing="ij")
+    offsets_rc = np.stack([grid_r.ravel(), grid_c.ravel()], axis=1)
+    samples_xy = np.column_stack(
+        [
+            np.tile(offsets_rc[:, 1] * resolution_m, len(_COVARIANCE_ANGLES)),
+            np.tile(offsets_rc[:, 0] * resolution_m, len(_COVARIANCE_ANGLES)),
+        ]
+    )
+    return offsets_rc, samples_xy
