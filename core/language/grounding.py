@@ -4,8 +4,10 @@ One log-linear factor per relation (eq. 17): p(φ=T | s) = sigmoid(w_r · t(s)),
 the features of the path robot → landmark → figure (``core.language.grounding_features``) and t(s)
 the model's terms: every feature and every product of two of them (``terms``). The products
 let one factor say "ahead of the robot *and* past the landmark", which a weight per feature
-cannot (held-out accuracy: the weights file's provenance). The figure
-likelihood of every node marginalizes the landmark (eq. 19):
+cannot (held-out accuracy: the weights file's provenance). Scoring does not build the term
+matrix: w_r · t(s) = a_r · s + s · B_r s (``quadratic_form``), equal to ~1e-15 and several
+times cheaper; training fits on ``terms`` (``reference_probability`` is the formula so
+written). The figure likelihood of every node marginalizes the landmark (eq. 19):
 p(f_j) = Σ_l p(φ=T | f_j, l, path) p(l).
 
 Weights are learned (``train``: maximum likelihood with an L2 penalty, Newton/IRLS) from
@@ -67,6 +69,23 @@ def terms(features: np.ndarray) -> np.ndarray:
     return np.hstack([x, x[:, i] * x[:, j]])
 
 
+def quadratic_form(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Weights (N_TERMS,) over ``terms`` as a linear part ``a (N_FEATURES,)`` and an upper
+    triangular ``B (N_FEATURES, N_FEATURES)``: ``terms(x) @ w == x @ a + x @ B @ x`` per
+    row, without building the (m, N_TERMS) term matrix (equal to rounding, ~1e-15)."""
+    w = np.asarray(w, dtype=float)
+    linear = w[: len(FEATURE_NAMES)].copy()
+    upper = np.zeros((len(FEATURE_NAMES), len(FEATURE_NAMES)))
+    upper[_PAIRS] = w[len(FEATURE_NAMES) :]
+    return linear, upper
+
+
+def reference_probability(w: np.ndarray, features: np.ndarray) -> np.ndarray:
+    """sigmoid(terms(features) @ w): the model's formula as written (and trained), which
+    ``GroundingModel.probability`` evaluates as a quadratic form."""
+    return _sigmoid(terms(features) @ w)
+
+
 def _sigmoid(z: np.ndarray) -> np.ndarray:
     return 0.5 * (1.0 + np.tanh(0.5 * z))
 
@@ -79,6 +98,9 @@ class GroundingModel:
     weights: dict[str, np.ndarray]
     feature_names: tuple[str, ...] = FEATURE_NAMES
     provenance: dict[str, Any] = field(default_factory=dict)
+    _forms: dict[str, tuple[np.ndarray, np.ndarray]] = field(
+        init=False, repr=False, compare=False, default_factory=dict
+    )
 
     def __post_init__(self) -> None:
         if tuple(self.feature_names) != FEATURE_NAMES:
@@ -89,13 +111,16 @@ class GroundingModel:
         for relation, w in self.weights.items():
             if np.shape(w) != (N_TERMS,) or not np.all(np.isfinite(w)):
                 raise GroundingError(f"weights for {relation!r} must be {N_TERMS} finite numbers")
+            self._forms[relation] = quadratic_form(w)
 
     def probability(self, relation: str, features: np.ndarray) -> np.ndarray:
         """p(φ=T | s) for feature rows ``features (m, N_FEATURES)``."""
         relation = canonical_relation(relation)
         if relation not in self.weights:
             raise GroundingError(f"no weights for relation {relation!r}")
-        return _sigmoid(terms(features) @ self.weights[relation])
+        linear, upper = self._forms[relation]
+        x = np.atleast_2d(np.asarray(features, dtype=float))
+        return _sigmoid(x @ linear + np.einsum("ij,ij->i", x @ upper, x))
 
     def figure_likelihoods(
         self,

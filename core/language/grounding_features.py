@@ -149,25 +149,26 @@ def landmarks_features(
     """``batch_features`` for several landmarks at once: (len(landmark_trees), n, N_FEATURES)."""
     xy, r, n = graph.xy_m, robot_node, graph.n_nodes
     legs = [_robot_leg(xy, r, robot_heading_rad, tree) for tree in landmark_trees]
-    turn_after = []
-    for tree, (into_l, _) in zip(landmark_trees, legs):
-        first = np.where(tree.first >= 0, tree.first, tree.source)
-        out = xy[first] - xy[tree.source]
-        turn_at_l = np.abs(wrap_angle(np.arctan2(out[:, 1], out[:, 0]) - into_l))
-        turn_after.append(np.where(tree.first >= 0, tree.turn_rad + turn_at_l, 0.0))
     sources = np.array([tree.source for tree in landmark_trees])
+    into_l = np.array([into for into, _ in legs])
+    # the turn at the landmark onto each landmark → figure path, all landmarks at once
+    first = np.stack([tree.first for tree in landmark_trees])
+    onward = first >= 0
+    out = xy[np.where(onward, first, sources[:, None])] - xy[sources][:, None, :]
+    turn_at_l = np.abs(wrap_angle(np.arctan2(out[..., 1], out[..., 0]) - into_l[:, None]))
+    turn_after = np.where(onward, np.stack([t.turn_rad for t in landmark_trees]) + turn_at_l, 0.0)
     nodes = np.arange(n)
     rows = _assemble(
         xy[r],
         robot_heading_rad,
         np.repeat(xy[sources], n, axis=0),
-        np.repeat([into for into, _ in legs], n),
+        np.repeat(into_l, n),
         np.tile(xy, (len(sources), 1)),
         np.repeat([tree.dist_m[r] for tree in landmark_trees], n),
         np.concatenate([tree.dist_m for tree in landmark_trees]),
         np.tile(robot_dist_m, len(sources)),
         np.repeat([turn for _, turn in legs], n),
-        np.concatenate(turn_after),
+        turn_after.ravel(),
         (nodes[None, :] == sources[:, None]).ravel(),
         np.tile(nodes == r, len(sources)),
         np.tile(way_past_figure(xy, r, robot_heading_rad), len(sources)),
@@ -216,7 +217,8 @@ def _assemble(
     ahead goes on past it ``way_past_m (m,)`` (``way_past_figure``)."""
 
     def length(v: np.ndarray, low: float = 0.0) -> np.ndarray:
-        return np.clip(np.nan_to_num(v / _LENGTH_M, posinf=_MAX_SCALED), low, _MAX_SCALED)
+        scaled = v / _LENGTH_M  # NaN counts as 0, ±inf are clipped (no nan_to_num: cheaper)
+        return np.clip(np.where(scaled == scaled, scaled, 0.0), low, _MAX_SCALED)
 
     heading = np.array([math.cos(heading_r), math.sin(heading_r)])
     rl_unit, rl_norm = _unit(np.atleast_2d(xy_l - xy_r))
