@@ -27,21 +27,21 @@ def interpolated(field: LikelihoodField, xy: np.ndarray) -> tuple[np.ndarray, np
     """Field values in [0, 1] (n,) and their gradients (n, 2) per metre at points (n, 2),
     bilinear between cell centres; 0 (and no gradient) off the grid."""
     res = field.resolution_m
-    u = (xy[:, 0] - field.origin_xy[0]) / res - 0.5
-    v = (xy[:, 1] - field.origin_xy[1]) / res - 0.5
-    c0, r0 = np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
-    fu, fv = u - c0, v - r0
+    uv = (xy - field.origin_xy) / res - 0.5  # (column, row) coordinates of cell centres
+    corner_cr = np.floor(uv).astype(np.int64)
+    c0, r0 = corner_cr[:, 0], corner_cr[:, 1]
+    fractions = uv - corner_cr
+    fu, fv = fractions[:, 0], fractions[:, 1]
+    gu, gv = 1 - fu, 1 - fv
     rows, cols = field.values.shape
     inside = (c0 >= 0) & (r0 >= 0) & (c0 + 1 < cols) & (r0 + 1 < rows)
     corner = np.where(inside, r0 * cols + c0, 0)  # flat index of the cell below-left
-    grid = field.values.ravel()
-    f00 = grid.take(corner).astype(float)
-    f01 = grid.take(corner + 1).astype(float)
-    f10 = grid.take(corner + cols).astype(float)
-    f11 = grid.take(corner + cols + 1).astype(float)
-    value = (1 - fv) * ((1 - fu) * f00 + fu * f01) + fv * ((1 - fu) * f10 + fu * f11)
-    d_du = (1 - fv) * (f01 - f00) + fv * (f11 - f10)
-    d_dv = (1 - fu) * (f10 - f00) + fu * (f11 - f01)
+    # the four cells around each point: (r0, c0), (r0, c0 + 1), (r0 + 1, c0), (r0 + 1, c0 + 1)
+    around = field.values.ravel().take(corner[:, None] + [0, 1, cols, cols + 1]).astype(float)
+    f00, f01, f10, f11 = around.T
+    value = gv * (gu * f00 + fu * f01) + fv * (gu * f10 + fu * f11)
+    d_du = gv * (f01 - f00) + fv * (f11 - f10)
+    d_dv = gu * (f10 - f00) + fu * (f11 - f01)
     scale = np.where(inside, 1.0 / FIELD_SCALE, 0.0)
     gradient = np.stack([d_du, d_dv], axis=1) * (scale / res)[:, None]
     return value * scale, gradient
@@ -68,15 +68,16 @@ def refine_pose(
     (metres, radians) of it."""
     start = np.asarray(pose, dtype=float)
     current, best, best_value = start.copy(), start, -1.0
+    px, py = points[:, 0], points[:, 1]
     for _ in range(ITERATIONS):
         value, gradient = interpolated(field, _placed(points, current))
-        if value.mean() > best_value:
-            best, best_value = current, float(value.mean())
+        mean = value.mean()
+        if mean > best_value:
+            best, best_value = current, float(mean)
         c, s = math.cos(current[2]), math.sin(current[2])
-        d_theta = np.stack(
-            [-s * points[:, 0] - c * points[:, 1], c * points[:, 0] - s * points[:, 1]], axis=1
-        )
-        jacobian = np.column_stack([gradient, np.sum(gradient * d_theta, axis=1)])
+        jacobian = np.empty((len(points), 3))
+        jacobian[:, :2] = gradient  # d/dx, d/dy; then d/dtheta through the rotated points
+        jacobian[:, 2] = gradient[:, 0] * (-s * px - c * py) + gradient[:, 1] * (c * px - s * py)
         hessian = jacobian.T @ jacobian
         hessian += (DAMPING * np.trace(hessian) / 3 + 1e-12) * np.eye(3)
         step = np.linalg.solve(hessian, jacobian.T @ (1.0 - value))
