@@ -158,22 +158,22 @@ def landmarks_features(
     turn_at_l = np.abs(wrap_angle(np.arctan2(out[..., 1], out[..., 0]) - into_l[:, None]))
     turn_after = np.where(onward, np.stack([t.turn_rad for t in landmark_trees]) + turn_at_l, 0.0)
     nodes = np.arange(n)
-    rows = _assemble(
+    column = (slice(None), None)  # per landmark (L, 1); per figure (1, n); per pair (L, n)
+    return _assemble(
         xy[r],
         robot_heading_rad,
-        np.repeat(xy[sources], n, axis=0),
-        np.repeat(into_l, n),
-        np.tile(xy, (len(sources), 1)),
-        np.repeat([tree.dist_m[r] for tree in landmark_trees], n),
-        np.concatenate([tree.dist_m for tree in landmark_trees]),
-        np.tile(robot_dist_m, len(sources)),
-        np.repeat([turn for _, turn in legs], n),
-        turn_after.ravel(),
-        (nodes[None, :] == sources[:, None]).ravel(),
-        np.tile(nodes == r, len(sources)),
-        np.tile(way_past_figure(xy, r, robot_heading_rad), len(sources)),
+        xy[sources][:, None, :],
+        into_l[column],
+        xy[None],
+        np.array([tree.dist_m[r] for tree in landmark_trees])[column],
+        np.stack([tree.dist_m for tree in landmark_trees]),
+        robot_dist_m[None],
+        np.array([turn for _, turn in legs])[column],
+        turn_after,
+        nodes[None, :] == sources[:, None],
+        (nodes == r)[None],
+        way_past_figure(xy, r, robot_heading_rad)[None],
     )
-    return rows.reshape(len(sources), n, -1)
 
 
 def _robot_leg(
@@ -191,9 +191,14 @@ def _robot_leg(
 
 
 def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit vectors of rows of v (m, 2) and their norms; zero rows stay zero."""
-    norm = np.hypot(v[:, 0], v[:, 1])
-    return v / np.maximum(norm, 1e-9)[:, None], norm
+    """Unit vectors of v (..., 2) and their norms (...); zero vectors stay zero."""
+    norm = np.hypot(v[..., 0], v[..., 1])
+    return v / np.maximum(norm, 1e-9)[..., None], norm
+
+
+def _dot(v: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """v (..., 2) · u (2,), as one matrix-vector product (so the same floats at any shape)."""
+    return (v.reshape(-1, 2) @ u).reshape(v.shape[:-1])
 
 
 def _assemble(
@@ -211,47 +216,52 @@ def _assemble(
     f_is_r: np.ndarray,
     way_past_m: np.ndarray,
 ) -> np.ndarray:
-    """The feature matrix (m, N_FEATURES) from per-row path quantities (metres, radians):
-    the robot's position ``xy_r (2,)`` and heading, and per row the landmark ``xy_l (m, 2)``,
-    the direction into it ``into_l (m,)``, the figure ``xy_f (m, 2)`` and how far the way
-    ahead goes on past it ``way_past_m (m,)`` (``way_past_figure``)."""
+    """The features (..., N_FEATURES) from path quantities (metres, radians) that broadcast
+    together (a landmark's along one axis, a figure's along another): the robot's position
+    ``xy_r (2,)`` and heading, the landmark ``xy_l (..., 2)``, the direction into it
+    ``into_l``, the figure ``xy_f (..., 2)`` and how far the way ahead goes on past it
+    ``way_past_m`` (``way_past_figure``). Each is computed at its own shape, then broadcast."""
 
     def length(v: np.ndarray, low: float = 0.0) -> np.ndarray:
         scaled = v / _LENGTH_M  # NaN counts as 0, ±inf are clipped (no nan_to_num: cheaper)
         return np.clip(np.where(scaled == scaled, scaled, 0.0), low, _MAX_SCALED)
 
     heading = np.array([math.cos(heading_r), math.sin(heading_r)])
-    rl_unit, rl_norm = _unit(np.atleast_2d(xy_l - xy_r))
+    rl_unit, rl_norm = _unit(xy_l - xy_r)
     apart = rl_norm > 1e-9
-    u_rl = np.where(apart[:, None], rl_unit, heading)  # the heading when robot = landmark
+    u_rl = np.where(apart[..., None], rl_unit, heading)  # the heading when robot = landmark
     lf = xy_f - xy_l
     lf_unit, lf_norm = _unit(lf)
     rf_unit, _ = _unit(xy_f - xy_r)
     into_l = np.asarray(into_l, dtype=float)
     into = np.stack([np.cos(into_l), np.sin(into_l)], axis=-1)
-    along = np.sum(lf * u_rl, axis=1)
-    across = np.abs(lf[:, 1] * u_rl[:, 0] - lf[:, 0] * u_rl[:, 1])
+    along = np.sum(lf * u_rl, axis=-1)
+    across = np.abs(lf[..., 1] * u_rl[..., 0] - lf[..., 0] * u_rl[..., 1])
     d_lf_finite = np.where(np.isfinite(d_lf), d_lf, 1e3)
     columns = [
-        np.ones(len(xy_f)),
         length(d_rl),
         length(d_lf),
         np.log1p(np.minimum(d_lf_finite, 1e3) / 2.0),
         length(lf_norm),
         np.exp(-((lf_norm / 4.0) ** 2)),
-        length(np.broadcast_to(rl_norm, len(xy_f))),
+        length(rl_norm),
         np.clip(turn_before / math.pi, 0.0, 4.0),
         np.clip(turn_after / math.pi, 0.0, 4.0),
         np.sum(lf_unit * into, axis=-1),
         np.where(d_lf_finite > 1e-9, lf_norm / np.maximum(d_lf_finite, 1e-9), 1.0),
-        rf_unit @ heading,
-        np.broadcast_to(np.where(apart, u_rl @ heading, 0.0), len(xy_f)),
+        _dot(rf_unit, heading),
+        np.where(apart, _dot(u_rl, heading), 0.0),
         np.clip(along / _LENGTH_M, -3.0, 3.0),
         np.clip(across / _LENGTH_M, 0.0, 3.0),
         length(d_rl + d_lf_finite - np.nan_to_num(d_rf, posinf=1e3)),
         length(d_lf_finite - d_rl, low=-_MAX_SCALED),
-        f_is_l.astype(float),
-        f_is_r.astype(float),
+        f_is_l,
+        f_is_r,
         np.clip(way_past_m / _LENGTH_M, -1.0, 3.0),
     ]
-    return np.stack(columns, axis=1)
+    shape = np.broadcast_shapes(*(np.shape(c) for c in columns))
+    result = np.empty((*shape, N_FEATURES))
+    result[..., 0] = 1.0
+    for k, values in enumerate(columns, start=1):
+        result[..., k] = values
+    return result
