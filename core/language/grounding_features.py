@@ -197,7 +197,8 @@ def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _dot(v: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """v (..., 2) · u (2,), as one matrix-vector product (so the same floats at any shape)."""
+    """v (..., 2) · u (2,) as one (rows, 2) @ (2,) product: batched over a 3-d array,
+    matmul rounds some rows differently (the features must not change: training uses them)."""
     return (v.reshape(-1, 2) @ u).reshape(v.shape[:-1])
 
 
