@@ -83,15 +83,9 @@ class LoopClosureVerifier:
         submap_neighbours: int = SUBMAP_NEIGHBOURS,
     ) -> None:
         self.matcher = matcher
-        self.coarse = ScanMatcher(
-            matcher.config.model_copy(
-                update={
-                    "resolution_m": settings.coarse_resolution_m,
-                    "sigma_m": 2 * settings.coarse_resolution_m,
-                    "max_query_points": 300,
-                }
-            )
-        )
+        coarse_m = settings.coarse_resolution_m
+        coarse = {"resolution_m": coarse_m, "sigma_m": 2 * coarse_m, "max_query_points": 300}
+        self.coarse = ScanMatcher(matcher.config.model_copy(update=coarse))
         self.settings = settings
         self.gate = gate
         self.submap_neighbours = submap_neighbours
@@ -121,11 +115,11 @@ class LoopClosureVerifier:
         self, candidate: Candidate, graph: PoseGraph, nodes: list[Node]
     ) -> Measurement | None:
         """The measurement for a candidate edge, or None when matching or gating rejects it."""
-        if not self.matcher.can_match(
-            nodes[candidate.old].local_map, nodes[candidate.new].local_map
+        old, new = nodes[candidate.old], nodes[candidate.new]
+        if not self.matcher.can_match(old.local_map, new.local_map) or self._out_of_reach(
+            candidate, graph
         ):
             return None
-        old, new = nodes[candidate.old], nodes[candidate.new]
         mean, covariance = graph.relative(candidate.old, candidate.new)
         predicted_ref = to_reference(covariance, float(mean[2]))
         region = self.search_region(mean, self.window(predicted_ref, self._limit(candidate)))
@@ -143,7 +137,8 @@ class LoopClosureVerifier:
             or self.violations(old, new, result.pose) > self.settings.max_free_space_violations
         ):
             return None
-        innovation = np.asarray(result.pose, dtype=float) - mean
+        pose = np.asarray(result.pose, dtype=float)
+        innovation = pose - mean
         innovation[2] = wrap_angle(innovation[2])
         combined = predicted_ref + result.covariance
         distance2 = float(innovation @ np.linalg.solve(combined, innovation))
@@ -152,13 +147,7 @@ class LoopClosureVerifier:
         pair = (candidate.old, candidate.new)
         if pair not in self.measured or result.score > self.measured[pair][1]:
             self.measured[pair] = (np.asarray(result.pose, dtype=float), result.score)
-        return Measurement(
-            candidate,
-            np.asarray(result.pose, dtype=float),
-            result.covariance,
-            result.score,
-            distance2,
-        )
+        return Measurement(candidate, pose, result.covariance, result.score, distance2)
 
     def violations(self, old: Node, new: Node, T_old_new: np.ndarray) -> float:
         """Share of either map's points in space the other saw empty (``map_consistency``);
@@ -177,6 +166,13 @@ class LoopClosureVerifier:
                 self.settings.free_space_clearance_m,
             )
         return self._violations[key]
+
+    def _out_of_reach(self, candidate: Candidate, graph: PoseGraph) -> bool:
+        """Whether even the widest window about the mean misses the reach box (search_region
+        would be None whatever the covariance, which is then not computed)."""
+        s, mean = self.settings, between(graph.pose(candidate.old), graph.pose(candidate.new))
+        widest = max(self._limit(candidate), s.loop_window_min_m)
+        return bool(np.any(np.abs(mean[:2]) - widest > s.max_loop_length_m + 1e-6))
 
     def _limit(self, candidate: Candidate) -> float:
         """How far from the prior the search may go: a few metres for metric candidates; for

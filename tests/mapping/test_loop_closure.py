@@ -157,3 +157,24 @@ def test_submaps_close_across_a_turn_where_single_node_maps_overlap_too_little(
     front_end_step = between(old.T_odom_node, new.T_odom_node)
     offset = between(front_end_step, found[1].T_old_new)
     assert math.hypot(offset[0], offset[1]) < 0.1 and abs(offset[2]) < math.radians(2.0)
+
+
+def test_a_candidate_beyond_the_widest_window_is_rejected_before_its_covariance(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    settings = MatcherSettings()
+    reach = settings.max_loop_length_m + settings.loop_window_max_m  # widest metric window
+    points = corridor_points()
+    asked: list[tuple[int, int]] = []
+    relative = PoseGraph.relative
+    monkeypatch.setattr(
+        PoseGraph, "relative", lambda g, i, j: asked.append((i, j)) or relative(g, i, j)
+    )
+    verifier = LoopClosureVerifier(ScanMatcher(settings), settings, gate=16.27)
+    candidate = Candidate(new=1, old=0, kind="metric", probability=1.0)
+    far = graph_with(np.array([reach + 0.5, 0.0, 0.0]), 0.3)
+    assert verifier.verify(candidate, far, [node(0, points), node(1, points)]) is None
+    assert asked == []  # search_region would be None for any covariance: none computed
+    near = graph_with(np.array([reach - 0.5, 0.0, 0.0]), 30.0)
+    verifier.verify(candidate, near, [node(0, points), node(1, points)])
+    assert asked == [(0, 1)]  # the widest window could still meet the reach box
