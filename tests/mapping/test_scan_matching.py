@@ -177,6 +177,15 @@ def test_covariance_of_a_room_match_is_tight(l_room_pair) -> None:
     assert np.all(sigmas[:2] >= 0.05 / math.sqrt(12) - 1e-12)  # the quantization floor
 
 
+def test_a_match_without_covariance_finds_the_same_pose_and_score(l_room_pair) -> None:
+    reference, query, truth = l_room_pair
+    matcher, window = ScanMatcher(), (0.3, 0.3, 0.1)
+    full = matcher.match(reference, query, truth + [0.1, -0.1, 0.03], window)
+    lean = matcher.match(reference, query, truth + [0.1, -0.1, 0.03], window, None, False)
+    assert np.array_equal(full.pose, lean.pose) and full.score == lean.score
+    assert np.all(np.isnan(lean.covariance)) and np.all(np.isfinite(full.covariance))
+
+
 def test_a_prior_far_outside_the_window_scores_low(l_room_pair) -> None:
     reference, query, T_a_b = l_room_pair
     prior = T_a_b + np.array([3.0, -2.5, 1.2])
