@@ -28,7 +28,7 @@ from core.language.grounding_graph import (
     WAY_SPREAD,
     GroundingGraph,
     ShortestPathTree,
-    way_ahead,
+    way_band,
 )
 from core.se2 import wrap_angle
 
@@ -64,10 +64,7 @@ def way_past_figure(xy_m: np.ndarray, robot_node: int, heading_rad: float) -> np
     (``way_ahead``): how far the way goes on past it along the heading (about 0 at the far
     end of the hallway ahead, negative past its end), plus how far it lies off to the side
     of the way's band (a room around a corner, well away from the end, is not at it)."""
-    along, way = way_ahead(xy_m, robot_node, heading_rad)
-    heading = np.array([math.cos(heading_rad), math.sin(heading_rad)])
-    offset = xy_m - xy_m[robot_node]
-    lateral = np.abs(offset[:, 0] * heading[1] - offset[:, 1] * heading[0])
+    along, lateral, way = way_band(xy_m, robot_node, heading_rad)
     aside = np.maximum(lateral - (WAY_HALF_WIDTH_M + WAY_SPREAD * np.maximum(along, 0.0)), 0.0)
     return (float(along[way].max()) if way.any() else 0.0) - along + aside
 
@@ -148,15 +145,15 @@ def landmarks_features(
 ) -> np.ndarray:
     """``batch_features`` for several landmarks at once: (len(landmark_trees), n, N_FEATURES)."""
     xy, r, n = graph.xy_m, robot_node, graph.n_nodes
-    legs = [_robot_leg(xy, r, robot_heading_rad, tree) for tree in landmark_trees]
     sources = np.array([tree.source for tree in landmark_trees])
-    into_l = np.array([into for into, _ in legs])
-    # the turn at the landmark onto each landmark → figure path, all landmarks at once
     first = np.stack([tree.first for tree in landmark_trees])
+    turn = np.stack([t.turn_rad for t in landmark_trees])
+    into_l, turn_before = _robot_legs(xy, r, robot_heading_rad, landmark_trees, first, turn)
+    # the turn at the landmark onto each landmark → figure path, all landmarks at once
     onward = first >= 0
     out = xy[np.where(onward, first, sources[:, None])] - xy[sources][:, None, :]
     turn_at_l = np.abs(wrap_angle(np.arctan2(out[..., 1], out[..., 0]) - into_l[:, None]))
-    turn_after = np.where(onward, np.stack([t.turn_rad for t in landmark_trees]) + turn_at_l, 0.0)
+    turn_after = np.where(onward, turn + turn_at_l, 0.0)
     nodes = np.arange(n)
     column = (slice(None), None)  # per landmark (L, 1); per figure (1, n); per pair (L, n)
     return _assemble(
@@ -168,12 +165,34 @@ def landmarks_features(
         np.array([tree.dist_m[r] for tree in landmark_trees])[column],
         np.stack([tree.dist_m for tree in landmark_trees]),
         robot_dist_m[None],
-        np.array([turn for _, turn in legs])[column],
+        turn_before[column],
         turn_after,
         nodes[None, :] == sources[:, None],
         (nodes == r)[None],
         way_past_figure(xy, r, robot_heading_rad)[None],
     )
+
+
+def _robot_legs(
+    xy: np.ndarray,
+    r: int,
+    heading_rad: float,
+    trees: list[ShortestPathTree],
+    first: np.ndarray,
+    turn: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``_robot_leg`` of every landmark tree (L,) each, given the trees' stacked ``first``
+    and ``turn_rad`` (L, n): the same float operations (``math.atan2`` of the same
+    differences, one wrap and one ``+`` each), so the same values to the bit."""
+    sources = np.array([tree.source for tree in trees])
+    prev = np.array([tree.prev[r] for tree in trees])
+    step_r = xy[prev] - xy[r]  # at a landmark that is the robot's node: unused
+    last = xy[sources] - xy[first[:, r]]
+    into = np.array(list(map(math.atan2, last[:, 1].tolist(), last[:, 0].tolist())))
+    out = np.array(list(map(math.atan2, step_r[:, 1].tolist(), step_r[:, 0].tolist())))
+    turn_r = turn[:, r] + np.abs(wrap_angle(out - heading_rad))
+    at_robot = sources == r
+    return np.where(at_robot, heading_rad, into), np.where(at_robot, 0.0, turn_r)
 
 
 def _robot_leg(

@@ -53,8 +53,9 @@ class GroundingGraph:
         xy = np.array(self.xy_m, dtype=float).reshape(-1, 2)
         xy.setflags(write=False)
         object.__setattr__(self, "xy_m", xy)
-        object.__setattr__(self, "edges", tuple((int(i), int(j)) for i, j in self.edges))
-        object.__setattr__(self, "csr", _edge_arrays(xy, self.edges))
+        pairs = np.array(self.edges, dtype=np.int64).reshape(-1, 2)  # once, for both
+        object.__setattr__(self, "edges", tuple(zip(pairs[:, 0].tolist(), pairs[:, 1].tolist())))
+        object.__setattr__(self, "csr", _edge_arrays(xy, pairs))
 
     @property
     def n_nodes(self) -> int:
@@ -71,15 +72,14 @@ class GroundingGraph:
 
 
 def _edge_arrays(
-    xy: np.ndarray, edges: tuple[tuple[int, int], ...]
+    xy: np.ndarray, pairs: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(indptr (n + 1,), target, length_m, direction_rad (2e,)): node u's edges are
-    ``indptr[u]:indptr[u + 1]``, each edge i-j once at i (towards j) and once at j, in the
-    order of ``edges``. Lengths and directions are ``math.hypot`` and ``math.atan2`` of
-    the coordinate differences, the functions the graph has always used (numpy's differ
-    in the last bit now and then)."""
+    ``indptr[u]:indptr[u + 1]``, each edge i-j (a row of ``pairs (e, 2)``) once at i
+    (towards j) and once at j, in the order of the rows. Lengths and directions are
+    ``math.hypot`` and ``math.atan2`` of the coordinate differences, the functions the
+    graph has always used (numpy's differ in the last bit now and then)."""
     n = len(xy)
-    pairs = np.array(edges, dtype=np.int64).reshape(-1, 2)
     i, j = pairs[:, 0], pairs[:, 1]
     dx, dy = xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1]
     dx_list, dy_list = dx.tolist(), dy.tolist()
@@ -224,11 +224,13 @@ def lane(
     node: int,
     reach_m: float = PLACE_REACH_M,
     half_width_m: float = LANE_HALF_WIDTH_M,
+    run: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The run through ``node`` (``path_run``) and every node (n,) bool within
-    ``half_width_m`` of its axis and ``reach_m`` of the node: the hallway the node lies in,
-    whichever visit put a node there (a side trip into a room ends a run, not the hallway)."""
-    run = path_run(xy, node, reach_m)
+    """The run through ``node`` (``path_run``; ``run`` when the caller has it already) and
+    every node (n,) bool within ``half_width_m`` of its axis and ``reach_m`` of the node:
+    the hallway the node lies in, whichever visit put a node there (a side trip into a room
+    ends a run, not the hallway)."""
+    run = path_run(xy, node, reach_m) if run is None else run
     ends = xy[np.flatnonzero(run)[[0, -1]]]
     axis = ends[1] - ends[0]
     length = float(np.hypot(*axis))
@@ -252,6 +254,15 @@ def way_ahead(xy: np.ndarray, node: int, heading_rad: float) -> tuple[np.ndarray
     """The way a robot at ``node`` facing ``heading_rad`` sees ahead: every node's distance
     along the heading ``along_m (n,)``, and the nodes (n,) bool of the way, those in a band
     along the line of sight (``WAY_*``) from the robot up to the first gap along it."""
+    along, _, way = way_band(xy, node, heading_rad)
+    return along, way
+
+
+def way_band(
+    xy: np.ndarray, node: int, heading_rad: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``way_ahead``'s ``(along_m, lateral_m, way)`` (n,) each, ``lateral_m`` every node's
+    distance from the line the robot faces."""
     heading = np.array([math.cos(heading_rad), math.sin(heading_rad)])
     offset = xy - xy[node]
     along = offset @ heading
@@ -260,4 +271,4 @@ def way_ahead(xy: np.ndarray, node: int, heading_rad: float) -> tuple[np.ndarray
     ahead = np.sort(along[band])
     cut = np.flatnonzero(np.diff(np.concatenate([[0.0], ahead])) > WAY_GAP_M)
     reach = ahead[cut[0] - 1] if len(cut) and cut[0] > 0 else (0.0 if len(cut) else math.inf)
-    return along, band & (along <= reach)
+    return along, lateral, band & (along <= reach)

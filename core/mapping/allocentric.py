@@ -200,9 +200,7 @@ class AllocentricGrounder:
         size = len(self.vocabulary)
         n = len(particle.pose_graph.poses())
         # the last node is the frontier, a place not yet in the map (``with_frontier``)
-        poses, edges = with_frontier(
-            particle.pose_graph.poses(), tuple((e.i, e.j) for e in particle.edges)
-        )
+        poses, edges = with_frontier(particle.pose_graph.poses(), particle.edge_pairs())
         heard = (*particle.labels.direct_labels(), frozenset())
         near = np.linalg.norm(poses[:, :2] - poses[description.robot_node, :2], axis=1)
         landmark = self.vocabulary.find(description.clause.landmark or "")
@@ -213,7 +211,7 @@ class AllocentricGrounder:
         figure = self.vocabulary.find(description.clause.figure)
         named = np.array([figure in labels for labels in heard])
         run = path_run(xy, said)
-        here = run | (lane(xy, said) & ~within(xy, named, NAMED_PLACE_M))
+        here = run | (lane(xy, said, run=run) & ~within(xy, named, NAMED_PLACE_M))
         labelled = np.zeros(len(poses), dtype=bool)
         if landmark is not None:
             labelled[:n] = particle.labels.evidence(size)[:, landmark] > 0

@@ -40,6 +40,7 @@ class Particle:
         self.labels = labels
         self.edges: list[Edge] = []
         self._pairs: set[tuple[int, int]] = set()
+        self._pair_list: list[tuple[int, int]] = []  # (i, j) of ``edges``, in their order
         self._adjacent: dict[int, set[int]] = {}
         self.queue: list = []
         self.groundings: list = []  # descriptions applied so far, when and where
@@ -58,8 +59,13 @@ class Particle:
     def add_edge(self, edge: Edge) -> None:
         self.edges.append(edge)
         self._pairs.add((edge.i, edge.j))
+        self._pair_list.append((edge.i, edge.j))
         self._adjacent.setdefault(edge.i, set()).add(edge.j)
         self._adjacent.setdefault(edge.j, set()).add(edge.i)
+
+    def edge_pairs(self) -> tuple[tuple[int, int], ...]:
+        """``(e.i, e.j)`` of every edge, in the order of ``edges``."""
+        return tuple(self._pair_list)
 
     def topology_key(self) -> frozenset[tuple[int, int]]:
         """The edge set, for grouping particles with identical topologies."""
@@ -79,6 +85,7 @@ class Particle:
         twin.graph_shared = self.graph_shared = share_pose_graph or self.graph_shared
         twin.edges = list(self.edges)
         twin._pairs = set(self._pairs)
+        twin._pair_list = list(self._pair_list)
         twin._adjacent = {node: set(others) for node, others in self._adjacent.items()}
         twin.queue = list(self.queue)
         twin.groundings = list(self.groundings)

@@ -53,7 +53,7 @@ def test_effective_sample_size_and_normalization() -> None:
 def test_copies_share_nothing_mutable() -> None:
     original = make_particle()
     twin = original.copy()
-    for name in ("pose_graph", "labels", "edges", "queue", "_pairs"):
+    for name in ("pose_graph", "labels", "edges", "queue", "_pairs", "_pair_list"):
         assert getattr(twin, name) is not getattr(original, name)
     assert twin.pose_graph._isam is not original.pose_graph._isam
     assert twin.labels._counts is not original.labels._counts
@@ -66,6 +66,12 @@ def test_copies_share_nothing_mutable() -> None:
     np.testing.assert_allclose(original.pose_graph.poses(), fresh.pose_graph.poses())
     np.testing.assert_allclose(original.labels.alphas(4), fresh.labels.alphas(4))
     assert original.edges == fresh.edges and not original.has_edge(0, 2)
+    assert original.edge_pairs() == ((0, 1), (1, 2))
+    assert (
+        twin.edge_pairs()
+        == tuple((e.i, e.j) for e in twin.edges)
+        == (*original.edge_pairs(), (0, 2))
+    )
     assert original.queue == ["the lab is down the hall"] and original.log_weight == 0.0
 
 
