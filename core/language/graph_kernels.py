@@ -1,7 +1,8 @@
 """Compiled shortest paths of a grounding graph (numba, cached to disk, GIL released).
 
 ``dijkstra`` is ``grounding_graph.shortest_path_tree``'s Dijkstra over the graph's edge
-arrays (``GroundingGraph.csr``), and ``multi_source_dist`` the distance from the nearest
+arrays (``GroundingGraph.csr``), ``dijkstra_many`` the same from several sources at once
+(``shortest_path_forest``), and ``multi_source_dist`` the distance from the nearest
 of several sources (``relation_geometry``). Both keep the reference's order of work: nodes
 leave the queue by (distance, index), the least first, and a node's distance, predecessor,
 first step and turning change only on a strictly shorter path, so ties resolve as they
@@ -101,6 +102,24 @@ def dijkstra(
                 first[v] = first[u]
                 turn[v] = turn[u] + abs(_wrap(angle[k] - arrive[u]))
             size = _push(heap_d, heap_n, size, dist[v], v)
+    return dist, prev, first, turn
+
+
+@numba.njit(nogil=True, cache=True)
+def dijkstra_many(
+    indptr: np.ndarray,
+    target: np.ndarray,
+    length: np.ndarray,
+    angle: np.ndarray,
+    sources: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``dijkstra`` from each of ``sources (L,)``: (dist, prev, first, turn) (L, n) each,
+    row k the arrays from ``sources[k]``."""
+    n, count = indptr.shape[0] - 1, sources.shape[0]
+    dist, turn = np.empty((count, n)), np.empty((count, n))
+    prev, first = np.empty((count, n), np.int64), np.empty((count, n), np.int64)
+    for k in range(count):
+        dist[k], prev[k], first[k], turn[k] = dijkstra(indptr, target, length, angle, sources[k])
     return dist, prev, first, turn
 
 

@@ -28,7 +28,11 @@ import numpy as np
 from core.errors import SemanticMapsError
 from core.language import lexicon
 from core.language.grounding_features import FEATURE_NAMES, landmarks_features
-from core.language.grounding_graph import GroundingGraph, shortest_path_tree
+from core.language.grounding_graph import (
+    GroundingGraph,
+    shortest_path_forest,
+    shortest_path_tree,
+)
 from core.language.lexicon import RELATIONS
 
 DEFAULT_WEIGHTS = Path(__file__).parent / "training" / "grounding_weights.json"
@@ -149,7 +153,7 @@ class GroundingModel:
         landmarks = np.flatnonzero((p_l >= MIN_LANDMARK_P * p_l.max()) & reachable)
         if len(landmarks) == 0:
             return result
-        trees = [shortest_path_tree(graph, int(landmark)) for landmark in landmarks]
+        trees = shortest_path_forest(graph, landmarks)
         rows = landmarks_features(graph, robot_node, heading, trees, robot_tree.dist_m)
         p = self.probability(relation, rows.reshape(-1, rows.shape[-1])).reshape(rows.shape[:2])
         result = p_l[landmarks] @ p

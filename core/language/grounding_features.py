@@ -27,6 +27,7 @@ from core.language.grounding_graph import (
     WAY_HALF_WIDTH_M,
     WAY_SPREAD,
     GroundingGraph,
+    ShortestPathForest,
     ShortestPathTree,
     way_band,
 )
@@ -140,15 +141,19 @@ def landmarks_features(
     graph: GroundingGraph,
     robot_node: int,
     robot_heading_rad: float,
-    landmark_trees: list[ShortestPathTree],
+    landmark_trees: list[ShortestPathTree] | ShortestPathForest,
     robot_dist_m: np.ndarray,
 ) -> np.ndarray:
-    """``batch_features`` for several landmarks at once: (len(landmark_trees), n, N_FEATURES)."""
+    """``batch_features`` for several landmarks at once: (L, n, N_FEATURES) for L landmark
+    trees (or their ``ShortestPathForest``)."""
     xy, r, n = graph.xy_m, robot_node, graph.n_nodes
-    sources = np.array([tree.source for tree in landmark_trees])
-    first = np.stack([tree.first for tree in landmark_trees])
-    turn = np.stack([t.turn_rad for t in landmark_trees])
-    into_l, turn_before = _robot_legs(xy, r, robot_heading_rad, landmark_trees, first, turn)
+    forest = (
+        landmark_trees
+        if isinstance(landmark_trees, ShortestPathForest)
+        else ShortestPathForest.of(landmark_trees)
+    )
+    sources, first, turn = forest.sources, forest.first, forest.turn_rad
+    into_l, turn_before = _robot_legs(xy, r, robot_heading_rad, forest)
     # the turn at the landmark onto each landmark → figure path, all landmarks at once
     onward = first >= 0
     out = xy[np.where(onward, first, sources[:, None])] - xy[sources][:, None, :]
@@ -162,8 +167,8 @@ def landmarks_features(
         xy[sources][:, None, :],
         into_l[column],
         xy[None],
-        np.array([tree.dist_m[r] for tree in landmark_trees])[column],
-        np.stack([tree.dist_m for tree in landmark_trees]),
+        forest.dist_m[:, r][column],
+        forest.dist_m,
         robot_dist_m[None],
         turn_before[column],
         turn_after,
@@ -177,17 +182,14 @@ def _robot_legs(
     xy: np.ndarray,
     r: int,
     heading_rad: float,
-    trees: list[ShortestPathTree],
-    first: np.ndarray,
-    turn: np.ndarray,
+    forest: ShortestPathForest,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``_robot_leg`` of every landmark tree (L,) each, given the trees' stacked ``first``
-    and ``turn_rad`` (L, n): the same float operations (``math.atan2`` of the same
-    differences, one wrap and one ``+`` each), so the same values to the bit."""
-    sources = np.array([tree.source for tree in trees])
-    prev = np.array([tree.prev[r] for tree in trees])
-    step_r = xy[prev] - xy[r]  # at a landmark that is the robot's node: unused
-    last = xy[sources] - xy[first[:, r]]
+    """``_robot_leg`` of every landmark tree of the forest (L,) each: the same float
+    operations (``math.atan2`` of the same differences, one wrap and one ``+`` each), so
+    the same values to the bit."""
+    sources, turn = forest.sources, forest.turn_rad
+    step_r = xy[forest.prev[:, r]] - xy[r]  # at a landmark that is the robot's node: unused
+    last = xy[sources] - xy[forest.first[:, r]]
     into = np.array(list(map(math.atan2, last[:, 1].tolist(), last[:, 0].tolist())))
     out = np.array(list(map(math.atan2, step_r[:, 1].tolist(), step_r[:, 0].tolist())))
     turn_r = turn[:, r] + np.abs(wrap_angle(out - heading_rad))

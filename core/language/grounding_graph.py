@@ -16,10 +16,11 @@ import heapq
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import ClassVar
 
 import numpy as np
 
-from core.language.graph_kernels import any_within, dijkstra
+from core.language.graph_kernels import any_within, dijkstra, dijkstra_many
 from core.se2 import wrap_angle
 
 PLACE_TURN_RAD = math.radians(40.0)  # a run of the path ends where the path turns
@@ -107,6 +108,7 @@ class ShortestPathTree:
     prev: np.ndarray
     first: np.ndarray
     turn_rad: np.ndarray
+    ARRAYS: ClassVar[tuple[str, ...]] = ("dist_m", "prev", "first", "turn_rad")
 
 
 def shortest_path_tree(graph: GroundingGraph, source: int) -> ShortestPathTree:
@@ -117,6 +119,30 @@ def shortest_path_tree(graph: GroundingGraph, source: int) -> ShortestPathTree:
         raise IndexError(f"source {source} is not a node of {n}")
     dist, prev, first, turn = dijkstra(*graph.csr, int(source) % n)
     return ShortestPathTree(source, dist, prev, first, turn)
+
+
+@dataclass(frozen=True)
+class ShortestPathForest:
+    """``ShortestPathTree``s from several ``sources (L,)``, their arrays stacked (L, n)."""
+
+    sources: np.ndarray
+    dist_m: np.ndarray
+    prev: np.ndarray
+    first: np.ndarray
+    turn_rad: np.ndarray
+
+    @staticmethod
+    def of(trees: list[ShortestPathTree]) -> ShortestPathForest:
+        stacked = (np.stack([getattr(t, a) for t in trees]) for a in ShortestPathTree.ARRAYS)
+        return ShortestPathForest(np.array([tree.source for tree in trees]), *stacked)
+
+
+def shortest_path_forest(graph: GroundingGraph, sources: np.ndarray) -> ShortestPathForest:
+    """``shortest_path_tree`` from each of ``sources`` (nodes 0..n-1), in one compiled call."""
+    sources = np.asarray(sources, dtype=np.int64).reshape(-1)
+    if len(sources) and not (0 <= sources.min() and sources.max() < graph.n_nodes):
+        raise IndexError(f"sources {sources} are not all nodes of {graph.n_nodes}")
+    return ShortestPathForest(sources, *dijkstra_many(*graph.csr, sources))
 
 
 def reference_shortest_path_tree(graph: GroundingGraph, source: int) -> ShortestPathTree:

@@ -1,9 +1,10 @@
-"""The batched pieces of the grounding features give the per-item versions' values, bit for bit.
+"""The batched pieces of the grounding features give the per-item values, bit for bit.
 
-``_robot_legs`` (every landmark's robot → landmark leg at once) against ``_robot_leg`` per
-landmark tree, ``way_past_figure`` against its formula written out, ``lane`` given the run
-against ``lane`` finding it, and the graph's edges (Python ints, in order) however given,
-on the real Stata floor-1 lattice and on random graphs.
+``shortest_path_forest`` against one ``shortest_path_tree`` per source, ``_robot_legs``
+(every landmark's robot → landmark leg at once) against ``_robot_leg`` per landmark tree,
+``way_past_figure`` against its formula written out, ``lane`` given the run against
+``lane`` finding it, and the graph's edges (Python ints, in order) however given, on the
+real Stata floor-1 lattice and on random graphs.
 """
 
 from __future__ import annotations
@@ -14,13 +15,19 @@ import numpy as np
 import pytest
 
 from core.evaluation.stata_floor import floor_map
-from core.language.grounding_features import _robot_leg, _robot_legs, way_past_figure
+from core.language.grounding_features import (
+    _robot_leg,
+    _robot_legs,
+    landmarks_features,
+    way_past_figure,
+)
 from core.language.grounding_graph import (
     WAY_HALF_WIDTH_M,
     WAY_SPREAD,
     GroundingGraph,
     lane,
     path_run,
+    shortest_path_forest,
     shortest_path_tree,
     way_ahead,
 )
@@ -41,6 +48,7 @@ def graphs() -> list[GroundingGraph]:
 
 
 def test_robot_legs_are_each_landmarks_robot_leg(graphs) -> None:
+    """... from a compiled forest that is the landmarks' trees, with the same features."""
     rng = np.random.default_rng(2)
     for graph in graphs:
         robot = int(rng.integers(0, graph.n_nodes))
@@ -49,9 +57,17 @@ def test_robot_legs_are_each_landmarks_robot_leg(graphs) -> None:
         landmarks = np.concatenate([landmarks, [robot]])  # the robot's own node too
         trees = [shortest_path_tree(graph, int(k)) for k in landmarks]
         heading = float(rng.uniform(-math.pi, math.pi))
-        first = np.stack([t.first for t in trees])
-        turn = np.stack([t.turn_rad for t in trees])
-        into, turns = _robot_legs(graph.xy_m, robot, heading, trees, first, turn)
+        forest = shortest_path_forest(graph, landmarks)
+        for name in ("dist_m", "prev", "first", "turn_rad"):  # the forest is the trees
+            stacked = np.stack([getattr(t, name) for t in trees])
+            assert getattr(forest, name).dtype == stacked.dtype
+            assert np.array_equal(getattr(forest, name), stacked), name
+        assert np.array_equal(forest.sources, landmarks)
+        into, turns = _robot_legs(graph.xy_m, robot, heading, forest)
+        assert np.array_equal(
+            landmarks_features(graph, robot, heading, forest, trees[-1].dist_m),
+            landmarks_features(graph, robot, heading, trees, trees[-1].dist_m),
+        )
         expected = [_robot_leg(graph.xy_m, robot, heading, t) for t in trees]
         assert into.tolist() == [e[0] for e in expected]
         assert turns.tolist() == [e[1] for e in expected]
