@@ -18,12 +18,7 @@ from core.mapping.allocentric import QueuedDescription, grounder_for
 from core.mapping.front_end import FrontEnd, NoFrontEnd
 from core.mapping.hearing import Heard, LanguageEvent, hear
 from core.mapping.labels import NodeLabels, Vocabulary
-from core.mapping.loop_closure import (
-    LoopClosureVerifier,
-    Measurement,
-    log_likelihood,
-    temporal_measurement,
-)
+from core.mapping.loop_closure import LoopClosureVerifier, Measurement, log_likelihood
 from core.mapping.nodes import Node, NodeBuilder
 from core.mapping.particles import (
     Edge,
@@ -46,6 +41,7 @@ from core.mapping.proposals import (
 from core.mapping.retraction import Retraction, retract
 from core.mapping.scan_matching import ScanMatcher
 from core.mapping.snapshot import Snapshot, take_snapshot
+from core.mapping.temporal import temporal_measurement
 from core.tours.format import Message, TourHeader, UtteranceMessage
 
 DEFAULT_SPACING_M = 2.0

@@ -28,8 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.config import MatcherSettings, OdometryModel
-from core.mapping.covariances import odometry_covariance, to_reference, to_tangent
+from core.config import MatcherSettings
+from core.mapping.covariances import to_reference, to_tangent
 from core.mapping.local_maps import LocalMap, merged_map
 from core.mapping.map_consistency import SeenSpace, seen_space, violation_share
 from core.mapping.nodes import Node
@@ -259,38 +259,3 @@ class LoopClosureVerifier:
             coarse.pose,
             (step, step, max(2 * coarse.angular_step_rad, 0.02)),
         )
-
-
-def temporal_measurement(
-    previous: Node,
-    node: Node,
-    matcher: ScanMatcher,
-    settings: MatcherSettings,
-    odometry: OdometryModel,
-) -> Constraint:
-    """The edge to the previous node: the pose source's step (odometry, or the front end's
-    corrected trajectory), refined by matching the two local maps when they match (on
-    ACES, the front end's chained covariance alone gave 0.30 m relation error, 0.049 m
-    with the match).
-
-    Computed once per node and shared by every particle (it depends only on the two
-    local maps and the step between them).
-    """
-    T_odom = between(previous.T_odom_node, node.T_odom_node)
-    odometry_cov = (
-        odometry_covariance(T_odom, odometry)
-        if node.step_covariance is None
-        else node.step_covariance
-    )
-    window = (settings.temporal_window_m, settings.temporal_window_m, settings.temporal_window_rad)
-    if not matcher.can_match(previous.local_map, node.local_map):
-        return Constraint(previous.id, node.id, T_odom, odometry_cov)
-    result = matcher.match(previous.local_map, node.local_map, T_odom, window)
-    if result.score < settings.min_temporal_score:
-        return Constraint(previous.id, node.id, T_odom, odometry_cov)
-    result = matcher.refine(previous.local_map, node.local_map, result)
-    pose = np.asarray(result.pose, dtype=float)
-    floor = np.diag([odometry.floor_var, odometry.floor_var, odometry.floor_var / 10])
-    return Constraint(
-        previous.id, node.id, pose, to_tangent(result.covariance, float(pose[2])) + floor
-    )
