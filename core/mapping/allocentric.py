@@ -190,15 +190,17 @@ class AllocentricGrounder:
             particle.topology_key(),
         )
         if key not in self._cache:
-            self._cache[key] = self._ground(particle, description)
+            self._cache[key] = self._ground(particle, description, evidence)
         return self._cache[key]
 
-    def _ground(self, particle: Particle, description: QueuedDescription) -> _Fit | None:
+    def _ground(
+        self, particle: Particle, description: QueuedDescription, evidence: np.ndarray
+    ) -> _Fit | None:
         relation = description.clause.relation
         if relation is None:  # only allocentric clauses queue, and they all have one
             return None
         size = len(self.vocabulary)
-        n = len(particle.pose_graph.poses())
+        n = particle.pose_graph.node_count
         # the last node is the frontier, a place not yet in the map (``with_frontier``)
         poses, edges = with_frontier(particle.pose_graph.poses(), particle.edge_pairs())
         heard = (*particle.labels.direct_labels(), frozenset())
@@ -214,7 +216,7 @@ class AllocentricGrounder:
         here = run | (lane(xy, said, run=run) & ~within(xy, named, NAMED_PLACE_M))
         labelled = np.zeros(len(poses), dtype=bool)
         if landmark is not None:
-            labelled[:n] = particle.labels.evidence(size)[:, landmark] > 0
+            labelled[:n] = evidence[:, landmark] > 0
         in_sight = near <= FIGURE_REACH_M  # figures are within sight of the words
         candidates = (labelled & (near <= LANDMARK_REACH_M)) | run
         if (named & in_sight).any():
@@ -233,21 +235,22 @@ class AllocentricGrounder:
         graph = GroundingGraph(poses[:, :2], edges, poses[:, 2])
         # a named instance in sight that the map's paths do not reach yet may be the figure
         # the way ahead leads to: score it through the frontier too (``via_frontier``)
-        reach = shortest_path_tree(graph, said).dist_m
-        graph, copies = via_frontier(graph, named & in_sight & (reach > FIGURE_REACH_M))
+        unreached = named & in_sight
+        if unreached.any():
+            unreached &= shortest_path_tree(graph, said).dist_m > FIGURE_REACH_M
+        graph, copies = via_frontier(graph, unreached)
         likelihoods = self.model.figure_likelihoods(
             relation,
             graph,
-            description.robot_node,
-            float(poses[description.robot_node, 2]),
+            said,
+            float(poses[said, 2]),
             np.concatenate([p_landmark, np.zeros(len(copies))]),
         )
         likelihoods = fold_copies(likelihoods, copies)
         # the figure is neither the landmark (nodes surely the landmark cannot be it) nor
         # where the robot stands (that would have been said "this is the ...")
         likelihoods = likelihoods * (1.0 - p_landmark / p_landmark.max()) * ~here
-        here_node = description.robot_node
-        likelihoods[max(here_node - HERE_NODES, 0) : here_node + HERE_NODES + 1] = 0.0
+        likelihoods[max(said - HERE_NODES, 0) : said + HERE_NODES + 1] = 0.0
         # ... and it is a place within sight of where the words were said
         likelihoods = np.where(in_sight, likelihoods, 0.0)
         likelihoods = likelihoods * figure_places(xy, heard, named, said, run, relation)
