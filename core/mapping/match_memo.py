@@ -2,7 +2,11 @@
 
 Local maps are immutable and a node is matched many times (its temporal edge, loop
 candidates, every particle), so a map's field and its downsampled query points are made
-once and kept by the map's identity, the oldest dropped first.
+once and kept by the map's identity, the least recently used dropped first. Pyramids are
+bounded by their bytes (``LEVELS_BYTES``), not their count. Most maps are searched once:
+on killian_court (10 particles) the three matchers' memos had 13,335 pyramid requests,
+9,937 of them the first for their map and top level; a FIFO of 24 made 10,116 pyramids,
+this memo 9,990 (the same results: a pyramid depends only on its map and top level).
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from core.config import MatcherSettings
 from core.mapping.local_maps import LocalMap, voxel_downsample
 from core.mapping.match_grids import LikelihoodField, likelihood_field, pooled_levels
 
-_LEVELS_KEPT = 24
+LEVELS_BYTES = 32 << 20  # pyramids kept: at most this many bytes (a few hundred kB each)
 
 _T = TypeVar("_T")
 
@@ -25,14 +29,18 @@ class MapMemo:
     """Fields and scored point sets of recent local maps, by identity: local maps are
     immutable, and a node is matched many times (temporal edge, candidates, particles)."""
 
-    def __init__(self, config: MatcherSettings, size: int = 256) -> None:
+    def __init__(
+        self, config: MatcherSettings, size: int = 256, levels_bytes: int = LEVELS_BYTES
+    ) -> None:
         self.config = config
         self.size = size
         self._fields: dict[int, tuple[np.ndarray, LikelihoodField]] = {}
         self._points: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        # pyramids are (levels x field) large: fewer kept, by (map, top level)
+        # pyramids are (levels x field) large: kept by bytes, by (map, top level)
         self._levels: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
-        self.levels_size = max(1, min(size, _LEVELS_KEPT))
+        self.levels_bytes = levels_bytes
+        self._levels_used = 0  # bytes of the pyramids kept
+        self.levels_made = 0  # pyramids computed so far (a benchmark reads it)
 
     def field(self, local_map: LocalMap) -> LikelihoodField:
         return self._get(
@@ -50,14 +58,17 @@ class MapMemo:
         """The compiled search's pyramid of the map's field up to ``top``
         (``match_grids.pooled_levels``), kept for later searches of this reference."""
         key = (id(local_map.points_node), top)
-        hit = self._levels.get(key)
-        if hit is None or hit[0] is not local_map.points_node:
-            if len(self._levels) >= self.levels_size:
-                self._levels.pop(next(iter(self._levels)))
-            hit = self._levels[key] = (
-                local_map.points_node,
-                pooled_levels(self.field(local_map), top),
-            )
+        hit = self._levels.pop(key, None)
+        if hit is not None and hit[0] is not local_map.points_node:  # an id reused
+            self._levels_used -= hit[1].nbytes
+            hit = None
+        if hit is None:
+            hit = (local_map.points_node, pooled_levels(self.field(local_map), top))
+            self.levels_made += 1
+            self._levels_used += hit[1].nbytes
+            while self._levels and self._levels_used > self.levels_bytes:
+                self._levels_used -= self._levels.pop(next(iter(self._levels)))[1].nbytes
+        self._levels[key] = hit  # (re)inserted last: the most recently used
         return hit[1]
 
     def points(self, local_map: LocalMap) -> np.ndarray:
@@ -72,11 +83,12 @@ class MapMemo:
         make: Callable[[np.ndarray], _T],
     ) -> _T:
         key = id(local_map.points_node)
-        hit = memo.get(key)
+        hit = memo.pop(key, None)
         if hit is None or hit[0] is not local_map.points_node:
             if len(memo) >= self.size:
                 memo.pop(next(iter(memo)))
-            hit = memo[key] = (local_map.points_node, make(local_map.points_node))
+            hit = (local_map.points_node, make(local_map.points_node))
+        memo[key] = hit  # (re)inserted last: the most recently used
         return hit[1]
 
 
