@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core.errors import SemanticMapsError
+from core.mapping.voxel_kernels import voxel_centroids
 from core.se2 import PoseLike, transform_points
 
 DEFAULT_VOXEL_M = 0.05
@@ -94,9 +95,18 @@ def rasterize_points(
 
 
 def voxel_downsample(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:
-    """One point per occupied voxel (the centroid of its points), sorted by voxel, (m, 2)."""
+    """One point per occupied voxel (the centroid of its points), sorted by voxel, (m, 2):
+    ``voxel_kernels.voxel_centroids``, the same floats as ``reference_voxel_downsample``."""
     if voxel_m <= 0.0:
         raise LocalMapError(f"voxel size must be positive, got {voxel_m}")
+    points = np.ascontiguousarray(points_xy, dtype=np.float64).reshape(-1, 2)
+    if len(points) == 0:
+        return points
+    return voxel_centroids(points, float(voxel_m))
+
+
+def reference_voxel_downsample(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:
+    """``voxel_downsample`` by ``np.unique`` and ``np.bincount`` (the reference)."""
     points = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
     if len(points) == 0:
         return points

@@ -20,8 +20,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from core.mapping.field_kernels import stamp_points
 from core.mapping.local_maps import rasterize_points
-from core.mapping.match_kernels import cells_of_points, stamp_field, window_sums
+from core.mapping.match_kernels import cells_of_points, window_sums
 
 FIELD_SCALE = 255  # a query point exactly on a reference point scores this much
 _MARGIN_SIGMAS = 4.0  # the field is cut to 0 beyond this many sigmas (exp(-8) ~ 3e-4)
@@ -42,18 +43,21 @@ def likelihood_field(
 ) -> LikelihoodField:
     """The quantized likelihood field of reference points (n, 2), reference frame.
 
-    ``compiled``: stamped around each occupied cell from a table by squared cell distance
-    (``match_kernels.stamp_field``); else from OpenCV's exact distance transform. The same
+    ``compiled``: stamped around each point's cell from a table by squared cell distance
+    (``field_kernels.stamp_points``); else from OpenCV's exact distance transform. The same
     values: the nearest occupied cell decides both.
     """
+    if compiled:
+        points = np.ascontiguousarray(points_ref, dtype=np.float64).reshape(-1, 2)
+        if len(points) == 0:
+            return likelihood_field(points, resolution_m, sigma_m, compiled=False)
+        stencil = _field_stencil(resolution_m, sigma_m)
+        values, origin_xy = stamp_points(points, resolution_m, _MARGIN_SIGMAS * sigma_m, stencil)
+        values.flags.writeable = False
+        return LikelihoodField(values, origin_xy, resolution_m)
     occupied, origin_xy = rasterize_points(
         points_ref, resolution_m, margin_m=_MARGIN_SIGMAS * sigma_m
     )
-    if compiled:
-        table = _field_table(resolution_m, sigma_m)
-        values = stamp_field(occupied, table, math.isqrt(len(table) - 1) + 1)
-        values.flags.writeable = False
-        return LikelihoodField(values, origin_xy, resolution_m)
     free = np.where(occupied > 0, 0, 255).astype(np.uint8)
     distance = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
     values = _quantized(np.asarray(distance, dtype=np.float32), resolution_m, sigma_m)
@@ -78,6 +82,22 @@ def _field_table(resolution_m: float, sigma_m: float) -> np.ndarray:
     table = table[: int(np.flatnonzero(table)[-1]) + 1] if table.any() else table[:1]
     table.flags.writeable = False
     return table
+
+
+@functools.lru_cache(maxsize=32)
+def _field_stencil(resolution_m: float, sigma_m: float) -> np.ndarray:
+    """(k, 3) int64 (d_row, d_col, value): every cell offset whose field value
+    (``_field_table`` by squared distance) is not zero; shared, never written."""
+    table = _field_table(resolution_m, sigma_m)
+    reach = math.isqrt(len(table) - 1)
+    grid = np.meshgrid(np.arange(-reach, reach + 1), np.arange(-reach, reach + 1))
+    d_row, d_col = grid[0].ravel(), grid[1].ravel()
+    d2 = d_row**2 + d_col**2
+    keep = d2 < len(table)
+    keep[keep] = table[d2[keep]] > 0
+    stencil = np.stack([d_row[keep], d_col[keep], table[d2[keep]].astype(np.int64)], axis=1)
+    stencil.flags.writeable = False
+    return stencil
 
 
 def point_cells(
@@ -194,24 +214,22 @@ def pooled_levels(field: LikelihoodField, top: int) -> np.ndarray:
     (rows + 2^top, cols + 2^top) with the field 2^top cells in (zeros before it), level h
     the max over the 2^h x 2^h window anchored at each cell (zeros past the far edges). It
     depends on the field and ``top`` only, not on the window, so one serves every search
-    of that reference. Level h is level h - 1 dilated by a square of 2^(h-1) + 1 cells
-    anchored at its corner (OpenCV's vectorized dilation): the max of the two windows
-    2^(h-1) apart on each axis, which together cover the 2^h window."""
+    of that reference. Level h is the max of level h - 1 at the four corners 2^(h-1)
+    apart, whose windows tile the 2^h one: rows s apart, then columns s apart, each one
+    maximum over the raveled grid (contiguous, so vectorized; 2.5 times faster than
+    OpenCV's dilation), the last s columns of each row then set apart (no partner)."""
     size = 1 << top
     n_rows, n_cols = field.values.shape
     levels = np.empty((top + 1, n_rows + size, n_cols + size), dtype=np.uint8)
-    levels[0, :size], levels[0, size:, :size] = 0, 0
-    levels[0, size:, size:] = field.values
-    for h in range(1, top + 1):  # each level written in place, every cell
-        kernel = np.ones(((1 << (h - 1)) + 1,) * 2, dtype=np.uint8)
-        cv2.dilate(
-            levels[h - 1],
-            kernel,
-            dst=levels[h],
-            anchor=(0, 0),
-            borderType=cv2.BORDER_CONSTANT,
-            borderValue=0,
-        )
+    levels[0, :size], levels[0, size:, :size], levels[0, size:, size:] = 0, 0, field.values
+    rows_max = np.empty(levels.shape[1:], dtype=np.uint8)
+    spare, width = rows_max.reshape(-1), levels.shape[2]
+    for h in range(1, top + 1):
+        step, below = 1 << (h - 1), levels[h - 1].reshape(-1)
+        np.maximum(below[: -step * width], below[step * width :], out=spare[: -step * width])
+        spare[-step * width :] = below[-step * width :]
+        np.maximum(spare[:-step], spare[step:], out=levels[h].reshape(-1)[:-step])
+        levels[h, :, -step:] = rows_max[:, -step:]
     levels.flags.writeable = False
     return levels
 

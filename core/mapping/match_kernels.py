@@ -10,9 +10,7 @@
 Both first sort each angle's points (``_partition``): those on the grid at every offset of
 the search are summed by flat index without checks, those off it at every offset (they
 read only zeros) are dropped, and only the rest are checked; integer sums, so the same.
-* ``stamp_field``: the quantized likelihood field by stamping, per occupied cell, a table
-  of values by squared cell distance and keeping the max (the nearest point wins, as a
-  distance transform would say).
+The likelihood field is stamped in ``field_kernels``.
 
 The numpy versions in ``match_grids`` and ``branch_and_bound`` stay as the reference
 (``MatcherSettings.kernels = "numpy"``); tests check both agree bit for bit. numba caches
@@ -220,28 +218,6 @@ def window_sums(
         for k in range(offsets_rc.shape[0]):
             sums[a, k] = _sorted_score(values, flat, points, a, offsets_rc[k, 0], offsets_rc[k, 1])
     return sums
-
-
-@numba.njit(nogil=True, cache=True)
-def stamp_field(occupied: np.ndarray, table: np.ndarray, reach: int) -> np.ndarray:
-    """uint8 grid like ``occupied``: per cell the max of table[dr^2 + dc^2] over occupied
-    cells within ``reach`` cells (table (m,) uint8, non-increasing, taken as 0 from m on;
-    reach^2 >= m - 1)."""
-    n_rows, n_cols = occupied.shape
-    field = np.zeros((n_rows, n_cols), dtype=np.uint8)
-    for r in range(n_rows):
-        for c in range(n_cols):
-            if occupied[r, c] == 0:
-                continue
-            for dr in range(-reach, reach + 1):
-                rr = r + dr
-                if rr < 0 or rr >= n_rows:
-                    continue
-                for dc in range(-reach, reach + 1):
-                    cc, d2 = c + dc, dr * dr + dc * dc
-                    if 0 <= cc < n_cols and d2 < table.shape[0] and table[d2] > field[rr, cc]:
-                        field[rr, cc] = table[d2]
-    return field
 
 
 @numba.njit(nogil=True, cache=True)

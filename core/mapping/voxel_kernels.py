@@ -1,0 +1,72 @@
+"""The voxel filter's compiled grouping (numba, cached to disk, GIL released).
+
+``local_maps.voxel_downsample`` keeps one point per occupied voxel, the centroid of its
+points, sorted by voxel key. numpy's way is ``np.unique`` (a sort of every point's key)
+and ``np.bincount``; here a hash table groups the points in one pass, in first-seen order,
+and only the distinct keys are sorted. A voxel's sums add its points in input order from
+0.0, as ``np.bincount`` does, so the centroids are the same floats.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+_EMPTY = np.int64(-1)
+_HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)  # Fibonacci hashing
+
+
+@numba.njit(nogil=True, cache=True)
+def voxel_centroids(points: np.ndarray, voxel_m: float) -> np.ndarray:
+    """One centroid per occupied voxel of points (n, 2) float64, n > 0, sorted by the key
+    floor(x / voxel) * (y cells) + floor(y / voxel) (x-major); (m, 2) float64."""
+    n = points.shape[0]
+    cells = np.empty((n, 2), dtype=np.int64)
+    for i in range(n):
+        cells[i, 0] = np.int64(np.floor(points[i, 0] / voxel_m))
+        cells[i, 1] = np.int64(np.floor(points[i, 1] / voxel_m))
+    low_x, low_y, high_y = cells[0, 0], cells[0, 1], cells[0, 1]
+    for i in range(n):
+        low_x, low_y = min(low_x, cells[i, 0]), min(low_y, cells[i, 1])
+        high_y = max(high_y, cells[i, 1])
+    span_y = high_y - low_y + 1
+    groups, keys = _group(cells, low_x, low_y, span_y)
+    m = keys.shape[0]
+    sums, counts = np.zeros((m, 2)), np.zeros(m, dtype=np.int64)
+    for i in range(n):
+        g = groups[i]
+        sums[g, 0] += points[i, 0]
+        sums[g, 1] += points[i, 1]
+        counts[g] += 1
+    order = np.argsort(keys)
+    out = np.empty((m, 2))
+    for k in range(m):
+        g = order[k]
+        out[k, 0] = sums[g, 0] / counts[g]
+        out[k, 1] = sums[g, 1] / counts[g]
+    return out
+
+
+@numba.njit(nogil=True, cache=True)
+def _group(cells: np.ndarray, low_x: int, low_y: int, span_y: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per point its group (n,) in first-seen order, and each group's key (m,)."""
+    n = cells.shape[0]
+    bits = 1
+    while (1 << bits) < 2 * n:
+        bits += 1
+    mask, shift = (1 << bits) - 1, np.uint64(64 - bits)
+    slot_key = np.empty(1 << bits, dtype=np.int64)
+    slot_group = np.full(1 << bits, _EMPTY, dtype=np.int64)
+    groups, keys = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        key = (cells[i, 0] - low_x) * span_y + (cells[i, 1] - low_y)
+        slot = np.int64((np.uint64(key) * _HASH_MULTIPLIER) >> shift)
+        while slot_group[slot] != _EMPTY and slot_key[slot] != key:
+            slot = (slot + 1) & mask
+        if slot_group[slot] == _EMPTY:
+            slot_key[slot], slot_group[slot] = key, m
+            keys[m] = key
+            m += 1
+        groups[i] = slot_group[slot]
+    return groups, keys[:m]
