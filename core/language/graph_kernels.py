@@ -9,16 +9,25 @@ first step and turning change only on a strictly shorter path, so ties resolve a
 did. The float operations are the reference's (one ``+`` per edge, the wrap of
 ``core.se2.wrap_angle``), so every array is the same to the bit; the graph tests check
 that on random graphs.
+
+``edge_arrays`` builds those edge arrays (``GroundingGraph.csr``) and keeps the newest few
+by what they are made of (the positions' and edges' bytes): a particle's queued
+descriptions ground on one graph in a row, and particles sharing poses on one graph too.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Iterable
 
 import numba
 import numpy as np
 
 _TWO_PI = 2.0 * math.pi
+EDGE_ARRAYS_KEPT = 16  # graphs whose edge arrays are kept (a node asks for a few at a time)
+EdgeArrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+_kept: dict[tuple[bytes, bytes], tuple[tuple[tuple[int, int], ...], EdgeArrays]] = {}
 
 
 @numba.njit(nogil=True, cache=True)
@@ -164,3 +173,59 @@ def any_within(xy: np.ndarray, of_xy: np.ndarray, radius_m: float) -> np.ndarray
                 near[i] = True
                 break
     return near
+
+
+def edge_arrays(
+    xy: np.ndarray, edges: Iterable[Iterable[int]]
+) -> tuple[tuple[tuple[int, int], ...], EdgeArrays]:
+    """The edges as Python int pairs, in order, and (indptr (n + 1,), target, length_m,
+    direction_rad (2e,)): node u's edges are ``indptr[u]:indptr[u + 1]``, each edge i-j
+    once at i (towards j) and once at j, in the order given. Lengths and directions are
+    ``math.hypot`` and ``math.atan2`` of the coordinate differences (numpy's differ in the
+    last bit now and then). Read-only arrays, shared by equal graphs (``EDGE_ARRAYS_KEPT``)."""
+    pairs = np.fromiter(itertools.chain.from_iterable(edges), dtype=np.int64).reshape(-1, 2)
+    key = (xy.tobytes(), pairs.tobytes())
+    known = _kept.pop(key, None)
+    if known is None:
+        as_ints = tuple(zip(pairs[:, 0].tolist(), pairs[:, 1].tolist()))
+        known = as_ints, _edge_arrays(xy, pairs)
+        if len(_kept) >= EDGE_ARRAYS_KEPT:
+            del _kept[next(iter(_kept))]
+    _kept[key] = known  # the newest last
+    return known
+
+
+def _edge_arrays(xy: np.ndarray, pairs: np.ndarray) -> EdgeArrays:
+    n = len(xy)
+    dx, dy = (xy[pairs[:, 1], 0] - xy[pairs[:, 0], 0]), (xy[pairs[:, 1], 1] - xy[pairs[:, 0], 1])
+    dx_list, dy_list = dx.tolist(), dy.tolist()
+    length = np.array(list(map(math.hypot, dx_list, dy_list)), dtype=float)
+    ahead = np.array(list(map(math.atan2, dy_list, dx_list)), dtype=float)
+    back = np.array(list(map(math.atan2, (-dy).tolist(), (-dx).tolist())), dtype=float)
+    arrays = _csr(n, pairs % max(n, 1), length, ahead, back)
+    for array in arrays:
+        array.setflags(write=False)
+    return arrays
+
+
+@numba.njit(nogil=True, cache=True)
+def _csr(
+    n: int, pairs: np.ndarray, length: np.ndarray, ahead: np.ndarray, back: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Counting sort of the 2e directed edges by source, stable (edge order kept)."""
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    for k in range(pairs.shape[0]):
+        indptr[pairs[k, 0] + 1] += 1
+        indptr[pairs[k, 1] + 1] += 1
+    for u in range(n):
+        indptr[u + 1] += indptr[u]
+    fill = indptr[:-1].copy()
+    target = np.empty(2 * pairs.shape[0], dtype=np.int64)
+    lengths, angles = np.empty(2 * pairs.shape[0]), np.empty(2 * pairs.shape[0])
+    for k in range(pairs.shape[0]):
+        i, j = pairs[k, 0], pairs[k, 1]
+        target[fill[i]], lengths[fill[i]], angles[fill[i]] = j, length[k], ahead[k]
+        fill[i] += 1
+        target[fill[j]], lengths[fill[j]], angles[fill[j]] = i, length[k], back[k]
+        fill[j] += 1
+    return indptr, target, lengths, angles

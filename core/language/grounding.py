@@ -18,6 +18,7 @@ command that writes that file is ``semantic-maps train-grounding``
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -49,6 +50,7 @@ class GroundingError(SemanticMapsError):
     """An unknown relation, or a grounding weights file that cannot be used."""
 
 
+@functools.lru_cache(maxsize=256)  # asked several times per grounding, of a few phrases
 def canonical_relation(relation: str) -> str:
     """The canonical relation for a relation phrase ("down from" -> "down"), read as the
     parser reads it (``core.language.lexicon``); GroundingError when the model has none."""

@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from core.language.feature_kernels import pair_features
 from core.language.grounding_graph import (
     WAY_HALF_WIDTH_M,
     WAY_SPREAD,
@@ -145,37 +146,31 @@ def landmarks_features(
     robot_dist_m: np.ndarray,
 ) -> np.ndarray:
     """``batch_features`` for several landmarks at once: (L, n, N_FEATURES) for L landmark
-    trees (or their ``ShortestPathForest``)."""
-    xy, r, n = graph.xy_m, robot_node, graph.n_nodes
-    forest = (
-        landmark_trees
-        if isinstance(landmark_trees, ShortestPathForest)
-        else ShortestPathForest.of(landmark_trees)
-    )
-    sources, first, turn = forest.sources, forest.first, forest.turn_rad
+    trees (or their ``ShortestPathForest``). ``_assemble``'s numbers to the bit, the
+    pair-wise arithmetic compiled (``feature_kernels.pair_features``)."""
+    xy, r = graph.xy_m, robot_node
+    trees = landmark_trees
+    forest = trees if isinstance(trees, ShortestPathForest) else ShortestPathForest.of(trees)
+    sources, first = forest.sources, forest.first
     into_l, turn_before = _robot_legs(xy, r, robot_heading_rad, forest)
-    # the turn at the landmark onto each landmark → figure path, all landmarks at once
-    onward = first >= 0
-    out = xy[np.where(onward, first, sources[:, None])] - xy[sources][:, None, :]
-    turn_at_l = np.abs(wrap_angle(np.arctan2(out[..., 1], out[..., 0]) - into_l[:, None]))
-    turn_after = np.where(onward, turn + turn_at_l, 0.0)
-    nodes = np.arange(n)
-    column = (slice(None), None)  # per landmark (L, 1); per figure (1, n); per pair (L, n)
-    return _assemble(
-        xy[r],
-        robot_heading_rad,
-        xy[sources][:, None, :],
-        into_l[column],
-        xy[None],
-        forest.dist_m[:, r][column],
-        forest.dist_m,
-        robot_dist_m[None],
-        turn_before[column],
-        turn_after,
-        nodes[None, :] == sources[:, None],
-        (nodes == r)[None],
-        way_past_figure(xy, r, robot_heading_rad)[None],
+    out = xy[np.where(first >= 0, first, sources[:, None])] - xy[sources][:, None, :]
+    lf_norm = np.hypot(xy[:, 0] - xy[sources, 0][:, None], xy[:, 1] - xy[sources, 1][:, None])
+    d_lf_finite = np.where(np.isfinite(forest.dist_m), forest.dist_m, 1e3)
+    heading = np.array([math.cos(robot_heading_rad), math.sin(robot_heading_rad)])
+    rl_unit, rl_norm = _unit(xy[sources] - xy[r])
+    apart = rl_norm > 1e-9
+    u_rl = np.where(apart[:, None], rl_unit, heading)
+    landmark_rows = np.stack(
+        [into_l, np.cos(into_l), np.sin(into_l), forest.dist_m[:, r], rl_norm, turn_before]
+        + [u_rl[:, 0], u_rl[:, 1], np.where(apart, _dot(u_rl, heading), 0.0)],
+        axis=1,
     )
+    rf = _dot(_unit(xy - xy[r])[0], heading), np.nan_to_num(robot_dist_m, posinf=1e3)
+    figure_rows = np.stack([*rf, way_past_figure(xy, r, robot_heading_rad)], axis=1)
+    pairs = np.arctan2(out[..., 1], out[..., 0]), lf_norm, np.exp(-((lf_norm / 4.0) ** 2))
+    log_after = np.log1p(np.minimum(d_lf_finite, 1e3) / 2.0)
+    forest_arrays = (sources, first, forest.turn_rad, forest.dist_m)
+    return pair_features(xy, *forest_arrays, *pairs, log_after, landmark_rows, figure_rows, r)
 
 
 def _robot_legs(

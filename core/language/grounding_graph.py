@@ -20,7 +20,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from core.language.graph_kernels import any_within, dijkstra, dijkstra_many
+from core.language.graph_kernels import any_within, dijkstra, dijkstra_many, edge_arrays
 from core.se2 import wrap_angle
 
 PLACE_TURN_RAD = math.radians(40.0)  # a run of the path ends where the path turns
@@ -39,7 +39,7 @@ class GroundingGraph:
     """A particle's topology for grounding: node positions ``xy_m (n, 2)``, undirected edges.
 
     ``neighbours[i]`` holds ``(j, length_m, direction_rad)`` for every edge at node i, in
-    the order of ``edges``; ``csr`` the same as arrays, built once in ``__post_init__``;
+    the order of ``edges``; ``csr`` the same as arrays (``graph_kernels.edge_arrays``);
     optional ``heading_rad (n,)`` are the nodes' poses' headings.
     """
 
@@ -54,9 +54,9 @@ class GroundingGraph:
         xy = np.array(self.xy_m, dtype=float).reshape(-1, 2)
         xy.setflags(write=False)
         object.__setattr__(self, "xy_m", xy)
-        pairs = np.array(self.edges, dtype=np.int64).reshape(-1, 2)  # once, for both
-        object.__setattr__(self, "edges", tuple(zip(pairs[:, 0].tolist(), pairs[:, 1].tolist())))
-        object.__setattr__(self, "csr", _edge_arrays(xy, pairs))
+        edges, csr = edge_arrays(xy, self.edges)  # kept for equal graphs
+        object.__setattr__(self, "edges", edges)
+        object.__setattr__(self, "csr", csr)
 
     @property
     def n_nodes(self) -> int:
@@ -70,31 +70,6 @@ class GroundingGraph:
             tuple(zip(target[a:b], length[a:b], angle[a:b]))
             for a, b in zip(indptr[:-1], indptr[1:])
         )
-
-
-def _edge_arrays(
-    xy: np.ndarray, pairs: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(indptr (n + 1,), target, length_m, direction_rad (2e,)): node u's edges are
-    ``indptr[u]:indptr[u + 1]``, each edge i-j (a row of ``pairs (e, 2)``) once at i
-    (towards j) and once at j, in the order of the rows. Lengths and directions are
-    ``math.hypot`` and ``math.atan2`` of the coordinate differences, the functions the
-    graph has always used (numpy's differ in the last bit now and then)."""
-    n = len(xy)
-    i, j = pairs[:, 0], pairs[:, 1]
-    dx, dy = xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1]
-    dx_list, dy_list = dx.tolist(), dy.tolist()
-    length = list(map(math.hypot, dx_list, dy_list))
-    ahead = list(map(math.atan2, dy_list, dx_list))
-    back = list(map(math.atan2, (-dy).tolist(), (-dx).tolist()))
-    source = np.stack([i, j], axis=1).ravel() % max(n, 1)
-    order = np.argsort(source, kind="stable")
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(source, minlength=n)[:n], out=indptr[1:])
-    target = (np.stack([j, i], axis=1).ravel() % max(n, 1))[order]
-    lengths = np.repeat(np.array(length, dtype=float), 2)[order]
-    angles = np.stack([np.array(ahead, dtype=float), np.array(back, dtype=float)], axis=1)
-    return indptr, target, lengths, angles.ravel()[order]
 
 
 @dataclass(frozen=True)
