@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from core.mapping.match_grids import FIELD_SCALE, LikelihoodField
+from core.mapping.refinement_kernels import bilinear, pose_jacobian
 
 ITERATIONS = 10
 DAMPING = 1e-3  # Levenberg term, of the mean curvature: a corridor's free axis stays put
@@ -25,7 +26,20 @@ DAMPING = 1e-3  # Levenberg term, of the mean curvature: a corridor's free axis 
 
 def interpolated(field: LikelihoodField, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Field values in [0, 1] (n,) and their gradients (n, 2) per metre at points (n, 2),
-    bilinear between cell centres; 0 (and no gradient) off the grid."""
+    bilinear between cell centres; 0 (and no gradient) off the grid. Compiled
+    (``refinement_kernels.bilinear``): the floats of ``reference_interpolated``."""
+    return bilinear(
+        np.ascontiguousarray(field.values),
+        float(field.origin_xy[0]),
+        float(field.origin_xy[1]),
+        float(field.resolution_m),
+        1.0 / FIELD_SCALE,
+        np.ascontiguousarray(xy, dtype=np.float64),
+    )
+
+
+def reference_interpolated(field: LikelihoodField, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``interpolated`` in numpy (the reference)."""
     res = field.resolution_m
     uv = (xy - field.origin_xy) / res - 0.5  # (column, row) coordinates of cell centres
     corner_cr = np.floor(uv).astype(np.int64)
@@ -68,16 +82,14 @@ def refine_pose(
     (metres, radians) of it."""
     start = np.asarray(pose, dtype=float)
     current, best, best_value = start.copy(), start, -1.0
-    px, py = points[:, 0], points[:, 1]
+    points = np.ascontiguousarray(points, dtype=np.float64)
     for _ in range(ITERATIONS):
         value, gradient = interpolated(field, _placed(points, current))
         mean = value.mean()
         if mean > best_value:
             best, best_value = current, float(mean)
         c, s = math.cos(current[2]), math.sin(current[2])
-        jacobian = np.empty((len(points), 3))
-        jacobian[:, :2] = gradient  # d/dx, d/dy; then d/dtheta through the rotated points
-        jacobian[:, 2] = gradient[:, 0] * (-s * px - c * py) + gradient[:, 1] * (c * px - s * py)
+        jacobian = pose_jacobian(gradient, points, c, s)
         hessian = jacobian.T @ jacobian
         hessian += (DAMPING * np.trace(hessian) / 3 + 1e-12) * np.eye(3)
         step = np.linalg.solve(hessian, jacobian.T @ (1.0 - value))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +10,7 @@ import pytest
 
 from core.config import EngineConfig
 from core.mapping.local_maps import LocalMap, scan_points_base
-from core.mapping.refinement import interpolated, refine_pose
+from core.mapping.refinement import interpolated, reference_interpolated, refine_pose
 from core.mapping.scan_matching import ScanMatcher
 from core.se2 import inverse, transform_points
 from core.tours.format import ScanMessage
@@ -75,3 +76,57 @@ def test_interpolation_is_zero_off_the_grid_and_exact_at_cell_centres(scan: np.n
     assert value[0] == pytest.approx(field.values[row, col] / 255)
     far, gradient = interpolated(field, np.array([[1e4, 1e4]]))
     assert far[0] == 0.0 and np.all(gradient == 0.0)
+
+
+def test_compiled_interpolation_is_the_numpy_reference_bit_for_bit(scan: np.ndarray) -> None:
+    # the scan placed all over and past its own field (edges, corners, far outside)
+    field = ScanMatcher(MATCHER)._memo.field(LocalMap(scan))
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        pose = np.array([*rng.uniform(-3.0, 3.0, 2), rng.uniform(-np.pi, np.pi)])
+        xy = np.concatenate([transform_points(scan, pose), rng.uniform(-40, 40, (50, 2))])
+        for fast, slow in zip(interpolated(field, xy), reference_interpolated(field, xy)):
+            assert fast.shape == slow.shape and fast.tobytes() == slow.tobytes()
+
+
+def test_compiled_refinement_is_the_numpy_refinement_bit_for_bit(scan: np.ndarray) -> None:
+    field = ScanMatcher(MATCHER)._memo.field(LocalMap(scan))
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        start = np.array([*rng.uniform(-0.15, 0.15, 2), rng.uniform(-0.05, 0.05)])
+        shift = (0.1, 0.03)
+        fast = refine_pose(field, scan, start, shift)
+        assert fast.tobytes() == _numpy_refine_pose(field, scan, start, shift).tobytes()
+
+
+def _numpy_refine_pose(field, points, pose, max_shift):
+    """refine_pose as it was written in numpy (its Jacobian and the reference reads)."""
+    start = current = np.asarray(pose, dtype=float)
+    best, best_value = start, -1.0
+    px, py = points[:, 0], points[:, 1]
+    placed = _numpy_placed
+    for _ in range(10):
+        value, gradient = reference_interpolated(field, placed(points, current))
+        if value.mean() > best_value:
+            best, best_value = current, float(value.mean())
+        c, s = math.cos(current[2]), math.sin(current[2])
+        jacobian = np.empty((len(points), 3))
+        jacobian[:, :2] = gradient
+        jacobian[:, 2] = gradient[:, 0] * (-s * px - c * py) + gradient[:, 1] * (c * px - s * py)
+        hessian = jacobian.T @ jacobian
+        hessian += (1e-3 * np.trace(hessian) / 3 + 1e-12) * np.eye(3)
+        step = np.linalg.solve(hessian, jacobian.T @ (1.0 - value))
+        if not np.all(np.isfinite(step)):
+            break
+        current = current + step
+    if reference_interpolated(field, placed(points, current))[0].mean() > best_value:
+        best = current
+    offset = best - start
+    if np.hypot(offset[0], offset[1]) > max_shift[0] or abs(offset[2]) > max_shift[1]:
+        return start
+    return best
+
+
+def _numpy_placed(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return points @ np.array([[c, s], [-s, c]]) + pose[:2]
