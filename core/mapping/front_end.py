@@ -147,12 +147,14 @@ class FrontEnd:
         s = self.settings
         window = (s.window_m, s.window_m, s.window_rad)
         result = self.matcher.match(self._reference, query, self._pose, window, s.heading_sigma_rad)
-        if s.widen_factor > 1.0 and _on_edge(between(self._pose, result.pose), window):
+        innovation = between(self._pose, result.pose)
+        if s.widen_factor > 1.0 and _on_edge(innovation, window):
             k = s.widen_factor
             wide = (window[0] * k, window[1] * k, window[2] * k)
             result = self.matcher.match(
                 self._reference, query, self._pose, wide, s.heading_sigma_rad
             )
+            innovation = between(self._pose, result.pose)
             self.widened += 1
         if result.score < s.min_score:
             self._reject(points_base, predicted_cov)
@@ -160,7 +162,6 @@ class FrontEnd:
         self.matched += 1
         self._rejected_run = 0
         # the match in the predicted pose's tangent space, fused with the odometry prior
-        innovation = between(self._pose, result.pose)
         match_cov = to_tangent(result.covariance, float(self._pose[2]))
         gain = predicted_cov @ np.linalg.inv(predicted_cov + match_cov)
         fused_cov = (np.eye(3) - gain) @ predicted_cov

@@ -8,6 +8,7 @@ from many scans stays a few thousand points. The map is a value: read-only array
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -46,8 +47,10 @@ class LocalMap:
         if not np.all(np.isfinite(points)):
             raise LocalMapError("local map points must be finite")
         object.__setattr__(self, "points_node", _frozen(points))
-        # asked at every match of the map (its angular step, ``can_match``): kept once
-        reach = float(np.max(np.linalg.norm(points, axis=1))) if len(points) else 0.0
+        # asked at every match of the map (its angular step, ``can_match``): kept once; the
+        # floats of max(norm(points, axis=1)) (sqrt is monotonic), in a quarter of the time
+        squared = points[:, 0] * points[:, 0] + points[:, 1] * points[:, 1]
+        reach = math.sqrt(float(np.max(squared))) if len(points) else 0.0
         object.__setattr__(self, "_max_range_m", reach)
 
     def __len__(self) -> int:
