@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core.errors import SemanticMapsError
+from core.mapping.match_kernels import frozen_view
 from core.mapping.voxel_kernels import voxel_centroids
 from core.se2 import PoseLike, transform_points
 
@@ -105,7 +106,7 @@ def voxel_downsample(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:
     points = np.ascontiguousarray(points_xy, dtype=np.float64).reshape(-1, 2)
     if len(points) == 0:
         return points
-    return voxel_centroids(points, float(voxel_m))
+    return voxel_centroids(frozen_view(points), float(voxel_m))
 
 
 def reference_voxel_downsample(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:

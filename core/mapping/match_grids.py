@@ -22,7 +22,7 @@ import numpy as np
 
 from core.mapping.field_kernels import stamp_points
 from core.mapping.local_maps import rasterize_points
-from core.mapping.match_kernels import cells_of_points, window_sums
+from core.mapping.match_kernels import cells_of_points, frozen_view, window_sums
 
 FIELD_SCALE = 255  # a query point exactly on a reference point scores this much
 _MARGIN_SIGMAS = 4.0  # the field is cut to 0 beyond this many sigmas (exp(-8) ~ 3e-4)
@@ -52,7 +52,9 @@ def likelihood_field(
         if len(points) == 0:
             return likelihood_field(points, resolution_m, sigma_m, compiled=False)
         stencil = _field_stencil(resolution_m, sigma_m)
-        values, origin_xy = stamp_points(points, resolution_m, _MARGIN_SIGMAS * sigma_m, stencil)
+        values, origin_xy = stamp_points(
+            frozen_view(points), resolution_m, _MARGIN_SIGMAS * sigma_m, stencil
+        )
         values.flags.writeable = False
         return LikelihoodField(values, origin_xy, resolution_m)
     occupied, origin_xy = rasterize_points(
@@ -114,7 +116,7 @@ def point_cells(
         return cells_of_points(
             np.cos(thetas_rad),
             np.sin(thetas_rad),
-            np.ascontiguousarray(points_query, dtype=np.float64),
+            frozen_view(np.ascontiguousarray(points_query, dtype=np.float64)),
             float(t_ref_query_xy[0] - field.origin_xy[0]),
             float(t_ref_query_xy[1] - field.origin_xy[1]),
             float(field.resolution_m),

@@ -28,6 +28,14 @@ import numpy as np
 _MIN_SUM = np.iinfo(np.int64).min
 
 
+def frozen_view(array: np.ndarray) -> np.ndarray:
+    """A read-only view: numba compiles (and loads from its cache) one machine code per
+    argument type, writable and read-only arrays being two; kernels take one kind."""
+    view = array.view()
+    view.flags.writeable = False
+    return view
+
+
 @numba.njit(nogil=True, cache=True)
 def _score(level: np.ndarray, rows: np.ndarray, cols: np.ndarray, a: int, dr: int, dc: int) -> int:
     """Sum over points of level[rows[a] + dr, cols[a] + dc], 0 off the grid."""

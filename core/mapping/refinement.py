@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from core.mapping.match_grids import FIELD_SCALE, LikelihoodField
+from core.mapping.match_kernels import frozen_view
 from core.mapping.refinement_kernels import bilinear, pose_jacobian
 
 ITERATIONS = 10
@@ -82,7 +83,7 @@ def refine_pose(
     (metres, radians) of it."""
     start = np.asarray(pose, dtype=float)
     current, best, best_value = start.copy(), start, -1.0
-    points = np.ascontiguousarray(points, dtype=np.float64)
+    points = frozen_view(np.ascontiguousarray(points, dtype=np.float64))
     for _ in range(ITERATIONS):
         value, gradient = interpolated(field, _placed(points, current))
         mean = value.mean()
