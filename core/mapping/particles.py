@@ -41,7 +41,8 @@ class Particle:
         self.edges: list[Edge] = []
         self._pairs: set[tuple[int, int]] = set()
         self._pair_list: list[tuple[int, int]] = []  # (i, j) of ``edges``, in their order
-        self._adjacent: dict[int, set[int]] = {}
+        # neighbours per node, immutable sets: a copy shares them (``copy`` is shallow here)
+        self._adjacent: dict[int, frozenset[int]] = {}
         self.queue: list = []
         self.groundings: list = []  # descriptions applied so far, when and where
         self.log_weight = 0.0
@@ -60,8 +61,8 @@ class Particle:
         self.edges.append(edge)
         self._pairs.add((edge.i, edge.j))
         self._pair_list.append((edge.i, edge.j))
-        self._adjacent.setdefault(edge.i, set()).add(edge.j)
-        self._adjacent.setdefault(edge.j, set()).add(edge.i)
+        self._adjacent[edge.i] = self._adjacent.get(edge.i, frozenset()) | {edge.j}
+        self._adjacent[edge.j] = self._adjacent.get(edge.j, frozenset()) | {edge.i}
 
     def edge_pairs(self) -> tuple[tuple[int, int], ...]:
         """``(e.i, e.j)`` of every edge, in the order of ``edges``."""
@@ -86,7 +87,7 @@ class Particle:
         twin.edges = list(self.edges)
         twin._pairs = set(self._pairs)
         twin._pair_list = list(self._pair_list)
-        twin._adjacent = {node: set(others) for node, others in self._adjacent.items()}
+        twin._adjacent = dict(self._adjacent)  # frozensets: nothing mutable is shared
         twin.queue = list(self.queue)
         twin.groundings = list(self.groundings)
         twin.log_weight = self.log_weight

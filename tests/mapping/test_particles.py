@@ -73,6 +73,11 @@ def test_copies_share_nothing_mutable() -> None:
         == (*original.edge_pairs(), (0, 2))
     )
     assert original.queue == ["the lab is down the hall"] and original.log_weight == 0.0
+    # the neighbour sets are immutable, so the copy's own dict of them shares nothing
+    assert twin._adjacent is not original._adjacent
+    assert all(isinstance(others, frozenset) for others in twin._adjacent.values())
+    assert original.unconnected(0, 3).tolist() == [True, False, True]
+    assert twin.unconnected(0, 3).tolist() == [True, False, False]
 
 
 def test_shared_copies_split_before_either_writes() -> None:
