@@ -36,6 +36,7 @@ from core.config import FrontEndSettings, MatcherSettings, OdometryModel
 from core.mapping.covariances import chained, odometry_covariance, to_tangent
 from core.mapping.local_maps import LocalMap, voxel_downsample
 from core.mapping.scan_matching import ScanMatcher
+from core.mapping.warmup import warm
 from core.se2 import between, compose, transform_points, wrap_angle
 
 logger = logging.getLogger(__name__)
@@ -91,6 +92,7 @@ class FrontEnd:
             matcher.model_copy(update={"sigma_m": settings.sigma_m, "min_score": 0.0}),
             memo_size=2,
         )
+        warm(self.matcher.config)  # compiled kernels ready before the first node
         self._submap: deque[np.ndarray] = deque(maxlen=settings.submap_scans)
         self._reference: LocalMap | None = None
         self._pose: np.ndarray | None = None  # corrected pose of the last scan
