@@ -7,7 +7,13 @@ are heard; it is shared by all particles (it only ever grows), the counts are no
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+
+# Whether an edge carries a directly heard label from one end to the other:
+# (source, target, label) -> bool
+Carries = Callable[[int, int, int], bool]
 
 ALPHA0 = 0.2
 PROPAGATED_DELTA = 0.5
@@ -46,6 +52,8 @@ class NodeLabels:
         self._counts = np.zeros((0, 0))
         self._direct: list[frozenset[int]] = []
         self._changed: set[int] = set()
+        # (source, label) -> ((target, Δα), ...): what propagation carried from a direct label
+        self._carried: dict[tuple[int, int], tuple[tuple[int, float], ...]] = {}
 
     @property
     def node_count(self) -> int:
@@ -76,11 +84,22 @@ class NodeLabels:
         self._counts[: len(deltas), label] += deltas
         self._changed.update(int(k) for k in np.flatnonzero(deltas))
 
-    def propagate(self, i: int, j: int, delta: float = PROPAGATED_DELTA) -> None:
-        """A new edge i–j: labels heard directly at one end flow to the other with Δα."""
+    def propagate(
+        self, i: int, j: int, delta: float = PROPAGATED_DELTA, carries: Carries | None = None
+    ) -> None:
+        """A new edge i–j: labels heard directly at one end flow to the other with Δα, those
+        ``carries(source, target, label)`` accepts (all when None); each flow is recorded."""
         for source, target in ((i, j), (j, i)):
-            for label in self._direct[source]:
+            for label in sorted(self._direct[source]):
+                if carries is not None and not carries(source, target, label):
+                    continue
                 self.observe(target, label, delta, direct=False)
+                key = (source, label)
+                self._carried[key] = (*self._carried.get(key, ()), (target, delta))
+
+    def carried(self, source: int, label: int) -> tuple[tuple[int, float], ...]:
+        """(target, Δα) of every propagation of ``label`` heard directly at ``source``."""
+        return self._carried.get((source, label), ())
 
     def alphas(self, vocabulary_size: int) -> np.ndarray:
         """Dirichlet parameters, shape (nodes, vocabulary_size)."""
@@ -111,8 +130,10 @@ class NodeLabels:
         return changed
 
     def forget_direct(self, node: int, label: int) -> None:
-        """The node no longer heard ``label`` directly (its utterance was undone)."""
+        """The node no longer heard ``label`` directly (its utterance was undone); what it
+        propagated is no longer recorded (the caller takes it back first, ``carried``)."""
         self._direct[node] = self._direct[node] - {label}
+        self._carried.pop((node, label), None)
 
     def directly_observed(self, node: int) -> frozenset[int]:
         return self._direct[node]
@@ -126,6 +147,7 @@ class NodeLabels:
         twin._counts = self._counts.copy()
         twin._direct = list(self._direct)
         twin._changed = set(self._changed)
+        twin._carried = dict(self._carried)  # values are tuples: replaced, never mutated
         return twin
 
 

@@ -3,16 +3,18 @@
 An utterance acts on a particle in the ways ``core.mapping.hearing`` and the engine give it:
 
 - each egocentric clause adds Δα = 1 to its label at the node that heard it, and marks the
-  label heard directly there, so every edge later added at that node propagated Δα = 0.5 of
-  it to the edge's other end (``NodeLabels.propagate``; the node's temporal edge to the
-  previous node came before the words, the rest after);
+  label heard directly there, so edges later added at that node propagated Δα = 0.5 of it
+  to their other ends where those lie in the place it names (``core.mapping.propagation``;
+  the labels record every such flow, ``NodeLabels.carried``);
 - each allocentric clause joins the particle's anticipatory queue and, once grounded, adds
   every node's Δα (``Grounding.deltas``) to the figure's label.
 
 ``retract`` takes each of these back in every particle and drops the utterance from its
 node (or from the node still being built, where it has done nothing yet). What it leaves:
 edges the labels led to (semantic loop closures stay in the topology and the pose graph),
-other descriptions grounded while the labels were there, and the vocabulary (append-only).
+other descriptions grounded while the labels were there, flows of the same label from other
+nodes that heard it, which the undone node's place let through, and the vocabulary
+(append-only).
 Counts that return to within ``RESIDUE`` of zero are set to exactly zero, so a node the
 words alone made informative is uniform again.
 """
@@ -28,7 +30,7 @@ import numpy as np
 from core.language.parser import parse
 from core.mapping.allocentric import QueuedDescription
 from core.mapping.labels import Vocabulary
-from core.mapping.particles import Edge, Particle
+from core.mapping.particles import Particle
 from core.tours.format import UtteranceMessage
 
 if TYPE_CHECKING:
@@ -62,9 +64,9 @@ def retract(engine: Engine, utterance: UtteranceMessage) -> Retraction | None:
     engine.nodes[node] = dataclasses.replace(engine.nodes[node], utterances=kept)
     labels, descriptions = _clauses(utterance.text, node)
     still_direct = {label for u in kept for label in _clauses(u.text, node)[0]}
-    propagated, queued, grounded = engine.config.labels.propagated_delta, 0, 0
+    queued, grounded = 0, 0
     for particle in engine.particles:
-        _retract_labels(particle, engine.vocabulary, node, labels, still_direct, propagated)
+        _retract_labels(particle, engine.vocabulary, node, labels, still_direct)
         q, g = _retract_descriptions(particle, engine.vocabulary, descriptions)
         queued, grounded = queued + q, grounded + g
     return Retraction(utterance.text, node, labels, queued, grounded)
@@ -95,24 +97,18 @@ def _retract_labels(
     node: int,
     labels: tuple[str, ...],
     still_direct: set[str],
-    propagated_delta: float,
 ) -> None:
     """Δα = 1 per egocentric clause off the node; a label no longer heard directly there
-    also takes back what it propagated along the node's later edges."""
-    neighbours = [
-        e.i + e.j - node
-        for e in particle.edges
-        if node in (e.i, e.j) and e != Edge.between(node - 1, node, "temporal")
-    ]
+    also takes back what it propagated (the flows the labels recorded)."""
     for label in labels:
         k = vocabulary.index(label)
         particle.labels.observe(node, k, -1.0, direct=False)
         _zero_residue(particle, vocabulary, k)
     for label in set(labels) - still_direct:
         k = vocabulary.index(label)
+        for other, delta in particle.labels.carried(node, k):
+            particle.labels.observe(other, k, -delta, direct=False)
         particle.labels.forget_direct(node, k)
-        for other in neighbours:
-            particle.labels.observe(other, k, -propagated_delta, direct=False)
         _zero_residue(particle, vocabulary, k)
 
 

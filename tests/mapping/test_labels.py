@@ -48,6 +48,23 @@ def test_propagation_along_a_new_edge_uses_half() -> None:
     assert labels.distributions(2)[2, 1] == pytest.approx(0.7 / 0.9)
 
 
+def test_propagation_records_each_flow_and_skips_what_the_edge_does_not_carry() -> None:
+    labels = NodeLabels()
+    for _ in range(3):
+        labels.add_node()
+    labels.observe(0, 1, 1.0)
+    labels.propagate(0, 1, 0.5, carries=lambda source, target, label: target != 2)
+    labels.propagate(0, 2, 0.5, carries=lambda source, target, label: target != 2)
+    np.testing.assert_allclose(labels.evidence(2)[:, 1], [1.0, 0.5, 0.0])
+    assert labels.carried(0, 1) == ((1, 0.5),)
+    twin = labels.copy()
+    labels.propagate(0, 2, 0.5)
+    assert labels.carried(0, 1) == ((1, 0.5), (2, 0.5))
+    assert twin.carried(0, 1) == ((1, 0.5),)  # the copy keeps its own record
+    labels.forget_direct(0, 1)
+    assert labels.carried(0, 1) == () and labels.directly_observed(0) == frozenset()
+
+
 def test_allocentric_update_adds_likelihoods() -> None:
     labels = NodeLabels()
     for _ in range(3):

@@ -1,0 +1,131 @@
+"""Which labels a new edge carries from one end to the other (paper 4.3's propagation).
+
+The paper adds Δα = 0.5 of a label heard directly at one end of a new edge to the other
+end: it reads the edge as saying that its two ends are one place, so what the guide called
+one is what the other is. A temporal edge joins the next step of the walk, a few metres on;
+a loop closure joins whatever the scan matcher aligned, and it aligns a room with the
+hallway seen through its door as readily as two visits of one room (campus_large: a
+cafeteria node and a hallway node 6 m apart, through the cafeteria's door). There the two
+ends are two places, and the label would name the wrong one.
+
+So an edge carries a label only to an end that lies in the place the label names, in the
+particle's own map (after the edge's constraint is applied), whatever the edge's kind:
+
+- an end that heard the same label itself (the words made the two one place);
+- an end within ``NAMED_PLACE_M`` of the node that heard it: the place around that node,
+  as ``core.mapping.figure_places`` has it for the figure prior;
+- a farther end when the straight way to it stays in one open space: no doorway between
+  them (``doorway_between``). A hallway runs on for many metres and a large lobby spans
+  ten, but a room ends at its door.
+
+Only the place around the node that heard the label: a guide names a room once inside it,
+and the node a step before, in the hallway outside, is near that node too, but the temporal
+edge to it came before the words and carried nothing. A temporal edge is at most one node
+spacing long, so along the walk the paper's rule is unchanged while the spacing is under
+``NAMED_PLACE_M``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+
+from core.mapping.figure_places import NAMED_PLACE_M
+from core.mapping.labels import NodeLabels
+from core.mapping.nodes import Node
+from core.mapping.particles import Particle
+from core.se2 import transform_points
+
+# A doorway: the free space along the way narrows to less than this share of what it is on
+# both sides of the narrowing (a door is much narrower than the rooms it joins).
+DOORWAY_NARROWING = 0.5
+RESOLUTION_M = 0.1  # the grid the clearance is measured on
+
+
+def in_named_place(
+    labels: NodeLabels,
+    poses: np.ndarray,
+    nodes: Sequence[Node],
+    source: int,
+    target: int,
+    label: int,
+) -> bool:
+    """Whether node ``target`` lies in the place that ``label``, heard directly at node
+    ``source``, names (module text), node poses ``poses (n, 3)`` the particle's."""
+    if label in labels.directly_observed(target):
+        return True
+    a_xy, b_xy = poses[source, :2], poses[target, :2]
+    if np.hypot(*(b_xy - a_xy)) <= NAMED_PLACE_M:
+        return True
+    return not doorway_between(walls_near(poses, nodes, a_xy, b_xy), a_xy, b_xy)
+
+
+def walls_near(
+    poses: np.ndarray, nodes: Sequence[Node], a_xy: np.ndarray, b_xy: np.ndarray
+) -> np.ndarray:
+    """Laser points (m, 2), world frame, within ``NAMED_PLACE_M`` of the box around the
+    segment a–b, from the local maps of the nodes within ``NAMED_PLACE_M`` of it."""
+    low, high = np.minimum(a_xy, b_xy) - NAMED_PLACE_M, np.maximum(a_xy, b_xy) + NAMED_PLACE_M
+    near = _distance_to_segment(poses[: len(nodes), :2], a_xy, b_xy) <= NAMED_PLACE_M
+    points = [
+        transform_points(nodes[int(k)].local_map.points_node, poses[k])
+        for k in np.flatnonzero(near)
+    ]
+    world = np.vstack([np.zeros((0, 2)), *points])
+    return world[np.all((world >= low) & (world <= high), axis=1)]
+
+
+def doorway_between(walls_xy: np.ndarray, a_xy: np.ndarray, b_xy: np.ndarray) -> bool:
+    """Whether the straight way from a to b passes a doorway among the points
+    ``walls_xy (m, 2)``: its clearance (distance to the nearest point) falls somewhere to
+    under ``DOORWAY_NARROWING`` of the clearance it reaches both before and after."""
+    clearance = clearance_along(walls_xy, a_xy, b_xy)
+    if not len(clearance):
+        return False
+    k = int(np.argmin(clearance))
+    around = min(clearance[: k + 1].max(), clearance[k:].max())
+    return bool(clearance[k] < DOORWAY_NARROWING * around)
+
+
+def clearance_along(walls_xy: np.ndarray, a_xy: np.ndarray, b_xy: np.ndarray) -> np.ndarray:
+    """Distance (m) from points every ``RESOLUTION_M`` along a–b to the nearest of
+    ``walls_xy (m, 2)``, on a grid of ``RESOLUTION_M``; empty when there are no points."""
+    if not len(walls_xy):
+        return np.zeros(0)
+    origin = np.minimum(walls_xy.min(axis=0), np.minimum(a_xy, b_xy)) - RESOLUTION_M
+    far = np.maximum(walls_xy.max(axis=0), np.maximum(a_xy, b_xy)) + RESOLUTION_M
+    cols, rows = np.ceil((far - origin) / RESOLUTION_M).astype(int) + 1
+    free = np.full((rows, cols), 255, dtype=np.uint8)
+    cells = np.floor((walls_xy - origin) / RESOLUTION_M).astype(np.int64)
+    free[cells[:, 1], cells[:, 0]] = 0
+    distance_m = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE) * RESOLUTION_M
+    steps = max(int(np.hypot(*(b_xy - a_xy)) / RESOLUTION_M), 1) + 1
+    along = a_xy + np.linspace(0.0, 1.0, steps)[:, None] * (b_xy - a_xy)
+    at = np.floor((along - origin) / RESOLUTION_M).astype(np.int64)
+    return np.asarray(distance_m[at[:, 1], at[:, 0]], dtype=float)
+
+
+def _distance_to_segment(xy: np.ndarray, a_xy: np.ndarray, b_xy: np.ndarray) -> np.ndarray:
+    """Distance (n,) of points ``xy (n, 2)`` to the segment a–b."""
+    ab = b_xy - a_xy
+    u = np.clip((xy - a_xy) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+    return np.asarray(np.linalg.norm(xy - (a_xy + u[:, None] * ab), axis=1), dtype=float)
+
+
+def propagate_edge(particle: Particle, nodes: Sequence[Node], i: int, j: int, delta: float) -> None:
+    """A new edge i–j of ``particle`` (its pose graph already holding it): the labels
+    heard directly at either end flow to the other end with ``delta`` where that end lies
+    in the place they name (module text); ``nodes`` hold the local maps. The poses are read
+    only when an end heard something, which few nodes did."""
+    labels = particle.labels
+    if not (labels.directly_observed(i) or labels.directly_observed(j)):
+        return
+    poses = particle.pose_graph.poses()
+    labels.propagate(
+        i,
+        j,
+        delta,
+        lambda source, target, label: in_named_place(labels, poses, nodes, source, target, label),
+    )
