@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+import numba
 import numpy as np
 
 # Quadrature for E[f(d)], d ~ N(mu, sigma²), on a fine grid of standard-normal points (f is
@@ -56,8 +57,19 @@ def distance_probabilities(
     )
     combined = cov_old + cov_new
     sigma = np.sqrt(np.einsum("ni,nij,nj->n", direction, combined, direction))
-    d = mu[:, None] + sigma[:, None] * _NORMAL_X[None, :]
-    return (1.0 / (1.0 + gamma * d**2)) @ _NORMAL_W
+    return _closeness(mu, sigma, _NORMAL_X, float(gamma)) @ _NORMAL_W
+
+
+@numba.njit(nogil=True, cache=True)
+def _closeness(mu: np.ndarray, sigma: np.ndarray, x: np.ndarray, gamma: float) -> np.ndarray:
+    """1 / (1 + γ d²) (n, k) at the quadrature's distances d = mu + sigma x: numpy's
+    ``1.0 / (1.0 + gamma * d**2)`` (``d**2`` is ``d * d``) in one pass, the same floats."""
+    out = np.empty((mu.shape[0], x.shape[0]))
+    for i in range(mu.shape[0]):
+        for k in range(x.shape[0]):
+            d = mu[i] + sigma[i] * x[k]
+            out[i, k] = 1.0 / (1.0 + gamma * (d * d))
+    return out
 
 
 def label_weights(evidence: np.ndarray, penalty: float) -> np.ndarray:

@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from core.mapping.proposals import (
+    _NORMAL_W,
+    _NORMAL_X,
     distance_probabilities,
     label_weights,
     sample_edges,
@@ -58,3 +60,25 @@ def test_sampling_takes_likeliest_first_within_the_limit() -> None:
     chosen = sample_edges(p, np.array([True, False, True, True]), limit=5, rng=rng)
     assert sorted(chosen.tolist()) == [0, 2]
     assert len(sample_edges(np.ones(10), np.ones(10, dtype=bool), limit=3, rng=rng)) == 3
+
+
+def test_distance_probabilities_are_the_formula_as_written_to_the_bit() -> None:
+    """The compiled quadrature integrand is numpy's ``1 / (1 + γ d²)``, float for float."""
+    rng = np.random.default_rng(7)
+    for n in (1, 7, 80, 301):
+        xy_old = rng.normal(size=(n, 2)) * 30.0
+        xy_old[0] = 0.0  # on top of the new node: the direction falls back to +x
+        root = rng.normal(size=(n, 2, 2)) * 0.3
+        cov_old = root @ np.swapaxes(root, 1, 2)  # positive semi-definite
+        cov_new = np.diag(rng.uniform(0.0, 4.0, 2))
+        delta = xy_old
+        mu = np.linalg.norm(delta, axis=1)
+        direction = np.divide(
+            delta, mu[:, None], out=np.tile([1.0, 0.0], (n, 1)), where=mu[:, None] > 1e-9
+        )
+        combined = cov_old + cov_new
+        sigma = np.sqrt(np.einsum("ni,nij,nj->n", direction, combined, direction))
+        d = mu[:, None] + sigma[:, None] * _NORMAL_X[None, :]
+        expected = (1.0 / (1.0 + 0.2 * d**2)) @ _NORMAL_W
+        got = distance_probabilities(np.zeros(2), cov_new, xy_old, cov_old, 0.2)
+        assert np.all(np.isfinite(got)) and got.tobytes() == expected.tobytes()
