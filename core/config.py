@@ -170,6 +170,13 @@ class LabelSettings(_Section):
 
     alpha0: float = 0.2
     propagated_delta: float = 0.5
+    propagate_within_place: bool = Field(
+        default=False,
+        description=(
+            "a new edge carries a heard label only into the place it names (no doorway "
+            "between; core/mapping/propagation.py); off: the paper's rule, every new edge"
+        ),
+    )
     anticipatory_threshold: float = 0.2
     allocentric: bool | None = Field(
         default=None,

@@ -30,6 +30,7 @@ from core.mapping.particles import (
     systematic_resample,
 )
 from core.mapping.pose_graph import Constraint, PoseGraph
+from core.mapping.propagation import propagate_edge
 from core.mapping.proposals import (
     Candidate,
     distance_probabilities,
@@ -152,7 +153,7 @@ class Engine:
             particle.pose_graph.add_node(temporal)
         particle.add_edge(Edge.between(temporal.i, temporal.j, "temporal"))
         particle.labels.add_node()
-        particle.labels.propagate(temporal.i, temporal.j, self.config.labels.propagated_delta)
+        propagate_edge(particle, self.nodes, temporal.i, temporal.j, self.config.labels)
         self._hear(particle, node, heard)
 
     def _hear(self, particle: Particle, node: Node, heard: Heard) -> None:
@@ -229,7 +230,7 @@ class Engine:
         for measurement in own:
             c = measurement.candidate
             particle.add_edge(Edge.between(c.new, c.old, c.kind))
-            particle.labels.propagate(c.new, c.old, self.config.labels.propagated_delta)
+            propagate_edge(particle, self.nodes, c.new, c.old, self.config.labels)
         particle.groundings.extend(self.grounder.retry(particle, node.id))
 
     def _log_groundings(self, node: Node) -> None:

@@ -32,6 +32,7 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
+from core.config import LabelSettings
 from core.mapping.figure_places import NAMED_PLACE_M
 from core.mapping.labels import NodeLabels
 from core.mapping.nodes import Node
@@ -114,12 +115,22 @@ def _distance_to_segment(xy: np.ndarray, a_xy: np.ndarray, b_xy: np.ndarray) -> 
     return np.asarray(np.linalg.norm(xy - (a_xy + u[:, None] * ab), axis=1), dtype=float)
 
 
-def propagate_edge(particle: Particle, nodes: Sequence[Node], i: int, j: int, delta: float) -> None:
+def propagate_edge(
+    particle: Particle,
+    nodes: Sequence[Node],
+    i: int,
+    j: int,
+    settings: LabelSettings,
+) -> None:
     """A new edge i–j of ``particle`` (its pose graph already holding it): the labels
-    heard directly at either end flow to the other end with ``delta`` where that end lies
-    in the place they name (module text); ``nodes`` hold the local maps. The poses are read
-    only when an end heard something, which few nodes did."""
-    labels = particle.labels
+    heard directly at either end flow to the other end with ``settings.propagated_delta``;
+    with ``settings.propagate_within_place`` only where that end lies in the place they name
+    (module text; ``nodes`` hold the local maps), else everywhere (the paper's rule). The
+    poses are read only when an end heard something, which few nodes did."""
+    labels, delta = particle.labels, settings.propagated_delta
+    if not settings.propagate_within_place:
+        labels.propagate(i, j, delta)
+        return
     if not (labels.directly_observed(i) or labels.directly_observed(j)):
         return
     poses = particle.pose_graph.poses()

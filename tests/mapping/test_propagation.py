@@ -1,4 +1,5 @@
-"""An edge carries a directly heard label only into the place the label names.
+"""With ``labels.propagate_within_place`` an edge carries a directly heard label only into
+the place the label names; without it (the default) every new edge carries it (the paper's rule).
 
 The map: a 10 m square room (x 0-10, y 0-10) with a 1 m door (y 4.5-5.5) in its east wall,
 and a 3 m hallway (x 10-13) running north-south past the door. Every node's local map holds
@@ -10,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from core.config import LabelSettings
 from core.mapping.figure_places import NAMED_PLACE_M
 from core.mapping.labels import NodeLabels
 from core.mapping.local_maps import LocalMap
@@ -20,6 +22,7 @@ from core.mapping.propagation import clearance_along, doorway_between, propagate
 from core.se2 import between
 
 CAFETERIA, HALLWAY = 0, 1
+WITHIN = LabelSettings(propagate_within_place=True)
 STEP_M = 0.05
 
 
@@ -63,7 +66,7 @@ def test_a_room_s_label_stays_out_of_the_hallway_beyond_its_door() -> None:
     particle, nodes = world([(6.0, 5.0), (8.0, 5.0), (1.5, 9.0), (11.5, 5.2)])
     particle.labels.observe(0, CAFETERIA, 1.0)
     for other in (1, 2, 3):  # loop closures from the room's node to each
-        propagate_edge(particle, nodes, other, 0, 0.5)
+        propagate_edge(particle, nodes, other, 0, WITHIN)
     evidence = particle.labels.evidence(1)[:, CAFETERIA]
     np.testing.assert_allclose(evidence, [1.0, 0.5, 0.5, 0.0])
     assert particle.labels.carried(0, CAFETERIA) == ((1, 0.5), (2, 0.5))
@@ -72,8 +75,8 @@ def test_a_room_s_label_stays_out_of_the_hallway_beyond_its_door() -> None:
 def test_a_hallway_s_label_runs_along_it_and_not_into_the_room() -> None:
     particle, nodes = world([(11.5, -3.0), (11.5, 12.0), (7.0, 5.0)])
     particle.labels.observe(0, HALLWAY, 1.0)
-    propagate_edge(particle, nodes, 1, 0, 0.5)  # 15 m up the hallway, past the door
-    propagate_edge(particle, nodes, 2, 0, 0.5)  # into the room: through the wall
+    propagate_edge(particle, nodes, 1, 0, WITHIN)  # 15 m up the hallway, past the door
+    propagate_edge(particle, nodes, 2, 0, WITHIN)  # into the room: through the wall
     np.testing.assert_allclose(particle.labels.evidence(2)[:, HALLWAY], [1.0, 0.5, 0.0])
 
 
@@ -81,14 +84,14 @@ def test_an_end_that_heard_the_label_itself_is_in_the_place_whatever_lies_betwee
     particle, nodes = world([(6.0, 5.0), (11.5, 5.2)])
     particle.labels.observe(0, CAFETERIA, 1.0)
     particle.labels.observe(1, CAFETERIA, 1.0)  # the guide named the door's far side so too
-    propagate_edge(particle, nodes, 1, 0, 0.5)
+    propagate_edge(particle, nodes, 1, 0, WITHIN)
     np.testing.assert_allclose(particle.labels.evidence(1)[:, CAFETERIA], [1.5, 1.5])
     assert particle.labels.carried(1, CAFETERIA) == ((0, 0.5),)
 
 
 def test_an_edge_between_nodes_that_heard_nothing_carries_nothing() -> None:
     particle, nodes = world([(2.0, 2.0), (3.0, 2.0), (4.0, 2.0)])
-    propagate_edge(particle, nodes, 2, 0, 0.5)
+    propagate_edge(particle, nodes, 2, 0, WITHIN)
     assert not particle.labels.informative().any()
 
 
@@ -96,7 +99,7 @@ def test_an_edge_between_nodes_that_heard_nothing_carries_nothing() -> None:
 def test_near_the_node_that_heard_it_a_label_crosses_even_a_wall(offset_m: float) -> None:
     particle, nodes = world([(8.5, 7.0), (8.5 + offset_m, 7.0)])  # across the east wall
     particle.labels.observe(0, CAFETERIA, 1.0)
-    propagate_edge(particle, nodes, 1, 0, 0.5)
+    propagate_edge(particle, nodes, 1, 0, WITHIN)
     expected = 0.5 if offset_m <= NAMED_PLACE_M else 0.0
     assert particle.labels.evidence(1)[1, CAFETERIA] == expected
 
@@ -110,3 +113,11 @@ def test_clearance_along_a_way_is_the_distance_to_the_nearest_wall() -> None:
     assert doorway_between(WALLS, np.array([6.0, 5.0]), np.array([11.5, 5.2]))
     assert len(clearance_along(np.zeros((0, 2)), a_xy, b_xy)) == 0
     assert not doorway_between(np.zeros((0, 2)), a_xy, b_xy)  # open ground: no door
+
+
+def test_by_default_every_new_edge_carries_the_label_as_in_the_paper() -> None:
+    particle, nodes = world([(6.0, 5.0), (11.5, 5.2)])  # through the door, as above
+    particle.labels.observe(0, CAFETERIA, 1.0)
+    propagate_edge(particle, nodes, 1, 0, LabelSettings())
+    np.testing.assert_allclose(particle.labels.evidence(1)[:, CAFETERIA], [1.0, 0.5])
+    assert particle.labels.carried(0, CAFETERIA) == ((1, 0.5),)
