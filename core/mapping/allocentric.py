@@ -39,12 +39,15 @@ A description names a figure by its relation to a landmark. For one particle:
   the frontier): a description that fits a whole hallway writes a place's worth over it.
 
 Results are cached by topology, poses, the label columns used, every node's total evidence
-and the labels heard, so particles that share them share the work.
+and the labels heard, so particles that share them share the work. A retry scores only what
+could settle: not a description said fewer than ``SETTLE_NODES`` ago, nor one whose robot
+still stands where it was said, nor one whose every node the rules above rule out.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -56,13 +59,14 @@ from core.language.grounding import (
     load_default,
 )
 from core.language.grounding_graph import GroundingGraph, lane, path_run, shortest_path_tree, within
-from core.language.parser import Clause
 from core.language.relation_geometry import TOO_FAR_M
+from core.mapping.descriptions import MIN_DELTA, RELATIVE_FLOOR, Grounding, QueuedDescription
 from core.mapping.figure_places import (
     NAMED_PLACE_M,
     figure_places,
     fold_copies,
     label_probability,
+    may_be_figure,
     next_run,
     place_posterior,
     short_of_the_end,
@@ -73,8 +77,6 @@ from core.mapping.labels import Vocabulary
 from core.mapping.particles import Particle
 from core.mapping.recent_memo import RecentMemo
 
-MIN_DELTA = 0.05  # figure likelihoods below this are not written into the labels
-RELATIVE_FLOOR = 0.5  # ... nor those below this share of the best (keeps the smear local)
 HERE_NODES = 1  # nodes either side of the robot's that count as where it stands
 LANDMARK_REACH_M = 20.0  # landmarks farther from where the words were said are not meant
 FIGURE_REACH_M = 60.0  # nor are figures farther than this
@@ -82,49 +84,20 @@ SETTLE_NODES = 3  # a likeliest figure among the newest nodes may still be bette
 
 
 @dataclass(frozen=True)
-class QueuedDescription:
-    """An allocentric clause waiting to be grounded, with where the robot was when said."""
-
-    clause: Clause
-    text: str
-    robot_node: int
-
-    def __str__(self) -> str:
-        return f"{self.text!r} (said at node {self.robot_node})"
-
-
-@dataclass(frozen=True)
-class Grounding:
-    """Where a description landed in one particle: figure likelihood per node."""
-
-    description: QueuedDescription
-    figure_likelihoods: np.ndarray
-    applied_at_node: int
-    place_posterior: np.ndarray  # (n,) p(the node lies in the figure's place)
-
-    @property
-    def best_node(self) -> int:
-        return int(np.argmax(self.figure_likelihoods))
-
-    def deltas(self) -> np.ndarray:
-        """Δα (n,) written into the figure's label: the likelihoods above the floors, each
-        capped by the place posterior (and then still above ``MIN_DELTA``), else 0."""
-        likelihoods = self.figure_likelihoods
-        deltas = np.minimum(likelihoods, self.place_posterior)
-        floor = max(MIN_DELTA, RELATIVE_FLOOR * likelihoods.max())
-        return np.where((likelihoods >= floor) & (deltas >= MIN_DELTA), deltas, 0.0)
-
-
-@dataclass(frozen=True)
 class _Fit:
     """One description in one particle: figure likelihoods (n,), the place (n,) bool the
     guide stood in when saying it (``lane``), and the likelihood that the figure is a place
-    not yet in the map (``with_frontier``)."""
+    not yet in the map (``with_frontier``); the posterior only when asked for (a settled fit)."""
 
     likelihoods: np.ndarray
     place: np.ndarray
     frontier: float
-    posterior: np.ndarray  # ``place_posterior`` of the likelihoods and the frontier
+    xy: np.ndarray  # (n, 2) the node positions the likelihoods are of
+
+    @cached_property
+    def posterior(self) -> np.ndarray:
+        """``place_posterior`` of the likelihoods and the frontier."""
+        return place_posterior(self.xy, self.likelihoods, self.frontier)
 
 
 class AllocentricGrounder:
@@ -139,10 +112,11 @@ class AllocentricGrounder:
         self._cache: dict[tuple, _Fit | None] = RecentMemo()  # bounded: keys change per node
 
     def retry(self, particle: Particle, current_node: int) -> list[Grounding]:
-        """Try every queued description of the particle; apply and dequeue those that ground."""
+        """Try every queued description of the particle; apply and dequeue those that ground.
+        What surely cannot settle at this node is not scored (``_fit``)."""
         applied, waiting = [], []
         for description in particle.queue:
-            fit = self._fit(particle, description)
+            fit = self._fit(particle, description, settling=current_node)
             if fit is None or not self._settled(fit, description, current_node):
                 waiting.append(description)
                 continue
@@ -170,7 +144,14 @@ class AllocentricGrounder:
             and fit.frontier <= best
         )
 
-    def _fit(self, particle: Particle, description: QueuedDescription) -> _Fit | None:
+    def _fit(
+        self, particle: Particle, description: QueuedDescription, settling: int | None = None
+    ) -> _Fit | None:
+        """The description's fit in the particle, memoised (module text). With ``settling``
+        (the current node), None where it surely cannot settle there: said fewer than
+        ``SETTLE_NODES`` nodes before it (``_settled``), or as ``_ground`` finds."""
+        if settling is not None and settling - description.robot_node < SETTLE_NODES:
+            return None
         size = len(self.vocabulary)
         columns = [
             k
@@ -188,14 +169,22 @@ class AllocentricGrounder:
             evidence.sum(axis=1).tobytes(),
             particle.labels.direct_labels(),
             particle.topology_key(),
+            settling,
         )
         if key not in self._cache:
-            self._cache[key] = self._ground(particle, description, evidence)
+            self._cache[key] = self._ground(particle, description, evidence, settling)
         return self._cache[key]
 
     def _ground(
-        self, particle: Particle, description: QueuedDescription, evidence: np.ndarray
+        self,
+        particle: Particle,
+        description: QueuedDescription,
+        evidence: np.ndarray,
+        settling: int | None = None,
     ) -> _Fit | None:
+        """The fit; with ``settling``, None without scoring where it could not settle at that
+        node: the robot still stands where the words were said, or every node is ruled out
+        as the figure by the rules below that do not depend on the scores (all would be 0)."""
         relation = description.clause.relation
         if relation is None:  # only allocentric clauses queue, and they all have one
             return None
@@ -214,6 +203,8 @@ class AllocentricGrounder:
         named = np.array([figure in labels for labels in heard])
         run = path_run(xy, said)
         here = run | (lane(xy, said, run=run) & ~within(xy, named, NAMED_PLACE_M))
+        if settling is not None and here[settling]:
+            return None
         labelled = np.zeros(len(poses), dtype=bool)
         if landmark is not None:
             labelled[:n] = evidence[:, landmark] > 0
@@ -232,6 +223,17 @@ class AllocentricGrounder:
         if not p_landmark.any():
             return None
         p_landmark = p_landmark / p_landmark.sum()
+        unlike = 1.0 - p_landmark / p_landmark.max()
+        places = figure_places(xy, heard, named, said, run, relation)
+        too_far = TOO_FAR_M.get(canonical_relation(relation))
+        close = None if too_far is None else within(xy, p_landmark > 0, too_far)
+        end = canonical_relation(relation) == "at the end of"
+        short = short_of_the_end(xy, said, float(poses[said, 2])) if end else None
+        around = slice(max(said - HERE_NODES, 0), said + HERE_NODES + 1)
+        if settling is not None and not may_be_figure(
+            (unlike != 0) & ~here & in_sight & places, around, close, short
+        ):
+            return None
         graph = GroundingGraph(poses[:, :2], edges, poses[:, 2])
         # a named instance in sight that the map's paths do not reach yet may be the figure
         # the way ahead leads to: score it through the frontier too (``via_frontier``)
@@ -249,18 +251,17 @@ class AllocentricGrounder:
         likelihoods = fold_copies(likelihoods, copies)
         # the figure is neither the landmark (nodes surely the landmark cannot be it) nor
         # where the robot stands (that would have been said "this is the ...")
-        likelihoods = likelihoods * (1.0 - p_landmark / p_landmark.max()) * ~here
-        likelihoods[max(said - HERE_NODES, 0) : said + HERE_NODES + 1] = 0.0
+        likelihoods = likelihoods * unlike * ~here
+        likelihoods[around] = 0.0
         # ... and it is a place within sight of where the words were said
         likelihoods = np.where(in_sight, likelihoods, 0.0)
-        likelihoods = likelihoods * figure_places(xy, heard, named, said, run, relation)
+        likelihoods = likelihoods * places
         # ... and not surely too far from every landmark candidate for "near" / "next to"
-        too_far = TOO_FAR_M.get(canonical_relation(relation))
-        if too_far is not None:
-            likelihoods = np.where(within(xy, p_landmark > 0, too_far), likelihoods, 0.0)
+        if close is not None:
+            likelihoods = np.where(close, likelihoods, 0.0)
         # ... nor, "at the end of", surely short of the end of the way ahead
-        if canonical_relation(relation) == "at the end of":
-            likelihoods *= ~short_of_the_end(xy, said, float(poses[said, 2]))
+        if short is not None:
+            likelihoods *= ~short
         # G³'s figure factor, relative to the likeliest place that fits and the label may
         # name (a named instance, else an unnamed place: the frontier's prior; module text)
         if likelihoods.any():
@@ -278,8 +279,7 @@ class AllocentricGrounder:
                 keep = within(xy, instance, NAMED_PLACE_M)
                 keep[n] = True
                 likelihoods = np.where(keep, likelihoods, 0.0)
-        posterior = place_posterior(xy[:n], likelihoods[:n], float(likelihoods[n]))
-        return _Fit(likelihoods[:n], here[:n], float(likelihoods[n]), posterior)
+        return _Fit(likelihoods[:n], here[:n], float(likelihoods[n]), xy[:n])
 
 
 class NoAllocentricGrounding:

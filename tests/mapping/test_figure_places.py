@@ -55,8 +55,8 @@ def test_through_the_door_the_unseen_place_beyond_it_is_the_figure_not_the_one_b
     assert fit.frontier > 0.3 and fit.likelihoods.max() < fit.frontier
     # the rule: a confident fit (node 11, the robot at 14) waits while the unseen fits better
     one, place = 0.5 * (np.arange(15) == 11), np.zeros(15, dtype=bool)
-    assert grounder._settled(_Fit(one, place, 0.0, posterior=one), description, 14)
-    assert not grounder._settled(_Fit(one, place, 0.6, posterior=one), description, 14)
+    assert grounder._settled(_Fit(one, place, 0.0, xy=np.zeros((15, 2))), description, 14)
+    assert not grounder._settled(_Fit(one, place, 0.6, xy=np.zeros((15, 2))), description, 14)
 
 
 def test_a_place_named_otherwise_or_passed_before_the_words_is_not_a_figure() -> None:
