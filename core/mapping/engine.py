@@ -16,6 +16,7 @@ import numpy as np
 from core.config import EngineConfig
 from core.mapping.allocentric import QueuedDescription, grounder_for
 from core.mapping.front_end import FrontEnd, NoFrontEnd
+from core.mapping.grounding_warmup import warm as warm_grounding
 from core.mapping.hearing import Heard, LanguageEvent, hear
 from core.mapping.labels import NodeLabels, Vocabulary
 from core.mapping.loop_closure import LoopClosureVerifier, Measurement, log_likelihood
@@ -78,6 +79,7 @@ class Engine:
         self.vocabulary = Vocabulary()
         # allocentric language into the labels in the semantic and labels-only runs
         self.grounder = grounder_for(config, self.vocabulary)
+        warm_grounding(config)  # its kernels and the proposals' compiled before node 1
         self.nodes: list[Node] = []
         self.particles: list[Particle] = []
         self.timings: list[NodeTiming] = []
