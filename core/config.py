@@ -170,20 +170,12 @@ class LabelSettings(_Section):
 
     alpha0: float = 0.2
     propagated_delta: float = 0.5
-    propagate_within_place: bool = Field(
-        default=False,
-        description=(
-            "a new edge carries a heard label only into the place it names (no doorway "
-            "between; core/mapping/propagation.py); off: the paper's rule, every new edge"
-        ),
-    )
+    propagate_within_place: bool = False  # only into the place it names (propagation.py)
     anticipatory_threshold: float = 0.2
     allocentric: bool | None = Field(
         default=None,
-        description=(
-            "ground allocentric descriptions into the labels; False: egocentric labels only "
-            "(the paper's baseline, 5.1.1); None: as proposals.semantic (set when read)"
-        ),
+        description="ground allocentric descriptions into the labels; False: egocentric labels "
+        "only (the paper's baseline, 5.1.1); None: as proposals.semantic (set when read)",
     )
 
 
