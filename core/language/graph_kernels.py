@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import threading
 from collections.abc import Iterable
 
 import numba
@@ -28,6 +29,7 @@ _TWO_PI = 2.0 * math.pi
 EDGE_ARRAYS_KEPT = 16  # graphs whose edge arrays are kept (a node asks for a few at a time)
 EdgeArrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 _kept: dict[tuple[bytes, bytes], tuple[tuple[tuple[int, int], ...], EdgeArrays]] = {}
+_kept_lock = threading.Lock()  # sessions map in threads of one process
 
 
 @numba.njit(nogil=True, cache=True)
@@ -185,13 +187,14 @@ def edge_arrays(
     last bit now and then). Read-only arrays, shared by equal graphs (``EDGE_ARRAYS_KEPT``)."""
     pairs = np.fromiter(itertools.chain.from_iterable(edges), dtype=np.int64).reshape(-1, 2)
     key = (xy.tobytes(), pairs.tobytes())
-    known = _kept.pop(key, None)
+    with _kept_lock:
+        known = _kept.pop(key, None)
     if known is None:
-        as_ints = tuple(zip(pairs[:, 0].tolist(), pairs[:, 1].tolist()))
-        known = as_ints, _edge_arrays(xy, pairs)
-        if len(_kept) >= EDGE_ARRAYS_KEPT:
+        known = tuple(zip(pairs[:, 0].tolist(), pairs[:, 1].tolist())), _edge_arrays(xy, pairs)
+    with _kept_lock:
+        while len(_kept) >= EDGE_ARRAYS_KEPT:
             del _kept[next(iter(_kept))]
-    _kept[key] = known  # the newest last
+        _kept[key] = known  # the newest last
     return known
 
 

@@ -146,7 +146,7 @@ class LoopClosureVerifier:
             return None
         pair = (candidate.old, candidate.new)
         if pair not in self.measured or result.score > self.measured[pair][1]:
-            self.measured[pair] = (np.asarray(result.pose, dtype=float), result.score)
+            self.measured[pair] = (pose, result.score)
         return Measurement(candidate, pose, result.covariance, result.score, distance2)
 
     def violations(self, old: Node, new: Node, T_old_new: np.ndarray) -> float:

@@ -296,4 +296,5 @@ def _covariance_grid(stride_cells: int, resolution_m: float) -> tuple[np.ndarray
             np.tile(offsets_rc[:, 0] * resolution_m, len(_COVARIANCE_ANGLES)),
         ]
     )
+    offsets_rc.flags.writeable = samples_xy.flags.writeable = False
     return offsets_rc, samples_xy
