@@ -14,9 +14,9 @@ particle's own map (after the edge's constraint is applied), whatever the edge's
 - an end that heard the same label itself (the words made the two one place);
 - an end within ``NAMED_PLACE_M`` of the node that heard it: the place around that node,
   as ``core.mapping.figure_places`` has it for the figure prior;
-- a farther end when the straight way to it stays in one open space: no doorway between
-  them (``doorway_between``). A hallway runs on for many metres and a large lobby spans
-  ten, but a room ends at its door.
+- a farther end when the straight way to it stays in one open space: it crosses no wall,
+  through a doorway in it or through it (``core.mapping.doorways``). A hallway runs on for
+  many metres and a large lobby spans ten, but a room ends at its walls and its door.
 
 Only the place around the node that heard the label: a guide names a room once inside it,
 and the node a step before, in the hallway outside, is near that node too, but the temporal
@@ -29,20 +29,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import cv2
 import numpy as np
 
 from core.config import LabelSettings
+from core.mapping.doorways import doorway_between
 from core.mapping.figure_places import NAMED_PLACE_M
 from core.mapping.labels import NodeLabels
 from core.mapping.nodes import Node
 from core.mapping.particles import Particle
 from core.se2 import transform_points
-
-# A doorway: the free space along the way narrows to less than this share of what it is on
-# both sides of the narrowing (a door is much narrower than the rooms it joins).
-DOORWAY_NARROWING = 0.5
-RESOLUTION_M = 0.1  # the grid the clearance is measured on
 
 
 def in_named_place(
@@ -76,36 +71,6 @@ def walls_near(
     ]
     world = np.vstack([np.zeros((0, 2)), *points])
     return world[np.all((world >= low) & (world <= high), axis=1)]
-
-
-def doorway_between(walls_xy: np.ndarray, a_xy: np.ndarray, b_xy: np.ndarray) -> bool:
-    """Whether the straight way from a to b passes a doorway among the points
-    ``walls_xy (m, 2)``: its clearance (distance to the nearest point) falls somewhere to
-    under ``DOORWAY_NARROWING`` of the clearance it reaches both before and after."""
-    clearance = clearance_along(walls_xy, a_xy, b_xy)
-    if not len(clearance):
-        return False
-    k = int(np.argmin(clearance))
-    around = min(clearance[: k + 1].max(), clearance[k:].max())
-    return bool(clearance[k] < DOORWAY_NARROWING * around)
-
-
-def clearance_along(walls_xy: np.ndarray, a_xy: np.ndarray, b_xy: np.ndarray) -> np.ndarray:
-    """Distance (m) from points every ``RESOLUTION_M`` along a–b to the nearest of
-    ``walls_xy (m, 2)``, on a grid of ``RESOLUTION_M``; empty when there are no points."""
-    if not len(walls_xy):
-        return np.zeros(0)
-    origin = np.minimum(walls_xy.min(axis=0), np.minimum(a_xy, b_xy)) - RESOLUTION_M
-    far = np.maximum(walls_xy.max(axis=0), np.maximum(a_xy, b_xy)) + RESOLUTION_M
-    cols, rows = np.ceil((far - origin) / RESOLUTION_M).astype(int) + 1
-    free = np.full((rows, cols), 255, dtype=np.uint8)
-    cells = np.floor((walls_xy - origin) / RESOLUTION_M).astype(np.int64)
-    free[cells[:, 1], cells[:, 0]] = 0
-    distance_m = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE) * RESOLUTION_M
-    steps = max(int(np.hypot(*(b_xy - a_xy)) / RESOLUTION_M), 1) + 1
-    along = a_xy + np.linspace(0.0, 1.0, steps)[:, None] * (b_xy - a_xy)
-    at = np.floor((along - origin) / RESOLUTION_M).astype(np.int64)
-    return np.asarray(distance_m[at[:, 1], at[:, 0]], dtype=float)
 
 
 def _distance_to_segment(xy: np.ndarray, a_xy: np.ndarray, b_xy: np.ndarray) -> np.ndarray:

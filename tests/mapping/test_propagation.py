@@ -18,7 +18,7 @@ from core.mapping.local_maps import LocalMap
 from core.mapping.nodes import Node
 from core.mapping.particles import Edge, Particle
 from core.mapping.pose_graph import Constraint, PoseGraph
-from core.mapping.propagation import clearance_along, doorway_between, propagate_edge
+from core.mapping.propagation import propagate_edge
 from core.se2 import between
 
 CAFETERIA, HALLWAY = 0, 1
@@ -43,8 +43,9 @@ WALLS = np.vstack(
 )
 
 
-def world(xy: list[tuple[float, float]]) -> tuple[Particle, list[Node]]:
-    """A particle whose nodes stand at ``xy`` (heading east), and their nodes."""
+def world(xy: list[tuple[float, float]], walls: np.ndarray = WALLS) -> tuple[Particle, list[Node]]:
+    """A particle whose nodes stand at ``xy`` (heading east), and their nodes, whose local
+    maps hold ``walls`` (world m)."""
     poses = np.array([[x, y, 0.0] for x, y in xy])
     graph = PoseGraph(poses[0])
     particle = Particle(graph, NodeLabels())
@@ -54,7 +55,7 @@ def world(xy: list[tuple[float, float]]) -> tuple[Particle, list[Node]]:
         particle.labels.add_node()
         particle.add_edge(Edge.between(j - 1, j, "temporal"))
     nodes = [
-        Node(k, float(k), float(k), pose, LocalMap(WALLS - pose[:2]))
+        Node(k, float(k), float(k), pose, LocalMap(walls - pose[:2]))
         for k, pose in enumerate(poses)
     ]
     return particle, nodes
@@ -104,15 +105,16 @@ def test_near_the_node_that_heard_it_a_label_crosses_even_a_wall(offset_m: float
     assert particle.labels.evidence(1)[1, CAFETERIA] == expected
 
 
-def test_clearance_along_a_way_is_the_distance_to_the_nearest_wall() -> None:
-    a_xy, b_xy = np.array([5.0, 5.0]), np.array([5.0, 9.0])
-    clearance = clearance_along(WALLS, a_xy, b_xy)
-    np.testing.assert_allclose(clearance[[0, -1]], [5.0, 1.0], atol=0.15)
-    assert np.all(np.diff(clearance) <= 0.15)  # nearer the north wall with every step
-    assert not doorway_between(WALLS, a_xy, b_xy)
-    assert doorway_between(WALLS, np.array([6.0, 5.0]), np.array([11.5, 5.2]))
-    assert len(clearance_along(np.zeros((0, 2)), a_xy, b_xy)) == 0
-    assert not doorway_between(np.zeros((0, 2)), a_xy, b_xy)  # open ground: no door
+def test_a_label_runs_on_where_the_hallway_narrows() -> None:
+    # 4 m wide, then 1.4 m for 5 m, then 4 m again: the clearance along the middle falls
+    # from 2 m to 0.7 m and back, but no wall crosses the way
+    steps = [((0, 0), (6, 0), (6, 1.3), (11, 1.3), (11, 0), (17, 0))]
+    steps.append(tuple((x, 4 - y) for x, y in steps[0]))
+    walls = np.vstack([_wall(a, b) for step in steps for a, b in zip(step, step[1:])])
+    particle, nodes = world([(2.0, 2.0), (15.0, 2.0)], walls)
+    particle.labels.observe(0, HALLWAY, 1.0)
+    propagate_edge(particle, nodes, 1, 0, WITHIN)
+    np.testing.assert_allclose(particle.labels.evidence(2)[:, HALLWAY], [1.0, 0.5])
 
 
 def test_by_default_every_new_edge_carries_the_label_as_in_the_paper() -> None:
