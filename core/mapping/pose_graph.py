@@ -8,7 +8,7 @@ GTSAM's Pose2 convention.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import gtsam
@@ -44,7 +44,8 @@ class PoseGraph:
 
     def __init__(self, T_world_first: Sequence[float] | np.ndarray | None = None) -> None:
         self._isam = gtsam.ISAM2()
-        self._poses = np.zeros((0, 3))
+        self._count = 0  # nodes: keys 0..count-1
+        self._estimate, self._fresh = np.zeros((0, 3)), True  # poses, valid when fresh
         self._marginals = np.zeros((0, 3, 3))
         self._stale_since: int | None = None  # node count when a loop closure made them stale
         self._relatives: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
@@ -60,7 +61,7 @@ class PoseGraph:
 
     @property
     def node_count(self) -> int:
-        return len(self._poses)
+        return self._count
 
     def add_node(self, temporal: Constraint, extra: Sequence[Constraint] = ()) -> None:
         """Add node ``temporal.j`` (= node_count) from its temporal edge, plus loop closures."""
@@ -69,7 +70,7 @@ class PoseGraph:
                 f"new node must be {self.node_count}, got edge {temporal.i}->{temporal.j}"
             )
         values = gtsam.Values()
-        guess = _pose(self._poses[temporal.i]).compose(_pose(temporal.T_i_j))
+        guess = self._pose_of(temporal.i).compose(_pose(temporal.T_i_j))
         values.insert(temporal.j, guess)
         self._update(self._factors([temporal, *extra]), values)
         if extra:
@@ -91,10 +92,28 @@ class PoseGraph:
     def _update(self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values) -> None:
         self._isam.update(graph, values)
         self._relatives = {}
-        estimate = self._isam.calculateEstimate()
-        count = self.node_count + values.size()
-        # keys are 0..count-1, and extractPose2 lists (x, y, theta) in key order
-        self._poses = np.asarray(gtsam.utilities.extractPose2(estimate)).reshape(count, 3)
+        # getDelta() back-substitutes now, exactly as calculateEstimate() would (iSAM2's
+        # delta is lazy, and its wildfire makes one solve over two updates differ from two);
+        # retracting every node waits until a pose is read (the estimate after a loop
+        # closure is often never read before the next node)
+        self._isam.getDelta()
+        self._count += values.size()
+        self._fresh = False
+
+    @property
+    def _poses(self) -> np.ndarray:
+        if not self._fresh:
+            estimate = self._isam.calculateEstimate()
+            # keys are 0..count-1, and extractPose2 lists (x, y, theta) in key order
+            poses = np.asarray(gtsam.utilities.extractPose2(estimate)).reshape(self._count, 3)
+            self._estimate, self._fresh = poses, True
+        return self._estimate
+
+    def _pose_of(self, node: int) -> gtsam.Pose2:
+        """Node's mean as a Pose2 built from (x, y, theta), as from ``poses()``."""
+        if self._fresh:
+            return _pose(self._estimate[node])
+        return _pose(_array(self._isam.calculateEstimatePose2(node)))
 
     def poses(self) -> np.ndarray:
         """Mean node poses T_world_node, shape (n, 3). A copy: callers cannot mutate us."""
@@ -150,20 +169,46 @@ class PoseGraph:
             known = self._relatives[(i, j)] = self._relative(i, j)
         return known[0].copy(), known[1].copy()
 
-    def _relative(self, i: int, j: int) -> tuple[np.ndarray, np.ndarray]:
+    def prefetch_relatives(self, pairs: Iterable[tuple[int, int]]) -> None:
+        """Fill ``relative``'s cache for the pairs (i, j) not in it yet, with one joint
+        covariance over every node of the pairs that share their j (the new node): one
+        Bayes-tree query instead of one per pair. The blocks equal the per-pair ones to
+        about 1e-12 relative, not to the bit; a j with one pair gets the per-pair call."""
+        olds: dict[int, list[int]] = {}
+        for i, j in pairs:
+            if (i, j) not in self._relatives and i not in olds.setdefault(j, []):
+                olds[j].append(i)
+        for j, group in olds.items():
+            if len(group) == 1:
+                self._relatives[(group[0], j)] = self._relative(group[0], j)
+                continue
+            group.sort()
+            keys = gtsam.KeyVector([*group, j])
+            joint = np.asarray(self._isam.jointMarginalCovariance(keys).fullMatrix())
+            at = [*range(3 * len(group), 3 * len(group) + 3)]
+            for n, i in enumerate(group):
+                rows = [3 * n, 3 * n + 1, 3 * n + 2, *at]
+                block = joint[np.ix_(rows, rows)]
+                self._relatives[(i, j)] = self._relative(i, j, block)
+
+    def _relative(
+        self, i: int, j: int, joint: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         pose_i, pose_j = _pose(self._poses[i]), _pose(self._poses[j])
         T_i_j = pose_i.between(pose_j)
         # d(T_i_j) = -Ad(T_j_i) d(T_i) + d(T_j), both in the nodes' own tangent spaces
         H_i = -np.asarray(T_i_j.inverse().AdjointMap())
         jacobian = np.hstack([H_i, np.eye(3)])
-        covariance = jacobian @ self.joint_covariance(i, j) @ jacobian.T
+        joint = self.joint_covariance(i, j) if joint is None else joint
+        covariance = jacobian @ joint @ jacobian.T
         return _array(T_i_j), 0.5 * (covariance + covariance.T)
 
     def copy(self) -> PoseGraph:
         """An independent deep copy: updating one never changes the other."""
         twin = PoseGraph.__new__(PoseGraph)
         twin._isam = gtsam.ISAM2(self._isam)
-        twin._poses = self._poses.copy()
+        twin._count, twin._fresh = self._count, self._fresh
+        twin._estimate = self._estimate.copy()
         twin._marginals = self._marginals.copy()
         twin._stale_since = self._stale_since
         twin._relatives = dict(self._relatives)  # values are never handed out, only copies
