@@ -34,7 +34,7 @@ import numpy as np
 
 from core.config import FrontEndSettings, MatcherSettings, OdometryModel
 from core.mapping.covariances import chained, odometry_covariance, to_tangent
-from core.mapping.local_maps import LocalMap, voxel_downsample
+from core.mapping.local_maps import LocalMap, voxel_keys, voxel_union
 from core.mapping.scan_matching import ScanMatcher
 from core.mapping.warmup import warm
 from core.se2 import between, compose, transform_points, wrap_angle
@@ -93,7 +93,9 @@ class FrontEnd:
             memo_size=2,
         )
         warm(self.matcher.config)  # compiled kernels ready before the first node
-        self._submap: deque[np.ndarray] = deque(maxlen=settings.submap_scans)
+        # the submap's scans in the front end's frame, each with its voxels (kept: each scan
+        # is in ``submap_scans`` unions)
+        self._submap: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=settings.submap_scans)
         self._reference: LocalMap | None = None
         self._pose: np.ndarray | None = None  # corrected pose of the last scan
         self._odom = np.zeros(3)  # its odometry pose
@@ -186,11 +188,9 @@ class FrontEnd:
         self._segment_at_match = chained(self._segment_at_match, since_match, step_cov)
         self._pose = self._matched_pose = pose
         self._matched_odom = self._odom
-        self._submap.append(transform_points(points_base, pose))
-        points = voxel_downsample(
-            np.concatenate(list(self._submap)), self.matcher.config.resolution_m
-        )
-        self._reference = LocalMap(points)
+        placed = transform_points(points_base, pose)
+        self._submap.append((placed, voxel_keys(placed, self.matcher.config.resolution_m)))
+        self._reference = LocalMap(voxel_union(self._submap))
 
 
 def _on_edge(offset: np.ndarray, window: tuple[float, float, float]) -> bool:

@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core.errors import SemanticMapsError
+from core.mapping.beam_kernels import beam_points
 from core.mapping.match_kernels import frozen_view
-from core.mapping.voxel_kernels import voxel_centroids
+from core.mapping.voxel_kernels import cell_centroids, voxel_cells, voxel_centroids
 from core.se2 import PoseLike, transform_points
 
 DEFAULT_VOXEL_M = 0.05
@@ -109,6 +110,23 @@ def voxel_downsample(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:
     return voxel_centroids(frozen_view(points), float(voxel_m))
 
 
+def voxel_keys(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:
+    """Each point's voxel (floor(x / voxel), floor(y / voxel)), (n, 2) int64: what
+    ``voxel_union`` needs of a point set that is downsampled in many unions."""
+    points = np.ascontiguousarray(points_xy, dtype=np.float64).reshape(-1, 2)
+    return voxel_cells(frozen_view(points), float(voxel_m))
+
+
+def voxel_union(parts: Sequence[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+    """``voxel_downsample`` of the union of point sets (k, 2) given with their
+    ``voxel_keys`` (the same voxel size): the same floats, without dividing again."""
+    points = np.concatenate([np.zeros((0, 2))] + [p for p, _ in parts])
+    if len(points) == 0:
+        return points
+    cells = np.concatenate([np.zeros((0, 2), dtype=np.int64)] + [k for _, k in parts])
+    return cell_centroids(frozen_view(points), frozen_view(cells))
+
+
 def reference_voxel_downsample(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:
     """``voxel_downsample`` by ``np.unique`` and ``np.bincount`` (the reference)."""
     points = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
@@ -130,14 +148,27 @@ def scan_points_base(
     Beams with no return (NaN), non-positive ranges and ranges beyond ``max_range_m``
     are dropped: a reading at the sensor's maximum usually means "nothing there".
     """
-    ranges = np.asarray(ranges_m, dtype=np.float64).reshape(-1)
+    return beam_returns_base(ranges_m, beam_directions(beam_angles_rad), T_base_laser, max_range_m)
+
+
+def beam_directions(beam_angles_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The beams' unit directions in the laser frame: (cos, sin), each (beams,), read-only."""
     angles = np.asarray(beam_angles_rad, dtype=np.float64).reshape(-1)
-    if ranges.shape != angles.shape:
-        raise LocalMapError(f"scan has {ranges.size} ranges but {angles.size} beam angles")
-    with np.errstate(invalid="ignore"):
-        valid = np.isfinite(ranges) & (ranges > 0.0) & (ranges < max_range_m)
-    r, a = ranges[valid], angles[valid]
-    points_laser = np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+    return frozen_view(np.cos(angles)), frozen_view(np.sin(angles))
+
+
+def beam_returns_base(
+    ranges_m: np.ndarray,
+    directions: tuple[np.ndarray, np.ndarray],
+    T_base_laser: PoseLike,
+    max_range_m: float,
+) -> np.ndarray:
+    """``scan_points_base`` with the beams' ``beam_directions``, which a node builder keeps
+    per laser: the same floats (``beam_kernels``)."""
+    ranges = np.ascontiguousarray(ranges_m, dtype=np.float64).reshape(-1)
+    if ranges.shape != directions[0].shape:
+        raise LocalMapError(f"scan has {ranges.size} ranges but {directions[0].size} beam angles")
+    points_laser = beam_points(frozen_view(ranges), *directions, float(max_range_m))
     return transform_points(points_laser, T_base_laser)
 
 

@@ -20,9 +20,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from core.mapping.cell_kernels import cells_of_points, window_sums
 from core.mapping.field_kernels import stamp_points
 from core.mapping.local_maps import rasterize_points
-from core.mapping.match_kernels import cells_of_points, frozen_view, window_sums
+from core.mapping.match_kernels import frozen_view
 
 FIELD_SCALE = 255  # a query point exactly on a reference point scores this much
 _MARGIN_SIGMAS = 4.0  # the field is cut to 0 beyond this many sigmas (exp(-8) ~ 3e-4)
@@ -111,7 +112,7 @@ def point_cells(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Field cells (rows, cols), each (angles, n) int64, of query points (n, 2) placed
     with rotation thetas_rad (angles,) and translation t_ref_query_xy (2,).
-    ``compiled``: the same cells from ``match_kernels.cells_of_points``."""
+    ``compiled``: the same cells from ``cell_kernels.cells_of_points``."""
     if compiled:
         return cells_of_points(
             np.cos(thetas_rad),

@@ -1,16 +1,14 @@
-"""Compiled inner loops of the scan matcher (numba, cached to disk, GIL released).
+"""Compiled branch and bound of the scan matcher (numba, cached to disk, GIL released).
 
-* ``bnb_search``: Hess et al.'s depth-first branch and bound over the max-pooled pyramid
-  (``match_grids.PooledPyramid``), best child first, pruning every node that cannot beat
-  the incumbent under the tie rule (higher sum, else lower (angle, row, col) key). Its
-  result is the exhaustive search's optimum, ties included.
-* ``window_sums``: bounds-checked field sums of points at integer offsets, every angle:
-  the exhaustive search and the covariance surface.
-
-Both first sort each angle's points (``_partition``): those on the grid at every offset of
-the search are summed by flat index without checks, those off it at every offset (they
-read only zeros) are dropped, and only the rest are checked; integer sums, so the same.
-The likelihood field is stamped in ``field_kernels``.
+``bnb_search`` is Hess et al.'s depth-first branch and bound over the max-pooled pyramid
+(``match_grids.pooled_levels``), best child first, pruning every node that cannot beat the
+incumbent under the tie rule (higher sum, else lower (angle, row, col) key). Its result is
+the exhaustive search's optimum, ties included. The roots are scored with bounds checks;
+an angle's points are sorted (``cell_kernels.sort_angle``) only when one of its nodes is
+first expanded (on offices about half the angles ever are), and a node's children are
+scored together, in one pass over those points (their reads are near one another). The
+sums are integers, so every bound is the same whatever the order. The point cells, the
+window sums and the likelihood field are in ``cell_kernels`` and ``field_kernels``.
 
 The numpy versions in ``match_grids`` and ``branch_and_bound`` stay as the reference
 (``MatcherSettings.kernels = "numpy"``); tests check both agree bit for bit. numba caches
@@ -25,7 +23,7 @@ import heapq
 import numba
 import numpy as np
 
-_MIN_SUM = np.iinfo(np.int64).min
+from core.mapping.cell_kernels import sort_angle, unsorted_points
 
 
 def frozen_view(array: np.ndarray) -> np.ndarray:
@@ -38,72 +36,16 @@ def frozen_view(array: np.ndarray) -> np.ndarray:
 
 @numba.njit(nogil=True, cache=True)
 def _score(level: np.ndarray, rows: np.ndarray, cols: np.ndarray, a: int, dr: int, dc: int) -> int:
-    """Sum over points of level[rows[a] + dr, cols[a] + dc], 0 off the grid."""
+    """Sum over points of level[rows[a] + dr, cols[a] + dc], 0 off the grid: without
+    branches (a read off the grid reads cell 0 and adds nothing), a quarter faster."""
     n_rows, n_cols = level.shape
+    flat = level.reshape(n_rows * n_cols)
     total = 0
     for p in range(rows.shape[1]):
         r, c = rows[a, p] + dr, cols[a, p] + dc
-        if 0 <= r < n_rows and 0 <= c < n_cols:
-            total += level[r, c]
-    return total
-
-
-@numba.njit(nogil=True, cache=True)
-def _partition(
-    rows: np.ndarray,
-    cols: np.ndarray,
-    low: tuple[int, int],
-    high: tuple[int, int],
-    shape_rc: tuple[int, int],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The points of each angle sorted by how their reads fall on the grid ``shape_rc`` at
-    offsets ``low`` to ``high`` (row, col): (bases (angles, n) flat cells at offset zero of
-    the points on the grid at every offset, first; their counts (angles,); rows and cols
-    (angles, n) of the points on it at some offsets, after them; their counts). Points off
-    it at every offset read only zeros and are left out: every sum is the same integer."""
-    n_angles, n = rows.shape
-    bases = np.empty((n_angles, n), dtype=np.int64)
-    edge_rc = np.empty((2, n_angles, n), dtype=np.int64)
-    n_in, n_edge = np.zeros(n_angles, dtype=np.int64), np.zeros(n_angles, dtype=np.int64)
-    spare = np.empty((2, n), dtype=np.int64)
-    for a in range(n_angles):
-        for p in range(n):
-            r, c = rows[a, p], cols[a, p]
-            if r + high[0] < 0 or r + low[0] >= shape_rc[0]:
-                continue
-            if c + high[1] < 0 or c + low[1] >= shape_rc[1]:
-                continue
-            rows_in = r + low[0] >= 0 and r + high[0] < shape_rc[0]
-            if rows_in and c + low[1] >= 0 and c + high[1] < shape_rc[1]:
-                bases[a, n_in[a]] = r * shape_rc[1] + c
-                n_in[a] += 1
-            else:
-                spare[0, n_edge[a]], spare[1, n_edge[a]] = r, c
-                n_edge[a] += 1
-        for e in range(n_edge[a]):
-            edge_rc[0, a, n_in[a] + e], edge_rc[1, a, n_in[a] + e] = spare[0, e], spare[1, e]
-    return bases, n_in, edge_rc, n_edge
-
-
-@numba.njit(nogil=True, cache=True)
-def _sorted_score(
-    grid: np.ndarray,
-    flat: np.ndarray,
-    sorted_points: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
-    a: int,
-    dr: int,
-    dc: int,
-) -> int:
-    """``_score`` of points sorted by ``_partition``: ``grid`` a level, ``flat`` it raveled."""
-    bases, n_in, edge_rc, n_edge = sorted_points
-    n_rows, n_cols = grid.shape
-    offset, total = dr * n_cols + dc, 0
-    for p in range(n_in[a]):
-        total += flat[bases[a, p] + offset]
-    for p in range(n_in[a], n_in[a] + n_edge[a]):
-        r, c = edge_rc[0, a, p] + dr, edge_rc[1, a, p] + dc
-        if 0 <= r < n_rows and 0 <= c < n_cols:
-            total += grid[r, c]
+        inside = (r >= 0) & (r < n_rows) & (c >= 0) & (c < n_cols)
+        value = flat[r * n_cols + c if inside else 0]
+        total += value if inside else 0
     return total
 
 
@@ -136,14 +78,13 @@ def bnb_search(
     grid = (levels.shape[1], levels.shape[2])
     flat = levels.reshape((levels.shape[0], grid[0] * grid[1]))
     far = (shape_r - 1 + shift_r, shape_c - 1 + shift_c)
-    points = _partition(rows, cols, (shift_r, shift_c), far, grid)
+    points = unsorted_points(n_angles, rows.shape[1])
     heap = [(0, 0, 0, 0, 0)]  # (rank, level, angle, row, col): typed by this first entry
     heap.pop()
     for a in range(n_angles):
         for r in range(0, shape_r, size):
             for c in range(0, shape_c, size):
-                bound = _sorted_score(levels[top], flat[top], points, a, r + shift_r, c + shift_c)
-                bound -= penalty[a]
+                bound = _score(levels[top], rows, cols, a, r + shift_r, c + shift_c) - penalty[a]
                 heap.append((_rank(bound, a, r, c, shape_r, shape_c, span), top, a, r, c))
     evaluated = len(heap)
     heapq.heapify(heap)
@@ -156,18 +97,61 @@ def bnb_search(
             return _dive(
                 levels, rows, cols, penalty, (level, a, r, c), (shape_r, shape_c), evaluated
             )
+        if points[1][a] < 0:
+            sort_angle(rows, cols, a, (shift_r, shift_c), far, grid, points)
         half = 1 << (level - 1)
-        for dr in (0, half):
-            for dc in (0, half):
-                rr, cc = r + dr, c + dc
-                if rr < shape_r and cc < shape_c:
-                    kid = _sorted_score(
-                        levels[level - 1], flat[level - 1], points, a, rr + shift_r, cc + shift_c
-                    )
-                    kid -= penalty[a]
-                    rank_kid = _rank(kid, a, rr, cc, shape_r, shape_c, span)
-                    heapq.heappush(heap, (rank_kid, level - 1, a, rr, cc))
-                    evaluated += 1
+        below, right = r + half < shape_r, c + half < shape_c
+        grids = (levels[level - 1], flat[level - 1])
+        kids = _children(grids, points, a, (r + shift_r, c + shift_c, half), below, right)
+        for k in range(4):
+            if (k < 2 or below) and (k % 2 == 0 or right):
+                rr, cc = r + (k >> 1) * half, c + (k & 1) * half
+                rank_kid = _rank(kids[k] - penalty[a], a, rr, cc, shape_r, shape_c, span)
+                heapq.heappush(heap, (rank_kid, level - 1, a, rr, cc))
+                evaluated += 1
+
+
+@numba.njit(nogil=True, cache=True, inline="always")
+def _children(
+    grids: tuple[np.ndarray, np.ndarray],
+    sorted_points: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    a: int,
+    cell: tuple[int, int, int],
+    below: bool,
+    right: bool,
+) -> tuple[int, int, int, int]:
+    """The sums at angle ``a`` of a node's four children on the level below it (``grids``:
+    the level and the level raveled), at level cells ``cell`` (row, col, half) = (r, c),
+    (r, c + half), (r + half, c), (r + half, c + half), in one pass over the sorted points
+    (inlined: a call per expansion measured 8 % of a search); 0 for a child not ``below``
+    or not to the ``right`` inside the window (its reads could leave the grid)."""
+    (grid, flat), (bases, n_in, edge_rc, n_edge) = grids, sorted_points
+    (r0, c0, half), (n_rows, n_cols) = cell, grid.shape
+    base, down = r0 * n_cols + c0, half * n_cols
+    s00, s01, s10, s11 = 0, 0, 0, 0
+    for p in range(n_in[a]):
+        i = bases[a, p] + base
+        s00 += flat[i]
+        if right:
+            s01 += flat[i + half]
+        if below:
+            s10 += flat[i + down]
+            if right:
+                s11 += flat[i + down + half]
+    for p in range(n_edge[a]):
+        er, ec = edge_rc[0, a, p] + r0, edge_rc[1, a, p] + c0
+        for k in range(4):
+            rr, cc = er + (k >> 1) * half, ec + (k & 1) * half
+            if 0 <= rr < n_rows and 0 <= cc < n_cols and (k < 2 or below) and (k % 2 == 0 or right):
+                if k == 0:
+                    s00 += grid[rr, cc]
+                elif k == 1:
+                    s01 += grid[rr, cc]
+                elif k == 2:
+                    s10 += grid[rr, cc]
+                else:
+                    s11 += grid[rr, cc]
+    return s00, s01, s10, s11
 
 
 @numba.njit(nogil=True, cache=True)
@@ -206,48 +190,3 @@ def _dive(
 def _rank(bound: int, a: int, r: int, c: int, shape_r: int, shape_c: int, span: int) -> int:
     """Heap order (smallest first): higher bound first, then the lower key."""
     return -(bound * span + (span - 1 - (a * shape_r + r) * shape_c - c))
-
-
-@numba.njit(nogil=True, cache=True)
-def window_sums(
-    values: np.ndarray, rows: np.ndarray, cols: np.ndarray, offsets_rc: np.ndarray
-) -> np.ndarray:
-    """(angles, k) int64: per angle a and offset k, the sum of ``values`` (uint8 grid) at
-    cells (rows[a] + dr_k, cols[a] + dc_k) of the points, 0 off the grid."""
-    n_rows, n_cols = values.shape
-    sums = np.zeros((rows.shape[0], offsets_rc.shape[0]), dtype=np.int64)
-    if offsets_rc.shape[0] == 0:
-        return sums
-    low = (offsets_rc[:, 0].min(), offsets_rc[:, 1].min())
-    high = (offsets_rc[:, 0].max(), offsets_rc[:, 1].max())
-    points = _partition(rows, cols, low, high, (n_rows, n_cols))
-    flat = values.reshape(n_rows * n_cols)
-    for a in range(rows.shape[0]):
-        for k in range(offsets_rc.shape[0]):
-            sums[a, k] = _sorted_score(values, flat, points, a, offsets_rc[k, 0], offsets_rc[k, 1])
-    return sums
-
-
-@numba.njit(nogil=True, cache=True)
-def cells_of_points(
-    cos_t: np.ndarray,
-    sin_t: np.ndarray,
-    points: np.ndarray,
-    shift_x: float,
-    shift_y: float,
-    resolution_m: float,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Field cells (rows, cols), each (angles, n) int64, of points (n, 2) rotated by each
-    angle (cos_t, sin_t (angles,)) and shifted; the float operations of
-    ``match_grids.point_cells`` in its order, so the cells are the same."""
-    rows = np.empty((cos_t.shape[0], points.shape[0]), dtype=np.int64)
-    cols = np.empty((cos_t.shape[0], points.shape[0]), dtype=np.int64)
-    for a in range(cos_t.shape[0]):
-        c, s = cos_t[a], sin_t[a]
-        for p in range(points.shape[0]):
-            qx, qy = points[p, 0], points[p, 1]
-            x = c * qx - s * qy + shift_x
-            y = s * qx + c * qy + shift_y
-            rows[a, p] = np.int64(np.floor(y / resolution_m))
-            cols[a, p] = np.int64(np.floor(x / resolution_m))
-    return rows, cols

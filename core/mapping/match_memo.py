@@ -3,10 +3,13 @@
 Local maps are immutable and a node is matched many times (its temporal edge, loop
 candidates, every particle), so a map's field and its downsampled query points are made
 once and kept by the map's identity, the least recently used dropped first. Pyramids are
-bounded by their bytes (``LEVELS_BYTES``), not their count. Most maps are searched once:
+bounded by their bytes (``LEVELS_BYTES``) as well as the memo's count. Most maps are searched once:
 on killian_court (10 particles) the three matchers' memos had 13,335 pyramid requests,
 9,937 of them the first for their map and top level; a FIFO of 24 made 10,116 pyramids,
 this memo 9,990 (the same results: a pyramid depends only on its map and top level).
+The front end's memo keeps two of each: its submap changes at every scan, and a new pyramid
+written over a recently freed one (in cache) took 0.15 ms on offices, over one of 32 MB of
+pyramids kept for nothing 0.26 ms.
 """
 
 from __future__ import annotations
@@ -66,7 +69,9 @@ class MapMemo:
             hit = (local_map.points_node, pooled_levels(self.field(local_map), top))
             self.levels_made += 1
             self._levels_used += hit[1].nbytes
-            while self._levels and self._levels_used > self.levels_bytes:
+            while self._levels and (
+                self._levels_used > self.levels_bytes or len(self._levels) >= self.size
+            ):
                 self._levels_used -= self._levels.pop(next(iter(self._levels)))[1].nbytes
         self._levels[key] = hit  # (re)inserted last: the most recently used
         return hit[1]

@@ -19,7 +19,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from core.mapping.front_end import NoFrontEnd, PoseSource
-from core.mapping.local_maps import LocalMap, local_map_from_points, scan_points_base
+from core.mapping.local_maps import (
+    LocalMap,
+    beam_directions,
+    beam_returns_base,
+    local_map_from_points,
+)
 from core.se2 import between
 from core.tours.format import (
     LaserGeometry,
@@ -28,6 +33,8 @@ from core.tours.format import (
     ScanMessage,
     UtteranceMessage,
 )
+
+_Directions = tuple[np.ndarray, np.ndarray]  # a laser's beams: (cos, sin), each (beams,)
 
 
 @dataclass(frozen=True)
@@ -73,7 +80,8 @@ class NodeBuilder:
         self.spacing_m = spacing_m
         self.local_range_m = max_range_m
         self.poses: PoseSource = NoFrontEnd() if poses is None else poses
-        self._geometries: dict[LaserGeometry, tuple[np.ndarray, np.ndarray]] = {}
+        # per laser geometry: its beams' directions and mount, the same for all its scans
+        self._geometries: dict[LaserGeometry, tuple[_Directions, np.ndarray]] = {}
         self._latest_odom: np.ndarray | None = None
         self._last_xy: np.ndarray | None = None
         self._travelled_m = 0.0
@@ -131,10 +139,10 @@ class NodeBuilder:
         laser = scan.geometry(self.laser)
         if laser not in self._geometries:
             mount = np.array([laser.mount.x, laser.mount.y, laser.mount.theta])
-            self._geometries[laser] = (laser.beam_angles_rad(), mount)
-        angles, mount = self._geometries[laser]
+            self._geometries[laser] = (beam_directions(laser.beam_angles_rad()), mount)
+        directions, mount = self._geometries[laser]
         max_range_m = min(self.local_range_m, laser.range_max)
-        return scan_points_base(scan.ranges_m(laser.range_max), angles, mount, max_range_m)
+        return beam_returns_base(scan.ranges_m(laser.range_max), directions, mount, max_range_m)
 
     def _close(self, t_due: float) -> Node | None:
         if self._open is None:

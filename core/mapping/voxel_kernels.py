@@ -3,8 +3,11 @@
 ``local_maps.voxel_downsample`` keeps one point per occupied voxel, the centroid of its
 points, sorted by voxel key. numpy's way is ``np.unique`` (a sort of every point's key)
 and ``np.bincount``; here a hash table groups the points in one pass, in first-seen order,
-and only the distinct keys are sorted. A voxel's sums add its points in input order from
-0.0, as ``np.bincount`` does, so the centroids are the same floats.
+and only the distinct keys are sorted (a radix sort: the keys are distinct, so the order is
+``np.argsort``'s, in a fifth of its time). A voxel's sums add its points in input order
+from 0.0, as ``np.bincount`` does, so the centroids are the same floats. A caller that
+keeps the points' voxels (``voxel_cells``; the front end, whose submap is the same scans
+but one from scan to scan) passes them to ``cell_centroids`` instead of dividing again.
 """
 
 from __future__ import annotations
@@ -20,11 +23,23 @@ _HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)  # Fibonacci hashing
 def voxel_centroids(points: np.ndarray, voxel_m: float) -> np.ndarray:
     """One centroid per occupied voxel of points (n, 2) float64, n > 0, sorted by the key
     floor(x / voxel) * (y cells) + floor(y / voxel) (x-major); (m, 2) float64."""
-    n = points.shape[0]
-    cells = np.empty((n, 2), dtype=np.int64)
-    for i in range(n):
+    return cell_centroids(points, voxel_cells(points, voxel_m))
+
+
+@numba.njit(nogil=True, cache=True)
+def voxel_cells(points: np.ndarray, voxel_m: float) -> np.ndarray:
+    """The voxel (floor(x / voxel), floor(y / voxel)) of each point (n, 2), int64 (n, 2)."""
+    cells = np.empty((points.shape[0], 2), dtype=np.int64)
+    for i in range(points.shape[0]):
         cells[i, 0] = np.int64(np.floor(points[i, 0] / voxel_m))
         cells[i, 1] = np.int64(np.floor(points[i, 1] / voxel_m))
+    return cells
+
+
+@numba.njit(nogil=True, cache=True)
+def cell_centroids(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """``voxel_centroids`` of points (n, 2), n > 0, whose voxels ``voxel_cells`` gave."""
+    n = points.shape[0]
     low_x, low_y, high_y = cells[0, 0], cells[0, 1], cells[0, 1]
     for i in range(n):
         low_x, low_y = min(low_x, cells[i, 0]), min(low_y, cells[i, 1])
@@ -38,13 +53,36 @@ def voxel_centroids(points: np.ndarray, voxel_m: float) -> np.ndarray:
         sums[g, 0] += points[i, 0]
         sums[g, 1] += points[i, 1]
         counts[g] += 1
-    order = np.argsort(keys)
+    order = _distinct_order(keys)
     out = np.empty((m, 2))
     for k in range(m):
         g = order[k]
         out[k, 0] = sums[g, 0] / counts[g]
         out[k, 1] = sums[g, 1] / counts[g]
     return out
+
+
+@numba.njit(nogil=True, cache=True)
+def _distinct_order(keys: np.ndarray) -> np.ndarray:
+    """The permutation sorting distinct keys (m,) >= 0 ascending (``np.argsort``'s, the
+    keys being distinct): least significant digit first, 8 bits a pass, stable."""
+    m = keys.shape[0]
+    order, spare = np.arange(m), np.empty(m, dtype=np.int64)
+    largest = keys.max() if m else 0
+    shift = 0
+    while (largest >> shift) > 0:
+        counts = np.zeros(257, dtype=np.int64)
+        for k in range(m):
+            counts[((keys[order[k]] >> shift) & 255) + 1] += 1
+        for d in range(256):
+            counts[d + 1] += counts[d]
+        for k in range(m):
+            digit = (keys[order[k]] >> shift) & 255
+            spare[counts[digit]] = order[k]
+            counts[digit] += 1
+        order, spare = spare, order
+        shift += 8
+    return order
 
 
 @numba.njit(nogil=True, cache=True)

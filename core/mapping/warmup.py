@@ -16,7 +16,13 @@ import functools
 import numpy as np
 
 from core.config import MatcherSettings
-from core.mapping.local_maps import LocalMap, voxel_downsample
+from core.mapping.local_maps import (
+    LocalMap,
+    scan_points_base,
+    voxel_downsample,
+    voxel_keys,
+    voxel_union,
+)
 from core.mapping.scan_matching import ScanMatcher
 
 _WINDOW = (0.1, 0.1, 0.05)  # m, m, rad: a few cells and angle steps
@@ -33,6 +39,8 @@ def _warm_once(config: MatcherSettings) -> None:
     walls = _room_points()
     matcher = ScanMatcher(config, memo_size=2)
     reference = LocalMap(voxel_downsample(walls, config.resolution_m))
+    voxel_union([(walls, voxel_keys(walls, config.resolution_m))])  # the front end's submap
+    scan_points_base(np.hypot(walls[:, 0], walls[:, 1]), np.arange(len(walls)), np.zeros(3), 9.0)
     query = LocalMap(walls[::2] + [0.02, -0.01])
     result = matcher.match(reference, query, np.zeros(3), _WINDOW, _WINDOW[2])
     matcher.refine(reference, query, result)

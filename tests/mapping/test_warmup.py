@@ -12,12 +12,14 @@ import sys
 SCRIPT = """
 import itertools, json
 from core.config import EngineConfig
-from core.mapping import field_kernels, match_kernels, refinement_kernels, voxel_kernels
+from core.mapping import cell_kernels, field_kernels, match_kernels, refinement_kernels
+from core.mapping import beam_kernels, voxel_kernels
 from core.mapping.engine import Engine
 from core.tours.io import TourReader
 from core.tours.samples import resolve_tour
-kernels = (voxel_kernels.voxel_centroids, field_kernels.stamp_points,
-           match_kernels.cells_of_points, match_kernels.bnb_search, match_kernels.window_sums,
+kernels = (voxel_kernels.voxel_centroids, voxel_kernels.voxel_cells, voxel_kernels.cell_centroids,
+           beam_kernels.beam_points, field_kernels.stamp_points,
+           cell_kernels.cells_of_points, match_kernels.bnb_search, cell_kernels.window_sums,
            refinement_kernels.bilinear, refinement_kernels.pose_jacobian)
 signatures = lambda: [[str(s) for s in kernel.signatures] for kernel in kernels]
 with TourReader(resolve_tour("stata_floor1")) as reader:
