@@ -92,10 +92,10 @@ class PoseGraph:
     def _update(self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values) -> None:
         self._isam.update(graph, values)
         self._relatives = {}
-        # getDelta() back-substitutes now, exactly as calculateEstimate() would (iSAM2's
-        # delta is lazy, and its wildfire makes one solve over two updates differ from two);
-        # retracting every node waits until a pose is read (the estimate after a loop
-        # closure is often never read before the next node)
+        # getDelta() back-substitutes now, exactly as calculateEstimate() would: iSAM2's
+        # delta is lazy, and with its wildfire threshold one back-substitution after two
+        # updates is not the same floats as one after each. Retracting every node waits
+        # until a pose is read (after a loop closure, often not before the next node).
         self._isam.getDelta()
         self._count += values.size()
         self._fresh = False
@@ -185,10 +185,11 @@ class PoseGraph:
             group.sort()
             keys = gtsam.KeyVector([*group, j])
             joint = np.asarray(self._isam.jointMarginalCovariance(keys).fullMatrix())
-            at = [*range(3 * len(group), 3 * len(group) + 3)]
+            last = slice(3 * len(group), 3 * len(group) + 3)
             for n, i in enumerate(group):
-                rows = [3 * n, 3 * n + 1, 3 * n + 2, *at]
-                block = joint[np.ix_(rows, rows)]
+                own, block = slice(3 * n, 3 * n + 3), np.empty((6, 6))
+                block[:3, :3], block[:3, 3:] = joint[own, own], joint[own, last]
+                block[3:, :3], block[3:, 3:] = joint[last, own], joint[last, last]
                 self._relatives[(i, j)] = self._relative(i, j, block)
 
     def _relative(
