@@ -35,7 +35,7 @@ import numpy as np
 from core.config import FrontEndSettings, MatcherSettings, OdometryModel
 from core.mapping.covariances import chained, odometry_covariance, to_tangent
 from core.mapping.local_maps import LocalMap, voxel_keys, voxel_union
-from core.mapping.scan_matching import ScanMatcher
+from core.mapping.scan_matching import MatchResult, ScanMatcher
 from core.mapping.warmup import warm
 from core.se2 import between, compose, transform_points, wrap_angle
 
@@ -150,19 +150,18 @@ class FrontEnd:
             return
         s = self.settings
         window = (s.window_m, s.window_m, s.window_rad)
-        result = self.matcher.match(self._reference, query, self._pose, window, s.heading_sigma_rad)
+        # covariances only for the match kept: not for a rejected one, nor one widened
+        result = self._search(query, window)
         innovation = between(self._pose, result.pose)
         if s.widen_factor > 1.0 and _on_edge(innovation, window):
             k = s.widen_factor
-            wide = (window[0] * k, window[1] * k, window[2] * k)
-            result = self.matcher.match(
-                self._reference, query, self._pose, wide, s.heading_sigma_rad
-            )
+            result = self._search(query, (window[0] * k, window[1] * k, window[2] * k))
             innovation = between(self._pose, result.pose)
             self.widened += 1
         if result.score < s.min_score:
             self._reject(points_base, predicted_cov)
             return
+        result = self.matcher.with_covariance(self._reference, query, result)
         self.matched += 1
         self._rejected_run = 0
         # the match in the predicted pose's tangent space, fused with the odometry prior
@@ -172,6 +171,11 @@ class FrontEnd:
         step = gain @ innovation
         step[2] = wrap_angle(step[2])
         self._accept(compose(self._pose, step), points_base, fused_cov)
+
+    def _search(self, query: LocalMap, window: tuple[float, float, float]) -> MatchResult:
+        assert self._pose is not None and self._reference is not None
+        sigma = self.settings.heading_sigma_rad
+        return self.matcher.match(self._reference, query, self._pose, window, sigma, False)
 
     def _reject(self, points_base: np.ndarray, predicted_cov: np.ndarray) -> None:
         """A scan the submap does not confirm: the prediction stands; the scan joins the

@@ -9,9 +9,10 @@ angles prior_theta + k * angle_step and translations prior_xy + (i, j) * resolut
 max-pooled pyramid (``core.mapping.branch_and_bound``); ``exhaustive_match`` scores every
 pose of the same window. Both return the same pose and score: ties go to the lowest
 (angle, row, col) index, the order in which the exhaustive search lists poses. The
-covariance follows Olson 2009: the spread of poses near the optimum weighted by
-exp((score - best) / temperature), plus the quantization floor. Parameters come from
-``core.config.MatcherSettings``, the matcher section of the engine's config.
+covariance follows Olson 2009 (``core.mapping.match_covariance``): the spread of poses near
+the optimum weighted by exp((score - best) / temperature), plus the quantization floor.
+Parameters come from ``core.config.MatcherSettings``, the matcher section of the engine's
+config.
 
 With ``heading_sigma_rad`` the search maximizes the score plus the log of a Gaussian prior
 on the heading around the prior pose's, in the units that covariance uses (score /
@@ -22,7 +23,6 @@ first angle by the tie rule. The reported score is the match's own.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -32,12 +32,8 @@ from core.config import MatcherSettings
 from core.errors import SemanticMapsError
 from core.mapping.branch_and_bound import Optimum, branch_and_bound
 from core.mapping.local_maps import LocalMap
-from core.mapping.match_grids import (
-    FIELD_SCALE,
-    LikelihoodField,
-    all_field_sums,
-    point_cells,
-)
+from core.mapping.match_covariance import match_covariance
+from core.mapping.match_grids import FIELD_SCALE, LikelihoodField, all_field_sums, point_cells
 from core.mapping.match_memo import MapMemo
 from core.mapping.refinement import refine_pose
 from core.se2 import PoseLike, as_pose, wrap_angle
@@ -126,6 +122,22 @@ class ScanMatcher:
         )
         pose.flags.writeable = False
         return replace(result, pose=pose)
+
+    def with_covariance(
+        self, reference: LocalMap, query: LocalMap, result: MatchResult
+    ) -> MatchResult:
+        """``result``, from ``match`` without its covariance, with the covariance ``match``
+        would have given it: a caller that may discard the match (too low a score, an
+        optimum on the window's edge) computes it only for the matches it keeps."""
+        covariance = match_covariance(
+            self._memo.field(reference),
+            self._memo.points(query),
+            result.pose,
+            result.angular_step_rad,
+            self.config,
+        )
+        covariance.flags.writeable = False
+        return replace(result, covariance=covariance)
 
     def can_match(self, reference: LocalMap, query: LocalMap) -> bool:
         """Whether both maps have enough points to match (outdoors they may have none)."""
@@ -238,7 +250,7 @@ def _result(
     pose = search.pose(found.angle, found.row, found.col, config.resolution_m)
     score = found.best_sum / (FIELD_SCALE * len(points_query))
     covariance = (
-        _covariance(field, points_query, pose, search.angle_step, config)
+        match_covariance(field, points_query, pose, search.angle_step, config)
         if with_covariance
         else np.full((3, 3), np.nan)
     )
@@ -252,49 +264,3 @@ def _result(
         bool(score >= config.min_score),
         search.angle_step,
     )
-
-
-def _covariance(
-    field: LikelihoodField,
-    points_query: np.ndarray,
-    pose: np.ndarray,
-    angle_step: float,
-    config: MatcherSettings,
-) -> np.ndarray:
-    """Olson-style moments of exp((score - best) / T) over a grid of poses around pose."""
-    res = config.resolution_m
-    stride_t = max(1, round(config.covariance_half_m / res / 4))
-    stride_a = max(1, round(config.covariance_half_rad / angle_step / 3))
-    d_theta = stride_a * angle_step * _COVARIANCE_ANGLES
-    points = points_query[:: max(1, len(points_query) // config.covariance_points)]
-    compiled = config.kernels == "compiled"
-    rows, cols = point_cells(field, points, pose[2] + d_theta, pose[:2], compiled)
-    offsets_rc, samples_xy = _covariance_grid(stride_t, res)
-    scores = all_field_sums(field, rows, cols, offsets_rc, compiled) / (FIELD_SCALE * len(points))
-    weights = np.exp((scores - scores.max()) / config.covariance_temperature).ravel()
-    samples = np.column_stack([samples_xy, np.repeat(d_theta, len(offsets_rc))])
-    mean = weights @ samples / weights.sum()
-    centred = samples - mean
-    spread = (centred * weights[:, None]).T @ centred / weights.sum()
-    floor = np.diag([res**2 / 12.0, res**2 / 12.0, angle_step**2 / 12.0])
-    return spread + floor
-
-
-_COVARIANCE_ANGLES = np.arange(-3, 4)
-
-
-@functools.lru_cache(maxsize=16)
-def _covariance_grid(stride_cells: int, resolution_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """The covariance's offsets (81, 2) in cells (row, col), their (x, y) in metres tiled
-    over its 7 angles (567, 2): the same for every match; shared, never written."""
-    cells = stride_cells * np.arange(-4, 5)
-    grid_r, grid_c = np.meshgrid(cells, cells, indexing="ij")
-    offsets_rc = np.stack([grid_r.ravel(), grid_c.ravel()], axis=1)
-    samples_xy = np.column_stack(
-        [
-            np.tile(offsets_rc[:, 1] * resolution_m, len(_COVARIANCE_ANGLES)),
-            np.tile(offsets_rc[:, 0] * resolution_m, len(_COVARIANCE_ANGLES)),
-        ]
-    )
-    offsets_rc.flags.writeable = samples_xy.flags.writeable = False
-    return offsets_rc, samples_xy

@@ -64,12 +64,13 @@ def temporal_measurement(
     window = (settings.temporal_window_m, settings.temporal_window_m, settings.temporal_window_rad)
     if not matcher.can_match(previous.local_map, node.local_map):
         return Constraint(previous.id, node.id, T_odom, odometry_cov)
-    result = matcher.match(previous.local_map, node.local_map, T_odom, window)
+    maps = (previous.local_map, node.local_map)
+    result = matcher.match(*maps, T_odom, window, with_covariance=False)  # for a kept match
     if result.score < settings.min_temporal_score or on_window_edge(
         result, T_odom, window, matcher
     ):
         return Constraint(previous.id, node.id, T_odom, odometry_cov)
-    result = matcher.refine(previous.local_map, node.local_map, result)
+    result = matcher.refine(*maps, matcher.with_covariance(*maps, result))
     pose = np.asarray(result.pose, dtype=float)
     floor = np.diag([odometry.floor_var, odometry.floor_var, odometry.floor_var / 10])
     return Constraint(
