@@ -46,6 +46,8 @@ logger = logging.getLogger(__name__)
 # wrong pose, it pulls the next scans' matches after it: on MIT CSAIL one rejected scan
 # predicted by odometry 10 degrees off turned the rest of the trajectory by 17 degrees.
 REJECTED_BEFORE_INSERT = 3
+_IDENTITY = np.eye(3)
+_IDENTITY.flags.writeable = False
 
 
 class PoseSource(Protocol):
@@ -167,7 +169,7 @@ class FrontEnd:
         # the match in the predicted pose's tangent space, fused with the odometry prior
         match_cov = to_tangent(result.covariance, float(self._pose[2]))
         gain = predicted_cov @ np.linalg.inv(predicted_cov + match_cov)
-        fused_cov = (np.eye(3) - gain) @ predicted_cov
+        fused_cov = (_IDENTITY - gain) @ predicted_cov
         step = gain @ innovation
         step[2] = wrap_angle(step[2])
         self._accept(compose(self._pose, step), points_base, fused_cov)

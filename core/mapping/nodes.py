@@ -25,7 +25,7 @@ from core.mapping.local_maps import (
     beam_returns_base,
     local_map_from_points,
 )
-from core.se2 import between
+from core.se2 import compose, inverse
 from core.tours.format import (
     LaserGeometry,
     Message,
@@ -64,6 +64,10 @@ class _OpenNode:
     scans: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
     scan_t: list[float] = field(default_factory=list)
     utterances: list[UtteranceMessage] = field(default_factory=list)
+    T_node_odom: np.ndarray = field(init=False)  # the inverse, for every scan's between()
+
+    def __post_init__(self) -> None:
+        self.T_node_odom = inverse(self.T_odom_node)
 
 
 class NodeBuilder:
@@ -130,7 +134,8 @@ class NodeBuilder:
                 scan.t, pose, self._travelled_m, step_covariance, utterances=self._pending
             )
             self._pending = []
-        self._open.scans.append((points_base, between(self._open.T_odom_node, pose)))
+        T_node_scan = compose(self._open.T_node_odom, pose)  # between(T_odom_node, pose)
+        self._open.scans.append((points_base, T_node_scan))
         self._open.scan_t.append(scan.t)
 
     def _points_base(self, scan: ScanMessage) -> np.ndarray:

@@ -23,6 +23,8 @@ from core.mapping.refinement_kernels import bilinear, pose_jacobian
 
 ITERATIONS = 10
 DAMPING = 1e-3  # Levenberg term, of the mean curvature: a corridor's free axis stays put
+_IDENTITY = np.eye(3)
+_IDENTITY.flags.writeable = False
 
 
 def interpolated(field: LikelihoodField, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -92,9 +94,9 @@ def refine_pose(
         c, s = math.cos(current[2]), math.sin(current[2])
         jacobian = pose_jacobian(gradient, points, c, s)
         hessian = jacobian.T @ jacobian
-        hessian += (DAMPING * np.trace(hessian) / 3 + 1e-12) * np.eye(3)
+        hessian += (DAMPING * np.trace(hessian) / 3 + 1e-12) * _IDENTITY
         step = np.linalg.solve(hessian, jacobian.T @ (1.0 - value))
-        if not np.all(np.isfinite(step)):
+        if not np.isfinite(step).all():
             break
         current = current + step
     if mean_value(field, points, current) > best_value:
