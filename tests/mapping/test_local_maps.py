@@ -12,10 +12,14 @@ from core.errors import SemanticMapsError
 from core.mapping.local_maps import (
     LocalMap,
     LocalMapError,
+    beam_directions,
+    beam_returns_base,
     build_local_map,
     rasterize_points,
+    scan_points_base,
     voxel_downsample,
 )
+from core.se2 import transform_points
 
 BEAMS_RAD = np.radians(np.arange(-90.0, 91.0, 1.0))
 
@@ -41,6 +45,22 @@ def test_missing_short_and_far_returns_are_dropped() -> None:
         [(ranges, (0.0, 0.0, 0.0))], angles, (0.0, 0.0, 0.0), max_range_m=30.0, voxel_m=0.01
     )
     assert sorted(np.round(local_map.points_node[:, 0], 1)) == [5.0, 29.9]
+
+
+def test_returns_are_the_floats_of_the_per_scan_numpy_formula() -> None:
+    # what scan_points_base computed before the beams' directions were kept per laser
+    rng = np.random.default_rng(2)
+    angles = -2.0 + 0.0061 * np.arange(683)
+    directions = beam_directions(angles)
+    for _ in range(50):
+        ranges = rng.uniform(-1.0, 35.0, 683)
+        ranges[rng.random(683) < 0.2] = np.nan
+        valid = np.isfinite(ranges) & (ranges > 0.0) & (ranges < 30.0)
+        r, a = ranges[valid], angles[valid]
+        before = transform_points(np.stack([r * np.cos(a), r * np.sin(a)], axis=1), (0.1, 0, 0.2))
+        after = beam_returns_base(ranges, directions, (0.1, 0.0, 0.2), 30.0)
+        assert after.tobytes() == before.tobytes()
+        assert scan_points_base(ranges, angles, (0.1, 0.0, 0.2), 30.0).tobytes() == before.tobytes()
 
 
 def test_many_scans_of_one_wall_stay_one_voxel_thick() -> None:

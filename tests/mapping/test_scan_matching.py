@@ -184,6 +184,10 @@ def test_a_match_without_covariance_finds_the_same_pose_and_score(l_room_pair) -
     lean = matcher.match(reference, query, truth + [0.1, -0.1, 0.03], window, None, False)
     assert np.array_equal(full.pose, lean.pose) and full.score == lean.score
     assert np.all(np.isnan(lean.covariance)) and np.all(np.isfinite(full.covariance))
+    # the covariance added later is the one the full match gives, bit for bit
+    later = matcher.with_covariance(reference, query, lean)
+    assert later.covariance.tobytes() == full.covariance.tobytes()
+    assert np.array_equal(later.pose, full.pose) and not later.covariance.flags.writeable
 
 
 def test_a_prior_far_outside_the_window_scores_low(l_room_pair) -> None:

@@ -10,7 +10,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from core.config import EngineConfig
-from core.mapping.local_maps import reference_voxel_downsample, voxel_downsample
+from core.mapping.local_maps import (
+    reference_voxel_downsample,
+    voxel_downsample,
+    voxel_keys,
+    voxel_union,
+)
 from core.mapping.nodes import NodeBuilder
 from core.se2 import transform_points
 from core.tours.format import ScanMessage
@@ -53,6 +58,17 @@ def test_any_points_downsample_as_the_reference(points, voxel_m: float, repeats:
     # repeats put many points in one voxel (sums of several) and keys in many hash slots
     array = np.array(points * (1 + repeats), dtype=np.float64)
     assert _same(array, voxel_m)
+
+
+@pytest.mark.parametrize("voxel_m", [0.05, 0.3])
+def test_a_union_of_point_sets_with_their_voxels_downsamples_as_their_concatenation(
+    voxel_m: float,
+) -> None:
+    rng = np.random.default_rng(11)
+    parts = [rng.uniform(-3.0, 3.0, (int(rng.integers(0, 60)), 2)) for _ in range(20)]
+    union = voxel_union([(part, voxel_keys(part, voxel_m)) for part in parts])
+    assert union.tobytes() == voxel_downsample(np.concatenate(parts), voxel_m).tobytes()
+    assert voxel_union([(np.zeros((0, 2)), voxel_keys(np.zeros((0, 2)), voxel_m))]).shape == (0, 2)
 
 
 def test_one_point_empty_input_and_voxel_edges() -> None:
