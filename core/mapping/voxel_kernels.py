@@ -28,11 +28,19 @@ def voxel_centroids(points: np.ndarray, voxel_m: float) -> np.ndarray:
 
 @numba.njit(nogil=True, cache=True)
 def voxel_cells(points: np.ndarray, voxel_m: float) -> np.ndarray:
-    """The voxel (floor(x / voxel), floor(y / voxel)) of each point (n, 2), int64 (n, 2)."""
-    cells = np.empty((points.shape[0], 2), dtype=np.int64)
-    for i in range(points.shape[0]):
-        cells[i, 0] = np.int64(np.floor(points[i, 0] / voxel_m))
-        cells[i, 1] = np.int64(np.floor(points[i, 1] / voxel_m))
+    """The voxel (floor(x / voxel), floor(y / voxel)) of each point (n, 2), int64 (n, 2);
+    the coordinates read apart first, so the divisions run in vector registers."""
+    n = points.shape[0]
+    xs, ys = np.empty(n), np.empty(n)
+    for i in range(n):
+        xs[i], ys[i] = points[i, 0], points[i, 1]
+    cells_x, cells_y = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    for i in range(n):
+        cells_x[i] = np.int64(np.floor(xs[i] / voxel_m))
+        cells_y[i] = np.int64(np.floor(ys[i] / voxel_m))
+    cells = np.empty((n, 2), dtype=np.int64)
+    for i in range(n):
+        cells[i, 0], cells[i, 1] = cells_x[i], cells_y[i]
     return cells
 
 
