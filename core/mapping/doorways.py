@@ -8,7 +8,8 @@ its gaps that is short, as a door is: the free space along the wall just past it
 sides, is wider than the gap (``WIDENING``), where a room or a hallway opens up. The two
 ends then lie on two sides of a wall, in two places. A hallway that narrows in a step has
 the same gap between the step's ends, but past it the narrow part runs on as wide as the
-gap: that is the mouth of a narrower hallway, not a door.
+gap: that is the mouth of a narrower hallway, not a door. Nor is a wall within ``PAST_M``
+of an end: that end stands at the wall, not past it.
 
 What the clearance along the way (the distance to the nearest point) takes for doors is not
 a wall across the way: a hallway that narrows keeps its walls along the way, a pillar or a
@@ -79,14 +80,17 @@ class Occupancy:
         return self.free_run_m(xy, along, DOOR_M) + self.free_run_m(xy, -along, DOOR_M)
 
     def door_at(self, segment: np.ndarray, a_xy: np.ndarray, b_xy: np.ndarray) -> bool:
-        """Whether the way a–b, crossing the wall ``segment (4,)``, goes through its points
-        or through a gap the free space widens past on both sides (module text)."""
+        """Whether the way a–b, crossing the wall ``segment (4,)`` farther than ``PAST_M``
+        from both ends, goes through its points or through a gap the free space widens
+        past on both sides (module text)."""
         p, q = segment[:2], segment[2:]
         along = (q - p) / np.hypot(*(q - p))
         normal = np.array([-along[1], along[0]])
         way = b_xy - a_xy
         # where the way meets the wall: a + t (b - a) = p + s (q - p)
         t = _cross(p - a_xy, q - p) / _cross(way, q - p)
+        if min(t, 1.0 - t) * np.hypot(*way) < PAST_M:
+            return False  # an end stands at the wall (its pose is known to decimetres)
         at = a_xy + t * way
         gap = self.width_m(at, along)
         sides = [self.width_m(at + side * PAST_M * normal, along) for side in (1.0, -1.0)]

@@ -65,6 +65,12 @@ def test_a_way_through_a_wall_leaves_the_place() -> None:
     assert doorway_between(room_with_door(0.9), xy(11.5, 1.0), xy(7.0, 2.0))
 
 
+def test_an_end_standing_at_a_wall_is_not_past_it() -> None:
+    walls = room_with_door(0.9)
+    assert not doorway_between(walls, xy(6.0, 2.0), xy(10.3, 3.0))  # 0.3 m past its face
+    assert doorway_between(walls, xy(6.0, 2.0), xy(10.8, 3.0))
+
+
 def test_a_hallway_that_narrows_is_one_place() -> None:
     # 4 m wide for 6 m, then 1.4 m wide for 5 m, then 4 m again: the clearance along its
     # middle falls from 2 m to 0.7 m and back, but its walls run along the way

@@ -58,5 +58,5 @@ def test_ways_within_a_region_are_rarely_doorways_and_less_often_than_between(
         doors[region[i] == region[j]].append(doorway_between(near, a_xy, b_xy))
     within, between = np.mean(doors[True]), np.mean(doors[False])
     assert len(doors[True]) > 1000 and len(doors[False]) > 300
-    assert within < 0.05  # measured 0.023
-    assert between > 1.5 * within  # measured 0.058
+    assert within < 0.05  # measured 0.018
+    assert between > 1.5 * within  # measured 0.056
