@@ -3,25 +3,19 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from core.config import EngineConfig, MatcherSettings
-from core.mapping.front_end import FrontEnd
+from core.config import MatcherSettings
 from core.mapping.local_maps import LocalMap
 from core.mapping.loop_closure import LoopClosureVerifier, to_reference, to_tangent
 from core.mapping.map_consistency import seen_space, violation_share
-from core.mapping.nodes import Node, NodeBuilder
+from core.mapping.nodes import Node
 from core.mapping.pose_graph import Constraint, PoseGraph
 from core.mapping.proposals import Candidate
 from core.mapping.scan_matching import MatchResult, ScanMatcher
 from core.se2 import between
-from core.tours.io import TourReader
-from core.tours.log_readers.conversion import convert_log
-
-DATA = Path(__file__).parents[1] / "data"
 
 
 def corridor_points(doors_every_m: float = 4.0, half_length_m: float = 10.0) -> np.ndarray:
@@ -106,20 +100,6 @@ def test_covariance_frames_round_trip() -> None:
     )
     rotated = to_reference(np.diag([4.0, 1.0, 0.1]), math.pi / 2)
     np.testing.assert_allclose(rotated, np.diag([1.0, 4.0, 0.1]), atol=1e-12)
-
-
-@pytest.fixture(scope="module")
-def aces_nodes(tmp_path_factory: pytest.TempPathFactory) -> list[Node]:
-    """Nodes every 0.5 m over the real ACES excerpt, placed by the front end: the robot
-    drives 1 m, turns about 130 degrees, and drives on."""
-    tour = tmp_path_factory.mktemp("aces") / "aces_head.jsonl"
-    convert_log(DATA / "aces_head.clf", tour)
-    config = EngineConfig()
-    with TourReader(tour) as reader:
-        front_end = FrontEnd(config.front_end, config.matcher, config.odometry)
-        builder = NodeBuilder(reader.header.laser, 0.5, config.local_map_max_range_m, front_end)
-        nodes = [node for message in reader for node in builder.feed(message)]
-    return nodes
 
 
 def chained_graph(nodes: list[Node], sigma_m: float = 0.2, sigma_rad: float = 0.05) -> PoseGraph:

@@ -5,16 +5,14 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from core.config import EngineConfig, MatcherSettings
 from core.mapping.engine import Engine
-from core.mapping.front_end import FrontEnd
 from core.mapping.loop_closure import LoopClosureVerifier
-from core.mapping.nodes import Node, NodeBuilder
+from core.mapping.nodes import Node
 from core.mapping.pose_graph import Constraint, PoseGraph
 from core.mapping.proposals import Candidate
 from core.mapping.scan_matching import ScanMatcher, exhaustive_match
@@ -22,22 +20,7 @@ from core.mapping.search_lattice import Box, Lattice
 from core.mapping.verification import _search_group, search_box, verify_all
 from core.se2 import between
 from core.tours.io import TourReader
-from core.tours.log_readers.conversion import convert_log
 from core.tours.samples import resolve_tour
-
-DATA = Path(__file__).parents[1] / "data"
-
-
-@pytest.fixture(scope="module")
-def aces_nodes(tmp_path_factory: pytest.TempPathFactory) -> list[Node]:
-    """Nodes every 0.5 m over the real ACES excerpt, placed by the front end."""
-    tour = tmp_path_factory.mktemp("aces") / "aces_head.jsonl"
-    convert_log(DATA / "aces_head.clf", tour)
-    config = EngineConfig()
-    with TourReader(tour) as reader:
-        front_end = FrontEnd(config.front_end, config.matcher, config.odometry)
-        builder = NodeBuilder(reader.header.laser, 0.5, config.local_map_max_range_m, front_end)
-        return [node for message in reader for node in builder.feed(message)]
 
 
 def verifier() -> LoopClosureVerifier:
