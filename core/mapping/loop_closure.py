@@ -50,11 +50,12 @@ SUBMAP_NEIGHBOURS = 1
 SUBMAP_MEMO = 512  # submaps kept (old and new roles of the most recent nodes)
 SEARCH_MEMO = 4096  # searches kept (pair and lattice region; a node runs at most tens)
 # Branch-and-bound nodes a node's verification searches score at most (``verification``:
-# the likeliest pairs first, the rest deferred to the next node): two searches at the
-# matcher's own per-search budget, about 30 ms here (0.3 ms per 1,000 nodes). corridors'
-# node 201 (seed 0, 10 particles) ran 9 wide searches of 13,000-48,000 nodes, 275,000 in
-# all; an intel search scores 1,600 (median). None: no bound.
-VERIFICATION_BUDGET_NODES: int | None = 2 * SEARCH_BUDGET_NODES
+# the likeliest pairs first, the rest deferred to the next node): five searches at the
+# matcher's own per-search budget, about 60 ms on this machine. Corridors' worst nodes ran
+# 8-10 wide misses (most at that per-search budget), killian_court's 15-18; intel's
+# searches score 1,600 nodes each (median), 50,000 at most (seed 0, 10 particles).
+# None: no bound.
+VERIFICATION_BUDGET_NODES: int | None = 5 * SEARCH_BUDGET_NODES
 
 
 @dataclass(frozen=True)
