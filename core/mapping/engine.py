@@ -180,7 +180,7 @@ class Engine:
         for the next node, where it goes first, and is dropped if it must wait again."""
         waited = {c for waiting in self._deferred for c in waiting}
         graphs = [particle.pose_graph for particle in self.particles]
-        budget = self.verifier.budget_nodes
+        budget = self.verifier.searches_per_node
         verdicts = verify_all(self.verifier, [*zip(graphs, candidates)], self.nodes, budget, waited)
         self._deferred = [[c for c in late if c not in waited] for late in verdicts.deferred]
         return verdicts.measurements

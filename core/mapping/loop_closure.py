@@ -30,7 +30,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.config import MatcherSettings
-from core.mapping.branch_and_bound import SEARCH_BUDGET_NODES
 from core.mapping.covariances import to_reference, to_tangent
 from core.mapping.local_maps import LocalMap, merged_map
 from core.mapping.map_consistency import SeenSpace, seen_space, violation_share
@@ -49,13 +48,12 @@ from core.se2 import between, wrap_angle
 SUBMAP_NEIGHBOURS = 1
 SUBMAP_MEMO = 512  # submaps kept (old and new roles of the most recent nodes)
 SEARCH_MEMO = 4096  # searches kept (pair and lattice region; a node runs at most tens)
-# Branch-and-bound nodes a node's verification searches score at most (``verification``:
-# the likeliest pairs first, the rest deferred to the next node): five searches at the
-# matcher's own per-search budget, about 60 ms on this machine. Corridors' worst nodes ran
-# 8-10 wide misses (most at that per-search budget), killian_court's 15-18; intel's
-# searches score 1,600 nodes each (median), 50,000 at most (seed 0, 10 particles).
-# None: no bound.
-VERIFICATION_BUDGET_NODES: int | None = 5 * SEARCH_BUDGET_NODES
+# Searches a node's verification runs at most (``verification``: the likeliest pairs first,
+# the rest deferred to the next node). A wide search that misses takes 10-25 ms on this
+# machine: six keep a node's verification near 100 ms where corridors' and killian_court's
+# worst nodes ran 8-18 (seed 0, 10 particles); a node of the sample tours runs 1.3-3.4 on
+# average. None: no bound.
+SEARCHES_PER_NODE: int | None = 6
 
 
 @dataclass(frozen=True)
@@ -105,7 +103,7 @@ class LoopClosureVerifier:
         settings: MatcherSettings,
         gate: float,
         submap_neighbours: int = SUBMAP_NEIGHBOURS,
-        budget_nodes: int | None = VERIFICATION_BUDGET_NODES,
+        searches_per_node: int | None = SEARCHES_PER_NODE,
     ) -> None:
         self.matcher = matcher
         coarse_m = settings.coarse_resolution_m
@@ -114,7 +112,7 @@ class LoopClosureVerifier:
         self.settings = settings
         self.gate = gate
         self.submap_neighbours = submap_neighbours
-        self.budget_nodes = budget_nodes  # per node, of all searches
+        self.searches_per_node = searches_per_node
         self.searches: RecentMemo[tuple, Searched] = RecentMemo(SEARCH_MEMO)  # verification's
         self._seen: dict[int, SeenSpace] = {}
         self._violations: RecentMemo[tuple[int, int, bytes], float] = RecentMemo(4096)
@@ -124,7 +122,6 @@ class LoopClosureVerifier:
         # every other edge)
         self.measured: dict[tuple[int, int], tuple[np.ndarray, float]] = {}
         self.matches_run = 0
-        self.search_nodes = 0  # branch-and-bound nodes scored by all searches
 
     def window(self, covariance_ref: np.ndarray, limit_m: float) -> tuple[float, float, float]:
         """Half-widths (x m, y m, theta rad): ``loop_window_sigmas`` sigmas, clamped."""

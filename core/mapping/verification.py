@@ -22,12 +22,11 @@ make a node's worst case. Here each pair's regions are searched once, over their
 
 Distinct pairs still add up where the pose uncertainty is wide (a long corridor before the
 loop closes: every particle draws other old nodes, each a 12 m search that misses). A
-node's searches score at most ``budget`` branch-and-bound nodes in all
-(``loop_closure.VERIFICATION_BUDGET_NODES``), pair by pair: those deferred at the last
-node first, then the likeliest (the candidates' proposal probability). The pairs left
-over are deferred to the particles' next node (their priors then read from the graphs as
-they are), and dropped if they must wait a second time: the particles draw new
-candidates at every node, so a backlog would only age.
+node runs at most ``budget`` searches (``loop_closure.SEARCHES_PER_NODE``), pair by pair:
+those deferred at the last node first, then the likeliest (the candidates' proposal
+probability). The pairs left over are deferred to the particles' next node (their priors
+then read from the graphs as they are), and dropped if they must wait a second time: the
+particles draw new candidates at every node, so a backlog would only age.
 
 Verification draws no random numbers: gathering candidates from all particles before
 verifying any leaves the filter's random sequence as it was.
@@ -53,13 +52,11 @@ if TYPE_CHECKING:
 
 class Searched(NamedTuple):
     """A box's match result, the lattice pose that decided it (the coarse best of a wide
-    search, else the grid best), that pose's score, and the branch-and-bound nodes the
-    search scored (its cost: deterministic, unlike its time)."""
+    search, else the grid best) and that pose's score."""
 
     result: MatchResult
     seed: np.ndarray
     seed_score: float
-    evaluated: int
 
 
 class Verdicts(NamedTuple):
@@ -79,8 +76,7 @@ def verify_all(
 ) -> Verdicts:
     """Per (graph, candidates) of ``proposals``, the measurements its candidates give, in
     their order; each (graph, candidate) verified once, each pair's regions together.
-    ``budget``: branch-and-bound nodes to score at most, pair by pair (a started pair is
-    finished):
+    ``budget``: the searches to run at most, pair by pair (a started pair is finished):
     pairs that ``waited`` (deferred at the last node) first, then the likeliest; the
     rest are deferred, their priors not even computed."""
     pairs: dict[tuple[int, int], dict[tuple[PoseGraph, Candidate], None]] = {}
@@ -94,9 +90,9 @@ def verify_all(
 
     verdicts: dict[tuple[PoseGraph, Candidate], Measurement | None] = {}
     late: set[tuple[PoseGraph, Candidate]] = set()
-    spent = verifier.search_nodes
+    spent = verifier.matches_run
     for pair, asks in sorted(pairs.items(), key=lambda item: priority(item[1])):
-        if budget is not None and verifier.search_nodes - spent >= budget:
+        if budget is not None and verifier.matches_run - spent >= budget:
             late.update(asks)
             continue
         requests = [r for graph, c in asks if (r := verifier.request(c, graph, nodes))]
@@ -148,7 +144,7 @@ def _search_group(
     hull = Box.hull(distinct)
     if len(distinct) == 1 or hull.volume(lattice) > sum(b.volume(lattice) for b in distinct):
         return [search_box(verifier, pair, maps, lattice, box, wide)[0] for box in boxes]
-    found, seed, seed_score, _ = search_box(verifier, pair, maps, lattice, hull, wide)
+    found, seed, seed_score = search_box(verifier, pair, maps, lattice, hull, wide)
     settings = verifier.settings
     floor = min(settings.min_score, settings.coarse_reject_score) if wide else settings.min_score
     if seed_score < floor:
@@ -180,7 +176,6 @@ def search_box(
             searched = searched._replace(result=refined)
         verifier.searches[key] = searched
         verifier.matches_run += 1
-        verifier.search_nodes += searched.evaluated
     return verifier.searches[key]
 
 
@@ -196,18 +191,16 @@ def _search(
     settings = verifier.settings
     if not wide:
         found = verifier.matcher.match(*maps, prior, window)
-        return Searched(found, found.pose, found.score, found.evaluated)
+        return Searched(found, found.pose, found.score)
     # the coarse pose only seeds the fine search: no covariance, unless it is the answer
     coarse = verifier.coarse.match(*maps, prior, window, with_covariance=False)
     if coarse.score < settings.coarse_reject_score:
         if coarse.score < settings.min_score:
-            return Searched(coarse, coarse.pose, coarse.score, coarse.evaluated)  # a miss
-        found = verifier.coarse.match(*maps, prior, window)
-        return Searched(found, coarse.pose, coarse.score, coarse.evaluated + found.evaluated)
+            return Searched(coarse, coarse.pose, coarse.score)  # a miss: only its score
+        return Searched(verifier.coarse.match(*maps, prior, window), coarse.pose, coarse.score)
     step = 2 * settings.coarse_resolution_m
     fine = (step, step, max(2 * coarse.angular_step_rad, 0.02))
-    found = verifier.matcher.match(*maps, coarse.pose, fine)
-    return Searched(found, coarse.pose, coarse.score, coarse.evaluated + found.evaluated)
+    return Searched(verifier.matcher.match(*maps, coarse.pose, fine), coarse.pose, coarse.score)
 
 
 def measurement_set(proposed: list[list[Measurement]]) -> list[Measurement]:

@@ -91,9 +91,8 @@ def test_the_budget_searches_the_likeliest_pairs_and_defers_the_rest_once(
     nodes, v = aces_nodes[:5], verifier()
     graph = chained(nodes, np.zeros(3), 0.3)
     asked = [Candidate(new=4, old=k, kind="metric", probability=p) for k, p in ((0, 0.2), (1, 0.5))]
-    verdicts = verify_all(v, [(graph, asked)], nodes, budget=1)  # one node: one search
+    verdicts = verify_all(v, [(graph, asked)], nodes, budget=1)
     assert v.matches_run == 1 and verdicts.deferred == [[asked[0]]]  # the likelier first
-    assert v.search_nodes >= 1
     fresh = Candidate(new=4, old=2, kind="metric", probability=0.9)
     later = verify_all(v, [(graph, [fresh, asked[0]])], nodes, budget=1, waited={asked[0]})
     assert v.matches_run == 2 and later.deferred == [[fresh]]  # what waited goes first
@@ -130,10 +129,10 @@ def test_verifying_draws_no_random_numbers_and_a_slack_budget_changes_nothing(
 
     monkeypatch.setattr(engine_module, "verify_all", guarded)
     snapshots = []
-    for budget in (None, 10**12):
+    for budget in (None, 1000):
         with TourReader(resolve_tour("stata_floor1")) as reader:
             engine = Engine(reader.header, EngineConfig(particles=4))
-            engine.verifier.budget_nodes = budget
+            engine.verifier.searches_per_node = budget
             engine.rng = Watched(engine.rng, verifying)  # type: ignore[assignment]
             for message in itertools.islice(reader, 2500):
                 engine.feed(message)
@@ -145,7 +144,7 @@ def test_verifying_draws_no_random_numbers_and_a_slack_budget_changes_nothing(
 def test_deferred_candidates_are_verified_at_the_next_node_in_their_own_particle() -> None:
     with TourReader(resolve_tour("stata_floor1")) as reader:
         engine = Engine(reader.header, EngineConfig(particles=4))
-        engine.verifier.budget_nodes = 1
+        engine.verifier.searches_per_node = 1
         waited = 0
         for message in itertools.islice(reader, 4000):
             for node in engine.feed(message):
