@@ -44,7 +44,6 @@ from core.mapping.retraction import Retraction, retract
 from core.mapping.scan_matching import ScanMatcher
 from core.mapping.snapshot import Snapshot, take_snapshot
 from core.mapping.temporal import temporal_measurement
-from core.mapping.verification import measurement_set, verify_all
 from core.tours.format import Message, TourHeader, UtteranceMessage
 
 DEFAULT_SPACING_M = 2.0
@@ -86,7 +85,7 @@ class Engine:
         self.timings: list[NodeTiming] = []
         self.language: list[LanguageEvent] = []
         self._step_memo: dict[int, tuple[PoseGraph, np.ndarray]] = {}  # per graph, this node
-        self._deferred: list[list[Candidate]] = []  # per particle: left by the last node's budget
+        self._verified: dict[tuple[PoseGraph, Candidate], Measurement | None] = {}  # this node
 
     def feed(self, message: Message) -> list[Node]:
         """Take one message; returns the nodes it completed (already in the map)."""
@@ -107,7 +106,7 @@ class Engine:
         (a ``time.perf_counter()`` reading), else from now."""
         started = time.perf_counter() if due is None else due
         self.nodes.append(node)
-        self._step_memo = {}
+        self._step_memo, self._verified = {}, {}
         heard = hear(node, self.vocabulary)
         self.language.extend(heard.events)
         if node.id == 0:
@@ -121,14 +120,12 @@ class Engine:
             self.config.matcher,
             self.config.odometry,
         )
-        candidates = []
-        for particle, waiting in zip(self.particles, self._deferred):
+        proposed = []
+        for particle in self.particles:
             # 1. Propose: the new node with its temporal edge and its words, then loop closures
             self._extend(particle, node, temporal, heard)
-            waiting = [c for c in waiting if not particle.has_edge(c.old, c.new)]
-            candidates.append(waiting + self._propose(particle, node))
-        proposed = self._verify(candidates)
-        measurements = measurement_set(proposed)
+            proposed.append(self._propose(particle, node))
+        measurements = _distinct(proposed)
         weights: dict[PoseGraph, float] = {}  # per distinct graph: siblings sharing one agree
         for particle in self.particles:
             # 4. Weight by the new measurements under the pose distribution before them
@@ -152,7 +149,6 @@ class Engine:
             particle.labels.add_node()
             self._hear(particle, node, heard)
             self.particles.append(particle)
-        self._deferred = [[] for _ in self.particles]
 
     def _extend(self, particle: Particle, node: Node, temporal: Constraint, heard: Heard) -> None:
         if particle.pose_graph.node_count == temporal.j:  # not yet added via a sharing sibling
@@ -168,22 +164,19 @@ class Engine:
             particle.labels.observe(node.id, self.vocabulary.index(label), 1.0)
         particle.queue.extend(heard.descriptions)
 
-    def _propose(self, particle: Particle, node: Node) -> list[Candidate]:
+    def _propose(self, particle: Particle, node: Node) -> list[Measurement]:
         candidates = self._distance_candidates(particle, node)
         if self.config.proposals.semantic:
             candidates += self._semantic_candidates(particle)
-        return candidates
+        verified = [self._verify(c, particle.pose_graph) for c in candidates]
+        return [m for m in verified if m is not None]
 
-    def _verify(self, candidates: list[list[Candidate]]) -> list[list[Measurement]]:
-        """Every particle's candidates validated by scan matching and gated, at once (one
-        search per pair's hull), within the node's search budget: what it leaves waits
-        for the next node, where it goes first, and is dropped if it must wait again."""
-        waited = {c for waiting in self._deferred for c in waiting}
-        graphs = [particle.pose_graph for particle in self.particles]
-        budget = self.verifier.searches_per_node
-        verdicts = verify_all(self.verifier, [*zip(graphs, candidates)], self.nodes, budget, waited)
-        self._deferred = [[c for c in late if c not in waited] for late in verdicts.deferred]
-        return verdicts.measurements
+    def _verify(self, candidate: Candidate, graph: PoseGraph) -> Measurement | None:
+        """The verifier's answer, once per distinct graph and candidate at this node (the
+        graph does not change while particles propose; siblings sharing it get the same)."""
+        if (graph, candidate) not in self._verified:
+            self._verified[graph, candidate] = self.verifier.verify(candidate, graph, self.nodes)
+        return self._verified[graph, candidate]
 
     def _distance_candidates(self, particle: Particle, node: Node) -> list[Candidate]:
         settings = self.config.proposals
@@ -266,7 +259,6 @@ class Engine:
         keep = systematic_resample(weights, self.rng)
         share = self.config.share_particle_work
         self.particles = [self.particles[k].copy(share) for k in keep]
-        self._deferred = [list(self._deferred[k]) for k in keep]
         mark_shared(self.particles)
         for particle in self.particles:
             particle.log_weight = 0.0
@@ -294,3 +286,14 @@ def _edge_key(measurements: list[Measurement]) -> tuple:
         (m.candidate.old, m.candidate.new, m.T_old_new.tobytes(), m.covariance_ref.tobytes())
         for m in measurements
     )
+
+
+def _distinct(proposed: list[list[Measurement]]) -> list[Measurement]:
+    """The measurement set z_t: every accepted edge of any particle, best score per pair."""
+    best: dict[tuple[int, int], Measurement] = {}
+    for measurements in proposed:
+        for m in measurements:
+            key = (m.candidate.old, m.candidate.new)
+            if key not in best or m.score > best[key].score:
+                best[key] = m
+    return [best[key] for key in sorted(best)]

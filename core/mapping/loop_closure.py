@@ -3,9 +3,8 @@
 A candidate edge old–new is matched with the particle's relative-pose distribution as the
 prior: the search window is a few sigmas of it (wide when drift is large). A match is
 kept when its score is high enough and the matched transform is plausible under the
-distribution (eq. 22's Gaussian). Every particle's candidates of a node are verified
-together (``core.mapping.verification``): one search per pair's regions where it pays,
-cached by pair and region.
+distribution (eq. 22's Gaussian). Results are cached by pair, prior and window, so
+particles that share a topology share the work.
 
 What is matched is two submaps, not two single local maps: the old node's map joined with
 its neighbours' on each side, and the new node's with the ones before it, each placed by
@@ -38,7 +37,6 @@ from core.mapping.pose_graph import Constraint, PoseGraph
 from core.mapping.proposals import Candidate
 from core.mapping.recent_memo import RecentMemo
 from core.mapping.scan_matching import MatchResult, ScanMatcher
-from core.mapping.verification import Searched, verify_all
 from core.se2 import between, wrap_angle
 
 # Loop closures match submaps: a node's local map joined with this many neighbours on
@@ -47,26 +45,6 @@ from core.se2 import between, wrap_angle
 # 10/11/10 to 17/15/20 and the relation error from 0.064/0.071/0.076 to 0.062/0.051/0.051 m.
 SUBMAP_NEIGHBOURS = 1
 SUBMAP_MEMO = 512  # submaps kept (old and new roles of the most recent nodes)
-SEARCH_MEMO = 4096  # searches kept (pair and lattice region; a node runs at most tens)
-# Searches a node's verification runs at most (``verification``: the likeliest pairs first,
-# the rest deferred to the next node). A wide search that misses takes 10-25 ms on this
-# machine: six keep a node's verification near 100 ms where corridors' and killian_court's
-# worst nodes ran 8-18 (seed 0, 10 particles); a node of the sample tours runs 1.3-3.4 on
-# average. None: no bound.
-SEARCHES_PER_NODE: int | None = 6
-
-
-@dataclass(frozen=True)
-class Request:
-    """A candidate under one particle graph: its prior T_old_new, the prior's covariance
-    in the reference frame, and the search region (centre, half-widths x m, y m, rad)."""
-
-    candidate: Candidate
-    graph: PoseGraph
-    mean: np.ndarray
-    predicted_ref: np.ndarray
-    centre: np.ndarray
-    half: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -103,7 +81,6 @@ class LoopClosureVerifier:
         settings: MatcherSettings,
         gate: float,
         submap_neighbours: int = SUBMAP_NEIGHBOURS,
-        searches_per_node: int | None = SEARCHES_PER_NODE,
     ) -> None:
         self.matcher = matcher
         coarse_m = settings.coarse_resolution_m
@@ -112,8 +89,7 @@ class LoopClosureVerifier:
         self.settings = settings
         self.gate = gate
         self.submap_neighbours = submap_neighbours
-        self.searches_per_node = searches_per_node
-        self.searches: RecentMemo[tuple, Searched] = RecentMemo(SEARCH_MEMO)  # verification's
+        self._cache: dict[tuple, MatchResult] = {}
         self._seen: dict[int, SeenSpace] = {}
         self._violations: RecentMemo[tuple[int, int, bytes], float] = RecentMemo(4096)
         self._submaps: dict[tuple[int, bool], LocalMap] = {}
@@ -138,14 +114,7 @@ class LoopClosureVerifier:
     def verify(
         self, candidate: Candidate, graph: PoseGraph, nodes: list[Node]
     ) -> Measurement | None:
-        """The measurement for a candidate edge, or None when matching or gating rejects it
-        (``verification.verify_all`` verifies many graphs' candidates together)."""
-        found = verify_all(self, [(graph, [candidate])], nodes).measurements[0]
-        return found[0] if found else None
-
-    def request(self, candidate: Candidate, graph: PoseGraph, nodes: list[Node]) -> Request | None:
-        """The candidate's prior and search region under ``graph``, or None when it cannot
-        be matched or the region misses the reach box."""
+        """The measurement for a candidate edge, or None when matching or gating rejects it."""
         old, new = nodes[candidate.old], nodes[candidate.new]
         if not self.matcher.can_match(old.local_map, new.local_map) or self._out_of_reach(
             candidate, graph
@@ -156,25 +125,22 @@ class LoopClosureVerifier:
         region = self.search_region(mean, self.window(predicted_ref, self._limit(candidate)))
         if region is None:
             return None
-        return Request(candidate, graph, mean, predicted_ref, *region)
-
-    def accept(
-        self, request: Request, result: MatchResult, nodes: list[Node]
-    ) -> Measurement | None:
-        """The measurement a request's match gives, or None: a low score, too long a loop,
-        free space violated, or a transform implausible under the graph (the gate)."""
-        candidate, s = request.candidate, self.settings
-        old, new = nodes[candidate.old], nodes[candidate.new]
+        result = self._match(
+            self._submap(nodes, old.id, True),
+            self._submap(nodes, new.id, False),
+            (old.id, new.id),
+            *region,
+        )
         if (
-            result.score < s.min_score
-            or np.hypot(*result.pose[:2]) > s.max_loop_length_m
-            or self.violations(old, new, result.pose) > s.max_free_space_violations
+            result.score < self.settings.min_score
+            or np.hypot(*result.pose[:2]) > self.settings.max_loop_length_m
+            or self.violations(old, new, result.pose) > self.settings.max_free_space_violations
         ):
             return None
         pose = np.asarray(result.pose, dtype=float)
-        innovation = pose - request.mean
+        innovation = pose - mean
         innovation[2] = wrap_angle(innovation[2])
-        combined = request.predicted_ref + result.covariance
+        combined = predicted_ref + result.covariance
         distance2 = float(innovation @ np.linalg.solve(combined, innovation))
         if distance2 > self.gate:
             return None
@@ -251,10 +217,45 @@ class LoopClosureVerifier:
                 self._submaps.pop(next(iter(self._submaps)))
         return self._submaps[key]
 
-    def is_wide(self, request: Request) -> bool:
-        """Whether the request's region is searched coarse to fine."""
-        return max(request.half[:2]) > self.settings.coarse_above_m
+    def _match(
+        self,
+        old: LocalMap,
+        new: LocalMap,
+        pair: tuple[int, int],
+        prior: np.ndarray,
+        window: tuple[float, float, float],
+    ) -> MatchResult:
+        # coarse keys: particles whose priors differ by centimetres search the same poses
+        key = (
+            *pair,
+            *np.round(prior / [0.25, 0.25, 0.05]).astype(int),
+            *np.round(np.array(window) / [0.5, 0.5, 0.1]).astype(int),
+        )
+        if key not in self._cache:
+            found = self._search(old, new, prior, window)
+            if found.score >= self.settings.min_score:  # polished between cells
+                found = self.matcher.refine(old, new, found)
+            self._cache[key] = found
+            self.matches_run += 1
+        return self._cache[key]
 
-    def submaps(self, nodes: list[Node], old: int, new: int) -> tuple[LocalMap, LocalMap]:
-        """The (reference, query) maps a pair's searches match."""
-        return self._submap(nodes, old, True), self._submap(nodes, new, False)
+    def _search(
+        self, old: LocalMap, new: LocalMap, prior: np.ndarray, window: tuple[float, float, float]
+    ) -> MatchResult:
+        """Wide windows: a coarse grid first (a clear miss stops there), then the fine grid
+        around its best pose."""
+        if max(window[:2]) <= self.settings.coarse_above_m:
+            return self.matcher.match(old, new, prior, window)
+        # the coarse pose only seeds the fine search: no covariance, unless it is the answer
+        coarse = self.coarse.match(old, new, prior, window, with_covariance=False)
+        if coarse.score < self.settings.coarse_reject_score:
+            if coarse.score < self.settings.min_score:
+                return coarse  # a miss: verify reads only its score
+            return self.coarse.match(old, new, prior, window)
+        step = 2 * self.settings.coarse_resolution_m
+        return self.matcher.match(
+            old,
+            new,
+            coarse.pose,
+            (step, step, max(2 * coarse.angular_step_rad, 0.02)),
+        )
