@@ -10,7 +10,9 @@ off every node of that angle; a node covers one angle, so its bound stays a boun
 
 The compiled search has a budget (``SEARCH_BUDGET_NODES``): past it, it descends to the
 best open node's best leaf instead of proving the optimum, so one search never takes more
-than a bounded time however wide its window. No search of the sample tours comes near it.
+than a bounded time however wide its window (corridors' widest coarse loop-closure searches
+reach it). A caller that reads only the score of a miss gives a floor: once no open node can
+reach it the compiled search stops with a pose below it. The numpy reference has neither.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from core.mapping.match_kernels import bnb_search
 # this machine). At 10 particles the most any search scored was 2,213 on campus_large and
 # 15,419 on mit_csail (seed 0; front-end and loop-closure searches).
 SEARCH_BUDGET_NODES = 50_000
+NO_FLOOR = -(1 << 62)  # the compiled search's floor when every pose is of use
 
 
 class Optimum(NamedTuple):
@@ -127,6 +130,7 @@ def branch_and_bound(
     compiled: bool = True,
     levels: Callable[[int], np.ndarray] | None = None,
     budget: int = SEARCH_BUDGET_NODES,
+    floor: int | None = None,
 ) -> Optimum:
     """The exhaustive search's optimum over the window of +-half_rc cells at every angle.
 
@@ -139,7 +143,8 @@ def branch_and_bound(
     ``compiled``: the same optimum from the compiled depth-first search
     (``match_kernels.bnb_search``; ``evaluated`` then counts its nodes) over the pyramid
     ``levels(top)`` gives (a memo's), else ``pooled_levels(field, top)``; past ``budget``
-    nodes it returns the best open node's best leaf (the module's docstring).
+    nodes it returns the best open node's best leaf (the module's docstring); given a
+    ``floor`` (a penalized sum), once no open node can reach it, a leaf below it (a miss).
     """
     shape = (2 * half_rc[0] + 1, 2 * half_rc[1] + 1)
     top = min(max_level, max(0, math.ceil(math.log2(max(shape)))))
@@ -147,7 +152,10 @@ def branch_and_bound(
     if compiled:
         grids = np.ascontiguousarray(pooled_levels(field, top) if levels is None else levels(top))
         rows, cols = np.ascontiguousarray(rows, np.int64), np.ascontiguousarray(cols, np.int64)
-        found = bnb_search(grids, rows, cols, penalty.astype(np.int64), *half_rc, top, budget)
+        lowest = NO_FLOOR if floor is None else floor
+        found = bnb_search(
+            grids, rows, cols, penalty.astype(np.int64), *half_rc, top, budget, lowest
+        )
         return Optimum(*(int(v) for v in found))
     pyramid = pooled_pyramid(field, half_rc, top)
     search = _Search(pyramid, flat_bases(pyramid, rows, cols), shape, penalty)

@@ -243,19 +243,33 @@ class LoopClosureVerifier:
         self, old: LocalMap, new: LocalMap, prior: np.ndarray, window: tuple[float, float, float]
     ) -> MatchResult:
         """Wide windows: a coarse grid first (a clear miss stops there), then the fine grid
-        around its best pose."""
-        if max(window[:2]) <= self.settings.coarse_above_m:
-            return self.matcher.match(old, new, prior, window)
+        around its best pose. ``verify`` reads only a miss's score, so each search may stop
+        once no pose can reach a match (``floor_score``: misses, most searches here, cost
+        about half), and the fine grid's covariance is computed for a match only."""
+        s = self.settings
+        if max(window[:2]) <= s.coarse_above_m:
+            return self._fine(old, new, prior, window)
         # the coarse pose only seeds the fine search: no covariance, unless it is the answer
-        coarse = self.coarse.match(old, new, prior, window, with_covariance=False)
-        if coarse.score < self.settings.coarse_reject_score:
-            if coarse.score < self.settings.min_score:
+        floor = min(s.min_score, s.coarse_reject_score)
+        coarse = self.coarse.match(
+            old, new, prior, window, with_covariance=False, floor_score=floor
+        )
+        if coarse.score < s.coarse_reject_score:
+            if coarse.score < s.min_score:
                 return coarse  # a miss: verify reads only its score
             return self.coarse.match(old, new, prior, window)
-        step = 2 * self.settings.coarse_resolution_m
-        return self.matcher.match(
-            old,
-            new,
-            coarse.pose,
-            (step, step, max(2 * coarse.angular_step_rad, 0.02)),
+        step = 2 * s.coarse_resolution_m
+        return self._fine(
+            old, new, coarse.pose, (step, step, max(2 * coarse.angular_step_rad, 0.02))
         )
+
+    def _fine(
+        self, old: LocalMap, new: LocalMap, prior: np.ndarray, window: tuple[float, float, float]
+    ) -> MatchResult:
+        """The fine grid's best pose with its covariance; a miss (below ``min_score``) is
+        any pose below it, without one."""
+        min_score = self.settings.min_score
+        found = self.matcher.match(
+            old, new, prior, window, with_covariance=False, floor_score=min_score
+        )
+        return self.matcher.with_covariance(old, new, found) if found.score >= min_score else found

@@ -59,6 +59,7 @@ def bnb_search(
     half_c: int,
     top: int,
     budget: int,
+    floor: int,
 ) -> tuple[int, int, int, int, int]:
     """(angle, row, col, best_sum, evaluated) over the window of +-half cells at every
     angle: ``levels (top + 1, rows, cols)`` from ``match_grids.pooled_levels`` (the field
@@ -70,6 +71,10 @@ def bnb_search(
     key), and only nodes that could beat it are ever expanded. A search that has scored
     ``budget`` nodes without finishing descends from the best open node, best child
     first, to a leaf and returns it with its sum: a bounded cost, not surely the optimum.
+    Once the best open node's bound is below ``floor`` (a penalized sum the caller has no
+    use for), no pose can reach it: the search descends the same way and returns a leaf
+    below ``floor`` (a miss). An optimum at or above ``floor`` is found as without it, with
+    the same nodes scored.
     """
     n_angles, size = rows.shape[0], 1 << top
     shape_r, shape_c = 2 * half_r + 1, 2 * half_c + 1
@@ -93,7 +98,7 @@ def bnb_search(
         if level == 0:
             best_sum = (-rank) // span
             return a, r, c, best_sum, evaluated
-        if evaluated >= budget:
+        if evaluated >= budget or (-rank) // span < floor:
             return _dive(
                 levels, rows, cols, penalty, (level, a, r, c), (shape_r, shape_c), evaluated
             )

@@ -88,10 +88,13 @@ class ScanMatcher:
         window: tuple[float, float, float],
         heading_sigma_rad: float | None = None,
         with_covariance: bool = True,
+        floor_score: float | None = None,
     ) -> MatchResult:
         """Best T_ref_query within prior +- window (half_x_m, half_y_m, half_theta_rad),
         under a Gaussian heading prior of ``heading_sigma_rad`` when given; NaN covariance
-        without ``with_covariance`` (a coarse pass that only seeds a finer search)."""
+        without ``with_covariance`` (a coarse pass that only seeds a finer search). Given
+        ``floor_score``, a best pose below it may be any pose below it (a caller that reads
+        only a miss's score: the compiled search stops once no pose can reach it)."""
         field, search, points = _prepare(reference, query, prior, window, self.config, self._memo)
         compiled = self.config.kernels == "compiled"
         rows, cols = point_cells(field, points, search.thetas, search.t_xy, compiled)
@@ -105,6 +108,7 @@ class ScanMatcher:
             penalty,
             compiled,
             lambda top: self._memo.levels(reference, top),
+            floor=_floor_sum(floor_score, len(points), penalty),
         )
         found = found._replace(best_sum=found.best_sum + int(penalty[found.angle]))
         return _result(field, points, search, found, self.config, with_covariance)
@@ -229,6 +233,14 @@ def _heading_penalty(
     d_theta = search.thetas - search.prior_theta
     per_score = config.covariance_temperature * (d_theta / sigma_rad) ** 2 / 2.0
     return np.round(per_score * FIELD_SCALE * n_points).astype(np.int64)
+
+
+def _floor_sum(score: float | None, n_points: int, penalty: np.ndarray) -> int | None:
+    """The penalized field sum below which no pose can score ``score`` (one unit of
+    margin for the score's float division)."""
+    if score is None:
+        return None
+    return math.floor(score * FIELD_SCALE * n_points) - 1 - int(penalty.max(initial=0))
 
 
 def _angles(center_rad: float, half_rad: float, step_rad: float) -> np.ndarray:

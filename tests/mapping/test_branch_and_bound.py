@@ -61,3 +61,29 @@ def test_a_search_past_its_budget_stops_early_at_a_real_pose() -> None:
     assert cut.best_sum == field_sums(field, rows[cut.angle], cols[cut.angle], offset)[0]
     assert cut.best_sum <= proven.best_sum
     assert branch_and_bound(field, rows, cols, half_rc, 6, budget=10**9) == proven
+
+
+def test_a_floor_changes_no_optimum_that_reaches_it_and_cuts_a_miss_short() -> None:
+    rng = np.random.default_rng(5)
+    reference = rng.uniform(-3.0, 3.0, (150, 2))
+    field = likelihood_field(reference, 0.05, 0.1)
+    thetas, half_rc = np.linspace(-0.1, 0.1, 9), (30, 30)
+    hit = reference[:90] + rng.normal(0.0, 0.02, (90, 2)) + [0.4, -0.3]
+    miss = rng.uniform(-3.0, 3.0, (90, 2))  # nothing like the reference
+    for query in (hit, miss):
+        rows, cols = point_cells(field, query, thetas, np.zeros(2))
+        proven = branch_and_bound(field, rows, cols, half_rc, 6)
+        # a floor at or below the optimum: the same optimum, the same nodes scored
+        for floor in (proven.best_sum, proven.best_sum // 2, 0):
+            assert branch_and_bound(field, rows, cols, half_rc, 6, floor=floor) == proven
+        # a floor above it: a real pose below the floor, fewer nodes scored
+        cut = branch_and_bound(field, rows, cols, half_rc, 6, floor=proven.best_sum + 1)
+        offset = np.array([[cut.row - half_rc[0], cut.col - half_rc[1]]])
+        assert cut.best_sum == field_sums(field, rows[cut.angle], cols[cut.angle], offset)[0]
+        assert cut.best_sum <= proven.best_sum
+        assert cut.evaluated <= proven.evaluated
+    # the miss: a floor well above its optimum stops at the roots' first expansion
+    rows, cols = point_cells(field, miss, thetas, np.zeros(2))
+    proven = branch_and_bound(field, rows, cols, half_rc, 6)
+    early = branch_and_bound(field, rows, cols, half_rc, 6, floor=2 * proven.best_sum + 1)
+    assert early.evaluated < proven.evaluated / 2

@@ -41,9 +41,12 @@ def node(node_id: int, points: np.ndarray, pose=(0.0, 0.0, 0.0)) -> Node:
 class AliasedMatcher(ScanMatcher):
     """Answers every search with the alias one door (4 m) from the prior, scoring well."""
 
-    def match(self, reference, query, prior, window) -> MatchResult:
+    def match(self, reference, query, prior, window, **options) -> MatchResult:
         pose = np.asarray(prior, dtype=float) + [4.0, 0.0, 0.0]
         return MatchResult(pose, 0.9, np.diag([0.01, 0.01, 1e-4]), 1, True, 0.01)
+
+    def with_covariance(self, reference, query, result) -> MatchResult:
+        return result  # the alias's covariance is already the answer's
 
     def refine(self, reference, query, result) -> MatchResult:
         return result  # the alias is this matcher's answer, not a grid optimum to polish
