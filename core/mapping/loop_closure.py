@@ -45,6 +45,9 @@ from core.se2 import between, wrap_angle
 # 10/11/10 to 17/15/20 and the relation error from 0.064/0.071/0.076 to 0.062/0.051/0.051 m.
 SUBMAP_NEIGHBOURS = 1
 SUBMAP_MEMO = 512  # submaps kept (old and new roles of the most recent nodes)
+# Seen spaces kept (about 0.2 MB each on offices: a free mask and a distance grid); without a
+# bound an hour's tour would keep one per node it ever verified. A dropped one is recomputed.
+SEEN_MEMO = 512
 
 
 @dataclass(frozen=True)
@@ -90,7 +93,7 @@ class LoopClosureVerifier:
         self.gate = gate
         self.submap_neighbours = submap_neighbours
         self._cache: dict[tuple, MatchResult] = {}
-        self._seen: dict[int, SeenSpace] = {}
+        self._seen: RecentMemo[int, SeenSpace] = RecentMemo(SEEN_MEMO)
         self._violations: RecentMemo[tuple[int, int, bytes], float] = RecentMemo(4096)
         self._submaps: dict[tuple[int, bool], LocalMap] = {}
         # accepted T_old_new by (old, new), the best-scoring of any particle: what the
@@ -154,18 +157,22 @@ class LoopClosureVerifier:
         once per pair and pose (particles sharing a cached match ask again)."""
         key = (old.id, new.id, np.asarray(T_old_new, dtype=float).tobytes())
         if key not in self._violations:
-            for node in (old, new):
-                if node.id not in self._seen:
-                    self._seen[node.id] = seen_space(node.local_map)
             self._violations[key] = violation_share(
-                self._seen[old.id],
-                self._seen[new.id],
+                self._seen_space(old),
+                self._seen_space(new),
                 old.local_map,
                 new.local_map,
                 T_old_new,
                 self.settings.free_space_clearance_m,
             )
         return self._violations[key]
+
+    def _seen_space(self, node: Node) -> SeenSpace:
+        """The node's seen space, kept while it is among the ``SEEN_MEMO`` newest."""
+        known = self._seen.get(node.id)
+        if known is None:
+            known = self._seen[node.id] = seen_space(node.local_map)
+        return known
 
     def _out_of_reach(self, candidate: Candidate, graph: PoseGraph) -> bool:
         """Whether even the widest window about the mean misses the reach box (search_region

@@ -14,6 +14,7 @@ from core.mapping.map_consistency import seen_space, violation_share
 from core.mapping.nodes import Node
 from core.mapping.pose_graph import Constraint, PoseGraph
 from core.mapping.proposals import Candidate
+from core.mapping.recent_memo import RecentMemo
 from core.mapping.scan_matching import MatchResult, ScanMatcher
 from core.se2 import between
 
@@ -94,6 +95,20 @@ def test_free_space_check_flags_a_wrong_alignment() -> None:
     spaces = seen_space(a), seen_space(b)
     assert violation_share(*spaces, a, b, np.zeros(3), 0.3) < 0.01
     assert violation_share(*spaces, a, b, np.array([1.5, 1.0, 0.3]), 0.3) > 0.2
+
+
+def test_seen_spaces_are_kept_for_the_newest_nodes_only_and_recomputed_alike() -> None:
+    points = corridor_points()
+    nodes = [node(k, points + [0.3 * k, 0.0]) for k in range(4)]
+    offset = np.array([0.3, 0.9, 0.2])  # off: some of each map in the other's free space
+    unbounded = LoopClosureVerifier(ScanMatcher(MatcherSettings()), MatcherSettings(), 16.27)
+    expected = [unbounded.violations(nodes[k], nodes[k + 1], offset) for k in range(3)]
+    bounded = LoopClosureVerifier(ScanMatcher(MatcherSettings()), MatcherSettings(), 16.27)
+    bounded._seen = RecentMemo(1)  # each pair evicts the other's space while it is read
+    assert min(expected) > 0.0
+    assert [bounded.violations(nodes[k], nodes[k + 1], offset) for k in range(3)] == expected
+    assert len(bounded._seen) == 1
+    assert len(unbounded._seen) == 4
 
 
 def test_covariance_frames_round_trip() -> None:
