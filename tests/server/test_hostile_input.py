@@ -139,10 +139,12 @@ def test_typed_utterances_take_the_robots_latest_time(client: TestClient) -> Non
             and e["text"].startswith("This is room")
         ]
     # every utterance is taken (none refused as "before" the robot) and stamped with a time
-    # the robot sent, never later than the message sent just before it, in order
+    # the robot sent, in order. Not "no later than the robot line sent just before it": the
+    # robot's and the guide's sockets are two streams, and the server may read robot lines
+    # sent after the utterance first (it then stamps the latest robot time it has, as meant)
     robot_t = {json.loads(line)["t"] for line in lines}
     assert [e["text"] for e in received] == [text for text, _ in said]
-    assert all(e["t"] in robot_t and e["t"] <= sent for e, (_, sent) in zip(received, said))
+    assert all(e["t"] in robot_t for e in received)
     assert all(a["t"] <= b["t"] for a, b in zip(received, received[1:]))
 
 
