@@ -27,6 +27,11 @@ def wall(a: tuple[float, float], b: tuple[float, float]) -> np.ndarray:
     return np.linspace(a, b, count)
 
 
+def walls_along(*corners: tuple[float, float]) -> np.ndarray:
+    """The walls from each corner to the next, in order."""
+    return np.vstack([wall(a, b) for a, b in zip(corners, corners[1:])])
+
+
 def xy(x: float, y: float) -> np.ndarray:
     return np.array([x, y])
 
@@ -76,16 +81,8 @@ def test_a_hallway_that_narrows_is_one_place() -> None:
     # middle falls from 2 m to 0.7 m and back, but its walls run along the way
     walls = np.vstack(
         [
-            wall((0, 0), (6, 0)),
-            wall((6, 0), (6, 1.3)),
-            wall((6, 1.3), (11, 1.3)),
-            wall((11, 1.3), (11, 0)),
-            wall((11, 0), (17, 0)),
-            wall((0, 4), (6, 4)),
-            wall((6, 4), (6, 2.7)),
-            wall((6, 2.7), (11, 2.7)),
-            wall((11, 2.7), (11, 4)),
-            wall((11, 4), (17, 4)),
+            walls_along((0, 0), (6, 0), (6, 1.3), (11, 1.3), (11, 0), (17, 0)),
+            walls_along((0, 4), (6, 4), (6, 2.7), (11, 2.7), (11, 4), (17, 4)),
         ]
     )
     assert not doorway_between(walls, xy(2.0, 2.0), xy(15.0, 2.0))
