@@ -18,6 +18,13 @@ particle's own map (after the edge's constraint is applied), whatever the edge's
   through a doorway in it or through it (``core.mapping.doorways``). A hallway runs on for
   many metres and a large lobby spans ten, but a room ends at its walls and its door.
 
+With ``labels.propagate_through_open_space`` off, the third way is closed: only the place
+around the node that heard the label counts. Open space is no proof of one place: lobbies,
+an amphitheater and a cafeteria open onto hallways through gaps wider than a door or with no
+wall at all, and a loop closure 5-8 m across such an opening carried their names into the
+hallway (campus_large, seeds 0-5: every wrong flow into a hallway node came from a metric
+loop closure; at seed 0 a cafeteria node's name reached a hallway node 6.0 m away).
+
 Only the place around the node that heard the label: a guide names a room once inside it,
 and the node a step before, in the hallway outside, is near that node too, but the temporal
 edge to it came before the words and carried nothing. A temporal edge is at most one node
@@ -47,15 +54,17 @@ def in_named_place(
     source: int,
     target: int,
     label: int,
+    open_space: bool = True,
 ) -> bool:
     """Whether node ``target`` lies in the place that ``label``, heard directly at node
-    ``source``, names (module text), node poses ``poses (n, 3)`` the particle's."""
+    ``source``, names (module text), node poses ``poses (n, 3)`` the particle's; without
+    ``open_space`` only the place around ``source`` counts, not the open space beyond it."""
     if label in labels.directly_observed(target):
         return True
     a_xy, b_xy = poses[source, :2], poses[target, :2]
     if np.hypot(*(b_xy - a_xy)) <= NAMED_PLACE_M:
         return True
-    return not doorway_between(walls_near(poses, nodes, a_xy, b_xy), a_xy, b_xy)
+    return open_space and not doorway_between(walls_near(poses, nodes, a_xy, b_xy), a_xy, b_xy)
 
 
 def walls_near(
@@ -90,7 +99,8 @@ def propagate_edge(
     """A new edge i–j of ``particle`` (its pose graph already holding it): the labels
     heard directly at either end flow to the other end with ``settings.propagated_delta``;
     with ``settings.propagate_within_place`` only where that end lies in the place they name
-    (module text; ``nodes`` hold the local maps), else everywhere (the paper's rule). The
+    (module text; ``nodes`` hold the local maps; ``settings.propagate_through_open_space``:
+    also an open space beyond it), else everywhere (the paper's rule). The
     poses are read only when an end heard something, which few nodes did."""
     labels, delta = particle.labels, settings.propagated_delta
     if not settings.propagate_within_place:
@@ -103,5 +113,7 @@ def propagate_edge(
         i,
         j,
         delta,
-        lambda source, target, label: in_named_place(labels, poses, nodes, source, target, label),
+        lambda source, target, label: in_named_place(
+            labels, poses, nodes, source, target, label, settings.propagate_through_open_space
+        ),
     )

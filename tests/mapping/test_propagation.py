@@ -123,3 +123,14 @@ def test_by_default_every_new_edge_carries_the_label_as_in_the_paper() -> None:
     propagate_edge(particle, nodes, 1, 0, LabelSettings())
     np.testing.assert_allclose(particle.labels.evidence(1)[:, CAFETERIA], [1.0, 0.5])
     assert particle.labels.carried(0, CAFETERIA) == ((1, 0.5),)
+
+
+def test_without_open_space_only_the_place_around_the_node_that_heard_it_gets_the_label() -> None:
+    # up the hallway: 2.5 m (in the place around node 0), 15 m (open space, no wall crossed)
+    particle, nodes = world([(11.5, -3.0), (11.5, -0.5), (11.5, 12.0)])
+    particle.labels.observe(0, HALLWAY, 1.0)
+    near_only = LabelSettings(propagate_within_place=True, propagate_through_open_space=False)
+    for other in (1, 2):
+        propagate_edge(particle, nodes, other, 0, near_only)
+    np.testing.assert_allclose(particle.labels.evidence(2)[:, HALLWAY], [1.0, 0.5, 0.0])
+    assert particle.labels.carried(0, HALLWAY) == ((1, 0.5),)
