@@ -13,17 +13,30 @@ from typing import overload
 
 import numpy as np
 
+from core.se2_kernels import compose_xy, inverse_xy
+
 PoseLike = Sequence[float] | np.ndarray
 _TWO_PI = 2.0 * math.pi
+_FLOAT64 = np.dtype(np.float64)
 
 
 def as_pose(pose: PoseLike) -> np.ndarray:
     """A float64 copy of ``(x, y, theta)``, shape (3,), theta wrapped."""
-    array = np.asarray(pose, dtype=np.float64).reshape(-1)
-    x, y, theta = array.tolist() if array.shape == (3,) else (math.nan,) * 3
+    return np.array([*_parts(pose)])
+
+
+def _parts(pose: PoseLike) -> tuple[float, float, float]:
+    """``as_pose(pose)`` as three Python floats, without building the array: a float64
+    array of shape (3,) (what the engine passes) is read directly."""
+    if type(pose) is np.ndarray and pose.dtype is _FLOAT64 and pose.shape == (3,):
+        x, y, theta = pose.tolist()
+    else:
+        array = np.asarray(pose, dtype=np.float64).reshape(-1)
+        x, y, theta = array.tolist() if array.shape == (3,) else (math.nan,) * 3
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
         raise ValueError(f"a pose is three finite numbers (x, y, theta), got {pose!r}")
-    return np.array([x, y, wrap_angle(theta)])
+    theta = (theta + math.pi) % _TWO_PI - math.pi  # wrap_angle's scalar path, inlined
+    return x, y, theta - _TWO_PI if theta >= math.pi else theta
 
 
 @overload
@@ -53,27 +66,39 @@ def rotation(theta_rad: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+# compose, inverse and between are the numpy expressions in their docstrings, the same floats
+# (``core.se2_kernels``: the rotations' fused multiply-adds), on Python floats: the engine
+# calls them hundreds of times per node, where numpy's arrays cost more than the arithmetic
+
+
 def compose(T_a_b: PoseLike, T_b_c: PoseLike) -> np.ndarray:
-    """T_a_c = T_a_b * T_b_c."""
-    a_b, b_c = as_pose(T_a_b), as_pose(T_b_c)
-    xy = a_b[:2] + rotation(a_b[2]) @ b_c[:2]
-    return np.array([xy[0], xy[1], wrap_angle(a_b[2] + b_c[2])])
+    """T_a_c = T_a_b * T_b_c: ``a_b[:2] + rotation(a_b[2]) @ b_c[:2]``, angles summed and
+    wrapped."""
+    ax, ay, a_theta = _parts(T_a_b)
+    bx, by, b_theta = _parts(T_b_c)
+    x, y = compose_xy(ax, ay, a_theta, bx, by)
+    return np.array([x, y, wrap_angle(a_theta + b_theta)])
 
 
 def inverse(T_a_b: PoseLike) -> np.ndarray:
-    """T_b_a, the inverse transform."""
-    a_b = as_pose(T_a_b)
-    xy = -(rotation(a_b[2]).T @ a_b[:2])
-    return np.array([xy[0], xy[1], wrap_angle(-a_b[2])])
+    """T_b_a, the inverse transform: ``-(rotation(a_b[2]).T @ a_b[:2])``, angle negated."""
+    x, y, theta = _parts(T_a_b)
+    return np.array([*inverse_xy(x, y, theta), wrap_angle(-theta)])
 
 
 def between(T_w_a: PoseLike, T_w_b: PoseLike) -> np.ndarray:
-    """T_a_b: the pose of b seen from a, given both in a common frame w."""
-    return compose(inverse(T_w_a), T_w_b)
+    """T_a_b: the pose of b seen from a, given both in a common frame w;
+    ``compose(inverse(T_w_a), T_w_b)``."""
+    ax, ay, a_theta = _parts(T_w_a)
+    bx, by, b_theta = _parts(T_w_b)
+    ix, iy = inverse_xy(ax, ay, a_theta)
+    i_theta = wrap_angle(wrap_angle(-a_theta))  # compose wraps inverse's wrapped angle again
+    x, y = compose_xy(ix, iy, i_theta, bx, by)
+    return np.array([x, y, wrap_angle(i_theta + b_theta)])
 
 
 def transform_points(points_b: np.ndarray, T_a_b: PoseLike) -> np.ndarray:
     """Points (n, 2) in frame b mapped into frame a, shape (n, 2)."""
-    a_b = as_pose(T_a_b)
+    x, y, theta = _parts(T_a_b)
     points = np.asarray(points_b, dtype=np.float64).reshape(-1, 2)
-    return points @ rotation(a_b[2]).T + a_b[:2]
+    return points @ rotation(theta).T + np.array([x, y])

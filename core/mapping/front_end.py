@@ -202,4 +202,4 @@ class FrontEnd:
 def _on_edge(offset: np.ndarray, window: tuple[float, float, float]) -> bool:
     """Whether a match's offset from the prediction lies on its window's boundary (within a
     tenth of the window): the optimum may lie outside it."""
-    return bool(np.any(np.abs(offset) >= 0.9 * np.asarray(window)))
+    return any(abs(v) >= 0.9 * w for v, w in zip(offset.tolist(), window))

@@ -105,14 +105,14 @@ class LoopClosureVerifier:
     def window(self, covariance_ref: np.ndarray, limit_m: float) -> tuple[float, float, float]:
         """Half-widths (x m, y m, theta rad): ``loop_window_sigmas`` sigmas, clamped."""
         s = self.settings
-        k = s.loop_window_sigmas
-        half = np.clip(
-            k * np.sqrt(np.diag(covariance_ref)[:2]),
-            s.loop_window_min_m,
-            max(limit_m, s.loop_window_min_m),
-        )
-        half_theta = min(max(k * math.sqrt(covariance_ref[2, 2]), s.loop_window_min_rad), math.pi)
-        return float(half[0]), float(half[1]), half_theta
+        k, low = s.loop_window_sigmas, s.loop_window_min_m
+        high = max(limit_m, low)
+        var_x, var_y, var_theta = covariance_ref[(0, 1, 2), (0, 1, 2)].tolist()
+        # np.clip's min(max(...)) on floats: the same values, NaN included
+        half_x = min(max(k * math.sqrt(var_x), low), high)
+        half_y = min(max(k * math.sqrt(var_y), low), high)
+        half_theta = min(max(k * math.sqrt(var_theta), s.loop_window_min_rad), math.pi)
+        return half_x, half_y, half_theta
 
     def verify(
         self, candidate: Candidate, graph: PoseGraph, nodes: list[Node]
@@ -179,7 +179,10 @@ class LoopClosureVerifier:
         would be None whatever the covariance, which is then not computed)."""
         s, mean = self.settings, between(graph.pose(candidate.old), graph.pose(candidate.new))
         widest = max(self._limit(candidate), s.loop_window_min_m)
-        return bool(np.any(np.abs(mean[:2]) - widest > s.max_loop_length_m + 1e-6))
+        x, y = mean[:2].tolist()
+        return abs(x) - widest > s.max_loop_length_m + 1e-6 or (
+            abs(y) - widest > s.max_loop_length_m + 1e-6
+        )
 
     def _limit(self, candidate: Candidate) -> float:
         """How far from the prior the search may go: a few metres for metric candidates; for
@@ -195,13 +198,15 @@ class LoopClosureVerifier:
         loop closure accepted: the two places must be near each other, wherever the drifted
         prior puts them. None when the two boxes do not meet."""
         reach = self.settings.max_loop_length_m
-        low = np.maximum(prior[:2] - window[:2], -reach)
-        high = np.minimum(prior[:2] + window[:2], reach)
-        if np.any(low > high):
+        x, y, theta = np.asarray(prior, dtype=float)[:3].tolist()
+        # numpy's maximum and minimum on floats (a NaN propagates, as in Python's max/min
+        # with the NaN first): the same values as the array expressions
+        low_x, low_y = max(x - window[0], -reach), max(y - window[1], -reach)
+        high_x, high_y = min(x + window[0], reach), min(y + window[1], reach)
+        if low_x > high_x or low_y > high_y:
             return None
-        centre = np.array([*(low + high) / 2, prior[2]])
-        half = (high - low) / 2
-        return centre, (float(half[0]), float(half[1]), window[2])
+        centre = np.array([(low_x + high_x) / 2, (low_y + high_y) / 2, theta])
+        return centre, ((high_x - low_x) / 2, (high_y - low_y) / 2, window[2])
 
     def _submap(self, nodes: list[Node], k: int, as_old: bool) -> LocalMap:
         """Node k's local map joined with its neighbours' (``submap_neighbours`` on each
@@ -233,10 +238,15 @@ class LoopClosureVerifier:
         window: tuple[float, float, float],
     ) -> MatchResult:
         # coarse keys: particles whose priors differ by centimetres search the same poses
-        key = (
+        x, y, theta = prior.tolist()
+        key = (  # round() is np.round's half to even
             *pair,
-            *np.round(prior / [0.25, 0.25, 0.05]).astype(int),
-            *np.round(np.array(window) / [0.5, 0.5, 0.1]).astype(int),
+            round(x / 0.25),
+            round(y / 0.25),
+            round(theta / 0.05),
+            round(window[0] / 0.5),
+            round(window[1] / 0.5),
+            round(window[2] / 0.1),
         )
         if key not in self._cache:
             found = self._search(old, new, prior, window)

@@ -60,27 +60,32 @@ def distance_probabilities(
     return _closeness(mu, sigma, _NORMAL_X, float(gamma)) @ _NORMAL_W
 
 
-@numba.njit(nogil=True, cache=True)
+# error_model="numpy": a float division is IEEE's, without Python's check for a zero divisor
+# (never zero here: 1 + γd² >= 1), so the loop vectorises (about twice as fast, same floats)
+@numba.njit(nogil=True, cache=True, error_model="numpy")
 def _closeness(mu: np.ndarray, sigma: np.ndarray, x: np.ndarray, gamma: float) -> np.ndarray:
     """1 / (1 + γ d²) (n, k) at the quadrature's distances d = mu + sigma x: numpy's
     ``1.0 / (1.0 + gamma * d**2)`` (``d**2`` is ``d * d``) in one pass, the same floats."""
     out = np.empty((mu.shape[0], x.shape[0]))
     for i in range(mu.shape[0]):
+        m, s = mu[i], sigma[i]
         for k in range(x.shape[0]):
-            d = mu[i] + sigma[i] * x[k]
+            d = m + s * x[k]
             out[i, k] = 1.0 / (1.0 + gamma * (d * d))
     return out
 
 
 def label_weights(evidence: np.ndarray, penalty: float) -> np.ndarray:
     """Per-label factor 1 / (1 + penalty * share of informative nodes whose top label it is)."""
-    informative = evidence.max(axis=1) > 0 if evidence.size else np.zeros(0, dtype=bool)
-    weights = np.ones(evidence.shape[1])
-    if informative.any():
-        tops = np.argmax(evidence[informative], axis=1)
-        share = np.bincount(tops, minlength=evidence.shape[1]) / informative.sum()
-        weights = 1.0 / (1.0 + penalty * share)
-    return weights
+    if evidence.size == 0:
+        return np.ones(evidence.shape[1])
+    informative = evidence.max(axis=1) > 0
+    count = int(np.count_nonzero(informative))
+    if count == 0:
+        return np.ones(evidence.shape[1])
+    tops = np.argmax(evidence, axis=1)[informative]  # row by row: no copy of the rows
+    share = np.bincount(tops, minlength=evidence.shape[1]) / count
+    return 1.0 / (1.0 + penalty * share)
 
 
 def semantic_probabilities(evidence: np.ndarray, node: int, weights: np.ndarray) -> np.ndarray:
@@ -92,8 +97,9 @@ def semantic_probabilities(evidence: np.ndarray, node: int, weights: np.ndarray)
     factor keeps the thin label smear of an allocentric grounding (Δα of a few hundredths
     on many nodes) from proposing as strongly as a label heard there.
     """
-    a = evidence[node] * np.sqrt(weights)
-    b = evidence * np.sqrt(weights)[None, :]
+    root = np.sqrt(weights)
+    a = evidence[node] * root
+    b = evidence * root[None, :]
     norms = np.linalg.norm(b, axis=1) * np.linalg.norm(a)
     scores = np.divide(b @ a, norms, out=np.zeros(len(evidence)), where=norms > 0)
     strength = np.minimum(evidence.sum(axis=1), 1.0)

@@ -202,7 +202,8 @@ def _prepare(
                 f"matching needs at least {config.min_points}"
             )
     half_x, half_y, half_theta = (float(v) for v in window)
-    if min(half_x, half_y, half_theta) < 0.0 or not np.all(np.isfinite(window)):
+    finite = math.isfinite(half_x) and math.isfinite(half_y) and math.isfinite(half_theta)
+    if min(half_x, half_y, half_theta) < 0.0 or not finite:
         raise ScanMatchingError(f"search window half sizes must be finite and >= 0: {window}")
     if config.angular_step_rad is None and query.max_range_m <= 0.0:
         raise ScanMatchingError("query points all lie at the origin: no angular resolution")
@@ -247,7 +248,8 @@ def _angles(center_rad: float, half_rad: float, step_rad: float) -> np.ndarray:
     """center + k * step for |k * step| <= half, keeping one of two angles a turn apart."""
     n = int(half_rad / step_rad + 1e-9)
     k = np.arange(-n, n + 1)
-    k = k[(k * step_rad >= -math.pi) & (k * step_rad < math.pi)]
+    if not (-n * step_rad >= -math.pi and n * step_rad < math.pi):  # k * step rises with k
+        k = k[(k * step_rad >= -math.pi) & (k * step_rad < math.pi)]
     return center_rad + k * step_rad
 
 

@@ -1,0 +1,84 @@
+"""compose, inverse and between on Python floats (``core.se2_kernels``) are the numpy
+expressions they replace, bit for bit: each rotated coordinate is one correctly rounded fused
+multiply-add (checked against exact rational arithmetic), which is what this machine's
+OpenBLAS gemv computes for ``rotation(theta) @ xy``; signed zeros included."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from core.se2 import as_pose, between, compose, inverse, rotation, wrap_angle
+
+ZEROS_AND_EDGES = [0.0, -0.0, math.pi, -math.pi, math.nextafter(-math.pi, -4.0), 1e-300]
+value = st.one_of(
+    st.floats(-1e4, 1e4),
+    st.floats(-1e-6, 1e-6),
+    st.sampled_from(ZEROS_AND_EDGES),
+)
+poses = st.tuples(value, value, st.one_of(st.floats(-20.0, 20.0), st.sampled_from(ZEROS_AND_EDGES)))
+
+
+def fused(a: float, b: float, c: float) -> float:
+    """a * b + c rounded once; a zero result takes IEEE's sign of a * b + c."""
+    exact = Fraction(a) * Fraction(b) + Fraction(c)
+    if exact != 0:
+        return float(exact)
+    product_negative = (math.copysign(1.0, a) * math.copysign(1.0, b)) < 0
+    return -0.0 if product_negative and math.copysign(1.0, c) < 0 else 0.0
+
+
+def same(actual: np.ndarray, expected: list[float]) -> bool:
+    return np.asarray(actual).tobytes() == np.array(expected, dtype=np.float64).tobytes()
+
+
+@given(poses, poses)
+def test_compose_rounds_each_rotated_coordinate_once(a: tuple, b: tuple) -> None:
+    ax, ay, at = as_pose(a).tolist()
+    bx, by, bt = as_pose(b).tolist()
+    c, s = math.cos(at), math.sin(at)
+    x = ax + fused(c, bx, (-s) * by + 0.0)
+    y = ay + fused(s, bx, c * by + 0.0)
+    assert same(compose(a, b), [x, y, wrap_angle(at + bt)])
+
+
+@given(poses, poses)
+def test_inverse_and_between_round_each_coordinate_once(a: tuple, b: tuple) -> None:
+    x, y, theta = as_pose(a).tolist()
+    c, s = math.cos(theta), math.sin(theta)
+    expected = [-fused(s, y, c * x + 0.0), -fused(c, y, (-s) * x + 0.0), wrap_angle(-theta)]
+    assert same(inverse(a), expected)
+    assert same(between(a, b), compose(inverse(a), b).tolist())
+
+
+def _blas_fuses() -> bool:
+    """Whether numpy's 2x2 gemv fuses here (a case where fused and plain sums differ)."""
+    theta, xy = 0.1, np.array([1.0 / 3.0, 2.0 / 7.0])
+    c, s = math.cos(theta), math.sin(theta)
+    return (
+        float((rotation(theta) @ xy)[0]) == fused(c, xy[0], (-s) * xy[1]) != c * xy[0] - s * xy[1]
+    )
+
+
+@pytest.mark.skipif(not _blas_fuses(), reason="this machine's BLAS does not fuse the gemv")
+@given(poses, poses)
+def test_the_same_floats_as_the_numpy_expressions(a: tuple, b: tuple) -> None:
+    a_b, b_c = as_pose(a), as_pose(b)
+    xy = a_b[:2] + rotation(a_b[2]) @ b_c[:2]
+    assert same(compose(a, b), [xy[0], xy[1], wrap_angle(a_b[2] + b_c[2])])
+    back = -(rotation(a_b[2]).T @ a_b[:2])
+    assert same(inverse(a), [back[0], back[1], wrap_angle(-a_b[2])])
+
+
+def test_a_pose_of_any_sequence_or_dtype_reads_as_the_float64_array() -> None:
+    reference = np.array([1.5, -2.0, 4.0])
+    for pose in ([1.5, -2, 4], (1.5, -2.0, 4.0), reference.astype(np.float32), reference[None]):
+        assert same(compose(pose, reference), compose(reference, reference).tolist())
+    for bad in ([1.0, 2.0], [math.nan, 0.0, 0.0], [0.0, math.inf, 0.0], np.zeros((2, 3))):
+        with pytest.raises(ValueError):
+            between(bad, reference)
