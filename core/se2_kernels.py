@@ -28,32 +28,33 @@ _XY = "UniTuple(float64, 2)"
 
 @intrinsic
 def _fma_intrinsic(typingctx, a, b, c):  # type: ignore[no-untyped-def]
-    """a * b + c rounded once (``llvm.fma.f64``); called as ``_fma(a, b, c)`` in a kernel
+    """a * b + c rounded once (``llvm.fma.f64``); called as ``fma(a, b, c)`` in a kernel
     (numba passes the typing context)."""
     signature = types.float64(types.float64, types.float64, types.float64)
 
     def codegen(context, builder, sig, args):  # type: ignore[no-untyped-def]
         double = ir.DoubleType()
-        fma = builder.module.declare_intrinsic(
+        fused = builder.module.declare_intrinsic(
             "llvm.fma", [double], ir.FunctionType(double, [double, double, double])
         )
-        return builder.call(fma, args)
+        return builder.call(fused, args)
 
     return signature, codegen
 
 
-_fma: Callable[[float, float, float], float] = _fma_intrinsic  # type: ignore[assignment]
+# for kernels only (numba calls it; Python cannot)
+fma: Callable[[float, float, float], float] = _fma_intrinsic  # type: ignore[assignment]
 
 
 @numba.njit(f"{_XY}(float64, float64, float64, float64, float64)", cache=True, nogil=True)
 def compose_xy(ax: float, ay: float, a_theta: float, bx: float, by: float) -> tuple[float, float]:
     """The position of compose(a, b): a's plus rotation(a_theta) @ (bx, by)."""
     c, s = math.cos(a_theta), math.sin(a_theta)
-    return ax + _fma(c, bx, (-s) * by + 0.0), ay + _fma(s, bx, c * by + 0.0)
+    return ax + fma(c, bx, (-s) * by + 0.0), ay + fma(s, bx, c * by + 0.0)
 
 
 @numba.njit(f"{_XY}(float64, float64, float64)", cache=True, nogil=True)
 def inverse_xy(x: float, y: float, theta: float) -> tuple[float, float]:
     """The position of inverse(a): -(rotation(theta).T @ (x, y))."""
     c, s = math.cos(theta), math.sin(theta)
-    return -_fma(s, y, c * x + 0.0), -_fma(c, y, (-s) * x + 0.0)
+    return -fma(s, y, c * x + 0.0), -fma(c, y, (-s) * x + 0.0)

@@ -17,6 +17,8 @@ from typing import Literal
 import numba
 import numpy as np
 
+from core.se2_kernels import fma
+
 # Quadrature for E[f(d)], d ~ N(mu, sigma²), on a fine grid of standard-normal points (f is
 # peaked at 0, which Gauss-Hermite rules fit poorly); f is even, so folding changes nothing
 _NORMAL_X = np.linspace(-6.0, 6.0, 241)
@@ -35,10 +37,9 @@ class Candidate:
 
 
 def world_position_covariances(poses: np.ndarray, covariances: np.ndarray) -> np.ndarray:
-    """xy covariances in the world frame from GTSAM's body-frame ones: (n,3,3) -> (n,2,2)."""
-    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    rotations = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
-    return rotations @ covariances[:, :2, :2] @ np.swapaxes(rotations, -1, -2)
+    """xy covariances in the world frame from GTSAM's body-frame ones: (n,3,3) -> (n,2,2);
+    R @ C[:2, :2] @ R.T with R the rotation of each pose's heading."""
+    return _world_xy(np.ascontiguousarray(poses), np.ascontiguousarray(covariances))
 
 
 def distance_probabilities(
@@ -50,14 +51,54 @@ def distance_probabilities(
     positions are treated as independent (their correlation along the odometry chain is
     dropped), which widens σ and errs towards proposing.
     """
-    delta = xy_old - xy_new
-    mu = np.linalg.norm(delta, axis=1)
-    direction = np.divide(
-        delta, mu[:, None], out=np.tile([1.0, 0.0], (len(mu), 1)), where=mu[:, None] > 1e-9
-    )
-    combined = cov_old + cov_new
-    sigma = np.sqrt(np.einsum("ni,nij,nj->n", direction, combined, direction))
+    mu, sigma = _spread(xy_old - xy_new, cov_old + cov_new)
     return _closeness(mu, sigma, _NORMAL_X, float(gamma)) @ _NORMAL_W
+
+
+# The two kernels below are numpy expressions, the same floats, without numpy's per-call cost
+# (a node calls them once per distinct pose graph, over every old node). numpy's stacked 2x2
+# matmul rounds each entry as a chain of fused multiply-adds from 0.0 (this machine's
+# OpenBLAS: fma(a_i1, b_1j, fma(a_i0, b_0j, 0.0))); its einsum sums (d_i * C_ij) * d_j for
+# i, then j, unfused, from 0.0 (over a single row, in pairs).
+
+
+@numba.njit(nogil=True, cache=True)
+def _world_xy(poses: np.ndarray, covariances: np.ndarray) -> np.ndarray:
+    """``rotations @ covariances[:, :2, :2] @ swapaxes(rotations)``, R = [[c, -s], [s, c]]."""
+    out = np.empty((poses.shape[0], 2, 2))
+    for n in range(poses.shape[0]):
+        c, s = np.cos(poses[n, 2]), np.sin(poses[n, 2])
+        cov = covariances[n]
+        # rc = R @ C[:2, :2]
+        rc00 = fma(-s, cov[1, 0], fma(c, cov[0, 0], 0.0))
+        rc01 = fma(-s, cov[1, 1], fma(c, cov[0, 1], 0.0))
+        rc10 = fma(c, cov[1, 0], fma(s, cov[0, 0], 0.0))
+        rc11 = fma(c, cov[1, 1], fma(s, cov[0, 1], 0.0))
+        # rc @ R.T, (R.T)[k, j] = R[j, k]
+        out[n, 0, 0] = fma(rc01, -s, fma(rc00, c, 0.0))
+        out[n, 0, 1] = fma(rc01, c, fma(rc00, s, 0.0))
+        out[n, 1, 0] = fma(rc11, -s, fma(rc10, c, 0.0))
+        out[n, 1, 1] = fma(rc11, c, fma(rc10, s, 0.0))
+    return out
+
+
+@numba.njit(nogil=True, cache=True)
+def _spread(delta: np.ndarray, combined: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distance ``mu = norm(delta, axis=1)`` and its standard deviation along the
+    direction (``sqrt(einsum("ni,nij,nj->n", u, combined, u))``, u = delta / mu, or (1, 0)
+    where mu <= 1e-9)."""
+    mu, sigma = np.empty(delta.shape[0]), np.empty(delta.shape[0])
+    for n in range(delta.shape[0]):
+        dx, dy = delta[n, 0], delta[n, 1]
+        mu[n] = np.sqrt(dx * dx + dy * dy)
+        u = (dx / mu[n], dy / mu[n]) if mu[n] > 1e-9 else (1.0, 0.0)
+        t00, t01 = (u[0] * combined[n, 0, 0]) * u[0], (u[0] * combined[n, 0, 1]) * u[1]
+        t10, t11 = (u[1] * combined[n, 1, 0]) * u[0], (u[1] * combined[n, 1, 1]) * u[1]
+        if delta.shape[0] == 1:  # einsum's loop over one row adds its four terms in pairs
+            sigma[n] = np.sqrt((t00 + t01) + (t10 + t11))
+        else:
+            sigma[n] = np.sqrt(((0.0 + t00) + t01) + t10 + t11)
+    return mu, sigma
 
 
 # error_model="numpy": a float division is IEEE's, without Python's check for a zero divisor

@@ -1,0 +1,54 @@
+"""The compiled world-frame covariances are numpy's stacked matmuls, float for float, where
+this machine's BLAS fuses them (each entry a chain of fused multiply-adds from 0.0); and,
+on any machine, the rotation R C R^T they stand for."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from core.mapping.proposals import world_position_covariances
+
+
+def _numpy(poses: np.ndarray, covariances: np.ndarray) -> np.ndarray:
+    """The expression the kernel replaces."""
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    rotations = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+    return rotations @ covariances[:, :2, :2] @ np.swapaxes(rotations, -1, -2)
+
+
+def _random(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    poses = rng.normal(size=(n, 3)) * [20.0, 20.0, 3.0]
+    poses[0, 2] = 0.0  # sine zero: signed zeros in the products
+    root = rng.normal(size=(n, 3, 3)) * 0.3
+    return poses, root @ np.swapaxes(root, 1, 2)
+
+
+def _blas_fuses() -> bool:
+    """Whether numpy's 2x2 matmul rounds a * b + c * d once here (a case where it differs)."""
+    a, b = np.array([[1.0 / 3.0, 2.0 / 7.0]]), np.array([[3.0 / 11.0], [5.0 / 13.0]])
+    fused = float(Fraction(a[0, 1]) * Fraction(b[1, 0]) + Fraction(a[0, 0] * b[0, 0]))
+    return float((a @ b)[0, 0]) == fused != a[0, 0] * b[0, 0] + a[0, 1] * b[1, 0]
+
+
+@pytest.mark.skipif(not _blas_fuses(), reason="this machine's BLAS does not fuse the matmul")
+@pytest.mark.parametrize("n", [1, 2, 3, 40, 301])
+def test_world_covariances_are_numpys_to_the_bit(n: int) -> None:
+    poses, covariances = _random(n, n)
+    got = world_position_covariances(poses, covariances)
+    assert got.shape == (n, 2, 2) and got.tobytes() == _numpy(poses, covariances).tobytes()
+
+
+def test_world_covariances_rotate_the_body_frame_ones() -> None:
+    poses, covariances = _random(50, 3)
+    got = world_position_covariances(poses[:, :], covariances[:, :, :])
+    for pose, covariance, world in zip(poses, covariances, got):
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        rotation = np.array([[c, -s], [s, c]])
+        assert world == pytest.approx(rotation @ covariance[:2, :2] @ rotation.T, abs=1e-12)
+    views = world_position_covariances(np.asfortranarray(poses), covariances[::-1][::-1])
+    assert views.tobytes() == got.tobytes()  # any layout: the same floats
