@@ -13,14 +13,15 @@ import math
 import numpy as np
 
 from core.config import OdometryModel
+from core.mapping.gaussian_kernels import rotated_covariance
 from core.se2 import PoseLike, as_pose, inverse
 
 
 def to_reference(covariance: np.ndarray, theta: float) -> np.ndarray:
-    """Tangent-space covariance at a pose with heading theta -> reference-frame covariance."""
-    c, s = math.cos(theta), math.sin(theta)
-    jacobian = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return jacobian @ covariance @ jacobian.T
+    """Tangent-space covariance at a pose with heading theta -> reference-frame covariance:
+    ``J @ covariance @ J.T``, J = [[c, -s, 0], [s, c, 0], [0, 0, 1]] (compiled, the same
+    floats: ``core.mapping.gaussian_kernels``)."""
+    return rotated_covariance(np.asarray(covariance, dtype=np.float64), float(theta))
 
 
 def to_tangent(covariance: np.ndarray, theta: float) -> np.ndarray:

@@ -30,6 +30,7 @@ import numpy as np
 
 from core.config import MatcherSettings
 from core.mapping.covariances import to_reference, to_tangent
+from core.mapping.gaussian_kernels import gaussian_terms, mahalanobis2
 from core.mapping.local_maps import LocalMap, merged_map
 from core.mapping.map_consistency import SeenSpace, seen_space, violation_share
 from core.mapping.nodes import Node
@@ -71,8 +72,11 @@ def log_likelihood(graph: PoseGraph, measurement: Measurement) -> float:
     innovation = measurement.T_old_new - mean
     innovation[2] = wrap_angle(innovation[2])
     combined = to_reference(covariance, float(mean[2])) + measurement.covariance_ref
-    sign, log_det = np.linalg.slogdet(2 * math.pi * combined)
-    return float(-0.5 * (innovation @ np.linalg.solve(combined, innovation) + log_det))
+    quadratic, log_det, regular = gaussian_terms(innovation, combined)  # numpy's floats
+    if not regular:  # numpy's path: a singular covariance raises there
+        sign, log_det = np.linalg.slogdet(2 * math.pi * combined)
+        quadratic = innovation @ np.linalg.solve(combined, innovation)
+    return float(-0.5 * (quadratic + log_det))
 
 
 class LoopClosureVerifier:
@@ -144,7 +148,9 @@ class LoopClosureVerifier:
         innovation = pose - mean
         innovation[2] = wrap_angle(innovation[2])
         combined = predicted_ref + result.covariance
-        distance2 = float(innovation @ np.linalg.solve(combined, innovation))
+        distance2, regular = mahalanobis2(innovation, combined)  # numpy's floats
+        if not regular:
+            distance2 = float(innovation @ np.linalg.solve(combined, innovation))
         if distance2 > self.gate:
             return None
         pair = (candidate.old, candidate.new)
