@@ -43,6 +43,7 @@ from core.mapping.proposals import (
 from core.mapping.retraction import Retraction, retract
 from core.mapping.scan_matching import ScanMatcher
 from core.mapping.snapshot import Snapshot, take_snapshot
+from core.mapping.stepping import distinct, edge_key, plan_priors
 from core.mapping.temporal import temporal_measurement
 from core.tours.format import Message, TourHeader, UtteranceMessage
 
@@ -84,8 +85,10 @@ class Engine:
         self.particles: list[Particle] = []
         self.timings: list[NodeTiming] = []
         self.language: list[LanguageEvent] = []
-        self._step_memo: dict[int, tuple[PoseGraph, np.ndarray]] = {}  # per graph, this node
-        self._verified: dict[tuple[PoseGraph, Candidate], Measurement | None] = {}  # this node
+        # per graph state (``PoseGraph.state_key``: one shared graph or copies that agree),
+        # this node: distance probabilities, verifications
+        self._step_memo: dict[bytes, tuple[PoseGraph, np.ndarray]] = {}
+        self._verified: dict[tuple[bytes, Candidate], Measurement | None] = {}
 
     def feed(self, message: Message) -> list[Node]:
         """Take one message; returns the nodes it completed (already in the map)."""
@@ -120,21 +123,23 @@ class Engine:
             self.config.matcher,
             self.config.odometry,
         )
-        proposed = []
+        candidates = []
         for particle in self.particles:
             # 1. Propose: the new node with its temporal edge and its words, then loop closures
             self._extend(particle, node, temporal, heard)
-            proposed.append(self._propose(particle, node))
-        measurements = _distinct(proposed)
-        weights: dict[PoseGraph, float] = {}  # per distinct graph: siblings sharing one agree
+            candidates.append(self._propose(particle, node))
+        plan_priors(self.particles, candidates)  # before verifying: a graph's groups of priors
+        proposed = [self._verified_of(p, own) for p, own in zip(self.particles, candidates)]
+        measurements = distinct(proposed)
+        weights: dict[bytes, float] = {}  # per graph state: particles in one state agree
         for particle in self.particles:
             # 4. Weight by the new measurements under the pose distribution before them
             graph = particle.pose_graph
-            if graph not in weights:
-                weights[graph] = sum(log_likelihood(graph, m) for m in measurements)
-            particle.log_weight += weights[graph]
+            if graph.state_key not in weights:
+                weights[graph.state_key] = sum(log_likelihood(graph, m) for m in measurements)
+            particle.log_weight += weights[graph.state_key]
         # 2. Update the metric map with the accepted edges, once per distinct graph and edges
-        for k in split_writers(self.particles, [_edge_key(own) for own in proposed]):
+        for k in split_writers(self.particles, [edge_key(own) for own in proposed]):
             self.particles[k].pose_graph.add_constraints([m.constraint() for m in proposed[k]])
         for particle, own in zip(self.particles, proposed):
             # 3. Update the labels: propagation along new edges, then allocentric language
@@ -164,19 +169,23 @@ class Engine:
             particle.labels.observe(node.id, self.vocabulary.index(label), 1.0)
         particle.queue.extend(heard.descriptions)
 
-    def _propose(self, particle: Particle, node: Node) -> list[Measurement]:
+    def _propose(self, particle: Particle, node: Node) -> list[Candidate]:
         candidates = self._distance_candidates(particle, node)
         if self.config.proposals.semantic:
             candidates += self._semantic_candidates(particle)
+        return candidates
+
+    def _verified_of(self, particle: Particle, candidates: list[Candidate]) -> list[Measurement]:
         verified = [self._verify(c, particle.pose_graph) for c in candidates]
         return [m for m in verified if m is not None]
 
     def _verify(self, candidate: Candidate, graph: PoseGraph) -> Measurement | None:
-        """The verifier's answer, once per distinct graph and candidate at this node (the
-        graph does not change while particles propose; siblings sharing it get the same)."""
-        if (graph, candidate) not in self._verified:
-            self._verified[graph, candidate] = self.verifier.verify(candidate, graph, self.nodes)
-        return self._verified[graph, candidate]
+        """The verifier's answer, once per graph state and candidate at this node (graphs
+        do not change while particles propose; those in one state get the same)."""
+        key = (graph.state_key, candidate)
+        if key not in self._verified:
+            self._verified[key] = self.verifier.verify(candidate, graph, self.nodes)
+        return self._verified[key]
 
     def _distance_candidates(self, particle: Particle, node: Node) -> list[Candidate]:
         settings = self.config.proposals
@@ -190,8 +199,9 @@ class Engine:
 
     def _distance_probabilities(self, graph: PoseGraph, node: Node, old: int) -> np.ndarray:
         """Eqs. 6-8 for the new node against nodes 0..old-1; once per distinct graph."""
-        known = self._step_memo.get(id(graph))
-        if known is not None and known[0] is graph:
+        known = self._step_memo.get(graph.state_key)
+        if known is not None:
+            graph.adopt_marginals(known[0])  # what asking would have left in its cache
             return known[1]
         settings = self.config.proposals
         poses = graph.poses()
@@ -205,7 +215,7 @@ class Engine:
             covariances[:old],
             settings.gamma,
         )
-        self._step_memo[id(graph)] = (graph, p)
+        self._step_memo[graph.state_key] = (graph, p)
         return p
 
     def _semantic_candidates(self, particle: Particle) -> list[Candidate]:
@@ -278,22 +288,3 @@ class Engine:
         return take_snapshot(
             self.particles, [n.t for n in self.nodes], self.vocabulary.labels, with_covariance
         )
-
-
-def _edge_key(measurements: list[Measurement]) -> tuple:
-    """What a particle's accepted edges write to its pose graph, as a hashable key."""
-    return tuple(
-        (m.candidate.old, m.candidate.new, m.T_old_new.tobytes(), m.covariance_ref.tobytes())
-        for m in measurements
-    )
-
-
-def _distinct(proposed: list[list[Measurement]]) -> list[Measurement]:
-    """The measurement set z_t: every accepted edge of any particle, best score per pair."""
-    best: dict[tuple[int, int], Measurement] = {}
-    for measurements in proposed:
-        for m in measurements:
-            key = (m.candidate.old, m.candidate.new)
-            if key not in best or m.score > best[key].score:
-                best[key] = m
-    return [best[key] for key in sorted(best)]

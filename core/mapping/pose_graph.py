@@ -8,6 +8,8 @@ GTSAM's Pose2 convention.
 
 from __future__ import annotations
 
+import hashlib
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -39,7 +41,8 @@ class PoseGraph:
     """Node poses as a Gaussian in canonical form, updated incrementally (iSAM2).
 
     Node ids are consecutive integers from 0; node 0 is anchored by a tight prior.
-    ``copy()`` gives an independent graph (GTSAM's ISAM2 copy constructor).
+    ``copy()`` gives an independent graph (GTSAM's ISAM2 copy constructor). ``state_key``
+    names the updates made so far: graphs with equal keys hold the same floats.
     """
 
     def __init__(self, T_world_first: Sequence[float] | np.ndarray | None = None) -> None:
@@ -49,6 +52,8 @@ class PoseGraph:
         self._marginals = np.zeros((0, 3, 3))
         self._stale_since: int | None = None  # node count when a loop closure made them stale
         self._relatives: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self._planned: dict[tuple[int, int], tuple[int, ...]] = {}  # pair -> its group's olds
+        self.state_key = _digest(b"", np.asarray([] if T_world_first is None else T_world_first))
         if T_world_first is not None:
             graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
             graph.add(
@@ -73,6 +78,7 @@ class PoseGraph:
         guess = self._pose_of(temporal.i).compose(_pose(temporal.T_i_j))
         values.insert(temporal.j, guess)
         self._update(self._factors([temporal, *extra]), values)
+        self.state_key = _digest(self.state_key, *_fields([temporal, *extra]))
         if extra:
             self._mark_stale()
 
@@ -80,6 +86,7 @@ class PoseGraph:
         """Add edges between existing nodes (loop closures) and re-solve."""
         if constraints:
             self._update(self._factors(constraints), gtsam.Values())
+            self.state_key = _digest(self.state_key, *_fields(constraints))
             self._mark_stale()
 
     def _factors(self, constraints: Sequence[Constraint]) -> gtsam.NonlinearFactorGraph:
@@ -91,7 +98,7 @@ class PoseGraph:
 
     def _update(self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values) -> None:
         self._isam.update(graph, values)
-        self._relatives = {}
+        self._relatives, self._planned = {}, {}
         # getDelta() back-substitutes now, exactly as calculateEstimate() would: iSAM2's
         # delta is lazy, and with its wildfire threshold one back-substitution after two
         # updates is not the same floats as one after each. Retracting every node waits
@@ -149,6 +156,13 @@ class PoseGraph:
             self._marginals = np.concatenate([self._marginals, np.array(fresh)])
         return self._marginals.copy()
 
+    def adopt_marginals(self, twin: PoseGraph) -> None:
+        """Take the marginals a graph in this same state (``state_key``) has cached: what
+        ``marginal_covariances`` would have left here, without recomputing them."""
+        if twin.state_key != self.state_key:
+            raise ValueError("a twin must be in the same state (state_key)")
+        self._marginals, self._stale_since = twin._marginals, twin._stale_since
+
     def current_marginals(self) -> np.ndarray:
         """Every node's marginal (n, 3, 3) as of now, leaving the cache as it is: what a
         snapshot reads, so that looking at the map never changes what the engine reads."""
@@ -163,45 +177,57 @@ class PoseGraph:
 
     def relative(self, i: int, j: int) -> tuple[np.ndarray, np.ndarray]:
         """Mean and 3x3 covariance of T_i_j, linearized: the prior for matching i and j.
-        Kept until the next update (verification and weighting both ask; copies too)."""
+        Kept until the next update (verification and weighting both ask; copies too). A
+        pair of a planned group is computed with its whole group (``plan_relatives``)."""
         known = self._relatives.get((i, j))
         if known is None:
-            known = self._relatives[(i, j)] = self._relative(i, j)
+            self._fill(self._planned.get((i, j), (i,)), j)
+            known = self._relatives[(i, j)]
         return known[0].copy(), known[1].copy()
 
-    def prefetch_relatives(self, pairs: Iterable[tuple[int, int]]) -> None:
-        """Fill ``relative``'s cache for the pairs (i, j) not in it yet, with one joint
-        covariance over every node of the pairs that share their j (the new node): one
-        Bayes-tree query instead of one per pair. The blocks equal the per-pair ones to
-        about 1e-12 relative, not to the bit; a j with one pair gets the per-pair call."""
-        olds: dict[int, list[int]] = {}
-        for i, j in pairs:
-            if (i, j) not in self._relatives and i not in olds.setdefault(j, []):
-                olds[j].append(i)
-        for j, group in olds.items():
-            if len(group) == 1:
-                self._relatives[(group[0], j)] = self._relative(group[0], j)
-                continue
-            group.sort()
-            keys = gtsam.KeyVector([*group, j])
-            joint = np.asarray(self._isam.jointMarginalCovariance(keys).fullMatrix())
-            last = slice(3 * len(group), 3 * len(group) + 3)
-            for n, i in enumerate(group):
-                own, block = slice(3 * n, 3 * n + 3), np.empty((6, 6))
-                block[:3, :3], block[:3, 3:] = joint[own, own], joint[own, last]
-                block[3:, :3], block[3:, 3:] = joint[last, own], joint[last, last]
-                self._relatives[(i, j)] = self._relative(i, j, block)
+    def plan_relatives(
+        self, groups: Iterable[Sequence[tuple[int, int]]], twins: Sequence[PoseGraph] = ()
+    ) -> None:
+        """Until the next update, ``relative`` computes a pair of a group (pairs (i, j) with
+        one j) together with the whole group: one joint covariance over the group's nodes,
+        one Bayes-tree query instead of one per pair. A pair's value then depends on its
+        group, not on which pairs are asked first: graphs in the same state given the same
+        groups give the same floats. The blocks equal the per-pair query's to about 1e-12
+        relative, not to the bit. ``twins``, graphs in this same state (``state_key``),
+        share the plan and what it computes until each one's next update. Planned at the
+        start of a step: what was cached before is dropped."""
+        planned: dict[tuple[int, int], tuple[int, ...]] = {}
+        for group in groups:
+            olds = tuple(sorted({i for i, _ in group}))
+            for i, j in group:
+                if j != group[0][1] or i >= j:
+                    raise ValueError(f"a group shares its newer node j, got {list(group)}")
+                planned[(i, j)] = olds
+        relatives: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        for graph in (self, *twins):
+            if graph.state_key != self.state_key:
+                raise ValueError("twins must be in the same state (state_key)")
+            graph._planned, graph._relatives = planned, relatives
 
-    def _relative(
-        self, i: int, j: int, joint: np.ndarray | None = None
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def _fill(self, olds: Sequence[int], j: int) -> None:
+        """Cache T_i_j's mean and covariance for every i in ``olds`` (ascending, < j) from one
+        joint covariance; several pairs' Jacobians at once, one pair's as gtsam gives it."""
+        if len(olds) == 1:
+            self._relatives[(olds[0], j)] = self._relative(olds[0], j)
+            return
+        keys = gtsam.KeyVector([*olds, j])
+        joint = np.asarray(self._isam.jointMarginalCovariance(keys).fullMatrix())
+        means, covariances = _priors(self._poses[list(olds)], self._poses[j], joint)
+        for n, i in enumerate(olds):
+            self._relatives[(i, j)] = (means[n], covariances[n])
+
+    def _relative(self, i: int, j: int) -> tuple[np.ndarray, np.ndarray]:
         pose_i, pose_j = _pose(self._poses[i]), _pose(self._poses[j])
         T_i_j = pose_i.between(pose_j)
         # d(T_i_j) = -Ad(T_j_i) d(T_i) + d(T_j), both in the nodes' own tangent spaces
         H_i = -np.asarray(T_i_j.inverse().AdjointMap())
         jacobian = np.hstack([H_i, np.eye(3)])
-        joint = self.joint_covariance(i, j) if joint is None else joint
-        covariance = jacobian @ joint @ jacobian.T
+        covariance = jacobian @ self.joint_covariance(i, j) @ jacobian.T
         return _array(T_i_j), 0.5 * (covariance + covariance.T)
 
     def copy(self) -> PoseGraph:
@@ -213,4 +239,50 @@ class PoseGraph:
         twin._marginals = self._marginals.copy()
         twin._stale_since = self._stale_since
         twin._relatives = dict(self._relatives)  # values are never handed out, only copies
+        twin._planned = dict(self._planned)
+        twin.state_key = self.state_key
         return twin
+
+
+def _priors(
+    T_world_i: np.ndarray, T_world_j: np.ndarray, joint: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Means T_i_j (k, 3) and covariances (k, 3, 3) for rows T_world_i (k, 3), one
+    T_world_j, and the joint covariance of nodes (i_1..i_k, j) (3k + 3 square), as gtsam's
+    Pose2.between and inverse().AdjointMap() give them pair by pair."""
+    k = len(T_world_i)
+    c1, s1 = np.cos(T_world_i[:, 2]), np.sin(T_world_i[:, 2])
+    c2, s2 = math.cos(T_world_j[2]), math.sin(T_world_j[2])
+    c, s = c1 * c2 + s1 * s2, c1 * s2 - s1 * c2  # rotation i -> j, normalized as Rot2::atan2
+    norm = np.hypot(c, s)
+    c, s = c / norm, s / norm
+    dx, dy = T_world_j[0] - T_world_i[:, 0], T_world_j[1] - T_world_i[:, 1]
+    means = np.empty((k, 3))
+    x = means[:, 0] = c1 * dx + s1 * dy
+    y = means[:, 1] = c1 * dy - s1 * dx
+    means[:, 2] = np.arctan2(s, c)
+    # d(T_i_j) = H d(T_i) + d(T_j), H = -Ad(T_j_i), both in the nodes' own tangent spaces
+    H = np.zeros((k, 3, 3))
+    H[:, 0, 0], H[:, 0, 1], H[:, 0, 2] = -c, -s, c * y - s * x
+    H[:, 1, 0], H[:, 1, 1], H[:, 1, 2] = s, -c, -c * x - s * y
+    H[:, 2, 2] = -1.0
+    blocks = joint.reshape(k + 1, 3, k + 1, 3)
+    own = np.arange(k)
+    H_t = H.transpose(0, 2, 1)
+    covariance = H @ blocks[own, :, own, :] @ H_t + H @ blocks[:k, :, k, :]
+    covariance += blocks[k, :, :k, :].transpose(1, 0, 2) @ H_t + blocks[k, :, k, :]
+    return means, 0.5 * (covariance + covariance.transpose(0, 2, 1))
+
+
+def _fields(constraints: Sequence[Constraint]) -> list[np.ndarray]:
+    return [np.array([c.i, c.j, *c.T_i_j, *np.ravel(c.covariance)]) for c in constraints]
+
+
+def _digest(previous: bytes, *fields: np.ndarray) -> bytes:
+    """The state key after ``previous``'s updates and one more: every graph built by the
+    same updates from the same start has the same key (and, GTSAM being deterministic, the
+    same floats)."""
+    digest = hashlib.blake2b(previous, digest_size=16)
+    for field in fields:
+        digest.update(np.asarray(field, dtype=float).tobytes())
+    return digest.digest()
