@@ -11,11 +11,13 @@ Each candidate is then checked by scan matching and a Mahalanobis gate
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
 import numba
 import numpy as np
+from numba import types
 
 from core.se2_kernels import fma
 
@@ -24,6 +26,7 @@ from core.se2_kernels import fma
 _NORMAL_X = np.linspace(-6.0, 6.0, 241)
 _NORMAL_W = np.exp(-0.5 * _NORMAL_X**2)
 _NORMAL_W = _NORMAL_W / _NORMAL_W.sum()
+_READ_ONLY_2D = types.Array(types.float64, 2, "A", readonly=True)
 
 
 @dataclass(frozen=True)
@@ -120,13 +123,33 @@ def label_weights(evidence: np.ndarray, penalty: float) -> np.ndarray:
     """Per-label factor 1 / (1 + penalty * share of informative nodes whose top label it is)."""
     if evidence.size == 0:
         return np.ones(evidence.shape[1])
-    informative = evidence.max(axis=1) > 0
-    count = int(np.count_nonzero(informative))
-    if count == 0:
-        return np.ones(evidence.shape[1])
-    tops = np.argmax(evidence, axis=1)[informative]  # row by row: no copy of the rows
-    share = np.bincount(tops, minlength=evidence.shape[1]) / count
-    return 1.0 / (1.0 + penalty * share)
+    return _label_weights(np.asarray(evidence, dtype=np.float64), float(penalty))
+
+
+@numba.njit(types.float64[::1](_READ_ONLY_2D, types.float64), cache=True, nogil=True)
+def _label_weights(evidence: np.ndarray, penalty: float) -> np.ndarray:
+    """numpy's ``informative = evidence.max(axis=1) > 0``, ``tops = argmax(evidence[informative],
+    axis=1)`` (the first largest), ``share = bincount(tops) / informative.sum()`` and
+    ``1 / (1 + penalty * share)`` (ones without an informative node): no sums, the same floats;
+    per particle and node, about 25 µs in numpy. A row with a NaN is not informative (its max)."""
+    labels = evidence.shape[1]
+    counts = np.zeros(labels, dtype=np.int64)
+    informative = 0
+    for n in range(evidence.shape[0]):
+        top, best, has_nan = 0, evidence[n, 0], math.isnan(evidence[n, 0])
+        for k in range(1, labels):
+            value = evidence[n, k]
+            has_nan = has_nan or math.isnan(value)
+            if value > best:
+                top, best = k, value
+        if best > 0.0 and not has_nan:
+            counts[top] += 1
+            informative += 1
+    weights = np.ones(labels)
+    if informative > 0:
+        for k in range(labels):
+            weights[k] = 1.0 / (1.0 + penalty * (counts[k] / informative))
+    return weights
 
 
 def semantic_probabilities(evidence: np.ndarray, node: int, weights: np.ndarray) -> np.ndarray:
