@@ -1,6 +1,6 @@
 """The compiled world-frame covariances are numpy's stacked matmuls, float for float, where
 this machine's BLAS fuses them (each entry a chain of fused multiply-adds from 0.0); and,
-on any machine, the rotation R C R^T they stand for."""
+on any machine, the rotation R C R^T they stand for; the label weights are numpy's anywhere."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from core.mapping.proposals import world_position_covariances
+from core.mapping.proposals import label_weights, world_position_covariances
 
 
 def _numpy(poses: np.ndarray, covariances: np.ndarray) -> np.ndarray:
@@ -52,3 +52,29 @@ def test_world_covariances_rotate_the_body_frame_ones() -> None:
         assert world == pytest.approx(rotation @ covariance[:2, :2] @ rotation.T, abs=1e-12)
     views = world_position_covariances(np.asfortranarray(poses), covariances[::-1][::-1])
     assert views.tobytes() == got.tobytes()  # any layout: the same floats
+
+
+def _numpy_label_weights(evidence: np.ndarray, penalty: float) -> np.ndarray:
+    """The expression ``label_weights`` compiles."""
+    informative = evidence.max(axis=1) > 0 if evidence.size else np.zeros(0, dtype=bool)
+    weights = np.ones(evidence.shape[1])
+    if informative.any():
+        tops = np.argmax(evidence[informative], axis=1)
+        share = np.bincount(tops, minlength=evidence.shape[1]) / informative.sum()
+        weights = 1.0 / (1.0 + penalty * share)
+    return weights
+
+
+def test_label_weights_are_numpys_to_the_bit() -> None:
+    rng = np.random.default_rng(11)
+    for k in range(2000):
+        rows, labels = int(rng.integers(0, 40)), int(rng.integers(0, 9))
+        heard = rng.random((rows, 1)) < rng.random()
+        evidence = np.round(rng.random((rows, labels)) * 4) / 2 * heard  # ties, silent rows
+        if k % 7 == 0 and evidence.size:
+            evidence[int(rng.integers(0, rows)), int(rng.integers(0, labels))] = np.nan
+        if k % 5 == 0:
+            evidence = np.asfortranarray(evidence)
+        penalty = float(rng.uniform(0.0, 5.0))
+        expected = _numpy_label_weights(evidence, penalty)
+        assert label_weights(evidence, penalty).tobytes() == expected.tobytes()
