@@ -43,7 +43,7 @@ from core.mapping.proposals import (
 from core.mapping.retraction import Retraction, retract
 from core.mapping.scan_matching import ScanMatcher
 from core.mapping.snapshot import Snapshot, take_snapshot
-from core.mapping.stepping import distinct, edge_key, plan_priors
+from core.mapping.stepping import distinct, edge_key, one_per_pair, plan_priors
 from core.mapping.temporal import temporal_measurement
 from core.tours.format import Message, TourHeader, UtteranceMessage
 
@@ -173,7 +173,7 @@ class Engine:
         candidates = self._distance_candidates(particle, node)
         if self.config.proposals.semantic:
             candidates += self._semantic_candidates(particle)
-        return candidates
+        return one_per_pair(candidates)
 
     def _verified_of(self, particle: Particle, candidates: list[Candidate]) -> list[Measurement]:
         verified = [self._verify(c, particle.pose_graph) for c in candidates]

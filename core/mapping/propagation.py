@@ -18,12 +18,13 @@ particle's own map (after the edge's constraint is applied), whatever the edge's
   through a doorway in it or through it (``core.mapping.doorways``). A hallway runs on for
   many metres and a large lobby spans ten, but a room ends at its walls and its door.
 
-With ``labels.propagate_through_open_space`` off, the third way is closed: only the place
-around the node that heard the label counts. Open space is no proof of one place: lobbies,
-an amphitheater and a cafeteria open onto hallways through gaps wider than a door or with no
-wall at all, and a loop closure 5-8 m across such an opening carried their names into the
-hallway (campus_large, seeds 0-5: every wrong flow into a hallway node came from a metric
-loop closure; at seed 0 a cafeteria node's name reached a hallway node 6.0 m away).
+With ``labels.propagate_through_open_space`` off (the default), the third way is closed:
+only the place around the node that heard the label counts. Open space is no proof of one
+place: lobbies, an amphitheater and a cafeteria open onto hallways through gaps wider than
+a door or with no wall at all, and a loop closure 5-8 m across such an opening carried their
+names into the hallway (campus_large, seeds 0-5: every wrong flow into a hallway node came
+from a metric loop closure; at seed 0 a cafeteria node's name reached a hallway node 6.0 m
+away).
 
 Only the place around the node that heard the label: a guide names a room once inside it,
 and the node a step before, in the hallway outside, is near that node too, but the temporal
@@ -98,10 +99,11 @@ def propagate_edge(
 ) -> None:
     """A new edge i–j of ``particle`` (its pose graph already holding it): the labels
     heard directly at either end flow to the other end with ``settings.propagated_delta``;
-    with ``settings.propagate_within_place`` only where that end lies in the place they name
-    (module text; ``nodes`` hold the local maps; ``settings.propagate_through_open_space``:
-    also an open space beyond it), else everywhere (the paper's rule). The
-    poses are read only when an end heard something, which few nodes did."""
+    with ``settings.propagate_within_place`` (the default) only where that end lies in the
+    place they name (module text; ``nodes`` hold the local maps;
+    ``settings.propagate_through_open_space``: also an open space beyond it), else
+    everywhere (the paper's rule). The poses are read only when an end heard something,
+    which few nodes did."""
     labels, delta = particle.labels, settings.propagated_delta
     if not settings.propagate_within_place:
         labels.propagate(i, j, delta)

@@ -4,8 +4,8 @@ An utterance acts on a particle in the ways ``core.mapping.hearing`` and the eng
 
 - each egocentric clause adds Δα = 1 to its label at the node that heard it, and marks the
   label heard directly there, so edges later added at that node propagated Δα = 0.5 of it
-  to their other ends (every end by default, with ``labels.propagate_within_place`` only
-  those in the place it names: ``core.mapping.propagation``); the labels record every
+  to their other ends (by default only those in the place it names,
+  ``core.mapping.propagation``; every end with the paper's rule); the labels record every
   such flow (``NodeLabels.carried``);
 - each allocentric clause joins the particle's anticipatory queue and, once grounded, adds
   every node's Δα (``Grounding.deltas``) to the figure's label.

@@ -1,5 +1,6 @@
 """What one engine step gathers over all particles: the pairs whose priors are computed
-together, the measurement set z_t, and what each particle's accepted edges write.
+together, each pair proposed once, the measurement set z_t, and what each particle's
+accepted edges write.
 
 Priors of loop-closure candidates (``PoseGraph.relative``) come from joint covariances over
 groups of pairs. A graph's groups are drawn from the candidates of every particle whose
@@ -46,6 +47,19 @@ def plan_priors(particles: Sequence[Particle], candidates: Sequence[list[Candida
         graphs = list({id(g): g for g in (particles[k].pose_graph for k in members)}.values())
         groups = prior_groups([c for k in members for c in candidates[k]], PRIOR_GROUP_NODES)
         graphs[0].plan_relatives(groups, graphs[1:])
+
+
+def one_per_pair(candidates: Iterable[Candidate]) -> list[Candidate]:
+    """A particle's candidates with each pair (new, old) once, the first drawn kept: a
+    distance draw and a semantic draw of one pair are one scan match, one measurement; two
+    edges for it would count its evidence twice in the pose graph and in the labels."""
+    seen: set[tuple[int, int]] = set()
+    kept = []
+    for c in candidates:
+        if (c.new, c.old) not in seen:
+            seen.add((c.new, c.old))
+            kept.append(c)
+    return kept
 
 
 def edge_key(measurements: list[Measurement]) -> tuple:

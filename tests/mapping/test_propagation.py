@@ -22,7 +22,7 @@ from core.mapping.propagation import propagate_edge
 from core.se2 import between
 
 CAFETERIA, HALLWAY = 0, 1
-WITHIN = LabelSettings(propagate_within_place=True)
+WITHIN = LabelSettings(propagate_within_place=True, propagate_through_open_space=True)
 STEP_M = 0.05
 
 
@@ -117,10 +117,10 @@ def test_a_label_runs_on_where_the_hallway_narrows() -> None:
     np.testing.assert_allclose(particle.labels.evidence(2)[:, HALLWAY], [1.0, 0.5])
 
 
-def test_by_default_every_new_edge_carries_the_label_as_in_the_paper() -> None:
+def test_with_the_papers_rule_every_new_edge_carries_the_label() -> None:
     particle, nodes = world([(6.0, 5.0), (11.5, 5.2)])  # through the door, as above
     particle.labels.observe(0, CAFETERIA, 1.0)
-    propagate_edge(particle, nodes, 1, 0, LabelSettings())
+    propagate_edge(particle, nodes, 1, 0, LabelSettings(propagate_within_place=False))
     np.testing.assert_allclose(particle.labels.evidence(1)[:, CAFETERIA], [1.0, 0.5])
     assert particle.labels.carried(0, CAFETERIA) == ((1, 0.5),)
 
@@ -129,8 +129,7 @@ def test_without_open_space_only_the_place_around_the_node_that_heard_it_gets_th
     # up the hallway: 2.5 m (in the place around node 0), 15 m (open space, no wall crossed)
     particle, nodes = world([(11.5, -3.0), (11.5, -0.5), (11.5, 12.0)])
     particle.labels.observe(0, HALLWAY, 1.0)
-    near_only = LabelSettings(propagate_within_place=True, propagate_through_open_space=False)
-    for other in (1, 2):
-        propagate_edge(particle, nodes, other, 0, near_only)
+    for other in (1, 2):  # the default rule: near the node that heard it
+        propagate_edge(particle, nodes, other, 0, LabelSettings())
     np.testing.assert_allclose(particle.labels.evidence(2)[:, HALLWAY], [1.0, 0.5, 0.0])
     assert particle.labels.carried(0, HALLWAY) == ((1, 0.5),)

@@ -11,7 +11,7 @@ import pytest
 from core.config import EngineConfig
 from core.mapping.engine import Engine
 from core.mapping.proposals import Candidate
-from core.mapping.stepping import prior_groups
+from core.mapping.stepping import one_per_pair, prior_groups
 from core.tours.io import TourReader
 from core.tours.samples import resolve_tour
 
@@ -30,6 +30,18 @@ def test_groups_hold_each_pair_once_by_new_node_in_runs_of_older_nodes() -> None
         [(5, 40), (9, 40), (12, 40), (21, 40), (30, 40)],
     ]
     assert prior_groups([], 16) == []
+
+
+def test_a_pair_drawn_by_distance_and_by_label_is_one_candidate_the_first_kept() -> None:
+    drawn = [
+        Candidate(40, 5, "metric", 0.3),
+        Candidate(40, 12, "metric", 0.2),
+        Candidate(40, 5, "semantic", 0.9),  # the same scan match: one measurement
+        Candidate(33, 5, "semantic", 0.8),  # another pair
+        Candidate(40, 12, "semantic", 0.7),
+    ]
+    assert one_per_pair(drawn) == [drawn[0], drawn[1], drawn[3]]
+    assert one_per_pair([]) == []
 
 
 class Watched:
