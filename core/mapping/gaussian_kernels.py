@@ -35,26 +35,26 @@ _VECTOR = types.Array(types.float64, 1, "A", readonly=True)
 _SFMIN = np.finfo(np.float64).tiny  # LAPACK's safe minimum: below it, divide
 
 
-@numba.njit(types.float64[:, ::1](_MATRIX, types.float64), cache=True, nogil=True)
-def rotated_covariance(covariance: np.ndarray, theta: float) -> np.ndarray:
-    """``J @ covariance @ J.T``, J = [[c, -s, 0], [s, c, 0], [0, 0, 1]] at heading theta."""
-    c, s = math.cos(theta), math.sin(theta)
-    jacobian = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    left = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            acc = 0.0
-            for k in range(3):
-                acc = fma(jacobian[i, k], covariance[k, j], acc)
-            left[i, j] = acc
+@numba.njit(nogil=True, cache=True)
+def _fused_product(a: np.ndarray, b: np.ndarray, b_transposed: bool) -> np.ndarray:
+    """``a @ b`` (``a @ b.T`` when ``b_transposed``) of 3x3 matrices, each entry one fused
+    chain from 0.0 in k order, as OpenBLAS rounds it."""
     out = np.empty((3, 3))
     for i in range(3):
         for j in range(3):
             acc = 0.0
             for k in range(3):
-                acc = fma(left[i, k], jacobian[j, k], acc)
+                acc = fma(a[i, k], b[j, k] if b_transposed else b[k, j], acc)
             out[i, j] = acc
     return out
+
+
+@numba.njit(types.float64[:, ::1](_MATRIX, types.float64), cache=True, nogil=True)
+def rotated_covariance(covariance: np.ndarray, theta: float) -> np.ndarray:
+    """``J @ covariance @ J.T``, J = [[c, -s, 0], [s, c, 0], [0, 0, 1]] at heading theta."""
+    c, s = math.cos(theta), math.sin(theta)
+    jacobian = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return _fused_product(_fused_product(jacobian, covariance, False), jacobian, True)
 
 
 @numba.njit(nogil=True, cache=True)
