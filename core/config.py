@@ -170,12 +170,8 @@ class LabelSettings(_Section):
 
     alpha0: float = 0.2
     propagated_delta: float = 0.5
-    propagate_within_place: bool = True  # only into the place it names (propagation.py)
-    propagate_through_open_space: bool = Field(
-        default=False,
-        description="with propagate_within_place, a farther end is in the named place when the "
-        "way to it crosses no wall (doorways.py); False: only ends near the node that heard it",
-    )
+    propagate_within_place: bool = True  # only near the node that heard it (propagation.py)
+    propagate_through_open_space: bool = False  # also along open space crossing no wall
     anticipatory_threshold: float = 0.2
     allocentric: bool | None = Field(
         default=None,
