@@ -35,8 +35,7 @@ def _parts(pose: PoseLike) -> tuple[float, float, float]:
         x, y, theta = array.tolist() if array.shape == (3,) else (math.nan,) * 3
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
         raise ValueError(f"a pose is three finite numbers (x, y, theta), got {pose!r}")
-    theta = (theta + math.pi) % _TWO_PI - math.pi  # wrap_angle's scalar path, inlined
-    return x, y, theta - _TWO_PI if theta >= math.pi else theta
+    return x, y, wrap_angle(theta)
 
 
 @overload

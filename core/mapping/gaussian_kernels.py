@@ -66,14 +66,9 @@ def _lu(matrix: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray, bool]
             a[i, j] = scale * matrix[i, j]
     order = np.arange(3)
     for j in range(3):
-        for i in range(1, j):
+        for i in range(3):  # row i takes the earlier columns' updates (row 0 none: x - 0.0 = x)
             acc = 0.0
-            for k in range(i):
-                acc = fma(a[i, k], a[k, j], acc)
-            a[i, j] = a[i, j] - acc
-        for i in range(j, 3):
-            acc = 0.0
-            for k in range(j):
+            for k in range(min(i, j)):
                 acc = fma(a[i, k], a[k, j], acc)
             a[i, j] = a[i, j] - acc
         pivot = j
