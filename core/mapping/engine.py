@@ -26,6 +26,7 @@ from core.mapping.particles import (
     Particle,
     effective_sample_size,
     mark_shared,
+    merge_states,
     normalized_weights,
     split_writers,
     systematic_resample,
@@ -123,6 +124,8 @@ class Engine:
             self.config.matcher,
             self.config.odometry,
         )
+        if self.config.share_particle_work:
+            merge_states(self.particles)  # one object per graph state: each updated once
         candidates = []
         for particle in self.particles:
             # 1. Propose: the new node with its temporal edge and its words, then loop closures

@@ -103,6 +103,19 @@ def mark_shared(particles: Sequence[Particle]) -> None:
         particle.graph_shared = holders[id(particle.pose_graph)] > 1
 
 
+def merge_states(particles: Sequence[Particle]) -> None:
+    """Copy-on-write across objects: particles whose graphs are distinct objects in one
+    state (``PoseGraph.state_key``, the same updates: the same floats) and hold the same
+    cache of marginals hold the first of them from now on, so the state is updated once.
+    (Each particle starts with its own graph, and resampling copies share only within
+    one object.)"""
+    first: dict[tuple, PoseGraph] = {}
+    for particle in particles:
+        graph = particle.pose_graph
+        particle.pose_graph = first.setdefault(graph.cache_key(), graph)
+    mark_shared(particles)
+
+
 def split_writers(particles: Sequence[Particle], writes: Sequence[Hashable]) -> list[int]:
     """Copy-on-write for a batch: particles sharing a graph that will write different
     things (``writes[k]``, equal when the writes are) get their own copy first. Returns one

@@ -156,6 +156,11 @@ class PoseGraph:
             self._marginals = np.concatenate([self._marginals, np.array(fresh)])
         return self._marginals.copy()
 
+    def cache_key(self) -> tuple[bytes, int | None, int]:
+        """``state_key`` and what the marginals' cache holds: graphs with equal keys answer
+        every query with the same floats, now and after the same updates."""
+        return self.state_key, self._stale_since, len(self._marginals)
+
     def adopt_marginals(self, twin: PoseGraph) -> None:
         """Take the marginals a graph in this same state (``state_key``) has cached: what
         ``marginal_covariances`` would have left here, without recomputing them."""

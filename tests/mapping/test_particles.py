@@ -11,6 +11,7 @@ from core.mapping.particles import (
     Particle,
     effective_sample_size,
     mark_shared,
+    merge_states,
     normalized_weights,
     split_writers,
     systematic_resample,
@@ -98,3 +99,27 @@ def test_shared_copies_split_before_either_writes() -> None:
     assert own is not twins[1].pose_graph and not twins[2].graph_shared
     mark_shared(twins)
     assert [t.graph_shared for t in twins] == [False, False, False]
+
+
+def test_graphs_in_one_state_merge_into_one_object() -> None:
+    """Distinct objects in one state (each particle's own start, or copies that agree) hold
+    one graph from then on; a graph in another state, or one whose cache of marginals
+    differs, keeps its own object."""
+    particles = [make_particle() for _ in range(4)]
+    particles[1].pose_graph.marginal_covariances()  # the same state, another cache
+    step = Constraint(2, 3, np.array([1.0, 0, 0]), np.eye(3) * 0.01)
+    particles[3].pose_graph.add_node(step)  # another state
+    before = [p.pose_graph.poses() for p in particles]
+    merge_states(particles)
+    assert particles[2].pose_graph is particles[0].pose_graph
+    assert particles[0].graph_shared and particles[2].graph_shared
+    assert len({id(p.pose_graph) for p in particles}) == 3
+    assert not particles[1].graph_shared and not particles[3].graph_shared
+    for p, poses in zip(particles, before):
+        np.testing.assert_array_equal(p.pose_graph.poses(), poses)
+    # writing to one merged holder first gives it its own object (``split_writers``)
+    edge = Constraint(0, 2, np.array([2.0, 0, 0]), np.eye(3) * 0.01)
+    writers = split_writers(particles, [(), (), ("edge",), ()])
+    particles[2].pose_graph.add_constraints([edge])
+    assert 2 in writers and particles[2].pose_graph is not particles[0].pose_graph
+    assert particles[0].pose_graph.state_key != particles[2].pose_graph.state_key
