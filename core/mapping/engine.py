@@ -44,7 +44,7 @@ from core.mapping.proposals import (
 from core.mapping.retraction import Retraction, retract
 from core.mapping.scan_matching import ScanMatcher
 from core.mapping.snapshot import Snapshot, take_snapshot
-from core.mapping.stepping import distinct, edge_key, one_per_pair, plan_priors
+from core.mapping.stepping import distinct, edge_key, one_per_pair, plan_priors, plan_weights
 from core.mapping.temporal import temporal_measurement
 from core.tours.format import Message, TourHeader, UtteranceMessage
 
@@ -134,6 +134,7 @@ class Engine:
         plan_priors(self.particles, candidates)  # before verifying: a graph's groups of priors
         proposed = [self._verified_of(p, own) for p, own in zip(self.particles, candidates)]
         measurements = distinct(proposed)
+        plan_weights(self.particles, measurements)  # z_t's priors grouped, per graph state
         weights: dict[bytes, float] = {}  # per graph state: particles in one state agree
         for particle in self.particles:
             # 4. Weight by the new measurements under the pose distribution before them

@@ -17,6 +17,7 @@ import gtsam
 import numpy as np
 
 PRIOR_SIGMAS = np.array([1e-3, 1e-3, 1e-4])
+Pair = tuple[int, int]  # (i, j), i < j: the prior of T_i_j
 
 
 @dataclass(frozen=True)
@@ -191,7 +192,7 @@ class PoseGraph:
         return known[0].copy(), known[1].copy()
 
     def plan_relatives(
-        self, groups: Iterable[Sequence[tuple[int, int]]], twins: Sequence[PoseGraph] = ()
+        self, groups: Iterable[Sequence[Pair]], twins: Sequence[PoseGraph] = (), keep: bool = False
     ) -> None:
         """Until the next update, ``relative`` computes a pair of a group (pairs (i, j) with
         one j) together with the whole group: one joint covariance over the group's nodes,
@@ -200,19 +201,24 @@ class PoseGraph:
         groups give the same floats. The blocks equal the per-pair query's to about 1e-12
         relative, not to the bit. ``twins``, graphs in this same state (``state_key``),
         share the plan and what it computes until each one's next update. Planned at the
-        start of a step: what was cached before is dropped."""
-        planned: dict[tuple[int, int], tuple[int, ...]] = {}
+        start of a step: what was cached before is dropped; with ``keep``, later in the step:
+        what is planned and cached stays, and the groups must hold only new pairs."""
+        planned = dict(self._planned) if keep else {}
         for group in groups:
             olds = tuple(sorted({i for i, _ in group}))
             for i, j in group:
-                if j != group[0][1] or i >= j:
-                    raise ValueError(f"a group shares its newer node j, got {list(group)}")
+                if j != group[0][1] or i >= j or (keep and (i, j) in self._planned):
+                    raise ValueError(f"a group shares its newer node j, kept: new pairs; {group}")
                 planned[(i, j)] = olds
-        relatives: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        relatives = self._relatives if keep else {}
         for graph in (self, *twins):
             if graph.state_key != self.state_key:
                 raise ValueError("twins must be in the same state (state_key)")
             graph._planned, graph._relatives = planned, relatives
+
+    def planned(self, i: int, j: int) -> bool:
+        """Whether T_i_j's prior is planned in a group (``plan_relatives``) until an update."""
+        return (i, j) in self._planned
 
     def _fill(self, olds: Sequence[int], j: int) -> None:
         """Cache T_i_j's mean and covariance for every i in ``olds`` (ascending, < j) from one

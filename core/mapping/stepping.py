@@ -15,6 +15,7 @@ from collections.abc import Iterable, Sequence
 
 from core.mapping.loop_closure import Measurement
 from core.mapping.particles import Particle
+from core.mapping.pose_graph import PoseGraph
 from core.mapping.proposals import Candidate
 
 # older nodes per joint covariance, at most: a joint's cost grows with its keys (campus_large,
@@ -25,9 +26,14 @@ PRIOR_GROUP_NODES = 16
 def prior_groups(candidates: Iterable[Candidate], size: int) -> list[list[tuple[int, int]]]:
     """Every candidate pair (old, new) once, grouped by new node and, within one, in runs of
     at most ``size`` consecutive older nodes in ascending order."""
+    return pair_groups(((c.old, c.new) for c in candidates), size)
+
+
+def pair_groups(pairs: Iterable[tuple[int, int]], size: int) -> list[list[tuple[int, int]]]:
+    """``prior_groups`` of pairs (old, new)."""
     olds: dict[int, set[int]] = {}
-    for c in candidates:
-        olds.setdefault(c.new, set()).add(c.old)
+    for old, new in pairs:
+        olds.setdefault(new, set()).add(old)
     groups = []
     for new in sorted(olds):
         ordered = sorted(olds[new])
@@ -40,13 +46,30 @@ def plan_priors(particles: Sequence[Particle], candidates: Sequence[list[Candida
     """Plan the priors at this node: the particles whose graphs are in one state (one
     ``state_key``: one shared graph, or deep copies that agree) group the pairs of all
     their candidates, computed once for all of those graphs."""
+    for members, graphs in _states(particles):
+        groups = prior_groups([c for k in members for c in candidates[k]], PRIOR_GROUP_NODES)
+        graphs[0].plan_relatives(groups, graphs[1:])
+
+
+def plan_weights(particles: Sequence[Particle], measurements: Sequence[Measurement]) -> None:
+    """Plan the priors the weights ask for (every pair of z_t, in every state) that a
+    state's own candidates did not plan: grouped as those were, one joint covariance per
+    group instead of one per pair. The groups depend on the state and the step only."""
+    for _, graphs in _states(particles):
+        pairs = [(m.candidate.old, m.candidate.new) for m in measurements]
+        fresh = [(i, j) for i, j in pairs if not graphs[0].planned(i, j)]
+        graphs[0].plan_relatives(pair_groups(fresh, PRIOR_GROUP_NODES), graphs[1:], keep=True)
+
+
+def _states(particles: Sequence[Particle]) -> list[tuple[list[int], list[PoseGraph]]]:
+    """Per graph state, in order of first holder: its particles and its distinct graphs."""
     states: dict[bytes, list[int]] = {}
     for k, particle in enumerate(particles):
         states.setdefault(particle.pose_graph.state_key, []).append(k)
-    for members in states.values():
-        graphs = list({id(g): g for g in (particles[k].pose_graph for k in members)}.values())
-        groups = prior_groups([c for k in members for c in candidates[k]], PRIOR_GROUP_NODES)
-        graphs[0].plan_relatives(groups, graphs[1:])
+    return [
+        (members, list({id(g): g for g in (particles[k].pose_graph for k in members)}.values()))
+        for members in states.values()
+    ]
 
 
 def one_per_pair(candidates: Iterable[Candidate]) -> list[Candidate]:

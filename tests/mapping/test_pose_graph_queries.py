@@ -125,6 +125,23 @@ def test_a_pairs_prior_depends_on_its_group_not_on_what_was_asked_before() -> No
     np.testing.assert_allclose(apart.relative(3, new)[1], copied.relative(3, new)[1], rtol=1e-9)
 
 
+def test_a_kept_plan_adds_groups_and_keeps_what_was_computed() -> None:
+    graph, alone = _built(50), _built(50)
+    new = graph.node_count - 1
+    graph.plan_relatives([[(10, new), (30, new)]])
+    first = graph.relative(10, new)
+    twin = graph.copy()
+    graph.plan_relatives([[(5, new), (20, new)]], keep=True)
+    assert set(graph._relatives) == {(10, new), (30, new)}  # kept, not recomputed
+    np.testing.assert_array_equal(graph.relative(10, new)[1], first[1])
+    graph.relative(20, new)
+    assert set(graph._relatives) == {(10, new), (30, new), (5, new), (20, new)}
+    np.testing.assert_allclose(graph.relative(5, new)[1], _per_pair(alone, 5, new)[1], rtol=1e-9)
+    with pytest.raises(ValueError, match="kept: new pairs"):
+        graph.plan_relatives([[(30, new)]], keep=True)
+    assert not twin.planned(5, new) and twin.planned(30, new)  # a copy's plan is its own
+
+
 def test_a_plan_and_its_priors_last_until_the_next_update() -> None:
     graph = _built(50)
     new = graph.node_count - 1

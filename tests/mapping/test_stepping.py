@@ -8,8 +8,10 @@ import itertools
 import numpy as np
 import pytest
 
+import core.mapping.engine as engine_module
 from core.config import EngineConfig
 from core.mapping.engine import Engine
+from core.mapping.loop_closure import log_likelihood
 from core.mapping.proposals import Candidate
 from core.mapping.stepping import one_per_pair, prior_groups
 from core.tours.io import TourReader
@@ -87,3 +89,20 @@ def test_verification_draws_no_random_numbers_and_graphs_in_one_state_plan_as_on
         assert len(plans) == len({id(plan) for _, plan in step})  # one plan per state
     assert any(len({key for key, _ in step}) < len(step) for step in steps)
     assert any(plan for step in steps for _, plan in step)
+
+
+def test_the_weights_ask_only_planned_priors(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every measurement of z_t is weighted in every state with a prior of a planned group
+    (``plan_weights``): its own candidates' groups, or one more per new node."""
+    asked: list[bool] = []
+
+    def checked(graph, measurement):
+        asked.append(graph.planned(measurement.candidate.old, measurement.candidate.new))
+        return log_likelihood(graph, measurement)
+
+    monkeypatch.setattr(engine_module, "log_likelihood", checked)
+    with TourReader(resolve_tour("offices")) as reader:
+        engine = Engine(reader.header, EngineConfig(particles=4))
+        for message in itertools.islice(reader, 2000):
+            engine.feed(message)
+    assert len(asked) > 4 and all(asked)
