@@ -80,8 +80,9 @@ def build_model(
     two places. False: the places' words separately (as before; kept to compare)."""
     sentences, unknown = [], set()
     names = [place for place in _places(vocabulary) if " " in place] if compound else []
+    join = _joiner(names)
     for sentence in domain_sentences(vocabulary, held_out):
-        sentence = compounded(sentence, names)
+        sentence = join(sentence)
         parts = {part for word in sentence.split() for part in word.split(COMPOUND)}
         missing = {part for part in parts if not known(part)}
         unknown |= missing
@@ -98,11 +99,20 @@ def build_model(
 def compounded(sentence: str, names: Iterable[str]) -> str:
     """``sentence`` with every several-word place of ``names`` joined into one word
     ("the robotics_lab"), longest first."""
+    return _joiner(names)(sentence)
+
+
+def _joiner(names: Iterable[str]) -> Callable[[str], str]:
+    """``compounded`` over ``names``, its pattern made once for many sentences."""
     ordered = sorted(set(names), key=len, reverse=True)
     if not ordered:
-        return sentence
-    pattern = r"(?<!\S)(?:" + "|".join(re.escape(name) for name in ordered) + r")(?!\S)"
-    return re.sub(pattern, lambda match: match.group(0).replace(" ", COMPOUND), sentence)
+        return lambda sentence: sentence
+    pattern = re.compile(r"(?<!\S)(?:" + "|".join(re.escape(name) for name in ordered) + r")(?!\S)")
+    return lambda sentence: pattern.sub(_joined, sentence)
+
+
+def _joined(match: re.Match[str]) -> str:
+    return match.group(0).replace(" ", COMPOUND)
 
 
 def _places(vocabulary: Iterable[str]) -> list[str]:

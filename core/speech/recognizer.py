@@ -1,11 +1,15 @@
 """Offline recognition with pocketsphinx: the domain model first, the general one behind it.
 
 The domain search is the trigram model of ``core.speech.language_model`` over this
-session's places, in one pocketsphinx ``Decoder`` (the English acoustic model and
-dictionary the wheel ships); a clip is decoded with it while it arrives. When none of its
-n-best is understood by the parser, the same audio is decoded again by a second decoder
-with the general English model and its n-best appended, so speech outside the forms still
-reaches the guide as words. That decoder's search is narrower than pocketsphinx's defaults
+session's places, in one pocketsphinx ``Decoder`` (the English acoustic model the wheel
+ships, and of its dictionary only the model's words: ``core.speech.dictionary``); a clip is
+decoded with it while it arrives. When none of its n-best is understood by the parser, the
+same audio is decoded again by a second decoder with the general English model and its
+n-best appended, so speech outside the forms still reaches the guide as words. That decoder
+is made at the first fallback (loading the whole dictionary and the general model took
+~0.5 s of the recognizer's start; making a decoder reseeds the dither's
+generator, which sphinxbase keeps one of per process, so the audio after a first fallback
+is dithered as a fresh process would). Its search is narrower than pocketsphinx's defaults
 (``FALLBACK_BEAMS``): the fallback is what the slowest utterances wait for. Decoding the
 general model alongside, as the audio arrives, was tried and measured: on 40 clean
 benchmark clips in one run the same accuracy (0.75) and WER, latency p50/p95 0.07/1.04 s
@@ -31,9 +35,10 @@ import pocketsphinx
 
 from core.language.parser import parse
 from core.speech.audio import check_pcm, duration_s, with_floor
+from core.speech.dictionary import DomainWords, known
 from core.speech.grammar import build_grammar
 from core.speech.hypotheses import acoustic_score, merged, read_hypotheses
-from core.speech.language_model import COMPOUND, DomainModel, build_model
+from core.speech.language_model import DomainModel, build_model
 from core.speech.transcript import Alternative, Transcript
 
 logger = logging.getLogger(__name__)
@@ -83,10 +88,12 @@ class Recognizer:
         # bestpath: word posteriors for confidences; no flat-lexicon pass: a third of the
         # time for the same accuracy on the speech benchmark; dither (seeded: the same clip
         # gives the same words) so digital silence does not upset the features
-        self.decoder = _decoder(fwdflat=False)
-        # the fallback's own decoder, so its search can be narrower than the domain one's
-        beams = FALLBACK_BEAMS if fallback_beams is None else fallback_beams
-        self.general = _decoder(fwdflat=False, **beams)
+        self.decoder = _domain_decoder()
+        self._words = DomainWords(self.decoder)
+        # the fallback's own decoder, so its search can be narrower than the domain one's;
+        # made when first needed (``general``)
+        self._fallback_beams = FALLBACK_BEAMS if fallback_beams is None else fallback_beams
+        self._general: pocketsphinx.Decoder | None = None
         use_grammar = USE_GRAMMAR if grammar is None else grammar
         self.grammar = _decoder(**GRAMMAR_BEAMS) if use_grammar else None
         self._vocabulary: frozenset[str] = frozenset()
@@ -96,6 +103,14 @@ class Recognizer:
     def vocabulary(self) -> frozenset[str]:
         """The session labels the domain model was built with."""
         return self._vocabulary
+
+    @property
+    def general(self) -> pocketsphinx.Decoder:
+        """The general English model's decoder, loaded on the first fallback (a session
+        whose speech is all in the forms never loads it)."""
+        if self._general is None:
+            self._general = _decoder(fwdflat=False, **self._fallback_beams)
+        return self._general
 
     def set_vocabulary(self, vocabulary: Iterable[str]) -> bool:
         """Rebuild the domain model when labels were heard that it lacks; True if rebuilt."""
@@ -119,16 +134,9 @@ class Recognizer:
 
     def _load(self, vocabulary: Iterable[str]) -> DomainModel:
         decoder = self.decoder
-        model = build_model(
-            vocabulary,
-            lambda word: decoder.lookup_word(word) is not None,
-            self.held_out,
-            self.compound,
-        )
-        new = [word for word in model.compounds if decoder.lookup_word(word) is None]
-        for index, word in enumerate(new):  # its parts' pronunciations, one after the other
-            phones = " ".join(decoder.lookup_word(part) for part in word.split(COMPOUND))
-            decoder.add_word(word, phones, update=index == len(new) - 1)
+        model = build_model(vocabulary, known, self.held_out, self.compound)
+        # the words the model says, compounds included (pronounced as their parts in turn)
+        self._words.hold({word for sentence in model.sentences for word in sentence.split()})
         if model.unknown_words:
             logger.info("not in the pronouncing dictionary: %s", ", ".join(model.unknown_words))
         with tempfile.TemporaryDirectory() as folder:
@@ -147,7 +155,16 @@ class Recognizer:
         return model
 
 
-def _decoder(**search: float | bool) -> pocketsphinx.Decoder:
+def _domain_decoder() -> pocketsphinx.Decoder:
+    """The domain search's decoder: no language model and no words yet (``DomainWords``
+    adds a model's words before it is added)."""
+    with tempfile.TemporaryDirectory() as folder:
+        empty = Path(folder) / "empty.dict"
+        empty.write_text("")
+        return _decoder(fwdflat=False, lm=None, dict=str(empty))
+
+
+def _decoder(**search: float | bool | str | None) -> pocketsphinx.Decoder:
     """A pocketsphinx decoder as every search here uses it (bestpath, seeded dither, quiet),
     with ``search``'s options on top."""
     return pocketsphinx.Decoder(bestpath=True, dither=True, seed=1, loglevel="FATAL", **search)
