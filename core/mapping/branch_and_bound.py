@@ -154,7 +154,7 @@ def branch_and_bound(
         rows, cols = np.ascontiguousarray(rows, np.int64), np.ascontiguousarray(cols, np.int64)
         lowest = NO_FLOOR if floor is None else floor
         found = bnb_search(
-            grids, rows, cols, penalty.astype(np.int64), *half_rc, top, budget, lowest
+            grids, rows, cols, penalty.astype(np.int64, copy=False), *half_rc, top, budget, lowest
         )
         return Optimum(*(int(v) for v in found))
     pyramid = pooled_pyramid(field, half_rc, top)

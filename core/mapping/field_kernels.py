@@ -32,16 +32,24 @@ def stamp_points(
     origin_x, origin_y = low_x - margin_m, low_y - margin_m
     n_cols = np.int64(math.floor((high_x + margin_m - origin_x) / resolution_m)) + 1
     n_rows = np.int64(math.floor((high_y + margin_m - origin_y) / resolution_m)) + 1
-    reach = 0
-    for k in range(stencil.shape[0]):
+    reach, n_stencil = 0, stencil.shape[0]
+    shifts, values = np.empty(n_stencil, dtype=np.int64), np.empty(n_stencil, dtype=np.uint8)
+    for k in range(n_stencil):
         reach = max(reach, abs(stencil[k, 0]), abs(stencil[k, 1]))
+        shifts[k], values[k] = stencil[k, 0] * n_cols + stencil[k, 1], stencil[k, 2]
     field = np.zeros((n_rows, n_cols), dtype=np.uint8)
+    flat = field.reshape(n_rows * n_cols)
     for p in range(points.shape[0]):
         c0 = np.int64(math.floor((points[p, 0] - origin_x) / resolution_m))
         r0 = np.int64(math.floor((points[p, 1] - origin_y) / resolution_m))
-        inside = reach <= r0 < n_rows - reach and reach <= c0 < n_cols - reach
-        for k in range(stencil.shape[0]):
+        if reach <= r0 < n_rows - reach and reach <= c0 < n_cols - reach:
+            base = r0 * n_cols + c0  # the whole stencil on the grid: flat offsets
+            for k in range(n_stencil):
+                if flat[base + shifts[k]] < values[k]:
+                    flat[base + shifts[k]] = values[k]
+            continue
+        for k in range(n_stencil):
             r, c, value = r0 + stencil[k, 0], c0 + stencil[k, 1], stencil[k, 2]
-            if inside or (0 <= r < n_rows and 0 <= c < n_cols):
+            if 0 <= r < n_rows and 0 <= c < n_cols:
                 field[r, c] = max(field[r, c], value)
     return field, np.array([origin_x, origin_y])

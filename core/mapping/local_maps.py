@@ -17,7 +17,12 @@ import numpy as np
 from core.errors import SemanticMapsError
 from core.mapping.beam_kernels import beam_points
 from core.mapping.match_kernels import frozen_view
-from core.mapping.voxel_kernels import cell_centroids, voxel_cells, voxel_centroids
+from core.mapping.voxel_kernels import (
+    cell_centroids,
+    largest_squared_norm,
+    voxel_cells,
+    voxel_centroids,
+)
 from core.se2 import PoseLike, transform_points
 
 DEFAULT_VOXEL_M = 0.05
@@ -46,14 +51,15 @@ class LocalMap:
             points = points.reshape(0, 2)
         if points.ndim != 2 or points.shape[1] != 2:
             raise LocalMapError(f"local map points must have shape (n, 2), got {points.shape}")
-        if not np.all(np.isfinite(points)):
-            raise LocalMapError("local map points must be finite")
-        object.__setattr__(self, "points_node", _frozen(points))
+        points = _frozen(points)
         # asked at every match of the map (its angular step, ``can_match``): kept once; the
-        # floats of max(norm(points, axis=1)) (sqrt is monotonic), in a quarter of the time
-        squared = points[:, 0] * points[:, 0] + points[:, 1] * points[:, 1]
-        reach = math.sqrt(float(np.max(squared))) if len(points) else 0.0
-        object.__setattr__(self, "_max_range_m", reach)
+        # floats of max(norm(points, axis=1)) (sqrt is monotonic), one compiled pass that
+        # also checks the points are finite (a map is made at every front-end scan)
+        squared = largest_squared_norm(points) if len(points) else 0.0
+        if squared < 0.0:
+            raise LocalMapError("local map points must be finite")
+        object.__setattr__(self, "points_node", points)
+        object.__setattr__(self, "_max_range_m", math.sqrt(squared))
 
     def __len__(self) -> int:
         return int(self.points_node.shape[0])
@@ -120,10 +126,12 @@ def voxel_keys(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:
 def voxel_union(parts: Sequence[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
     """``voxel_downsample`` of the union of point sets (k, 2) given with their
     ``voxel_keys`` (the same voxel size): the same floats, without dividing again."""
-    points = np.concatenate([np.zeros((0, 2))] + [p for p, _ in parts])
+    if not parts:
+        return np.zeros((0, 2))
+    points = np.concatenate([p for p, _ in parts], dtype=np.float64)
     if len(points) == 0:
         return points
-    cells = np.concatenate([np.zeros((0, 2), dtype=np.int64)] + [k for _, k in parts])
+    cells = np.concatenate([k for _, k in parts], dtype=np.int64)
     return cell_centroids(frozen_view(points), frozen_view(cells))
 
 

@@ -35,10 +35,13 @@ def match_covariance(
     offsets_rc, samples_xy = _covariance_grid(stride_t, res)
     scores = all_field_sums(field, rows, cols, offsets_rc, compiled) / (FIELD_SCALE * len(points))
     weights = np.exp((scores - scores.max()) / config.covariance_temperature).ravel()
-    samples = np.column_stack([samples_xy, np.repeat(d_theta, len(offsets_rc))])
-    mean = weights @ samples / weights.sum()
+    samples = np.empty((len(samples_xy), 3))  # (x, y) of the grid, then each pose's angle
+    samples[:, :2] = samples_xy
+    samples.reshape(len(d_theta), len(offsets_rc), 3)[:, :, 2] = d_theta[:, None]
+    total = weights.sum()
+    mean = weights @ samples / total
     centred = samples - mean
-    spread = (centred * weights[:, None]).T @ centred / weights.sum()
+    spread = (centred * weights[:, None]).T @ centred / total
     floor = np.diag([res**2 / 12.0, res**2 / 12.0, angle_step**2 / 12.0])
     return spread + floor
 

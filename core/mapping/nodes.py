@@ -86,7 +86,7 @@ class NodeBuilder:
         self.poses: PoseSource = NoFrontEnd() if poses is None else poses
         # per laser geometry: its beams' directions and mount, the same for all its scans
         self._geometries: dict[LaserGeometry, tuple[_Directions, np.ndarray]] = {}
-        self._latest_odom: np.ndarray | None = None
+        self._latest_odom: OdometryMessage | None = None  # read when a scan has none
         self._last_xy: np.ndarray | None = None
         self._travelled_m = 0.0
         self._open: _OpenNode | None = None
@@ -105,20 +105,17 @@ class NodeBuilder:
     def feed(self, message: Message) -> Iterator[Node]:
         """Take one message; yields the node it finishes, if any."""
         if isinstance(message, OdometryMessage):
-            self._latest_odom = np.array([message.x, message.y, message.theta])
+            self._latest_odom = message
         elif isinstance(message, UtteranceMessage):
             (self._open.utterances if self._open else self._pending).append(message)
         elif isinstance(message, ScanMessage):
             yield from self._scan(message)
 
     def _scan(self, scan: ScanMessage) -> Iterator[Node]:
-        odom = (
-            np.array([scan.odom.x, scan.odom.y, scan.odom.theta])
-            if scan.odom
-            else self._latest_odom
-        )
-        if odom is None:
+        reading = scan.odom or self._latest_odom
+        if reading is None:
             return  # no odometry yet: the scan cannot be placed
+        odom = np.array([reading.x, reading.y, reading.theta])
         points_base = self._points_base(scan)
         pose = self.poses.correct(odom, points_base)
         if self._last_xy is not None:

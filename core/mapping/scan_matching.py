@@ -39,6 +39,8 @@ from core.mapping.refinement import refine_pose
 from core.se2 import PoseLike, as_pose, wrap_angle
 
 REFINE_CELLS = 2.0
+_NO_COVARIANCE = np.full((3, 3), np.nan)  # a coarse pass's: read-only, shared
+_NO_COVARIANCE.flags.writeable = False
 
 
 class ScanMatchingError(SemanticMapsError):
@@ -141,7 +143,14 @@ class ScanMatcher:
             self.config,
         )
         covariance.flags.writeable = False
-        return replace(result, covariance=covariance)
+        return MatchResult(
+            result.pose,
+            result.score,
+            covariance,
+            result.evaluated,
+            result.accepted,
+            result.angular_step_rad,
+        )
 
     def can_match(self, reference: LocalMap, query: LocalMap) -> bool:
         """Whether both maps have enough points to match (outdoors they may have none)."""
@@ -266,7 +275,7 @@ def _result(
     covariance = (
         match_covariance(field, points_query, pose, search.angle_step, config)
         if with_covariance
-        else np.full((3, 3), np.nan)
+        else _NO_COVARIANCE
     )
     pose.flags.writeable = False
     covariance.flags.writeable = False

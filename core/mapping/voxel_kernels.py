@@ -8,9 +8,13 @@ and only the distinct keys are sorted (a radix sort: the keys are distinct, so t
 from 0.0, as ``np.bincount`` does, so the centroids are the same floats. A caller that
 keeps the points' voxels (``voxel_cells``; the front end, whose submap is the same scans
 but one from scan to scan) passes them to ``cell_centroids`` instead of dividing again.
+``largest_squared_norm`` gives a local map's reach and checks its points are finite in
+one pass.
 """
 
 from __future__ import annotations
+
+import math
 
 import numba
 import numpy as np
@@ -24,6 +28,21 @@ def voxel_centroids(points: np.ndarray, voxel_m: float) -> np.ndarray:
     """One centroid per occupied voxel of points (n, 2) float64, n > 0, sorted by the key
     floor(x / voxel) * (y cells) + floor(y / voxel) (x-major); (m, 2) float64."""
     return cell_centroids(points, voxel_cells(points, voxel_m))
+
+
+@numba.njit(nogil=True, cache=True)
+def largest_squared_norm(points: np.ndarray) -> float:
+    """max(x * x + y * y) over points (n, 2) float64, n > 0, the floats of numpy's
+    ``points[:, 0] * points[:, 0] + points[:, 1] * points[:, 1]`` (two products and a sum,
+    no fused multiply-add); -1.0 when a coordinate is not finite (infinite or NaN)."""
+    largest = 0.0
+    for p in range(points.shape[0]):
+        x, y = points[p, 0], points[p, 1]
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return -1.0
+        squared = x * x + y * y
+        largest = max(largest, squared)
+    return largest
 
 
 @numba.njit(nogil=True, cache=True)

@@ -1,4 +1,5 @@
-"""The compiled voxel filter gives the numpy reference's centroids bit for bit, in its order."""
+"""The compiled voxel filter gives the numpy reference's centroids bit for bit, in its order;
+a local map's reach (its farthest point) is numpy's norm, and non-finite points are refused."""
 
 from __future__ import annotations
 
@@ -11,12 +12,16 @@ from hypothesis import strategies as st
 
 from core.config import EngineConfig
 from core.mapping.local_maps import (
+    LocalMap,
+    LocalMapError,
     reference_voxel_downsample,
     voxel_downsample,
     voxel_keys,
     voxel_union,
 )
+from core.mapping.match_kernels import frozen_view
 from core.mapping.nodes import NodeBuilder
+from core.mapping.voxel_kernels import largest_squared_norm
 from core.se2 import transform_points
 from core.tours.format import ScanMessage
 from core.tours.io import TourReader
@@ -77,3 +82,31 @@ def test_one_point_empty_input_and_voxel_edges() -> None:
     edges = np.array([[0.0, 0.0], [-0.0, 0.05], [0.05, -1e-17], [-0.05, 0.1], [0.1, 0.1]])
     assert _same(np.repeat(edges, 3, axis=0), 0.05)
     assert len(voxel_downsample(edges, 0.05)) == len(reference_voxel_downsample(edges, 0.05))
+
+
+@given(
+    st.lists(
+        st.tuples(
+            st.floats(-1e200, 1e200, allow_nan=False, allow_infinity=False),
+            st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False),
+        ),
+        min_size=1,
+        max_size=60,
+    )
+)
+@settings(max_examples=200, deadline=None)
+def test_a_local_maps_reach_is_numpys_norm_bit_for_bit(pairs: list[tuple[float, float]]) -> None:
+    points = np.array(pairs, dtype=np.float64)
+    with np.errstate(over="ignore"):  # 1e200 squared is infinite in both
+        squared = points[:, 0] * points[:, 0] + points[:, 1] * points[:, 1]
+    assert LocalMap(points).max_range_m == float(np.sqrt(np.max(squared)))
+    assert largest_squared_norm(frozen_view(points)) == float(np.max(squared))
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_a_local_map_with_a_point_not_finite_is_refused(bad: float) -> None:
+    points = np.random.default_rng(3).uniform(-5, 5, (40, 2))
+    points[17, 1] = bad
+    assert largest_squared_norm(frozen_view(points)) == -1.0
+    with pytest.raises(LocalMapError, match="finite"):
+        LocalMap(points)

@@ -18,6 +18,7 @@ from core.mapping.engine import Engine
 from core.tours.io import TourReader
 from core.tours.samples import resolve_tour
 kernels = (voxel_kernels.voxel_centroids, voxel_kernels.voxel_cells, voxel_kernels.cell_centroids,
+           voxel_kernels.largest_squared_norm,
            beam_kernels.beam_points, field_kernels.stamp_points,
            cell_kernels.cells_of_points, match_kernels.bnb_search, cell_kernels.window_sums,
            refinement_kernels.bilinear, refinement_kernels.pose_jacobian)
