@@ -113,12 +113,15 @@ class Recognizer:
         return self._general
 
     def set_vocabulary(self, vocabulary: Iterable[str]) -> bool:
-        """Rebuild the domain model when labels were heard that it lacks; True if rebuilt."""
+        """Rebuild the domain model when labels were heard that it lacks; True if rebuilt.
+        The labels in sorted order: the model's sentences depend on the places' order, and
+        a set's order on the process (string hashing), so the same labels heard gave other
+        models, and other words, from one run to the next."""
         labels = frozenset(vocabulary)
         if labels <= self._vocabulary:
             return False
         with self.lock:
-            self.model = self._load(labels | self._vocabulary)
+            self.model = self._load(sorted(labels | self._vocabulary))
         return True
 
     def transcribe(self, pcm: bytes) -> Transcript:

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import pocketsphinx
 
 from core.language.parser import parse
@@ -42,3 +47,25 @@ def test_compounded_joins_the_longest_place_first() -> None:
     names = ["elevator lobby", "elevator lobby area", "lobby"]
     assert compounded("the elevator lobby area is here", names) == "the elevator_lobby_area is here"
     assert compounded("past the elevator lobby", names) == "past the elevator_lobby"
+
+
+def test_the_same_labels_give_the_same_model_in_any_process() -> None:
+    """A set's order changes with string hashing from one process to the next; the model
+    built from a session's labels does not (they are sorted)."""
+    code = (
+        "import hashlib; from core.speech.recognizer import Recognizer; r = Recognizer(['gym']);"
+        " r.set_vocabulary(['gym', 'elevator lobby', 'tea kitchen', 'robot garage', 'mail room']);"
+        " print(hashlib.sha256(r.model.arpa.encode()).hexdigest())"
+    )
+    root = str(Path(__file__).resolve().parents[2])
+    digests = {
+        subprocess.run(
+            [sys.executable, "-c", code],
+            env=os.environ | {"PYTHONHASHSEED": str(seed), "PYTHONPATH": root},
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        for seed in (0, 1, 2, 3)
+    }
+    assert len(digests) == 1 and len(digests.pop()) == 65
