@@ -128,6 +128,10 @@ class GroundingModel:
         x = np.atleast_2d(np.asarray(features, dtype=float))
         return _sigmoid(x @ linear + np.einsum("ij,ij->i", x @ upper, x))
 
+    def form(self, relation: str) -> tuple[np.ndarray, np.ndarray]:
+        """The relation's weights as ``quadratic_form`` (linear, upper): what scores it."""
+        return self._forms[canonical_relation(relation)]
+
     def figure_likelihoods(
         self,
         relation: str,

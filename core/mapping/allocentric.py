@@ -40,8 +40,9 @@ A description names a figure by its relation to a landmark. For one particle:
 
 Results are cached by topology, poses, the label columns used, every node's total evidence
 and the labels heard, so particles that share them share the work. A retry scores only what
-could settle: not a description said fewer than ``SETTLE_NODES`` ago, nor one whose robot
-still stands where it was said, nor one whose every node the rules above rule out.
+could settle: not one said fewer than ``SETTLE_NODES`` ago, nor one whose robot still
+stands where it was said, nor one whose every node the rules above rule out, nor one whose
+few nodes left surely do not settle it (``settle_bound``: only those are scored).
 """
 
 from __future__ import annotations
@@ -63,10 +64,10 @@ from core.language.relation_geometry import TOO_FAR_M
 from core.mapping.descriptions import MIN_DELTA, RELATIVE_FLOOR, Grounding, QueuedDescription
 from core.mapping.figure_places import (
     NAMED_PLACE_M,
+    figure_candidates,
     figure_places,
     fold_copies,
     label_probability,
-    may_be_figure,
     next_run,
     place_posterior,
     short_of_the_end,
@@ -76,6 +77,7 @@ from core.mapping.figure_places import (
 from core.mapping.labels import Vocabulary
 from core.mapping.particles import Particle
 from core.mapping.recent_memo import RecentMemo
+from core.mapping.settle_bound import Settling, surely_unsettled, warm
 
 HERE_NODES = 1  # nodes either side of the robot's that count as where it stands
 LANDMARK_REACH_M = 20.0  # landmarks farther from where the words were said are not meant
@@ -85,9 +87,8 @@ SETTLE_NODES = 3  # a likeliest figure among the newest nodes may still be bette
 
 @dataclass(frozen=True)
 class _Fit:
-    """One description in one particle: figure likelihoods (n,), the place (n,) bool the
-    guide stood in when saying it (``lane``), and the likelihood that the figure is a place
-    not yet in the map (``with_frontier``); the posterior only when asked for (a settled fit)."""
+    """One description in one particle: figure likelihoods (n,), the place (n,) bool the guide
+    stood in (``lane``), the frontier's likelihood (``with_frontier``); the posterior on demand."""
 
     likelihoods: np.ndarray
     place: np.ndarray
@@ -110,6 +111,7 @@ class AllocentricGrounder:
         self.vocabulary = vocabulary
         self.threshold = threshold
         self._cache: dict[tuple, _Fit | None] = RecentMemo()  # bounded: keys change per node
+        warm(model)  # the bound's compiled pass, ready before the first node (settle_bound)
 
     def retry(self, particle: Particle, current_node: int) -> list[Grounding]:
         """Try every queued description of the particle; apply and dequeue those that ground.
@@ -131,9 +133,8 @@ class AllocentricGrounder:
     def _settled(self, fit: _Fit, description: QueuedDescription, current_node: int) -> bool:
         """A grounding is kept once it is confident (``threshold``) and the map has grown
         past it: the robot left the place where the words were said and went on at least
-        ``SETTLE_NODES``, none of the newest ``SETTLE_NODES`` fits the words half as
-        well as the best, and a place not yet in the map would not fit them better (a
-        place still ahead might)."""
+        ``SETTLE_NODES``, none of the newest ``SETTLE_NODES`` fits the words half as well as
+        the best, and a place not yet in the map would not fit them better (one ahead might)."""
         best = fit.likelihoods.max()
         newest = fit.likelihoods[current_node - SETTLE_NODES + 1 :]
         return (
@@ -153,14 +154,8 @@ class AllocentricGrounder:
         if settling is not None and settling - description.robot_node < SETTLE_NODES:
             return None
         size = len(self.vocabulary)
-        columns = [
-            k
-            for k in (
-                self.vocabulary.find(description.clause.landmark or ""),
-                self.vocabulary.find(description.clause.figure),
-            )
-            if k is not None
-        ]
+        words = (description.clause.landmark or "", description.clause.figure)
+        columns = [k for k in map(self.vocabulary.find, words) if k is not None]
         evidence = particle.labels.evidence(size)
         key = (  # the figure prior p(label) = α_label / Σα: the columns used and the totals
             description,
@@ -224,15 +219,14 @@ class AllocentricGrounder:
             return None
         p_landmark = p_landmark / p_landmark.sum()
         unlike = 1.0 - p_landmark / p_landmark.max()
-        places = figure_places(xy, heard, named, said, run, relation)
         too_far = TOO_FAR_M.get(canonical_relation(relation))
         close = None if too_far is None else within(xy, p_landmark > 0, too_far)
         end = canonical_relation(relation) == "at the end of"
         short = short_of_the_end(xy, said, float(poses[said, 2])) if end else None
         around = slice(max(said - HERE_NODES, 0), said + HERE_NODES + 1)
-        if settling is not None and not may_be_figure(
-            (unlike != 0) & ~here & in_sight & places, around, close, short
-        ):
+        places = figure_places(xy, heard, named, said, run, relation)
+        left = figure_candidates((unlike != 0) & ~here & in_sight & places, around, close, short)
+        if settling is not None and not left.any():
             return None
         graph = GroundingGraph(poses[:, :2], edges, poses[:, 2])
         # a named instance in sight that the map's paths do not reach yet may be the figure
@@ -241,12 +235,15 @@ class AllocentricGrounder:
         if unreached.any():
             unreached &= shortest_path_tree(graph, said).dist_m > FIGURE_REACH_M
         graph, copies = via_frontier(graph, unreached)
+        p_landmark = np.concatenate([p_landmark, np.zeros(len(copies))])
+        p_label = label_probability(particle.labels, figure, size)
+        if settling is not None:  # surely not settling here? its few nodes scored (settle_bound)
+            bound = Settling(self.threshold, settling - SETTLE_NODES + 1, n, bool(named.any()))
+            args = (relation, graph, (said, float(poses[said, 2])), p_landmark, copies, left)
+            if surely_unsettled(self.model, *args, (unlike, p_label), bound):
+                return None
         likelihoods = self.model.figure_likelihoods(
-            relation,
-            graph,
-            said,
-            float(poses[said, 2]),
-            np.concatenate([p_landmark, np.zeros(len(copies))]),
+            relation, graph, said, float(poses[said, 2]), p_landmark
         )
         likelihoods = fold_copies(likelihoods, copies)
         # the figure is neither the landmark (nodes surely the landmark cannot be it) nor
@@ -265,7 +262,6 @@ class AllocentricGrounder:
         # G³'s figure factor, relative to the likeliest place that fits and the label may
         # name (a named instance, else an unnamed place: the frontier's prior; module text)
         if likelihoods.any():
-            p_label = label_probability(particle.labels, figure, size)
             fits = np.where(likelihoods >= MIN_DELTA, p_label, 0.0)[:n]
             reference = max(fits.max(), p_label[n])
             likelihoods = likelihoods * np.where(likelihoods > 0, p_label, 0.0) / reference

@@ -85,19 +85,19 @@ def figure_places(
     return np.asarray(allowed, dtype=bool)
 
 
-def may_be_figure(
+def figure_candidates(
     allowed: np.ndarray, around: slice, close: np.ndarray | None, short: np.ndarray | None
-) -> bool:
-    """Whether any node is left by the allocentric grounder's rules that do not depend on
-    the model's scores: ``allowed`` (n + 1,) bool, less the nodes ``around`` the words, those
-    not ``close`` to a landmark candidate and those ``short`` of the end (each if it applies)."""
+) -> np.ndarray:
+    """The nodes (n + 1,) bool left by the allocentric grounder's rules that do not depend
+    on the model's scores: ``allowed``, less the nodes ``around`` the words, those not
+    ``close`` to a landmark candidate and those ``short`` of the end (each if it applies)."""
     left = allowed.copy()
     left[around] = False
     if close is not None:
         left &= close
     if short is not None:
         left &= ~short
-    return bool(left.any())
+    return left
 
 
 def place_posterior(xy: np.ndarray, likelihoods: np.ndarray, frontier: float) -> np.ndarray:

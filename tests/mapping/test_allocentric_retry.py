@@ -38,6 +38,10 @@ class Counting:
         self.calls += 1
         return self.model.figure_likelihoods(*args, **kwargs)
 
+    def form(self, relation: str) -> tuple[np.ndarray, np.ndarray]:
+        """The relation's weights (``settle_bound`` scores a few nodes with them: not counted)."""
+        return self.model.form(relation)
+
 
 def tour(grounder: AllocentricGrounder, vocabulary: Vocabulary) -> tuple[Particle, list]:
     """A corridor (hallway named at 1), a room off it (Carrie's office, named at 8) where
