@@ -57,10 +57,16 @@ def test_the_domain_decoder_holds_what_its_model_says_and_grows_with_it() -> Non
     assert decoder.lookup_word("copy_room") == "K AA P IY R UW M"  # the compounds kept
 
 
+@needs_synthesis
 def test_the_general_decoder_is_loaded_at_the_first_fallback() -> None:
     recognizer = Recognizer(["copy room"])
-    assert recognizer._general is None
-    assert recognizer.general is recognizer.general
+    heard = recognizer.transcribe(speak("this is the copy room", "en-us", 150))
+    assert heard.best is not None and heard.best.text == "this is the copy room"
+    assert recognizer._general is None  # understood: no fallback, no general model loaded
+    heard = recognizer.transcribe(speak("purple monkey dishwasher", "en-us", 150))
+    assert any(a.model == "general" for a in heard.alternatives)
+    general = recognizer._general
+    assert general is not None and recognizer.general is general
 
 
 @needs_synthesis
