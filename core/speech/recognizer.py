@@ -86,8 +86,9 @@ class Recognizer:
         self.held_out = frozenset(held_out)
         self.lock = threading.Lock()
         # bestpath: word posteriors for confidences; no flat-lexicon pass: a third of the
-        # time for the same accuracy on the speech benchmark; dither (seeded: the same clip
-        # gives the same words) so digital silence does not upset the features
+        # time for the same accuracy on the speech benchmark; dither (seeded: the same clips
+        # in the same order give the same words) so digital silence does not upset the
+        # features
         self.decoder = _domain_decoder()
         self._words = DomainWords(self.decoder)
         # the fallback's own decoder, so its search can be narrower than the domain one's;
