@@ -9,12 +9,14 @@ GTSAM's Pose2 convention.
 from __future__ import annotations
 
 import hashlib
-import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import gtsam
 import numpy as np
+
+from core.mapping.marginal_kernels import every_marginal
+from core.mapping.relative_priors import group_priors
 
 PRIOR_SIGMAS = np.array([1e-3, 1e-3, 1e-4])
 Pair = tuple[int, int]  # (i, j), i < j: the prior of T_i_j
@@ -144,18 +146,27 @@ class PoseGraph:
         Appending a node by one edge leaves the older marginals unchanged; a loop closure
         shrinks them. With ``refresh_every`` k > 1 the older ones are recomputed only k
         nodes after a loop closure: until then they are a little too large, which errs
-        towards proposing (distance-based proposals are their only use).
+        towards proposing (distance-based proposals are their only use). iSAM2 may
+        relinearize on any update, so a kept marginal can differ from a fresh one (intel:
+        up to 10 % of an entry, 4e-5 in a proposal probability).
         """
         if (
             self._stale_since is not None
             and self.node_count - self._stale_since >= refresh_every - 1
         ):
             self._marginals, self._stale_since = self._marginals[:0], None
-        known = len(self._marginals)
-        if known < self.node_count:
-            fresh = [self.marginal_covariance(k) for k in range(known, self.node_count)]
-            self._marginals = np.concatenate([self._marginals, np.array(fresh)])
+        if len(self._marginals) < self.node_count:
+            self._marginals = self._extended(self._marginals)
         return self._marginals.copy()
+
+    def _extended(self, cached: np.ndarray) -> np.ndarray:
+        """The first marginals ``cached`` and the rest: every one at once from the linear
+        graph when none is known (``marginal_kernels``, equal to rounding), else key by key."""
+        if len(cached) == 0 and self._count > 1:
+            linear = self._isam.getFactorsUnsafe().linearize(self._isam.getLinearizationPoint())
+            return every_marginal(linear.sparseJacobian_(), self._count)
+        fresh = [self.marginal_covariance(k) for k in range(len(cached), self._count)]
+        return np.concatenate([cached, np.array(fresh).reshape(-1, 3, 3)])
 
     def cache_key(self) -> tuple[bytes, int | None, int]:
         """``state_key`` and what the marginals' cache holds: graphs with equal keys answer
@@ -172,9 +183,7 @@ class PoseGraph:
     def current_marginals(self) -> np.ndarray:
         """Every node's marginal (n, 3, 3) as of now, leaving the cache as it is: what a
         snapshot reads, so that looking at the map never changes what the engine reads."""
-        cached = self._marginals if self._stale_since is None else self._marginals[:0]
-        fresh = [self.marginal_covariance(k) for k in range(len(cached), self.node_count)]
-        return np.concatenate([cached, np.array(fresh).reshape(-1, 3, 3)])
+        return self._extended(self._marginals if self._stale_since is None else self._marginals[:0])
 
     def joint_covariance(self, i: int, j: int) -> np.ndarray:
         """6x6 joint covariance of nodes i and j (i's block first)."""
@@ -228,7 +237,7 @@ class PoseGraph:
             return
         keys = gtsam.KeyVector([*olds, j])
         joint = np.asarray(self._isam.jointMarginalCovariance(keys).fullMatrix())
-        means, covariances = _priors(self._poses[list(olds)], self._poses[j], joint)
+        means, covariances = group_priors(self._poses[list(olds)], self._poses[j], joint)
         for n, i in enumerate(olds):
             self._relatives[(i, j)] = (means[n], covariances[n])
 
@@ -253,36 +262,6 @@ class PoseGraph:
         twin._planned = dict(self._planned)
         twin.state_key = self.state_key
         return twin
-
-
-def _priors(
-    T_world_i: np.ndarray, T_world_j: np.ndarray, joint: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Means T_i_j (k, 3) and covariances (k, 3, 3) for rows T_world_i (k, 3), one
-    T_world_j, and the joint covariance of nodes (i_1..i_k, j) (3k + 3 square), as gtsam's
-    Pose2.between and inverse().AdjointMap() give them pair by pair."""
-    k = len(T_world_i)
-    c1, s1 = np.cos(T_world_i[:, 2]), np.sin(T_world_i[:, 2])
-    c2, s2 = math.cos(T_world_j[2]), math.sin(T_world_j[2])
-    c, s = c1 * c2 + s1 * s2, c1 * s2 - s1 * c2  # rotation i -> j, normalized as Rot2::atan2
-    norm = np.hypot(c, s)
-    c, s = c / norm, s / norm
-    dx, dy = T_world_j[0] - T_world_i[:, 0], T_world_j[1] - T_world_i[:, 1]
-    means = np.empty((k, 3))
-    x = means[:, 0] = c1 * dx + s1 * dy
-    y = means[:, 1] = c1 * dy - s1 * dx
-    means[:, 2] = np.arctan2(s, c)
-    # d(T_i_j) = H d(T_i) + d(T_j), H = -Ad(T_j_i), both in the nodes' own tangent spaces
-    H = np.zeros((k, 3, 3))
-    H[:, 0, 0], H[:, 0, 1], H[:, 0, 2] = -c, -s, c * y - s * x
-    H[:, 1, 0], H[:, 1, 1], H[:, 1, 2] = s, -c, -c * x - s * y
-    H[:, 2, 2] = -1.0
-    blocks = joint.reshape(k + 1, 3, k + 1, 3)
-    own = np.arange(k)
-    H_t = H.transpose(0, 2, 1)
-    covariance = H @ blocks[own, :, own, :] @ H_t + H @ blocks[:k, :, k, :]
-    covariance += blocks[k, :, :k, :].transpose(1, 0, 2) @ H_t + blocks[k, :, k, :]
-    return means, 0.5 * (covariance + covariance.transpose(0, 2, 1))
 
 
 def _fields(constraints: Sequence[Constraint]) -> list[np.ndarray]:
