@@ -13,18 +13,14 @@ another one.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from core.mapping.match_grids import FIELD_SCALE, LikelihoodField
 from core.mapping.match_kernels import frozen_view
-from core.mapping.refinement_kernels import bilinear, pose_jacobian
+from core.mapping.refinement_kernels import bilinear, gauss_newton
 
 ITERATIONS = 10
 DAMPING = 1e-3  # Levenberg term, of the mean curvature: a corridor's free axis stays put
-_IDENTITY = np.eye(3)
-_IDENTITY.flags.writeable = False
 
 
 def interpolated(field: LikelihoodField, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -64,16 +60,6 @@ def reference_interpolated(field: LikelihoodField, xy: np.ndarray) -> tuple[np.n
     return value * scale, gradient
 
 
-def _placed(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    return points @ np.array([[c, s], [-s, c]]) + pose[:2]
-
-
-def mean_value(field: LikelihoodField, points: np.ndarray, pose: np.ndarray) -> float:
-    """Mean interpolated field value of query points (n, 2) placed at pose."""
-    return float(interpolated(field, _placed(points, pose))[0].mean())
-
-
 def refine_pose(
     field: LikelihoodField,
     points: np.ndarray,
@@ -82,25 +68,23 @@ def refine_pose(
 ) -> np.ndarray:
     """The pose (x, y, theta) of query points (n, 2) refined on ``field`` from ``pose``;
     the best-scoring iterate, and ``pose`` itself unless that lies within ``max_shift``
-    (metres, radians) of it."""
+    (metres, radians) of it. The iterations are one compiled call
+    (``refinement_kernels.gauss_newton``): ten of them in numpy took about 1 ms a match
+    on intel, most of it the overhead of some forty small numpy calls."""
     start = np.asarray(pose, dtype=float)
-    current, best, best_value = start.copy(), start, -1.0
     points = frozen_view(np.ascontiguousarray(points, dtype=np.float64))
-    for _ in range(ITERATIONS):
-        value, gradient = interpolated(field, _placed(points, current))
-        mean = value.mean()
-        if mean > best_value:
-            best, best_value = current, float(mean)
-        c, s = math.cos(current[2]), math.sin(current[2])
-        jacobian = pose_jacobian(gradient, points, c, s)
-        hessian = jacobian.T @ jacobian
-        hessian += (DAMPING * np.trace(hessian) / 3 + 1e-12) * _IDENTITY
-        step = np.linalg.solve(hessian, jacobian.T @ (1.0 - value))
-        if not np.isfinite(step).all():
-            break
-        current = current + step
-    if mean_value(field, points, current) > best_value:
-        best = current
+    if len(points) == 0:
+        return start
+    best = gauss_newton(
+        np.ascontiguousarray(field.values),
+        (float(field.origin_xy[0]), float(field.origin_xy[1])),
+        float(field.resolution_m),
+        1.0 / FIELD_SCALE,
+        points,
+        frozen_view(np.ascontiguousarray(start)),
+        ITERATIONS,
+        DAMPING,
+    )
     offset = best - start
     if np.hypot(offset[0], offset[1]) > max_shift[0] or abs(offset[2]) > max_shift[1]:
         return start

@@ -89,14 +89,22 @@ def test_compiled_interpolation_is_the_numpy_reference_bit_for_bit(scan: np.ndar
             assert fast.shape == slow.shape and fast.tobytes() == slow.tobytes()
 
 
-def test_compiled_refinement_is_the_numpy_refinement_bit_for_bit(scan: np.ndarray) -> None:
+def test_compiled_refinement_is_the_numpy_refinement_to_rounding(scan: np.ndarray) -> None:
+    """The compiled loop sums point by point (numpy pairwise, BLAS its own way): the same
+    iterates to rounding, so the same pose to a nanometre; starts inside and beyond the
+    shift bound, and the scan's own pose."""
     field = ScanMatcher(MATCHER)._memo.field(LocalMap(scan))
     rng = np.random.default_rng(4)
-    for _ in range(20):
+    kept = 0
+    for trial in range(40):
         start = np.array([*rng.uniform(-0.15, 0.15, 2), rng.uniform(-0.05, 0.05)])
+        start = np.zeros(3) if trial == 0 else start
         shift = (0.1, 0.03)
         fast = refine_pose(field, scan, start, shift)
-        assert fast.tobytes() == _numpy_refine_pose(field, scan, start, shift).tobytes()
+        slow = _numpy_refine_pose(field, scan, start, shift)
+        assert np.abs(fast - slow).max() < 1e-9
+        kept += bool(np.array_equal(slow, start))
+    assert 0 < kept < 40  # both outcomes of the shift bound were compared
 
 
 def _numpy_refine_pose(field, points, pose, max_shift):

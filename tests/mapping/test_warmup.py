@@ -21,7 +21,7 @@ kernels = (voxel_kernels.voxel_centroids, voxel_kernels.voxel_cells, voxel_kerne
            voxel_kernels.largest_squared_norm,
            beam_kernels.beam_points, field_kernels.stamp_points,
            cell_kernels.cells_of_points, match_kernels.bnb_search, cell_kernels.window_sums,
-           refinement_kernels.bilinear, refinement_kernels.pose_jacobian)
+           refinement_kernels.gauss_newton)
 signatures = lambda: [[str(s) for s in kernel.signatures] for kernel in kernels]
 with TourReader(resolve_tour("stata_floor1")) as reader:
     engine = Engine(reader.header, EngineConfig(particles=3))  # its front end warms
