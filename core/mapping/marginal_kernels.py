@@ -51,6 +51,15 @@ def _order(adjacent: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True, nogil=True)
+def _row_end(rows: np.ndarray, start: int) -> int:
+    """One past the last triplet of ``start``'s row (``rows`` sorted)."""
+    end = start
+    while end < len(rows) and rows[end] == rows[start]:
+        end += 1
+    return end
+
+
+@numba.njit(cache=True, nogil=True)
 def _chol3(block: np.ndarray) -> np.ndarray:
     """Lower Cholesky factor of a 3x3 symmetric positive definite block."""
     out = np.zeros((3, 3))
@@ -103,9 +112,7 @@ def marginals(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int) ->
     adjacent = np.zeros((n, n), dtype=np.bool_)
     start = 0
     while start < len(rows):  # the node graph: nodes that share a row of A
-        end = start
-        while end < len(rows) and rows[end] == rows[start]:
-            end += 1
+        end = _row_end(rows, start)
         for p in range(start, end):
             for q in range(start, end):
                 if cols[p] < 3 * n and cols[q] < 3 * n:
@@ -127,9 +134,7 @@ def marginals(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int) ->
     L = np.zeros((count, 3, 3))
     start = 0
     while start < len(rows):  # H = AᵀA into its lower blocks
-        end = start
-        while end < len(rows) and rows[end] == rows[start]:
-            end += 1
+        end = _row_end(rows, start)
         for p in range(start, end):
             for q in range(start, end):
                 if cols[p] < 3 * n and cols[q] < 3 * n:
