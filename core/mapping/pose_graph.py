@@ -231,24 +231,13 @@ class PoseGraph:
 
     def _fill(self, olds: Sequence[int], j: int) -> None:
         """Cache T_i_j's mean and covariance for every i in ``olds`` (ascending, < j) from one
-        joint covariance; several pairs' Jacobians at once, one pair's as gtsam gives it."""
-        if len(olds) == 1:
-            self._relatives[(olds[0], j)] = self._relative(olds[0], j)
-            return
+        joint covariance (a lone pair's is its 6x6 joint), the Jacobians in one compiled
+        pass (``relative_priors``: gtsam's Pose2 arithmetic to a few ulps)."""
         keys = gtsam.KeyVector([*olds, j])
         joint = np.asarray(self._isam.jointMarginalCovariance(keys).fullMatrix())
         means, covariances = group_priors(self._poses[list(olds)], self._poses[j], joint)
         for n, i in enumerate(olds):
             self._relatives[(i, j)] = (means[n], covariances[n])
-
-    def _relative(self, i: int, j: int) -> tuple[np.ndarray, np.ndarray]:
-        pose_i, pose_j = _pose(self._poses[i]), _pose(self._poses[j])
-        T_i_j = pose_i.between(pose_j)
-        # d(T_i_j) = -Ad(T_j_i) d(T_i) + d(T_j), both in the nodes' own tangent spaces
-        H_i = -np.asarray(T_i_j.inverse().AdjointMap())
-        jacobian = np.hstack([H_i, np.eye(3)])
-        covariance = jacobian @ self.joint_covariance(i, j) @ jacobian.T
-        return _array(T_i_j), 0.5 * (covariance + covariance.T)
 
     def copy(self) -> PoseGraph:
         """An independent deep copy: updating one never changes the other."""

@@ -96,12 +96,14 @@ def test_grouped_relatives_are_the_per_pair_ones() -> None:
         np.testing.assert_allclose(mean, reference_mean, rtol=0, atol=1e-12)
         np.testing.assert_allclose(covariance, reference, rtol=1e-9, atol=1e-15)
         assert np.linalg.eigvalsh(covariance).min() > 0
-    # one pair asked computes its whole group; a pair of no group is a group of one, the
-    # per-pair query itself, to the bit
+    # one pair asked computes its whole group; a pair of no group is a group of one: its
+    # 6x6 joint, the Jacobian arithmetic compiled (gtsam's Pose2 to a few ulps)
     assert set(graph._relatives) == {(3, new), (17, new), (40, new), (60, new), (5, 50), (20, 70)}
     for pair in [(5, 50), (20, 70)]:
-        for answer, reference in zip(graph.relative(*pair), _per_pair(alone, *pair)):
-            np.testing.assert_array_equal(answer, reference)
+        mean, covariance = graph.relative(*pair)
+        reference_mean, reference = _per_pair(alone, *pair)
+        np.testing.assert_allclose(mean, reference_mean, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(covariance, reference, rtol=0, atol=1e-14 * abs(reference).max())
     with pytest.raises(ValueError, match="shares its newer node"):
         graph.plan_relatives([[(3, new), (5, 50)]])
 
