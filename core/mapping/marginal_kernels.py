@@ -17,6 +17,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+# the kernel's tables are dense, n x n (about 9 n² bytes: 81 MB at 3,000 nodes) and set up
+# in O(n²); past this size ``PoseGraph`` asks GTSAM key by key instead, whose memory grows
+# with the graph's cliques (a memory bound, not a speed crossover: none was measured there)
+MAX_NODES = 3000
+
 
 def every_marginal(triplets: np.ndarray, n: int) -> np.ndarray:
     """Every node's 3x3 marginal (n, 3, 3) from GTSAM's ``sparseJacobian_`` of the whitened

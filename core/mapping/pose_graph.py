@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import gtsam
 import numpy as np
 
+from core.mapping import marginal_kernels
 from core.mapping.marginal_kernels import every_marginal
 from core.mapping.relative_priors import group_priors
 
@@ -161,8 +162,9 @@ class PoseGraph:
 
     def _extended(self, cached: np.ndarray) -> np.ndarray:
         """The first marginals ``cached`` and the rest: every one at once from the linear
-        graph when none is known (``marginal_kernels``, equal to rounding), else key by key."""
-        if len(cached) == 0 and self._count > 1:
+        graph when none is known (``marginal_kernels``, equal to rounding, up to its
+        ``MAX_NODES``), else key by key."""
+        if len(cached) == 0 and 1 < self._count <= marginal_kernels.MAX_NODES:
             linear = self._isam.getFactorsUnsafe().linearize(self._isam.getLinearizationPoint())
             return every_marginal(linear.sparseJacobian_(), self._count)
         fresh = [self.marginal_covariance(k) for k in range(len(cached), self._count)]

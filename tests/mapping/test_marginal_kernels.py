@@ -6,8 +6,10 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+import pytest
 
 from core.config import EngineConfig
+from core.mapping import marginal_kernels, pose_graph
 from core.mapping.engine import Engine
 from core.mapping.marginal_kernels import marginals
 from core.mapping.pose_graph import Constraint, PoseGraph
@@ -50,14 +52,7 @@ def test_the_blocks_are_those_of_the_dense_inverse() -> None:
 def test_a_refresh_gives_gtsams_per_key_marginals() -> None:
     """A graph of loops (every marginal recomputed at once after its closures) and a real
     tour's particles: the same marginals as iSAM2's key by key."""
-    graph = PoseGraph(np.zeros(3))
-    step, cov = np.array([1.0, 0.0, 2 * np.pi / 30 + 0.01]), np.diag([0.01, 0.02, 0.001])
-    for j in range(1, 75):
-        extra = []
-        if j >= 30 and j % 4 == 0:
-            extra = [Constraint(j - 30, j, np.array([0.05, -0.02, 0.01]), cov * 0.4)]
-        graph.add_node(Constraint(j - 1, j, step, cov), extra)
-    graphs = [graph]
+    graphs = [_loops()]
     with TourReader(resolve_tour("offices")) as reader:
         engine = Engine(reader.header, EngineConfig(particles=2))
         for message in itertools.islice(reader, 3000):
@@ -69,3 +64,31 @@ def test_a_refresh_gives_gtsams_per_key_marginals() -> None:
         per_key = np.array([g.marginal_covariance(k) for k in range(g.node_count)])
         scale = np.abs(per_key).max(axis=(1, 2))[:, None, None]
         assert np.all(np.abs(batch - per_key) <= 1e-9 * scale)
+
+
+def test_past_its_size_a_refresh_asks_gtsam_key_by_key(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A graph larger than the kernel's ``MAX_NODES`` refreshes through GTSAM's per-key
+    marginals (the kernel is never called), to the same marginals to rounding."""
+    graph = _loops()
+    batch = graph.current_marginals()
+    monkeypatch.setattr(marginal_kernels, "MAX_NODES", graph.node_count - 1)
+
+    def refused(*args: object) -> None:
+        raise AssertionError("the kernel ran past MAX_NODES")
+
+    monkeypatch.setattr(pose_graph, "every_marginal", refused)
+    per_key = graph.current_marginals()
+    scale = np.abs(per_key).max(axis=(1, 2))[:, None, None]
+    assert np.all(np.abs(batch - per_key) <= 1e-9 * scale)
+
+
+def _loops() -> PoseGraph:
+    """A chain of 75 nodes round circles of 30, closed every 4 nodes after the first lap."""
+    graph = PoseGraph(np.zeros(3))
+    step, cov = np.array([1.0, 0.0, 2 * np.pi / 30 + 0.01]), np.diag([0.01, 0.02, 0.001])
+    for j in range(1, 75):
+        extra = []
+        if j >= 30 and j % 4 == 0:
+            extra = [Constraint(j - 30, j, np.array([0.05, -0.02, 0.01]), cov * 0.4)]
+        graph.add_node(Constraint(j - 1, j, step, cov), extra)
+    return graph
