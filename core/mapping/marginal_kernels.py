@@ -17,6 +17,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from core.mapping.block_kernels import add_product
+
 # the kernel's tables are dense, n x n (about 9 n² bytes: 81 MB at 3,000 nodes) and set up
 # in O(n²); past this size ``PoseGraph`` asks GTSAM key by key instead, whose memory grows
 # with the graph's cliques (a memory bound, not a speed crossover: none was measured there)
@@ -95,19 +97,6 @@ def _inverse_lower(L: np.ndarray) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True, nogil=True)
-def _add_product(
-    out: np.ndarray, a: np.ndarray, b: np.ndarray, sign: float, ta: bool, tb: bool
-) -> None:
-    """out += sign * op(a) @ op(b) for 3x3 blocks, op the transpose where ``ta`` / ``tb``."""
-    for i in range(3):
-        for j in range(3):
-            t = 0.0
-            for k in range(3):
-                t += (a[k, i] if ta else a[i, k]) * (b[j, k] if tb else b[k, j])
-            out[i, j] += sign * t
-
-
 # an explicit signature: compiled (or loaded from the cache beside this module) at import,
 # never inside a node
 @numba.njit("float64[:, :, ::1](int64[::1], int64[::1], float64[::1], int64)", cache=True)
@@ -164,11 +153,11 @@ def marginals(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int) ->
         for u in later[step, : sizes[step]]:
             block = L[slot[u, v]].copy()
             L[slot[u, v]] = 0.0
-            _add_product(L[slot[u, v]], block, inverses[v], 1.0, False, True)  # H_uv L_vv^-T
+            add_product(L[slot[u, v]], block, inverses[v], 1.0, False, True)  # H_uv L_vv^-T
         for a in later[step, : sizes[step]]:
             for b in later[step, : sizes[step]]:
                 if position[b] <= position[a]:
-                    _add_product(L[slot[a, b]], L[slot[a, v]], L[slot[b, v]], -1.0, False, True)
+                    add_product(L[slot[a, b]], L[slot[a, v]], L[slot[b, v]], -1.0, False, True)
     # Takahashi: Sigma on the pattern, from the last node back
     S = np.zeros((count, 3, 3))
     W = np.zeros((n, 3, 3))
@@ -178,19 +167,19 @@ def marginals(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int) ->
         column = later[step, : sizes[step]]
         for i in range(len(column)):  # W_u = L_uv L_vv^-1
             W[i] = 0.0
-            _add_product(W[i], L[slot[column[i], v]], inverses[v], 1.0, False, False)
+            add_product(W[i], L[slot[column[i], v]], inverses[v], 1.0, False, False)
         for a in column:  # Sigma_av = -sum_b Sigma_ab W_b
             target = S[slot[a, v]]
             for k in range(len(column)):
                 b = column[k]
                 if position[a] >= position[b]:
-                    _add_product(target, S[slot[a, b]], W[k], -1.0, False, False)
+                    add_product(target, S[slot[a, b]], W[k], -1.0, False, False)
                 else:
-                    _add_product(target, S[slot[b, a]], W[k], -1.0, True, False)
+                    add_product(target, S[slot[b, a]], W[k], -1.0, True, False)
         own = np.zeros((3, 3))
-        _add_product(own, inverses[v], inverses[v], 1.0, True, False)
+        add_product(own, inverses[v], inverses[v], 1.0, True, False)
         for i in range(len(column)):
-            _add_product(own, W[i], S[slot[column[i], v]], -1.0, True, False)
+            add_product(own, W[i], S[slot[column[i], v]], -1.0, True, False)
         S[slot[v, v]] = 0.5 * (own + own.T)
         out[v] = S[slot[v, v]]
     return out

@@ -16,7 +16,6 @@ import gtsam
 import numpy as np
 
 from core.mapping import marginal_kernels
-from core.mapping.marginal_kernels import every_marginal
 from core.mapping.relative_priors import group_priors
 
 PRIOR_SIGMAS = np.array([1e-3, 1e-3, 1e-4])
@@ -166,7 +165,7 @@ class PoseGraph:
         ``MAX_NODES``), else key by key."""
         if len(cached) == 0 and 1 < self._count <= marginal_kernels.MAX_NODES:
             linear = self._isam.getFactorsUnsafe().linearize(self._isam.getLinearizationPoint())
-            return every_marginal(linear.sparseJacobian_(), self._count)
+            return marginal_kernels.every_marginal(linear.sparseJacobian_(), self._count)
         fresh = [self.marginal_covariance(k) for k in range(len(cached), self._count)]
         return np.concatenate([cached, np.array(fresh).reshape(-1, 3, 3)])
 

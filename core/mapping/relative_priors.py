@@ -17,6 +17,8 @@ import math
 import numba
 import numpy as np
 
+from core.mapping.block_kernels import product
+
 
 def group_priors(
     T_world_i: np.ndarray, T_world_j: np.ndarray, joint: np.ndarray
@@ -29,19 +31,6 @@ def group_priors(
         np.ascontiguousarray(T_world_j, dtype=float),
         np.asarray(joint, dtype=float),
     )
-
-
-@numba.njit(cache=True, nogil=True)
-def _product(a: np.ndarray, b: np.ndarray, transpose_b: bool) -> np.ndarray:
-    """a @ b, or a @ b.T, for 3x3 blocks (any layout), summed in index order."""
-    out = np.empty((3, 3))
-    for r in range(3):
-        for q in range(3):
-            t = 0.0
-            for m in range(3):
-                t += a[r, m] * (b[q, m] if transpose_b else b[m, q])
-            out[r, q] = t
-    return out
 
 
 # an explicit signature: compiled (or loaded from the cache beside this module) at import
@@ -72,9 +61,9 @@ def priors(
         H[0, 0], H[0, 1], H[0, 2] = -c, -s, c * y - s * x
         H[1, 0], H[1, 1], H[1, 2] = s, -c, -c * x - s * y
         a = 3 * n
-        own = _product(_product(H, joint[a : a + 3, a : a + 3], False), H, True)
-        cross = _product(H, joint[a : a + 3, b : b + 3], False)
-        back = _product(joint[b : b + 3, a : a + 3], H, True)
+        own = product(product(H, joint[a : a + 3, a : a + 3], False), H, True)
+        cross = product(H, joint[a : a + 3, b : b + 3], False)
+        back = product(joint[b : b + 3, a : a + 3], H, True)
         C = (own + cross) + (back + joint[b : b + 3, b : b + 3])  # the numpy version's order
         for r in range(3):
             for q in range(3):

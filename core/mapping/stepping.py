@@ -55,8 +55,8 @@ def plan_weights(particles: Sequence[Particle], measurements: Sequence[Measureme
     """Plan the priors the weights ask for (every pair of z_t, in every state) that a
     state's own candidates did not plan: grouped as those were, one joint covariance per
     group instead of one per pair. The groups depend on the state and the step only."""
+    pairs = [(m.candidate.old, m.candidate.new) for m in measurements]
     for _, graphs in _states(particles):
-        pairs = [(m.candidate.old, m.candidate.new) for m in measurements]
         fresh = [(i, j) for i, j in pairs if not graphs[0].planned(i, j)]
         graphs[0].plan_relatives(pair_groups(fresh, PRIOR_GROUP_NODES), graphs[1:], keep=True)
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from core.config import EngineConfig
-from core.mapping import marginal_kernels, pose_graph
+from core.mapping import marginal_kernels
 from core.mapping.engine import Engine
 from core.mapping.marginal_kernels import marginals
 from core.mapping.pose_graph import Constraint, PoseGraph
@@ -76,7 +76,7 @@ def test_past_its_size_a_refresh_asks_gtsam_key_by_key(monkeypatch: pytest.Monke
     def refused(*args: object) -> None:
         raise AssertionError("the kernel ran past MAX_NODES")
 
-    monkeypatch.setattr(pose_graph, "every_marginal", refused)
+    monkeypatch.setattr(marginal_kernels, "every_marginal", refused)
     per_key = graph.current_marginals()
     scale = np.abs(per_key).max(axis=(1, 2))[:, None, None]
     assert np.all(np.abs(batch - per_key) <= 1e-9 * scale)
