@@ -183,15 +183,17 @@ class ScanMessage(_Message):
     @field_validator("ranges")
     @classmethod
     def _non_negative(cls, ranges: list[float | None]) -> list[float | None]:
-        known = [r for r in ranges if r is not None] if None in ranges else ranges
-        if min(cast(list[float], known), default=0.0) < 0.0:  # C-level: 4x a generator's speed
+        try:  # C-level min; a None raises at its first comparison (faster than `None in`)
+            negative = min(cast(list[float], ranges), default=0.0) < 0.0
+        except TypeError:
+            negative = min([r for r in ranges if r is not None], default=0.0) < 0.0
+        if negative:
             raise ValueError("ranges must be >= 0 (write a missing return as null)")
         return ranges
 
     @model_validator(mode="after")
     def _ranges_fit_own_laser(self) -> ScanMessage:
-        beams = None if self.laser is None else self.laser.beam_count
-        if beams is not None and len(self.ranges) != beams:
+        if self.laser is not None and len(self.ranges) != (beams := self.laser.beam_count):
             raise ValueError(f"{len(self.ranges)} ranges, the scan's own laser has {beams} beams")
         return self
 
@@ -208,9 +210,7 @@ class ScanMessage(_Message):
 
     def ranges_m(self, range_max: float = math.inf) -> np.ndarray:
         """Ranges as float64, missing returns and readings >= range_max as NaN."""
-        values = self.ranges  # a list of floats alone converts 4x faster
-        values = values if None not in values else [np.nan if r is None else r for r in values]
-        ranges = np.array(values, dtype=float)
+        ranges = np.array(self.ranges, dtype=float)  # numpy makes None NaN
         ranges[ranges >= range_max] = np.nan
         return ranges
 

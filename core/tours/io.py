@@ -73,7 +73,18 @@ def parse_header(line: str, path: str | Path | None = None, line_number: int = 1
 
 
 def parse_message(line: str, path: str | Path | None = None, line_number: int = 0) -> Message:
-    """Parse and validate one message line; raises TourFormatError naming file and line."""
+    """Parse and validate one message line; raises TourFormatError naming file and line.
+
+    A line is parsed and validated in one pass, from its text (``validate_json``: half
+    the time of ``json.loads`` then ``validate_python``, the same messages to the bit on
+    every sample tour). A line that pass refuses goes the two-step way, which accepts
+    exactly what it always has (``json.loads`` also takes a lone surrogate escape) and
+    names what is wrong as it always has.
+    """
+    try:
+        return MESSAGE_ADAPTER.validate_json(line)
+    except ValidationError:
+        pass
     data = _decode(line, path, line_number)
     try:
         return MESSAGE_ADAPTER.validate_python(data)
@@ -133,7 +144,7 @@ class TourReader:
         beams = self.header.laser.beam_count
         while (line := self._read_line()) is not None:
             self._line_number += 1
-            if not line.strip():
+            if line.isspace():  # as ``not line.strip()`` (never ""), without a copy
                 continue
             message = parse_message(line, self.path, self._line_number)
             if message.t < last_t:
