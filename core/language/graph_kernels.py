@@ -201,14 +201,24 @@ def edge_arrays(
 def _edge_arrays(xy: np.ndarray, pairs: np.ndarray) -> EdgeArrays:
     n = len(xy)
     dx, dy = (xy[pairs[:, 1], 0] - xy[pairs[:, 0], 0]), (xy[pairs[:, 1], 1] - xy[pairs[:, 0], 1])
-    dx_list, dy_list = dx.tolist(), dy.tolist()
-    length = np.array(list(map(math.hypot, dx_list, dy_list)), dtype=float)
-    ahead = np.array(list(map(math.atan2, dy_list, dx_list)), dtype=float)
-    back = np.array(list(map(math.atan2, (-dy).tolist(), (-dx).tolist())), dtype=float)
+    length = np.array(list(map(math.hypot, dx.tolist(), dy.tolist())), dtype=float)
+    ahead, back = _directions(dx, dy)
     arrays = _csr(n, pairs % max(n, 1), length, ahead, back)
     for array in arrays:
         array.setflags(write=False)
     return arrays
+
+
+@numba.njit(nogil=True, cache=True)
+def _directions(dx: np.ndarray, dy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``math.atan2(dy, dx)`` and ``math.atan2(-dy, -dx)`` per edge: both are the C
+    library's ``atan2`` (``math.hypot`` is not: CPython computes it itself, so lengths stay
+    ``math.hypot`` in Python)."""
+    ahead, back = np.empty(len(dx)), np.empty(len(dx))
+    for k in range(len(dx)):
+        ahead[k] = math.atan2(dy[k], dx[k])
+        back[k] = math.atan2(-dy[k], -dx[k])
+    return ahead, back
 
 
 @numba.njit(nogil=True, cache=True)

@@ -67,7 +67,7 @@ from core.mapping.figure_places import (
     figure_candidates,
     figure_places,
     fold_copies,
-    label_probability,
+    label_probabilities,
     next_run,
     place_posterior,
     short_of_the_end,
@@ -159,11 +159,11 @@ class AllocentricGrounder:
         evidence = particle.labels.evidence(size)
         key = (  # the figure prior p(label) = α_label / Σα: the columns used and the totals
             description,
-            particle.pose_graph.poses().round(4).tobytes(),
+            particle.pose_graph.state_key,  # equal keys: the same poses, to the last bit
             evidence[:, columns].tobytes(),
             evidence.sum(axis=1).tobytes(),
             particle.labels.direct_labels(),
-            particle.topology_key(),
+            particle.edge_pairs(),  # in order: the order of the grounding graph's edges
             settling,
         )
         if key not in self._cache:
@@ -210,11 +210,8 @@ class AllocentricGrounder:
             # hallway the path turns into next
             candidates |= next_run(xy, run, near <= LANDMARK_REACH_M)
         candidates[n] = False  # the frontier is a figure hypothesis, never a landmark
-        p_landmark = np.where(
-            candidates,
-            label_probability(particle.labels, landmark, size) * np.exp(-near / LANDMARK_SCALE_M),
-            0.0,
-        )
+        p_landmark_label, p_label = label_probabilities(particle.labels, (landmark, figure), size)
+        p_landmark = np.where(candidates, p_landmark_label * np.exp(-near / LANDMARK_SCALE_M), 0.0)
         if not p_landmark.any():
             return None
         p_landmark = p_landmark / p_landmark.sum()
@@ -236,7 +233,6 @@ class AllocentricGrounder:
             unreached &= shortest_path_tree(graph, said).dist_m > FIGURE_REACH_M
         graph, copies = via_frontier(graph, unreached)
         p_landmark = np.concatenate([p_landmark, np.zeros(len(copies))])
-        p_label = label_probability(particle.labels, figure, size)
         if settling is not None:  # surely not settling here? its few nodes scored (settle_bound)
             bound = Settling(self.threshold, settling - SETTLE_NODES + 1, n, bool(named.any()))
             args = (relation, graph, (said, float(poses[said, 2])), p_landmark, copies, left)

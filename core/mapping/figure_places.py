@@ -20,7 +20,7 @@ scores it along the way the robot faces as well (a leaf again: the other nodes' 
 unchanged), and ``fold_copies`` gives it the better of its two scores.
 
 ``place_posterior`` turns figure likelihoods into the belief that each node lies in the
-figure's place; ``label_probability`` is the figure prior of every node and the frontier;
+figure's place; ``label_probabilities`` are the figure priors of every node and the frontier;
 ``next_run`` is the hallway the path turns into after the one the words were said in (a
 landmark candidate for a repeated description).
 """
@@ -160,16 +160,20 @@ def fold_copies(likelihoods: np.ndarray, originals: np.ndarray) -> np.ndarray:
     return folded
 
 
-def label_probability(labels: NodeLabels, label: int | None, size: int) -> np.ndarray:
+def label_probabilities(
+    labels: NodeLabels, which: tuple[int | None, ...], size: int
+) -> list[np.ndarray]:
     """p(label) (n + 1,) of every node and the frontier (a node with the prior only) under
-    its Dirichlet, the vocabulary open: a label never heard (None) has the prior's share of
-    a new one, less at nodes named something."""
+    its Dirichlet, for each label in ``which`` (the Dirichlets summed once), the vocabulary
+    open: a label never heard (None) has the prior's share of a new one, less at nodes
+    named something."""
     alphas = labels.alphas(size)
     alphas = np.vstack([alphas, np.full((1, alphas.shape[1]), labels.alpha0)])
     totals = alphas.sum(axis=1)
-    if label is None:
-        return labels.alpha0 / (totals + labels.alpha0)
-    return alphas[:, label] / totals
+    return [
+        labels.alpha0 / (totals + labels.alpha0) if label is None else alphas[:, label] / totals
+        for label in which
+    ]
 
 
 def short_of_the_end(xy: np.ndarray, said: int, heading_rad: float) -> np.ndarray:
