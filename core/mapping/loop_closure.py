@@ -111,7 +111,7 @@ class LoopClosureVerifier:
         s = self.settings
         k, low = s.loop_window_sigmas, s.loop_window_min_m
         high = max(limit_m, low)
-        var_x, var_y, var_theta = covariance_ref[(0, 1, 2), (0, 1, 2)].tolist()
+        var_x, var_y, var_theta = covariance_ref.diagonal().tolist()
         # np.clip's min(max(...)) on floats: the same values, NaN included
         half_x = min(max(k * math.sqrt(var_x), low), high)
         half_y = min(max(k * math.sqrt(var_y), low), high)
@@ -138,21 +138,23 @@ class LoopClosureVerifier:
             (old.id, new.id),
             *region,
         )
-        if (
-            result.score < self.settings.min_score
-            or np.hypot(*result.pose[:2]) > self.settings.max_loop_length_m
-            or self.violations(old, new, result.pose) > self.settings.max_free_space_violations
-        ):
+        s = self.settings
+        if result.score < s.min_score or np.hypot(*result.pose[:2]) > s.max_loop_length_m:
             return None
+        # the gate first: either rejects alone, and it is a 3x3 solve, the check two lookups
         pose = np.asarray(result.pose, dtype=float)
         innovation = pose - mean
         innovation[2] = wrap_angle(innovation[2])
         combined = predicted_ref + result.covariance
         distance2, regular = mahalanobis2(innovation, combined)  # numpy's floats
-        if not regular:
-            distance2 = float(innovation @ np.linalg.solve(combined, innovation))
-        if distance2 > self.gate:
+        if regular and distance2 > self.gate:
             return None
+        if self.violations(old, new, result.pose) > s.max_free_space_violations:
+            return None
+        if not regular:  # numpy's solve (which raises where singular), as before the check
+            distance2 = float(innovation @ np.linalg.solve(combined, innovation))
+            if distance2 > self.gate:
+                return None
         pair = (candidate.old, candidate.new)
         if pair not in self.measured or result.score > self.measured[pair][1]:
             self.measured[pair] = (pose, result.score)
