@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import overload
+from typing import TypeGuard, overload
 
 import numpy as np
 
 from core.se2_kernels import compose_xy, inverse_xy
+from core.se2_poses import between_pose, compose_pose
 
 PoseLike = Sequence[float] | np.ndarray
 _TWO_PI = 2.0 * math.pi
@@ -28,7 +29,7 @@ def as_pose(pose: PoseLike) -> np.ndarray:
 def _parts(pose: PoseLike) -> tuple[float, float, float]:
     """``as_pose(pose)`` as three Python floats, without building the array: a float64
     array of shape (3,) (what the engine passes) is read directly."""
-    if type(pose) is np.ndarray and pose.dtype is _FLOAT64 and pose.shape == (3,):
+    if _pose_array(pose):
         x, y, theta = pose.tolist()
     else:
         array = np.asarray(pose, dtype=np.float64).reshape(-1)
@@ -70,9 +71,18 @@ def rotation(theta_rad: float) -> np.ndarray:
 # calls them hundreds of times per node, where numpy's arrays cost more than the arithmetic
 
 
+def _pose_array(pose: PoseLike) -> TypeGuard[np.ndarray]:
+    """A float64 array of shape (3,), what the engine passes: read directly."""
+    return type(pose) is np.ndarray and pose.dtype is _FLOAT64 and pose.shape == (3,)
+
+
 def compose(T_a_b: PoseLike, T_b_c: PoseLike) -> np.ndarray:
     """T_a_c = T_a_b * T_b_c: ``a_b[:2] + rotation(a_b[2]) @ b_c[:2]``, angles summed and
     wrapped."""
+    if _pose_array(T_a_b) and _pose_array(T_b_c):  # one compiled call (``core.se2_poses``)
+        x, y, theta, finite = compose_pose(*T_a_b.tolist(), *T_b_c.tolist())
+        if finite:
+            return np.array([x, y, theta])
     ax, ay, a_theta = _parts(T_a_b)
     bx, by, b_theta = _parts(T_b_c)
     x, y = compose_xy(ax, ay, a_theta, bx, by)
@@ -88,6 +98,10 @@ def inverse(T_a_b: PoseLike) -> np.ndarray:
 def between(T_w_a: PoseLike, T_w_b: PoseLike) -> np.ndarray:
     """T_a_b: the pose of b seen from a, given both in a common frame w;
     ``compose(inverse(T_w_a), T_w_b)``."""
+    if _pose_array(T_w_a) and _pose_array(T_w_b):  # one compiled call (``core.se2_poses``)
+        x, y, theta, finite = between_pose(*T_w_a.tolist(), *T_w_b.tolist())
+        if finite:
+            return np.array([x, y, theta])
     ax, ay, a_theta = _parts(T_w_a)
     bx, by, b_theta = _parts(T_w_b)
     ix, iy = inverse_xy(ax, ay, a_theta)

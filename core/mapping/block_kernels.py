@@ -9,7 +9,9 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, nogil=True)
+# inlined where called: ``ta`` and ``tb`` are constants there, so each call's loop is
+# specialised (the same products and sums, in the same order)
+@numba.njit(cache=True, nogil=True, inline="always")
 def add_product(
     out: np.ndarray, a: np.ndarray, b: np.ndarray, sign: float, ta: bool, tb: bool
 ) -> None:

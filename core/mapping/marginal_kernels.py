@@ -41,15 +41,21 @@ def _order(adjacent: np.ndarray) -> np.ndarray:
     done = np.zeros(n, dtype=np.bool_)
     degree = adjacent.sum(axis=1)
     order = np.empty(n, dtype=np.int64)
+    neighbours = np.empty(n, dtype=np.int64)
     for step in range(n):
         v, best = -1, n + 1
         for k in range(n):
             if not done[k] and degree[k] < best:
                 v, best = k, degree[k]
         order[step], done[v] = v, True
-        neighbours = np.array([u for u in range(n) if adjacent[v, u] and not done[u]])
-        for a in neighbours:  # eliminating v joins its remaining neighbours into a clique
-            for b in neighbours:
+        count = 0
+        for u in range(n):
+            if adjacent[v, u] and not done[u]:
+                neighbours[count], count = u, count + 1
+        for x in range(count):  # eliminating v joins its remaining neighbours into a clique
+            a = neighbours[x]
+            for y in range(count):
+                b = neighbours[y]
                 if a != b and not adjacent[a, b]:
                     adjacent[a, b] = True
                     degree[a] += 1
@@ -103,17 +109,21 @@ def _inverse_lower(L: np.ndarray) -> np.ndarray:
 def marginals(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
     """Diagonal 3x3 blocks (n, 3, 3) of H⁻¹, H = AᵀA, A (m, 3n) given as triplets sorted by
     row (0-based row, column, value; columns >= 3n, the right-hand side, are skipped)."""
+    valid = cols < 3 * n  # the right-hand side's column is not H's
+    node, sub = cols // 3, cols % 3
     adjacent = np.zeros((n, n), dtype=np.bool_)
+    members = np.empty(len(rows), dtype=np.int64)  # one row's distinct nodes
     start = 0
     while start < len(rows):  # the node graph: nodes that share a row of A
         end = _row_end(rows, start)
+        count = 0
         for p in range(start, end):
-            for q in range(start, end):
-                if cols[p] < 3 * n and cols[q] < 3 * n:
-                    adjacent[cols[p] // 3, cols[q] // 3] = True
+            if valid[p] and node[p] not in members[:count]:
+                members[count], count = node[p], count + 1
+        for x in members[:count]:
+            for y in members[:count]:
+                adjacent[x, y] = x != y
         start = end
-    for k in range(n):
-        adjacent[k, k] = False
     order = _order(adjacent)  # adjacent: now the filled pattern
     position = np.empty(n, dtype=np.int64)
     position[order] = np.arange(n)
@@ -123,18 +133,18 @@ def marginals(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int) ->
     for b in range(n):
         slot[b, b], count = count, count + 1
         for a in range(n):
-            if adjacent[a, b] and position[a] > position[b]:
+            if adjacent[b, a] and position[a] > position[b]:  # symmetric: b's row
                 slot[a, b], count = count, count + 1
     L = np.zeros((count, 3, 3))
     start = 0
-    while start < len(rows):  # H = AᵀA into its lower blocks
+    while start < len(rows):  # H = AᵀA into its lower blocks (one term per row an entry)
         end = _row_end(rows, start)
         for p in range(start, end):
-            for q in range(start, end):
-                if cols[p] < 3 * n and cols[q] < 3 * n:
-                    a, b = cols[p] // 3, cols[q] // 3
-                    if position[a] >= position[b]:
-                        L[slot[a, b], cols[p] % 3, cols[q] % 3] += values[p] * values[q]
+            if valid[p]:
+                a = node[p]
+                for q in range(start, end):
+                    if valid[q] and position[a] >= position[node[q]]:
+                        L[slot[a, node[q]], sub[p], sub[q]] += values[p] * values[q]
         start = end
     later = np.zeros((n, n), dtype=np.int32)  # per step: its column's nodes, in order
     sizes = np.zeros(n, dtype=np.int64)
@@ -146,12 +156,13 @@ def marginals(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int) ->
                 sizes[step] += 1
     # right-looking block Cholesky: L holds the Schur complements, then the factor
     inverses = np.empty((n, 3, 3))
+    block = np.empty((3, 3))  # scratch
     for step in range(n):
         v = order[step]
         L[slot[v, v]] = _chol3(L[slot[v, v]])
         inverses[v] = _inverse_lower(L[slot[v, v]])
         for u in later[step, : sizes[step]]:
-            block = L[slot[u, v]].copy()
+            block[:] = L[slot[u, v]]
             L[slot[u, v]] = 0.0
             add_product(L[slot[u, v]], block, inverses[v], 1.0, False, True)  # H_uv L_vv^-T
         for a in later[step, : sizes[step]]:
@@ -176,10 +187,13 @@ def marginals(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int) ->
                     add_product(target, S[slot[a, b]], W[k], -1.0, False, False)
                 else:
                     add_product(target, S[slot[b, a]], W[k], -1.0, True, False)
-        own = np.zeros((3, 3))
+        own = block  # the scratch again
+        own[:] = 0.0
         add_product(own, inverses[v], inverses[v], 1.0, True, False)
         for i in range(len(column)):
             add_product(own, W[i], S[slot[column[i], v]], -1.0, True, False)
-        S[slot[v, v]] = 0.5 * (own + own.T)
+        for r in range(3):
+            for c in range(3):
+                S[slot[v, v], r, c] = 0.5 * (own[r, c] + own[c, r])
         out[v] = S[slot[v, v]]
     return out

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import gtsam
 import numpy as np
@@ -30,6 +31,19 @@ class Constraint:
     j: int
     T_i_j: np.ndarray
     covariance: np.ndarray
+
+    # Built once per constraint, however many graphs add it (a node's temporal edge goes
+    # into every distinct graph state): GTSAM's factor (immutable, so graphs can share it)
+    # and the bytes the state key digests. The fields must not be mutated after use.
+    @cached_property
+    def factor(self) -> gtsam.BetweenFactorPose2:
+        noise = gtsam.noiseModel.Gaussian.Covariance(np.asarray(self.covariance, dtype=float))
+        return gtsam.BetweenFactorPose2(self.i, self.j, _pose(self.T_i_j), noise)
+
+    @cached_property
+    def field_bytes(self) -> bytes:
+        fields = [self.i, self.j, *self.T_i_j, *np.ravel(self.covariance)]
+        return np.asarray(np.array(fields), dtype=float).tobytes()
 
 
 def _pose(T: Sequence[float] | np.ndarray) -> gtsam.Pose2:
@@ -56,7 +70,8 @@ class PoseGraph:
         self._stale_since: int | None = None  # node count when a loop closure made them stale
         self._relatives: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         self._planned: dict[tuple[int, int], tuple[int, ...]] = {}  # pair -> its group's olds
-        self.state_key = _digest(b"", np.asarray([] if T_world_first is None else T_world_first))
+        start = np.asarray([] if T_world_first is None else T_world_first, dtype=float)
+        self.state_key = _digest(b"", start=start.tobytes())
         if T_world_first is not None:
             graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
             graph.add(
@@ -81,7 +96,7 @@ class PoseGraph:
         guess = self._pose_of(temporal.i).compose(_pose(temporal.T_i_j))
         values.insert(temporal.j, guess)
         self._update(self._factors([temporal, *extra]), values)
-        self.state_key = _digest(self.state_key, *_fields([temporal, *extra]))
+        self.state_key = _digest(self.state_key, [temporal, *extra])
         if extra:
             self._mark_stale()
 
@@ -89,14 +104,13 @@ class PoseGraph:
         """Add edges between existing nodes (loop closures) and re-solve."""
         if constraints:
             self._update(self._factors(constraints), gtsam.Values())
-            self.state_key = _digest(self.state_key, *_fields(constraints))
+            self.state_key = _digest(self.state_key, constraints)
             self._mark_stale()
 
     def _factors(self, constraints: Sequence[Constraint]) -> gtsam.NonlinearFactorGraph:
         graph = gtsam.NonlinearFactorGraph()
         for c in constraints:
-            noise = gtsam.noiseModel.Gaussian.Covariance(np.asarray(c.covariance, dtype=float))
-            graph.add(gtsam.BetweenFactorPose2(c.i, c.j, _pose(c.T_i_j), noise))
+            graph.add(c.factor)
         return graph
 
     def _update(self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values) -> None:
@@ -254,15 +268,12 @@ class PoseGraph:
         return twin
 
 
-def _fields(constraints: Sequence[Constraint]) -> list[np.ndarray]:
-    return [np.array([c.i, c.j, *c.T_i_j, *np.ravel(c.covariance)]) for c in constraints]
-
-
-def _digest(previous: bytes, *fields: np.ndarray) -> bytes:
-    """The state key after ``previous``'s updates and one more: every graph built by the
-    same updates from the same start has the same key (and, GTSAM being deterministic, the
-    same floats)."""
+def _digest(previous: bytes, constraints: Sequence[Constraint] = (), start: bytes = b"") -> bytes:
+    """The state key after ``previous``'s updates and one more, adding ``constraints`` (or
+    the first pose's bytes, ``start``): every graph built by the same updates from the same
+    start has the same key (and, GTSAM being deterministic, the same floats)."""
     digest = hashlib.blake2b(previous, digest_size=16)
-    for field in fields:
-        digest.update(np.asarray(field, dtype=float).tobytes())
+    digest.update(start)
+    for c in constraints:
+        digest.update(c.field_bytes)
     return digest.digest()
