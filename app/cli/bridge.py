@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import asyncio
 import logging
 
 from app.cli.recordings import ROS_FLAGS
@@ -30,6 +29,8 @@ def format_report(report: object) -> str:
 
 
 def _bridge(args: argparse.Namespace) -> int:
+    import asyncio  # here, not at the top: every other command starts ~45 ms sooner
+
     from app.clients.bridge import Bridge, BridgeOptions
     from core.tours.format import Pose2
 

@@ -6,7 +6,7 @@
   rigid alignment (Umeyama in SE2), each node compared at its reference scan
   (``core.evaluation.ground_truth``).
 - ``loop_closures``: the top particle's accepted loop closures (metric, semantic) and how
-  many disagree with the reference: their relative pose is off by more than 0.5 m or 5°.
+  many disagree with the reference (``core.evaluation.loop_checks``).
 - ``semantic_accuracy``: per region type, the mean cosine similarity between the one-hot
   true label and the distributions of nodes language contributed to; the paper's per-region
   figures and its wrong-map rule are in ``core.evaluation.regions``.
@@ -23,17 +23,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.evaluation.ground_truth import GroundTruth
-from core.mapping.snapshot import EdgeSnapshot, ParticleSnapshot, Snapshot
-from core.se2 import between, compose, inverse, wrap_angle
+from core.mapping.snapshot import ParticleSnapshot, Snapshot
+from core.se2 import between, compose, wrap_angle
 
 REVISIT_RADIUS_M = 3.0
 EDGE_ERROR_M = 2.0
 EDGE_ERROR_RAD = math.radians(20.0)
 PATH_PAIRS = 1000
-# A loop closure disagrees with the reference beyond what a correct scan match leaves: a
-# few centimetres and a degree or two on 1 cm / 1 deg LIDAR, so 0.5 m or 5 deg is wrong.
-LOOP_ERROR_M = 0.5
-LOOP_ERROR_RAD = math.radians(5.0)
 
 
 @dataclass(frozen=True)
@@ -117,7 +113,14 @@ def closed(
 
 def topology_mass(snapshot: Snapshot, truth: GroundTruth, min_gap: int) -> float:
     events = true_revisits(truth.node_xy, truth.matchable, min_gap)
-    mass = sum(p.weight for p in snapshot.particles if consistent(p, truth, events, min_gap))
+    answers: dict[tuple, bool] = {}  # consistent's, by all it reads: loop edges and poses
+    mass = 0.0
+    for p in snapshot.particles:
+        loops = (e for e in p.edges if e.kind != "temporal")
+        key = tuple((e.i, e.j, p.nodes[e.i].pose, p.nodes[e.j].pose) for e in loops)
+        if key not in answers:  # copies of a particle ask once
+            answers[key] = consistent(p, truth, events, min_gap)
+        mass += p.weight if answers[key] else 0.0
     return min(float(mass), 1.0)  # normalized weights can sum to 1 + 1e-16
 
 
@@ -236,61 +239,3 @@ def reference_ate_rmse(T_world_nodes: np.ndarray, truth: GroundTruth) -> float:
     """ATE RMSE (m) of the referenced nodes, each at its reference scan, rigidly aligned."""
     estimated = reference_scan_poses(T_world_nodes, truth)[truth.referenced]
     return ate_rmse(estimated[:, :2], truth.reference_poses[truth.referenced, :2])
-
-
-def loop_closure_check(
-    particle: ParticleSnapshot,
-    truth: GroundTruth,
-    measured: dict[tuple[int, int], tuple[np.ndarray, float]] | None = None,
-) -> dict[str, int]:
-    """Accepted loop closures by kind; with a reference, how many were checked (both nodes
-    referenced) and how many disagree: the estimate's relative pose between the two
-    reference scans is more than LOOP_ERROR_M / LOOP_ERROR_RAD from the reference's. With
-    ``measured`` (the verifier's accepted T_old_new by pair), ``disagree_measured`` counts
-    the closures whose measurement itself is that far off: false matches, as opposed to
-    right ones that the rest of the graph pulls away."""
-    loops = [edge for edge in particle.edges if edge.kind != "temporal"]
-    report = {
-        "accepted": len(loops),
-        **{kind: sum(edge.kind == kind for edge in loops) for kind in ("metric", "semantic")},
-    }
-    if not truth.referenced.any():
-        return report
-    estimated = reference_scan_poses(particle.poses(), truth)
-    checked = [edge for edge in loops if truth.referenced[edge.i] and truth.referenced[edge.j]]
-    wrong = [edge for edge in checked if _disagrees(estimated, truth.reference_poses, edge)]
-    if measured is not None:
-        report["disagree_measured"] = sum(
-            _measurement_disagrees(measured[edge.i, edge.j][0], truth, edge)
-            for edge in checked
-            if (edge.i, edge.j) in measured
-        )
-    return report | {
-        "checked": len(checked),
-        "disagree": len(wrong),
-        **{
-            f"disagree_{kind}": sum(e.kind == kind for e in wrong)
-            for kind in ("metric", "semantic")
-        },
-    }
-
-
-def _disagrees(estimated: np.ndarray, reference: np.ndarray, edge: EdgeSnapshot) -> bool:
-    return _off(
-        between(reference[edge.i], reference[edge.j]), between(estimated[edge.i], estimated[edge.j])
-    )
-
-
-def _measurement_disagrees(T_i_j: np.ndarray, truth: GroundTruth, edge: EdgeSnapshot) -> bool:
-    """Whether a measured node-to-node pose, taken to the two reference scans, is off."""
-    T_ref_i, T_ref_j = truth.T_node_reference[edge.i], truth.T_node_reference[edge.j]
-    measured = compose(compose(inverse(T_ref_i), T_i_j), T_ref_j)
-    reference = truth.reference_poses
-    return _off(between(reference[edge.i], reference[edge.j]), measured)
-
-
-def _off(expected: np.ndarray, got: np.ndarray) -> bool:
-    error = between(expected, got)
-    return (
-        math.hypot(error[0], error[1]) > LOOP_ERROR_M or abs(wrap_angle(error[2])) > LOOP_ERROR_RAD
-    )

@@ -19,8 +19,8 @@ import numpy as np
 from core.config import EngineConfig
 from core.evaluation.ground_truth import GroundTruth, TruthRecorder
 from core.evaluation.groundings import GroundingEntry, grounding_report, grounding_summary
+from core.evaluation.loop_checks import loop_closure_check
 from core.evaluation.metrics import (
-    loop_closure_check,
     mean_path_lengths,
     reference_ate_rmse,
     relation_error,
@@ -32,7 +32,7 @@ from core.mapping.engine import Engine
 from core.mapping.snapshot import Snapshot
 from core.se2 import compose
 from core.tours.format import Message
-from core.tours.io import TourReader, count_messages
+from core.tours.io import TourReader
 
 Progress = Callable[[float], None]
 
@@ -91,11 +91,12 @@ def replay(
     progress: Progress | None = None,
     name: str | None = None,
 ) -> ReplayResult:
-    """Run a whole tour through a fresh engine; ``progress`` gets the fraction of time done."""
+    """Run a whole tour through a fresh engine; ``progress`` gets the fraction of the file
+    read (``TourReader.fraction_read``), every 500 messages and 1.0 at the end."""
     recorder = TruthRecorder()
     with TourReader(path) as reader:
         engine = Engine(reader.header, config)
-        for message in _with_progress(reader, path, progress):
+        for message in _with_progress(reader, progress):
             engine.feed(message)
             recorder.feed(message)
         engine.finish()
@@ -106,16 +107,13 @@ def replay(
     return ReplayResult(name or Path(path).name, config, engine, snapshot, truth, metrics)
 
 
-def _with_progress(
-    reader: TourReader, path: str | Path, progress: Progress | None
-) -> Iterator[Message]:
+def _with_progress(reader: TourReader, progress: Progress | None) -> Iterator[Message]:
     if progress is None:
         yield from reader
         return
-    total = max(count_messages(path), 1)
     for k, message in enumerate(reader):
         if k % 500 == 0:
-            progress(k / total)
+            progress(reader.fraction_read())
         yield message
     progress(1.0)
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import gzip
 import io
 import json
+import os
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from types import TracebackType
@@ -30,17 +31,23 @@ from core.tours.format import (
 GZIP_MAGIC = b"\x1f\x8b"
 
 
-def _open_text(path: Path) -> IO[str]:
-    with path.open("rb") as probe:
-        compressed = probe.read(2) == GZIP_MAGIC
-    if compressed:
-        return io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8")
-    return io.TextIOWrapper(path.open("rb"), encoding="utf-8")
+def _open_text(path: Path) -> tuple[IO[str], IO[bytes]]:
+    """The file as text, gunzipped if it is gzip, and the file itself (close both)."""
+    raw = path.open("rb")
+    try:
+        compressed = raw.read(2) == GZIP_MAGIC
+        raw.seek(0)
+        binary = gzip.GzipFile(fileobj=raw, mode="rb") if compressed else raw
+        return io.TextIOWrapper(binary, encoding="utf-8"), raw
+    except OSError:
+        raw.close()
+        raise
 
 
 def count_messages(path: str | Path) -> int:
-    """Message lines in a tour file, counted without parsing them (progress totals)."""
-    with _open_text(Path(path)) as file:
+    """Message lines in a tour file, counted without parsing them."""
+    file, raw = _open_text(Path(path))
+    with raw, file:
         return max(sum(1 for line in file if line.strip()) - 1, 0)
 
 
@@ -122,15 +129,19 @@ class TourReader:
         self.transcribe = transcribe
         self._clips: Any = None
         try:
-            self._file = _open_text(self.path)
+            self._file, self._raw = _open_text(self.path)
+            self._size = os.fstat(self._raw.fileno()).st_size
         except OSError as error:
             raise TourFormatError(self.path, None, f"cannot open: {error.strerror}") from error
         self._line_number = 1
-        first = self._read_line()
-        if first is None:
-            self._file.close()
-            raise TourFormatError(self.path, 1, "empty file: a tour starts with a header line")
-        self.header = parse_header(first, self.path, 1)
+        try:
+            first = self._read_line()
+            if first is None:
+                raise TourFormatError(self.path, 1, "empty file: a tour starts with a header line")
+            self.header = parse_header(first, self.path, 1)
+        except TourFormatError:  # nothing left open
+            self.close()
+            raise
 
     def _read_line(self) -> str | None:
         try:
@@ -185,8 +196,15 @@ class TourReader:
         except SemanticMapsError as error:
             raise TourFormatError(self.path, self._line_number, f"utterance: {error}") from error
 
+    def fraction_read(self) -> float:
+        """How much of the file's bytes (compressed, if it is) were read so far, 0..1: a
+        progress measure that needs no second pass to count the lines."""
+        position = self._raw.tell() if not self._raw.closed else self._size
+        return min(position / self._size, 1.0) if self._size else 1.0
+
     def close(self) -> None:
         self._file.close()
+        self._raw.close()
 
     def __enter__(self) -> TourReader:
         return self

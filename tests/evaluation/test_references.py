@@ -9,12 +9,8 @@ import numpy as np
 import pytest
 
 from core.evaluation.ground_truth import TruthRecorder
-from core.evaluation.metrics import (
-    LOOP_ERROR_M,
-    loop_closure_check,
-    reference_ate_rmse,
-    reference_scan_poses,
-)
+from core.evaluation.loop_checks import LOOP_ERROR_M, loop_closure_check
+from core.evaluation.metrics import reference_ate_rmse, reference_scan_poses
 from core.mapping.nodes import Node
 from core.mapping.snapshot import EdgeSnapshot, NodeSnapshot, ParticleSnapshot
 from core.se2 import between, compose, wrap_angle
