@@ -8,9 +8,9 @@ scans: first by a local fit from the prediction (``core.mapping.local_fit``: Gau
 then a climb of the correlative search's own objective on its grid, as Cartographer's local
 SLAM refines from the prediction and searches only on request), kept when its score passes,
 it lies inside the window and no pose of its covariance surface scores more; else (on intel
-23 of 7,173 matches, MIT CSAIL 112 of 1,823) the project's correlative matcher searches a
-small window around the prediction. The fit's pose is the search's in 99.6 % of the matches
-it keeps on intel, 98.1 % on MIT CSAIL, every one on stata_floor8. The match, fused with
+28 of 7,187 matches, MIT CSAIL 123 of 1,824) the project's correlative matcher searches a
+small window around the prediction. The fit's pose is the search's in 99.8 % of the matches
+it keeps on intel, 99.5 % on MIT CSAIL, every one on stata_floor8. The match, fused with
 the odometry prediction by their covariances (so a corridor's unconstrained axis keeps the
 odometry), replaces the prediction and the scan joins the submap. Nodes take their poses and
 local maps from this corrected trajectory. A best pose on the window's edge says the optimum
@@ -40,7 +40,7 @@ import numpy as np
 
 from core.config import FrontEndSettings, MatcherSettings, OdometryModel
 from core.mapping.covariances import chained, odometry_covariance, to_tangent
-from core.mapping.local_fit import angle_cells, angular_step, climb
+from core.mapping.local_fit import angle_cells, angular_step, climb, warm_climb
 from core.mapping.local_maps import LocalMap, voxel_keys, voxel_union
 from core.mapping.match_covariance import surface_covariance
 from core.mapping.scan_matching import MatchResult, ScanMatcher
@@ -103,6 +103,7 @@ class FrontEnd:
             memo_size=2,
         )
         warm(self.matcher.config)  # compiled kernels ready before the first node
+        warm_climb()
         # the submap's scans in the front end's frame, each with its voxels (kept: each scan
         # is in ``submap_scans`` unions)
         self._submap: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=settings.submap_scans)

@@ -18,6 +18,12 @@ step away the climb stopped short of the search's heading on 5 of the 78 fits of
 intel prefix of the tests, 2-4 steps towards the prediction, and the prefix's heading drift
 grew from 2.5 to 3.4 degrees; with these, no fit there differs from the search.
 
+The climb (``climb_kernels``) keeps only a strict local optimum (on a plateau the search's
+tie rule picks among equals) that no heading of the window beats: the headings every
+neighbourhood's width across it, at its translation and the 8 around it. Without that
+check a fit stopped short of a heading slip (on MIT CSAIL, whose odometry loses up to a
+third of a turn, 33 of 1,712 kept fits were not the search's optimum, most 5-35 steps
+of heading nearer the prediction; with it 8 of 1,701, at most 0.011 of score below it).
 The caller (``front_end``) keeps the fit only when its score passes the front end's own
 acceptance, it lies inside the window (not on its edge, which asks for a wider search) and
 the covariance surface around it (``match_covariance``: 9 x 9 translations two cells apart
@@ -27,12 +33,14 @@ window's branch and bound runs.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 
 from core.config import MatcherSettings
-from core.mapping.match_grids import FIELD_SCALE, LikelihoodField, all_field_sums, point_cells
+from core.mapping.climb_kernels import climb_grid
+from core.mapping.match_grids import FIELD_SCALE, LikelihoodField, likelihood_field
 from core.mapping.match_kernels import frozen_view
 from core.mapping.refinement import DAMPING, ITERATIONS
 from core.mapping.refinement_kernels import gauss_newton
@@ -40,7 +48,6 @@ from core.se2 import wrap_angle
 
 _NEIGHBOURS_RC = np.array([(r, c) for r in (-1, 0, 1) for c in (-1, 0, 1)], dtype=np.int64)
 _NEIGHBOURS_RC.flags.writeable = False
-_CENTRE = 4  # (0, 0) in _NEIGHBOURS_RC
 CLIMB_STEPS = 32  # grid moves at most (a basin is a few cells wide; the window 13 x 13)
 
 
@@ -50,14 +57,15 @@ def climb(
     prior: np.ndarray,
     half_cells: tuple[int, int, int],
     angle_step: float,
-    heading_penalty: tuple[float, float] | None,
+    heading_prior: tuple[float, float] | None,
 ) -> tuple[np.ndarray, float, int] | None:
     """A local optimum (pose, score) of the search's objective near ``prior`` (x, y, theta)
     for query points (n, 2): Gauss-Newton from the prior, then a climb on the search grid of
     half sizes ``half_cells`` (rows, cols, angles) and step ``angle_step`` around it. The
-    objective is the field sum minus ``heading_penalty`` (temperature, sigma_rad) as
+    objective is the field sum minus ``heading_prior``'s (temperature, sigma_rad) penalty as
     ``scan_matching._heading_penalty`` computes it; with the poses scored. None when the
-    climb leaves the window (the optimum may lie on or past its edge) or does not settle."""
+    climb leaves the window (the optimum may lie on or past its edge), does not settle, or
+    stops where a neighbour scores as much (the search's tie rule picks among equals)."""
     if len(points) == 0:
         return None
     res = float(field.resolution_m)
@@ -87,24 +95,27 @@ def climb(
     # point at the points' mean range by a cell (the step turns the farthest one a cell)
     reach = np.hypot(points[:, 0], points[:, 1])
     spread = max(1, round(float(reach.max()) / max(float(reach.mean()), res)))
-    around = np.arange(-spread, spread + 1)
-    for moves in range(CLIMB_STEPS):
-        if np.any(np.abs(at) >= limits):
-            return None  # at or past the window's outermost cells: the search decides
-        k = at[2] + around
-        thetas = start[2] + k * angle_step
-        t_xy = start[:2] + np.array([at[1], at[0]]) * res
-        rows, cols = point_cells(field, points, thetas, t_xy, True)
-        sums = all_field_sums(field, rows, cols, _NEIGHBOURS_RC, True)
-        objective = sums - _penalty(k * angle_step, len(points), heading_penalty)[:, None]
-        best = int(np.argmax(objective))  # first maximum: lowest (angle, row, col)
-        if objective.flat[best] <= objective[spread, _CENTRE]:
-            pose = np.array([t_xy[0], t_xy[1], wrap_angle(float(thetas[spread]))])
-            score = float(sums[spread, _CENTRE] / (FIELD_SCALE * len(points)))
-            return pose, score, (moves + 1) * sums.size
-        angle, cell = divmod(best, len(_NEIGHBOURS_RC))
-        at = at + np.array([*_NEIGHBOURS_RC[cell], angle - spread])
-    return None
+    k = np.arange(-(limits[2] + spread), limits[2] + spread + 1)  # every angle it may read
+    thetas = start[2] + k * angle_step
+    tables = (np.cos(thetas), np.sin(thetas), _penalty(k * angle_step, len(points), heading_prior))
+    grid = (float(start[0]), float(start[1]), float(field.origin_xy[0]))
+    moves, best_sum = climb_grid(
+        np.ascontiguousarray(field.values),
+        frozen_view(np.ascontiguousarray(points, dtype=np.float64)),
+        (*grid, float(field.origin_xy[1]), res),
+        tables,
+        at,
+        limits,
+        _NEIGHBOURS_RC,
+        spread,
+        CLIMB_STEPS,
+    )
+    if moves < 0:
+        return None  # on or past the window's edge, still rising, or on a plateau: the search
+    theta = wrap_angle(float(thetas[at[2] + len(k) // 2]))
+    pose = np.array([start[0] + at[1] * res, start[1] + at[0] * res, theta])
+    score = float(best_sum / (FIELD_SCALE * len(points)))
+    return pose, score, (moves + 1) * (2 * spread + 1) * len(_NEIGHBOURS_RC)
 
 
 def _penalty(d_theta: np.ndarray, n_points: int, prior: tuple[float, float] | None) -> np.ndarray:
@@ -127,3 +138,15 @@ def angular_step(config: MatcherSettings, max_range_m: float) -> float:
     return config.angular_step_rad or max(
         config.min_angular_step_rad, math.atan(config.resolution_m / max_range_m)
     )
+
+
+@functools.cache
+def warm_climb() -> None:
+    """Load (or compile) the climb's kernels before the first scan, with the argument types
+    the front end passes: one climb on an L of walls (whatever the matcher's kernels, the
+    fit's are compiled)."""
+    walls = np.array(
+        [[x, 1.0] for x in np.arange(-1.0, 1.0, 0.05)] + [[1.0, 0.05 * k] for k in range(20)]
+    )
+    field = likelihood_field(walls, 0.05, 0.05)
+    climb(field, walls[::2], np.array([0.02, -0.01, 0.01]), (6, 6, 30), 0.005, (0.02, 0.15))
