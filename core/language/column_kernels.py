@@ -24,6 +24,7 @@ from core.language.feature_kernels import N_FEATURES, _clip, _length
 from core.language.graph_kernels import _wrap
 
 _NEAR_BRANCH = 1e-12  # a length this close to a 1e-9 m branch point may take either branch
+_NEAR_EDGE = 1e-9  # a node this close (m) to an edge of the way ahead may fall either side
 
 
 @numba.njit(nogil=True, cache=True)
@@ -120,3 +121,41 @@ def column_likelihoods(
                 z += x[i] * inner
             result[c] += p_sources[k] * 0.5 * (1.0 + math.tanh(0.5 * z))
     return result
+
+
+@numba.njit(nogil=True, cache=True)
+def way_past(
+    xy: np.ndarray, robot: int, heading: float, half_width: float, spread: float, gap: float
+) -> tuple[np.ndarray, bool]:
+    """``grounding_features.way_past_figure`` (N,) in one pass, up to rounding (its
+    distances along the heading are one ``x·cos + y·sin`` here, numpy's matrix product
+    there), and whether a node lies too close to one of the way's edges to call (within
+    ``_NEAR_EDGE`` of the band's start, its sides or a gap of ``gap``): then the caller
+    scores in full. ``half_width``, ``spread``, ``gap``: ``grounding_graph.WAY_*``."""
+    n = xy.shape[0]
+    hx, hy = math.cos(heading), math.sin(heading)
+    along, lateral = np.empty(n), np.empty(n)
+    band = np.zeros(n, dtype=np.bool_)
+    fragile = False
+    for k in range(n):
+        ox, oy = xy[k, 0] - xy[robot, 0], xy[k, 1] - xy[robot, 1]
+        along[k] = ox * hx + oy * hy
+        lateral[k] = abs(ox * hy - oy * hx)
+        side = lateral[k] - (half_width + spread * along[k])
+        exact = ox == 0.0 and oy == 0.0  # at the robot: 0 along and across, either way
+        fragile |= not exact and (abs(along[k]) < _NEAR_EDGE or abs(side) < _NEAR_EDGE)
+        band[k] = along[k] >= 0.0 and side <= 0.0
+    ahead = np.sort(along[band])
+    end, previous = math.inf, 0.0
+    for value in ahead:
+        fragile |= abs(value - previous - gap) < _NEAR_EDGE
+        if value - previous > gap:
+            end = previous
+            break
+        previous = value
+    farthest = end if end < math.inf else (ahead[-1] if len(ahead) else 0.0)
+    result = np.empty(n)
+    for k in range(n):
+        aside = max(lateral[k] - (half_width + spread * max(along[k], 0.0)), 0.0)
+        result[k] = farthest - along[k] + aside
+    return result, fragile

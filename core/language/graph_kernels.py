@@ -164,13 +164,20 @@ def multi_source_dist(
 @numba.njit(nogil=True, cache=True)
 def any_within(xy: np.ndarray, of_xy: np.ndarray, radius_m: float) -> np.ndarray:
     """Per row of ``xy (n, 2)``: whether some row of ``of_xy (m, 2)`` lies within
-    ``radius_m``, the distance being sqrt(dx² + dy²) as ``numpy.linalg.norm`` computes it."""
+    ``radius_m``, the distance being sqrt(dx² + dy²) as ``numpy.linalg.norm`` computes it.
+    Only the rows of ``of_xy`` within ``radius_m`` in x (and a margin far above rounding:
+    a computed distance is never below the computed |dx|) are measured, found by sorting."""
     n, m = xy.shape[0], of_xy.shape[0]
     near = np.zeros(n, dtype=np.bool_)
+    order = np.argsort(of_xy[:, 0])
+    xs, ys = of_xy[order, 0], of_xy[order, 1]
     for i in range(n):
         x, y = xy[i, 0], xy[i, 1]
-        for k in range(m):
-            dx, dy = x - of_xy[k, 0], y - of_xy[k, 1]
+        reach = radius_m + 1e-9 * (1.0 + abs(x) + abs(radius_m))
+        for k in range(np.searchsorted(xs, x - reach), m):
+            if xs[k] > x + reach:
+                break
+            dx, dy = x - xs[k], y - ys[k]
             if math.sqrt(dx * dx + dy * dy) <= radius_m:
                 near[i] = True
                 break

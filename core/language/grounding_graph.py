@@ -21,6 +21,7 @@ from typing import ClassVar
 import numpy as np
 
 from core.language.graph_kernels import any_within, dijkstra, dijkstra_many, edge_arrays
+from core.language.place_kernels import lane_mask, run_mask
 from core.se2 import wrap_angle
 
 PLACE_TURN_RAD = math.radians(40.0)  # a run of the path ends where the path turns
@@ -171,31 +172,26 @@ def astar_path(graph: GroundingGraph, start: int, goal: int) -> list[int] | None
     return None
 
 
-def path_run(xy: np.ndarray, node: int, reach_m: float = PLACE_REACH_M) -> np.ndarray:
+def path_run(
+    xy: np.ndarray, node: int, reach_m: float = PLACE_REACH_M, headings: np.ndarray | None = None
+) -> np.ndarray:
     """The place (n,) bool that node ``node`` of a path ``xy (n, 2)`` lies in, as far as
     the path shows it: the run of consecutive nodes either side of it, up to where the
     direction of travel turns by more than ``PLACE_TURN_RAD`` from the direction there, or
-    ``reach_m`` away. In a hallway that is the hallway; a turn through a doorway leaves it."""
-    n = len(xy)
-    if not 0 <= node < n:
+    ``reach_m`` away. In a hallway that is the hallway; a turn through a doorway leaves it.
+    ``headings`` are ``step_headings(xy)`` when the caller has them already (compiled:
+    ``place_kernels.run_mask``, the same as ``reference_path_run``)."""
+    if not 0 <= node < len(xy):
         return reference_path_run(xy, node, reach_m)
-    place = np.zeros(n, dtype=bool)
-    place[node] = True
-    steps = np.diff(xy, axis=0)
-    if len(steps) == 0:
-        return place
-    heading = np.arctan2(steps[:, 1], steps[:, 0])  # heading[k]: node k -> k + 1
-    reference = heading[max(node - 1, 0)]  # how the robot came in (fixed as the map grows)
-    # the run ends before the first step that turns too far or reaches a node too far away
-    ends = np.abs((heading - reference + np.pi) % (2 * np.pi) - np.pi) > PLACE_TURN_RAD
-    far = np.hypot(xy[:, 0] - xy[node, 0], xy[:, 1] - xy[node, 1]) > reach_m
-    ahead = ends[node:] | far[node + 1 :]  # step node + s reaches node + s + 1
-    behind = (ends[:node] | far[:node])[::-1]  # step s back reaches node - s - 1
-    stop_ahead = int(np.argmax(ahead)) if ahead.any() else len(ahead)
-    stop_behind = int(np.argmax(behind)) if behind.any() else len(behind)
-    place[node + 1 : node + 1 + stop_ahead] = True
-    place[node - stop_behind : node] = True
-    return place
+    heading = step_headings(xy) if headings is None else headings
+    points = np.ascontiguousarray(xy, dtype=float)
+    return run_mask(points, heading, int(node), float(reach_m), PLACE_TURN_RAD)
+
+
+def step_headings(xy: np.ndarray) -> np.ndarray:
+    """The direction (n - 1,) of every step of the path ``xy (n, 2)``: node k -> k + 1."""
+    steps = np.diff(np.asarray(xy, dtype=float), axis=0)
+    return np.arctan2(steps[:, 1], steps[:, 0])
 
 
 def reference_path_run(xy: np.ndarray, node: int, reach_m: float = PLACE_REACH_M) -> np.ndarray:
@@ -230,17 +226,11 @@ def lane(
     """The run through ``node`` (``path_run``; ``run`` when the caller has it already) and
     every node (n,) bool within ``half_width_m`` of its axis and ``reach_m`` of the node:
     the hallway the node lies in, whichever visit put a node there (a side trip into a room
-    ends a run, not the hallway)."""
+    ends a run, not the hallway). Compiled: ``place_kernels.lane_mask``."""
     run = path_run(xy, node, reach_m) if run is None else run
-    ends = xy[np.flatnonzero(run)[[0, -1]]]
-    axis = ends[1] - ends[0]
-    length = float(np.hypot(*axis))
-    if length == 0.0:
-        return run
-    u = axis / length
-    offset = xy - xy[node]
-    lateral = np.abs(offset[:, 0] * u[1] - offset[:, 1] * u[0])
-    return run | ((lateral <= half_width_m) & (np.hypot(offset[:, 0], offset[:, 1]) <= reach_m))
+    points = np.ascontiguousarray(xy, dtype=float)
+    mask = np.ascontiguousarray(run, dtype=bool)
+    return lane_mask(points, int(node) % len(points), mask, float(reach_m), float(half_width_m))
 
 
 def within(xy: np.ndarray, of: np.ndarray, radius_m: float) -> np.ndarray:

@@ -38,11 +38,11 @@ A description names a figure by its relation to a landmark. For one particle:
   lies in the figure's place (``place_posterior``: one place, one unit of belief shared with
   the frontier): a description that fits a whole hallway writes a place's worth over it.
 
-Results are cached by topology, poses, the label columns used, every node's total evidence
-and the labels heard, so particles that share them share the work. A retry scores only what
-could settle: not one said fewer than ``SETTLE_NODES`` ago, nor one whose robot still
-stands where it was said, nor one whose every node the rules above rule out, nor one whose
-few nodes left surely do not settle it (``settle_bound``: only those are scored).
+Results are cached by graph state (``state_key``), edges, the label columns used, each
+node's total evidence and the labels heard: particles that share them share the work. A
+retry scores only what could settle: not one said fewer than ``SETTLE_NODES`` ago, nor one
+whose robot still stands where it was said, nor one whose every node the rules above rule
+out, nor one whose few nodes left surely do not settle it (``settle_bound``).
 """
 
 from __future__ import annotations
@@ -59,7 +59,14 @@ from core.language.grounding import (
     canonical_relation,
     load_default,
 )
-from core.language.grounding_graph import GroundingGraph, lane, path_run, shortest_path_tree, within
+from core.language.grounding_graph import (
+    GroundingGraph,
+    lane,
+    path_run,
+    shortest_path_tree,
+    step_headings,
+    within,
+)
 from core.language.relation_geometry import TOO_FAR_M
 from core.mapping.descriptions import MIN_DELTA, RELATIVE_FLOOR, Grounding, QueuedDescription
 from core.mapping.figure_places import (
@@ -67,6 +74,7 @@ from core.mapping.figure_places import (
     figure_candidates,
     figure_places,
     fold_copies,
+    heard_by,
     label_probabilities,
     next_run,
     place_posterior,
@@ -187,7 +195,6 @@ class AllocentricGrounder:
         n = particle.pose_graph.node_count
         # the last node is the frontier, a place not yet in the map (``with_frontier``)
         poses, edges = with_frontier(particle.pose_graph.poses(), particle.edge_pairs())
-        heard = (*particle.labels.direct_labels(), frozenset())
         near = np.linalg.norm(poses[:, :2] - poses[description.robot_node, :2], axis=1)
         landmark = self.vocabulary.find(description.clause.landmark or "")
         # the place the guide stands in: its run of the path (also a landmark candidate) and,
@@ -195,8 +202,9 @@ class AllocentricGrounder:
         # along that hallway ("the lobby is at the end of the hallway")
         xy, said = poses[:, :2], description.robot_node
         figure = self.vocabulary.find(description.clause.figure)
-        named = np.array([figure in labels for labels in heard])
-        run = path_run(xy, said)
+        spoken, named = heard_by(particle.labels, figure)  # a label; the figure's label
+        headings = step_headings(xy)  # shared by the runs of the path asked for below
+        run = path_run(xy, said, headings=headings)
         here = run | (lane(xy, said, run=run) & ~within(xy, named, NAMED_PLACE_M))
         if settling is not None and here[settling]:
             return None
@@ -208,7 +216,7 @@ class AllocentricGrounder:
         if (named & in_sight).any():
             # a place named so in sight: the words may describe the way to it, through the
             # hallway the path turns into next
-            candidates |= next_run(xy, run, near <= LANDMARK_REACH_M)
+            candidates |= next_run(xy, run, near <= LANDMARK_REACH_M, headings)
         candidates[n] = False  # the frontier is a figure hypothesis, never a landmark
         p_landmark_label, p_label = label_probabilities(particle.labels, (landmark, figure), size)
         p_landmark = np.where(candidates, p_landmark_label * np.exp(-near / LANDMARK_SCALE_M), 0.0)
@@ -221,7 +229,7 @@ class AllocentricGrounder:
         end = canonical_relation(relation) == "at the end of"
         short = short_of_the_end(xy, said, float(poses[said, 2])) if end else None
         around = slice(max(said - HERE_NODES, 0), said + HERE_NODES + 1)
-        places = figure_places(xy, heard, named, said, run, relation)
+        places = figure_places(xy, spoken, named, said, run, relation, headings)
         left = figure_candidates((unlike != 0) & ~here & in_sight & places, around, close, short)
         if settling is not None and not left.any():
             return None

@@ -57,22 +57,25 @@ def with_frontier(
     step = np.hypot(*(last[:2] - poses[n - 2, :2])) if n >= 2 else MIN_FRONTIER_STEP_M
     step = max(float(step), MIN_FRONTIER_STEP_M)
     ahead = last[:2] + step * np.array([np.cos(last[2]), np.sin(last[2])])
-    frontier = np.array([ahead[0], ahead[1], last[2]])
-    return np.vstack([poses, frontier]), (*edges, (n - 1, n))
+    extended = np.empty((n + 1, 3))
+    extended[:n], extended[n, :2], extended[n, 2] = poses, ahead, last[2]
+    return extended, (*edges, (n - 1, n))
 
 
 def figure_places(
     xy: np.ndarray,
-    heard: tuple[frozenset[int], ...],
+    spoken: np.ndarray,
     named: np.ndarray,
     said: int,
     run: np.ndarray,
     relation: str,
+    headings: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The nodes (n,) bool that may be the figure (module text), given the labels each node
-    heard directly (``heard``), the nodes that heard the figure's label (``named``), the node
-    the words were said at and the run of the path (``run (n,)`` bool) they were said in."""
-    otherwise = np.array([bool(labels) for labels in heard], dtype=bool) & ~named
+    """The nodes (n,) bool that may be the figure (module text), given the nodes that heard
+    a label directly (``spoken``), those that heard the figure's label (``named``), the node
+    the words were said at and the run of the path (``run (n,)`` bool) they were said in
+    (``headings``: the path's ``step_headings``, when the caller has them)."""
+    otherwise = spoken & ~named
     instance = within(xy, named, NAMED_PLACE_M)
     earlier = (np.arange(len(xy)) <= said) & ~instance
     allowed = (instance | ~within(xy, earlier, NAMED_PLACE_M)) & ~(
@@ -80,7 +83,7 @@ def figure_places(
     )
     start = int(np.argmax(run))  # the first node of the run the words were said in
     if canonical_relation(relation) in AHEAD and start > 0:
-        came = path_run(xy, start - 1) & (np.arange(len(xy)) < start)
+        came = path_run(xy, start - 1, headings=headings) & (np.arange(len(xy)) < start)
         allowed &= ~within(xy, came, NAMED_PLACE_M)
     return np.asarray(allowed, dtype=bool)
 
@@ -121,7 +124,9 @@ def place_posterior(xy: np.ndarray, likelihoods: np.ndarray, frontier: float) ->
     return np.minimum(near.astype(float) @ posterior, 1.0)
 
 
-def next_run(xy: np.ndarray, run: np.ndarray, in_reach: np.ndarray) -> np.ndarray:
+def next_run(
+    xy: np.ndarray, run: np.ndarray, in_reach: np.ndarray, headings: np.ndarray | None = None
+) -> np.ndarray:
     """The run of the path (n + 1,) bool the robot turned into after the one the words were
     said in (``run``), as far as it lies ``in_reach`` of where they were said: at a junction
     the guide may name the hallway in view ahead. All false while the map (its last node
@@ -129,7 +134,7 @@ def next_run(xy: np.ndarray, run: np.ndarray, in_reach: np.ndarray) -> np.ndarra
     after = int(np.flatnonzero(run)[-1]) + 1
     ahead = np.zeros(len(xy), dtype=bool)
     if after < len(xy) - 1:
-        ahead = path_run(xy, after) & (np.arange(len(xy)) >= after) & in_reach
+        ahead = path_run(xy, after, headings=headings) & (np.arange(len(xy)) >= after) & in_reach
         ahead[-1] = False
     return ahead
 
@@ -158,6 +163,17 @@ def fold_copies(likelihoods: np.ndarray, originals: np.ndarray) -> np.ndarray:
     folded = likelihoods[:n].copy()
     folded[originals] = np.maximum(folded[originals], likelihoods[n:])
     return folded
+
+
+def heard_by(labels: NodeLabels, figure: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """The nodes and the frontier (n + 1,) bool that heard some label directly, and those
+    that heard ``figure`` (None: a label never heard); the frontier heard nothing."""
+    n = labels.node_count
+    spoken, named = np.zeros(n + 1, dtype=bool), np.zeros(n + 1, dtype=bool)
+    spoken[:n] = labels.heard()
+    if figure is not None:
+        named[:n] = labels.heard(figure)
+    return spoken, named
 
 
 def label_probabilities(

@@ -54,6 +54,9 @@ class NodeLabels:
         self._changed: set[int] = set()
         # (source, label) -> ((target, Δα), ...): what propagation carried from a direct label
         self._carried: dict[tuple[int, int], tuple[tuple[int, float], ...]] = {}
+        # label (None: any) -> (nodes,) bool of the nodes that heard it directly, read-only,
+        # made on demand and dropped when what was heard directly changes
+        self._heard: dict[int | None, np.ndarray] = {}
 
     @property
     def node_count(self) -> int:
@@ -63,6 +66,7 @@ class NodeLabels:
         """Append a node with the uniform prior; returns its id."""
         self._counts = np.vstack([self._counts, np.zeros((1, self._counts.shape[1]))])
         self._direct.append(frozenset())
+        self._heard = {}
         return self.node_count - 1
 
     def _ensure_columns(self, size: int) -> None:
@@ -77,6 +81,7 @@ class NodeLabels:
         self._changed.add(node)
         if direct:
             self._direct[node] = self._direct[node] | {label}
+            self._heard = {}
 
     def observe_many(self, label: int, deltas: np.ndarray) -> None:
         """Add Δα[node] to ``label`` for every node at once (allocentric groundings)."""
@@ -134,6 +139,7 @@ class NodeLabels:
         propagated is no longer recorded (the caller takes it back first, ``carried``)."""
         self._direct[node] = self._direct[node] - {label}
         self._carried.pop((node, label), None)
+        self._heard = {}
 
     def directly_observed(self, node: int) -> frozenset[int]:
         return self._direct[node]
@@ -142,12 +148,24 @@ class NodeLabels:
         """Per node, the labels it heard directly (language, not propagation)."""
         return tuple(self._direct)
 
+    def heard(self, label: int | None = None) -> np.ndarray:
+        """The nodes (nodes,) bool that heard ``label`` directly (None: any label); read-only."""
+        if label not in self._heard:
+            sets = self._direct
+            mask = np.fromiter(
+                (bool(s) if label is None else label in s for s in sets), bool, len(sets)
+            )
+            mask.setflags(write=False)
+            self._heard[label] = mask
+        return self._heard[label]
+
     def copy(self) -> NodeLabels:
         twin = NodeLabels(self.alpha0)
         twin._counts = self._counts.copy()
         twin._direct = list(self._direct)
         twin._changed = set(self._changed)
         twin._carried = dict(self._carried)  # values are tuples: replaced, never mutated
+        twin._heard = dict(self._heard)  # read-only arrays
         return twin
 
 

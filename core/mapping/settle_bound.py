@@ -23,10 +23,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from core.language.column_kernels import column_likelihoods
+from core.language.column_kernels import column_likelihoods, way_past
 from core.language.grounding import MIN_LANDMARK_P, GroundingModel
-from core.language.grounding_features import way_past_figure
 from core.language.grounding_graph import (
+    WAY_GAP_M,
+    WAY_HALF_WIDTH_M,
+    WAY_SPREAD,
     GroundingGraph,
     shortest_path_forest,
     shortest_path_tree,
@@ -110,7 +112,9 @@ def _likelihoods(
     columns = np.concatenate([nodes, graph.n_nodes - len(copies) + copied])
     forest = shortest_path_forest(graph, landmarks)
     tree = (forest.dist_m, forest.prev, forest.first, forest.turn_rad)
-    way = way_past_figure(graph.xy_m, robot, heading)
+    way, fragile = way_past(graph.xy_m, robot, heading, WAY_HALF_WIDTH_M, WAY_SPREAD, WAY_GAP_M)
+    if fragile:
+        return None
     form = model.form(relation)
     scores = column_likelihoods(
         *(graph.xy_m, robot, heading, landmarks, p_l[landmarks], tree, robot_tree.dist_m),

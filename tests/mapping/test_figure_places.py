@@ -61,11 +61,11 @@ def test_through_the_door_the_unseen_place_beyond_it_is_the_figure_not_the_one_b
 
 def test_a_place_named_otherwise_or_passed_before_the_words_is_not_a_figure() -> None:
     xy = np.array([[2.0 * k, 0.0] for k in range(10)])
-    heard = tuple(frozenset({0}) if k == 7 else frozenset() for k in range(10))
+    spoken = np.arange(10) == 7  # node 7 heard a label, not the figure's
     named = np.zeros(10, dtype=bool)
     run = np.zeros(10, dtype=bool)
     run[4:6] = True
-    allowed = figure_places(xy, heard, named, said=5, run=run, relation="down")
+    allowed = figure_places(xy, spoken, named, said=5, run=run, relation="down")
     assert not allowed[:6].any()  # reached before the words (and the way the robot came)
     assert not allowed[6:9].any()  # within 3 m of node 7, named something else
     assert allowed[9]

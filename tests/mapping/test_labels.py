@@ -88,3 +88,22 @@ def test_cosine_similarity() -> None:
     np.testing.assert_allclose(
         cosine_similarity(p, q), [1.0, (0.09375 * 2 + 0.015625) / (0.75**2 + 2 * 0.125**2), 0.0]
     )
+
+
+def test_heard_masks_follow_what_was_heard_directly_in_each_copy() -> None:
+    labels = NodeLabels()
+    for _ in range(4):
+        labels.add_node()
+    labels.observe(1, 0, 1.0)
+    labels.observe(2, 1, 0.5, direct=False)  # propagated: not heard there
+    assert labels.heard().tolist() == [False, True, False, False]
+    assert labels.heard(0).tolist() == [False, True, False, False]
+    assert not labels.heard(1).any()
+    twin = labels.copy()
+    twin.observe(3, 1, 1.0)
+    twin.add_node()
+    assert twin.heard(1).tolist() == [False, False, False, True, False]
+    assert labels.heard(1).tolist() == [False, False, False, False]  # the original is unchanged
+    twin.forget_direct(1, 0)
+    assert twin.heard().tolist() == [False, False, False, True, False]
+    assert labels.heard(0).tolist() == [False, True, False, False]
