@@ -103,14 +103,19 @@ def propagate_edge(
     place they name (module text; ``nodes`` hold the local maps;
     ``settings.propagate_through_open_space``: also an open space beyond it), else
     everywhere (the paper's rule). The poses are read only when an end heard something,
-    which few nodes did."""
+    which few nodes did, and without the open space only the two ends' poses."""
     labels, delta = particle.labels, settings.propagated_delta
     if not settings.propagate_within_place:
         labels.propagate(i, j, delta)
         return
     if not (labels.directly_observed(i) or labels.directly_observed(j)):
         return
-    poses = particle.pose_graph.poses()
+    graph = particle.pose_graph
+    if settings.propagate_through_open_space:
+        poses = graph.poses()  # the walls near the way between the ends are read too
+    else:  # ``in_named_place`` reads rows i and j only
+        poses = np.zeros((max(i, j) + 1, 3))
+        poses[i], poses[j] = graph.pose(i), graph.pose(j)
     labels.propagate(
         i,
         j,
