@@ -68,29 +68,46 @@ def true_revisits(
     return events
 
 
-def false_edge(particle: ParticleSnapshot, truth: GroundTruth, i: int, j: int) -> bool:
+def false_edge(
+    particle: ParticleSnapshot,
+    truth: GroundTruth,
+    i: int,
+    j: int,
+    pairs: dict[tuple[int, int], np.ndarray | None] | None = None,
+) -> bool:
     """An edge between places too far apart to share structure (the local maps' reach), or
-    one that holds the two nodes more than 2 m / 20 deg from their true relative pose."""
-    if np.linalg.norm(truth.node_xy[i] - truth.node_xy[j]) > truth.reach_m:
+    one that holds the two nodes more than 2 m / 20 deg from their true relative pose.
+    ``pairs`` keeps the truth's side by (i, j) for the other particles with the edge: the
+    true relative pose, None when too far apart."""
+    if pairs is not None and (i, j) in pairs:
+        T_true = pairs[i, j]
+    else:
+        far = np.linalg.norm(truth.node_xy[i] - truth.node_xy[j]) > truth.reach_m
+        T_true = None if far else between(truth.node_poses[i], truth.node_poses[j])
+        if pairs is not None:
+            pairs[i, j] = T_true
+    if T_true is None:
         return True
     poses = particle.nodes
-    error = between(
-        between(truth.node_poses[i], truth.node_poses[j]),
-        between(np.array(poses[i].pose), np.array(poses[j].pose)),
-    )
+    error = between(T_true, between(np.array(poses[i].pose), np.array(poses[j].pose)))
     return math.hypot(error[0], error[1]) > EDGE_ERROR_M or abs(error[2]) > EDGE_ERROR_RAD
 
 
 def consistent(
-    particle: ParticleSnapshot, truth: GroundTruth, events: list[RevisitEvent], min_gap: int
+    particle: ParticleSnapshot,
+    truth: GroundTruth,
+    events: list[RevisitEvent],
+    min_gap: int,
+    pairs: dict[tuple[int, int], np.ndarray | None] | None = None,
 ) -> bool:
-    """Every revisit event closed by a loop edge, and no false edge.
+    """Every revisit event closed by a loop edge, and no false edge (``pairs``: as
+    ``false_edge``'s).
 
     An event is closed by any loop edge from one of its later nodes (or their neighbours in
     time) to an earlier node of the same place (within twice the revisit radius).
     """
     loops = [(e.i, e.j) for e in particle.edges if e.kind != "temporal"]
-    if any(false_edge(particle, truth, i, j) for i, j in loops):
+    if any(false_edge(particle, truth, i, j, pairs) for i, j in loops):
         return False
     return all(closed(event, loops, truth.node_xy, min_gap) for event in events)
 
@@ -114,12 +131,15 @@ def closed(
 def topology_mass(snapshot: Snapshot, truth: GroundTruth, min_gap: int) -> float:
     events = true_revisits(truth.node_xy, truth.matchable, min_gap)
     answers: dict[tuple, bool] = {}  # consistent's, by all it reads: loop edges and poses
+    pairs: dict[
+        tuple[int, int], np.ndarray | None
+    ] = {}  # the truth's side of each loop edge, shared by the particles with it
     mass = 0.0
     for p in snapshot.particles:
         loops = (e for e in p.edges if e.kind != "temporal")
         key = tuple((e.i, e.j, p.nodes[e.i].pose, p.nodes[e.j].pose) for e in loops)
         if key not in answers:  # copies of a particle ask once
-            answers[key] = consistent(p, truth, events, min_gap)
+            answers[key] = consistent(p, truth, events, min_gap, pairs)
         mass += p.weight if answers[key] else 0.0
     return min(float(mass), 1.0)  # normalized weights can sum to 1 + 1e-16
 

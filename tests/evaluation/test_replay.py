@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from core.config import EngineConfig
+from core.evaluation.metrics import consistent, false_edge, topology_mass, true_revisits
 from core.evaluation.replay import replay
 from core.tours.io import TourReader, write_tour
 from core.tours.samples import list_sample_tours, resolve_tour
@@ -47,6 +48,22 @@ def test_result_json_has_the_documented_keys(stata_floor1: dict, tmp_path: Path)
     }
     assert data["mode"] == "semantic" and data["config"]["particles"] == 10
     assert data["metrics"]["semantic_accuracy"]["gym"] > 0.8
+
+
+def test_topology_mass_shares_answers_between_particles_and_edges(stata_floor1: dict) -> None:
+    """Copies of a particle ask ``consistent`` once and particles with an edge share its
+    truth's side: the same mass as asking every particle and edge afresh (semantic and
+    baseline runs, so consistent and inconsistent particles both)."""
+    for result in stata_floor1.values():
+        snapshot, truth, gap = result.snapshot, result.truth, result.config.proposals.min_node_gap
+        events = true_revisits(truth.node_xy, truth.matchable, gap)
+        afresh = sum(p.weight for p in snapshot.particles if consistent(p, truth, events, gap))
+        assert topology_mass(snapshot, truth, gap) == min(float(afresh), 1.0)
+        pairs: dict = {}
+        for p in snapshot.particles:
+            for i, j in ((e.i, e.j) for e in p.edges if e.kind != "temporal"):
+                assert false_edge(p, truth, i, j, pairs) == false_edge(p, truth, i, j)
+        assert pairs
 
 
 def prefix(name: str, messages: int, folder: Path) -> Path:
