@@ -224,14 +224,14 @@ class Engine:
 
     def _semantic_candidates(self, particle: Particle) -> list[Candidate]:
         settings = self.config.proposals
-        evidence = particle.labels.evidence(len(self.vocabulary))
-        if evidence.shape[1] == 0:
-            particle.labels.take_changed()
+        changed = particle.labels.take_changed()  # none (most particles, most nodes): no draw
+        evidence = particle.labels.evidence(len(self.vocabulary)) if changed else None
+        if evidence is None or evidence.shape[1] == 0:
             return []
         weights = label_weights(evidence, settings.frequent_label_penalty)
         informative = evidence.max(axis=1) > 0
         candidates = []
-        for i in sorted(particle.labels.take_changed()):
+        for i in sorted(changed):
             p = semantic_probabilities(evidence, i, weights)
             far = np.abs(np.arange(len(p)) - i) > settings.min_node_gap
             eligible = informative & far & particle.unconnected(i, len(p))
