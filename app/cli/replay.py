@@ -92,14 +92,6 @@ def describe(entry: GroundingEntry) -> str:
     return line
 
 
-def result_json(document: dict) -> str:
-    """The ``--out`` text: one key of the result a line, its value compact JSON. Written by
-    json's C encoder: with ``indent`` json takes its pure-Python one, 9 s for a
-    100-particle result on campus_large."""
-    lines = [f" {json.dumps(key)}: {json.dumps(value)}" for key, value in document.items()]
-    return "{\n" + ",\n".join(lines) + "\n}\n"
-
-
 def _replay(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
@@ -121,7 +113,7 @@ def _replay(args: argparse.Namespace) -> int:
         )
     print(format_result(result))
     if args.out:
-        Path(args.out).write_text(result_json(result.to_dict()))
+        Path(args.out).write_text(json.dumps(result.to_dict(), indent=1) + "\n")
         print(f"wrote {args.out}")
     if args.plot:
         from app.plots import plot_map

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from app.cli.main import main
-from app.cli.replay import describe, format_result, loop_closure_text, result_json
+from app.cli.replay import describe, format_result, loop_closure_text
 from core.config import EngineConfig
 from core.evaluation.groundings import GroundingEntry
 from core.evaluation.replay import ReplayResult, replay
@@ -132,13 +132,3 @@ def test_describe_adds_the_meant_region_and_the_share_there() -> None:
     assert describe(applied).endswith(
         "(region carrie); meant conf32, first reached at node never, 0% of the update there"
     )
-
-
-def test_the_out_json_is_the_document_a_key_a_line(result: ReplayResult) -> None:
-    """The same document as ``json.dumps(..., indent=1)`` wrote (non-finite floats too),
-    in the C encoder's time: a line per top-level key."""
-    document = result.to_dict() | {"odd": {"values": [float("nan"), float("inf"), -0.0, 1e-320]}}
-    text = result_json(document)
-    assert text.endswith("}\n") and len(text.splitlines()) == len(document) + 2
-    parsed, indented = json.loads(text), json.loads(json.dumps(document, indent=1))
-    assert json.dumps(parsed) == json.dumps(indented)  # NaN != NaN: compare as text
