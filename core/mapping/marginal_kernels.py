@@ -3,8 +3,8 @@
 After a loop closure every older marginal changes. Asking iSAM2 key by key rebuilds each
 clique's separator marginal through GTSAM's generic elimination (about 70 µs a key on
 intel's 251 nodes). Here the same Gaussian, the information matrix H = AᵀA of the graph's
-whitened Jacobians at iSAM2's linearization point (``PoseGraph`` hands over the
-triplets), is factored once in 3x3 blocks, H = L Lᵀ, in a minimum-degree order of the
+whitened Jacobians at iSAM2's linearization point (triplets from ``linear_graph``), is
+factored once in 3x3 blocks, H = L Lᵀ, in a minimum-degree order of the
 nodes, and the blocks of H⁻¹ on the factor's pattern (its diagonal among them) follow from
 Takahashi's recursion. The result equals GTSAM's per-key marginals to rounding, not to the
 bit (another elimination order): 1e-11 of an entry or less on offices, intel and
@@ -23,14 +23,6 @@ from core.mapping.block_kernels import add_product
 # in O(n²); past this size ``PoseGraph`` asks GTSAM key by key instead, whose memory grows
 # with the graph's cliques (a memory bound, not a speed crossover: none was measured there)
 MAX_NODES = 3000
-
-
-def every_marginal(triplets: np.ndarray, n: int) -> np.ndarray:
-    """Every node's 3x3 marginal (n, 3, 3) from GTSAM's ``sparseJacobian_`` of the whitened
-    linear graph: (3, nnz) rows of 1-based row, 1-based column and value."""
-    by_row = np.argsort(triplets[0], kind="stable")
-    rows, cols = (np.ascontiguousarray(triplets[k, by_row] - 1, np.int64) for k in (0, 1))
-    return marginals(rows, cols, np.ascontiguousarray(triplets[2, by_row]), n)
 
 
 @numba.njit(cache=True, nogil=True)

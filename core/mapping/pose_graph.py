@@ -17,6 +17,7 @@ import gtsam
 import numpy as np
 
 from core.mapping import marginal_kernels
+from core.mapping.linear_graph import ANCHOR, FactorTable, whitening_of
 from core.mapping.relative_priors import group_priors
 
 PRIOR_SIGMAS = np.array([1e-3, 1e-3, 1e-4])
@@ -39,6 +40,10 @@ class Constraint:
     def factor(self) -> gtsam.BetweenFactorPose2:
         noise = gtsam.noiseModel.Gaussian.Covariance(np.asarray(self.covariance, dtype=float))
         return gtsam.BetweenFactorPose2(self.i, self.j, _pose(self.T_i_j), noise)
+
+    @cached_property
+    def whitening(self) -> np.ndarray:
+        return whitening_of(self.covariance)
 
     @cached_property
     def field_bytes(self) -> bytes:
@@ -70,6 +75,7 @@ class PoseGraph:
         self._stale_since: int | None = None  # node count when a loop closure made them stale
         self._relatives: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         self._planned: dict[tuple[int, int], tuple[int, ...]] = {}  # pair -> its group's olds
+        self._table = FactorTable()  # what each factor adds to the Jacobian, for refreshes
         start = np.asarray([] if T_world_first is None else T_world_first, dtype=float)
         self.state_key = _digest(b"", start=start.tobytes())
         if T_world_first is not None:
@@ -81,6 +87,7 @@ class PoseGraph:
             )
             values.insert(0, _pose(T_world_first))
             self._update(graph, values)
+            self._table.append(ANCHOR, 0, start, np.diag(1.0 / PRIOR_SIGMAS))
 
     @property
     def node_count(self) -> int:
@@ -111,6 +118,7 @@ class PoseGraph:
         graph = gtsam.NonlinearFactorGraph()
         for c in constraints:
             graph.add(c.factor)
+            self._table.append(c.i, c.j, c.T_i_j, c.whitening)
         return graph
 
     def _update(self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values) -> None:
@@ -175,11 +183,13 @@ class PoseGraph:
 
     def _extended(self, cached: np.ndarray) -> np.ndarray:
         """The first marginals ``cached`` and the rest: every one at once from the linear
-        graph when none is known (``marginal_kernels``, equal to rounding, up to its
-        ``MAX_NODES``), else key by key."""
+        graph when none is known (its Jacobian from ``linear_graph``, the marginals from
+        ``marginal_kernels``, equal to GTSAM's to rounding, up to its ``MAX_NODES``), else
+        key by key."""
         if len(cached) == 0 and 1 < self._count <= marginal_kernels.MAX_NODES:
-            linear = self._isam.getFactorsUnsafe().linearize(self._isam.getLinearizationPoint())
-            return marginal_kernels.every_marginal(linear.sparseJacobian_(), self._count)
+            point = gtsam.utilities.extractPose2(self._isam.getLinearizationPoint())
+            rows, cols, values = self._table.triplets(point)
+            return marginal_kernels.marginals(rows, cols, values, self._count)
         fresh = [self.marginal_covariance(k) for k in range(len(cached), self._count)]
         return np.concatenate([cached, np.array(fresh).reshape(-1, 3, 3)])
 
@@ -264,6 +274,7 @@ class PoseGraph:
         twin._stale_since = self._stale_since
         twin._relatives = dict(self._relatives)  # values are never handed out, only copies
         twin._planned = dict(self._planned)
+        twin._table = self._table.copy()
         twin.state_key = self.state_key
         return twin
 

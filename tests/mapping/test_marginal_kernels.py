@@ -76,7 +76,7 @@ def test_past_its_size_a_refresh_asks_gtsam_key_by_key(monkeypatch: pytest.Monke
     def refused(*args: object) -> None:
         raise AssertionError("the kernel ran past MAX_NODES")
 
-    monkeypatch.setattr(marginal_kernels, "every_marginal", refused)
+    monkeypatch.setattr(marginal_kernels, "marginals", refused)
     per_key = graph.current_marginals()
     scale = np.abs(per_key).max(axis=(1, 2))[:, None, None]
     assert np.all(np.abs(batch - per_key) <= 1e-9 * scale)
