@@ -174,7 +174,31 @@ def sample_edges(
     probabilities: np.ndarray, eligible: np.ndarray, limit: int, rng: np.random.Generator
 ) -> np.ndarray:
     """Independent Bernoulli draws per eligible node; at most ``limit``, likeliest first."""
-    draws = rng.random(len(probabilities)) < probabilities
-    chosen = np.flatnonzero(draws & eligible)
-    order = np.argsort(-probabilities[chosen], kind="stable")
-    return chosen[order[:limit]]
+    draws = rng.random(len(probabilities))
+    p, mask = np.asarray(probabilities, dtype=np.float64), np.asarray(eligible, dtype=np.bool_)
+    if mask.shape != p.shape:
+        raise ValueError(f"eligible {mask.shape} and probabilities {p.shape} differ in shape")
+    return _drawn(draws, p, mask)[:limit]  # numpy's slice (a negative limit drops the last)
+
+
+_VECTOR = types.Array(types.float64, 1, "A", readonly=True)
+_MASK = types.Array(types.boolean, 1, "A", readonly=True)
+
+
+@numba.njit(types.int64[::1](_VECTOR, _VECTOR, _MASK), cache=True, nogil=True)
+def _drawn(draws: np.ndarray, p: np.ndarray, eligible: np.ndarray) -> np.ndarray:
+    """numpy's ``chosen = flatnonzero((draws < p) & eligible)`` then
+    ``chosen[argsort(-p[chosen], kind="stable")]``: a drawn p exceeds a draw in
+    [0, 1), so it is neither NaN nor zero, and the stable order is by p falling, ties by
+    index (an insertion sort of the few drawn; about 10 µs of numpy calls per particle)."""
+    chosen = np.empty(p.shape[0], dtype=np.int64)
+    count = 0
+    for k in range(p.shape[0]):
+        if draws[k] < p[k] and eligible[k]:
+            at = count
+            while at > 0 and p[chosen[at - 1]] < p[k]:  # strictly: equal ones keep index order
+                chosen[at] = chosen[at - 1]
+                at -= 1
+            chosen[at] = k
+            count += 1
+    return chosen[:count].copy()

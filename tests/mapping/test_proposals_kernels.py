@@ -10,7 +10,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from core.mapping.proposals import label_weights, world_position_covariances
+from core.mapping.proposals import label_weights, sample_edges, world_position_covariances
 
 
 def _numpy(poses: np.ndarray, covariances: np.ndarray) -> np.ndarray:
@@ -78,3 +78,27 @@ def test_label_weights_are_numpys_to_the_bit() -> None:
         penalty = float(rng.uniform(0.0, 5.0))
         expected = _numpy_label_weights(evidence, penalty)
         assert label_weights(evidence, penalty).tobytes() == expected.tobytes()
+
+
+def _numpy_draws(p: np.ndarray, eligible: np.ndarray, limit: int, rng) -> np.ndarray:
+    """``sample_edges`` as numpy computed it before it was compiled."""
+    chosen = np.flatnonzero((rng.random(len(p)) < p) & eligible)
+    return chosen[np.argsort(-p[chosen], kind="stable")[:limit]]
+
+
+def test_sampled_edges_and_the_random_stream_are_numpy_s() -> None:
+    """Ties keep index order, NaN and zero are never drawn, a negative limit slices as numpy."""
+    cases = np.random.default_rng(3)
+    for trial in range(400):
+        n = int(cases.integers(0, 300))
+        p = (
+            cases.choice([0.0, 0.25, 0.5, 1.0, 2.0, np.nan, np.inf], n)
+            if trial % 2
+            else (cases.random(n))
+        )
+        eligible = cases.random(n) < 0.7
+        limit = int(cases.integers(-3, 8))
+        ours, theirs = np.random.default_rng(trial), np.random.default_rng(trial)
+        got = sample_edges(p, eligible, limit, ours)
+        assert got.tolist() == _numpy_draws(p, eligible, limit, theirs).tolist()
+        assert ours.random() == theirs.random()  # the same draws consumed
