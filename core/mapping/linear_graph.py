@@ -49,7 +49,9 @@ class FactorTable:
         twin.whitening, twin.count = self.whitening.copy(), self.count
         return twin
 
-    def triplets(self, linearization_point: np.ndarray) -> tuple[np.ndarray, ...]:
+    def triplets(
+        self, linearization_point: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """0-based (rows, cols, values) of the whitened Jacobian A at the poses (n, 3),
         sorted by row: the marginal kernel's input (``marginal_kernels.marginals``)."""
         k = self.count
