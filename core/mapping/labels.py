@@ -55,7 +55,7 @@ class NodeLabels:
         # (source, label) -> ((target, Δα), ...): what propagation carried from a direct label
         self._carried: dict[tuple[int, int], tuple[tuple[int, float], ...]] = {}
         # label (None: any) -> (nodes,) bool of the nodes that heard it directly, read-only,
-        # made on demand and dropped when what was heard directly changes
+        # made on demand, grown with the nodes, dropped when what was heard directly changes
         self._heard: dict[int | None, np.ndarray] = {}
 
     @property
@@ -66,7 +66,7 @@ class NodeLabels:
         """Append a node with the uniform prior; returns its id."""
         self._counts = np.vstack([self._counts, np.zeros((1, self._counts.shape[1]))])
         self._direct.append(frozenset())
-        self._heard = {}
+        self._heard = {label: _appended(mask) for label, mask in self._heard.items()}
         return self.node_count - 1
 
     def _ensure_columns(self, size: int) -> None:
@@ -167,6 +167,13 @@ class NodeLabels:
         twin._carried = dict(self._carried)  # values are tuples: replaced, never mutated
         twin._heard = dict(self._heard)  # read-only arrays
         return twin
+
+
+def _appended(mask: np.ndarray) -> np.ndarray:
+    """``mask`` and a new node that heard nothing, read-only."""
+    grown = np.append(mask, False)
+    grown.setflags(write=False)
+    return grown
 
 
 def cosine_similarity(p: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -107,3 +107,8 @@ def test_heard_masks_follow_what_was_heard_directly_in_each_copy() -> None:
     twin.forget_direct(1, 0)
     assert twin.heard().tolist() == [False, False, False, True, False]
     assert labels.heard(0).tolist() == [False, True, False, False]
+    before = labels.heard(0)
+    labels.add_node()  # a cached mask grows by a node that heard nothing
+    assert labels.heard(0).tolist() == [*before.tolist(), False]
+    labels.observe(4, 0, 1.0)
+    assert labels.heard(0).tolist() == [False, True, False, False, True]
