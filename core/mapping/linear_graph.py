@@ -3,11 +3,12 @@ instead of by GTSAM's ``linearize`` and ``sparseJacobian_`` (about 0.55 ms on
 campus_large's final graph of 422 factors, as much as the marginal kernel it feeds).
 
 ``FactorTable`` keeps what each factor adds to the Jacobian: its nodes, its measurement
-and its whitening R (RᵀR = Σ⁻¹). ``triplets`` linearizes them as GTSAM 4.3 does: the error
+and its covariance Σ. ``triplets`` linearizes them as GTSAM 4.3 does: the error
 of a ``BetweenFactorPose2`` is Logmap(measured⁻¹ between(x_i, x_j)), whose Jacobians are
 ``Pose2::LogmapDerivative`` times between's (-Ad(between⁻¹) in x_i, I in x_j); a
-``PriorFactorPose2``'s is Logmap(prior⁻¹ x_j); each is whitened by R. H = AᵀA is GTSAM's
-to rounding (R is computed apart, the rotations from the poses' angles): the marginals
+``PriorFactorPose2``'s is Logmap(prior⁻¹ x_j); each is whitened by R = L⁻¹, Σ = L Lᵀ
+(RᵀR = Σ⁻¹, as GTSAM's noise model whitens). H = AᵀA is GTSAM's to rounding (R is
+computed apart, the rotations from the poses' angles): the marginals
 agree with the GTSAM-linearized ones to about 1e-11 of an entry, not to the bit.
 """
 
@@ -18,35 +19,37 @@ import math
 import numba
 import numpy as np
 
+from core.mapping.marginal_kernels import _chol3, _inverse_lower
+
 ANCHOR = -1  # ``i`` of the anchor's unary prior
 
 
 class FactorTable:
     """Append-only arrays of factors: nodes (i, j), measurement T_i_j (the anchor's: its
-    prior pose), whitening R (3, 3)."""
+    prior pose), covariance (3, 3)."""
 
     def __init__(self) -> None:
         self.nodes = np.zeros((16, 2), dtype=np.int64)
         self.measured = np.zeros((16, 3))
-        self.whitening = np.zeros((16, 3, 3))
+        self.covariance = np.zeros((16, 3, 3))
         self.count = 0
 
-    def append(self, i: int, j: int, T_i_j: np.ndarray, whitening: np.ndarray) -> None:
+    def append(self, i: int, j: int, T_i_j: np.ndarray, covariance: np.ndarray) -> None:
         if self.count == len(self.nodes):
             grown = 2 * len(self.nodes)
             self.nodes = np.resize(self.nodes, (grown, 2))
             self.measured = np.resize(self.measured, (grown, 3))
-            self.whitening = np.resize(self.whitening, (grown, 3, 3))
+            self.covariance = np.resize(self.covariance, (grown, 3, 3))
         k = self.count
         self.nodes[k] = i, j
         self.measured[k] = T_i_j
-        self.whitening[k] = whitening
+        self.covariance[k] = covariance
         self.count += 1
 
     def copy(self) -> FactorTable:
         twin = FactorTable.__new__(FactorTable)
         twin.nodes, twin.measured = self.nodes.copy(), self.measured.copy()
-        twin.whitening, twin.count = self.whitening.copy(), self.count
+        twin.covariance, twin.count = self.covariance.copy(), self.count
         return twin
 
     def triplets(
@@ -59,14 +62,8 @@ class FactorTable:
             np.ascontiguousarray(linearization_point, dtype=np.float64),
             self.nodes[:k],
             self.measured[:k],
-            self.whitening[:k],
+            self.covariance[:k],
         )
-
-
-def whitening_of(covariance: np.ndarray) -> np.ndarray:
-    """R with RᵀR = covariance⁻¹: the inverse of its lower Cholesky factor, as GTSAM's
-    ``Gaussian.Covariance`` whitens (its inverse square root)."""
-    return np.linalg.inv(np.linalg.cholesky(np.asarray(covariance, dtype=np.float64)))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -108,7 +105,7 @@ def _log_derivative(
     nogil=True,
 )
 def whitened_jacobian(
-    poses: np.ndarray, nodes: np.ndarray, measured: np.ndarray, whitening: np.ndarray
+    poses: np.ndarray, nodes: np.ndarray, measured: np.ndarray, covariance: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(rows, cols, values) of A: three rows a factor, in factor order; a between factor's
     row has node i's three columns then node j's, the anchor's node j's three."""
@@ -134,7 +131,7 @@ def whitened_jacobian(
             H[0, 0], H[0, 1], H[0, 2] = -c, -s, -s2 * x + c2 * y
             H[1, 0], H[1, 1], H[1, 2] = s, -c, -c2 * x - s2 * y
         _log_derivative(measured[f], c, s, tx, ty, local)
-        R = whitening[f]
+        R = _inverse_lower(_chol3(covariance[f]))  # the whitening
         for r in range(3):
             for q in range(3):
                 t = 0.0

@@ -17,7 +17,7 @@ import gtsam
 import numpy as np
 
 from core.mapping import marginal_kernels
-from core.mapping.linear_graph import ANCHOR, FactorTable, whitening_of
+from core.mapping.linear_graph import ANCHOR, FactorTable
 from core.mapping.relative_priors import group_priors
 
 PRIOR_SIGMAS = np.array([1e-3, 1e-3, 1e-4])
@@ -40,10 +40,6 @@ class Constraint:
     def factor(self) -> gtsam.BetweenFactorPose2:
         noise = gtsam.noiseModel.Gaussian.Covariance(np.asarray(self.covariance, dtype=float))
         return gtsam.BetweenFactorPose2(self.i, self.j, _pose(self.T_i_j), noise)
-
-    @cached_property
-    def whitening(self) -> np.ndarray:
-        return whitening_of(self.covariance)
 
     @cached_property
     def field_bytes(self) -> bytes:
@@ -87,7 +83,7 @@ class PoseGraph:
             )
             values.insert(0, _pose(T_world_first))
             self._update(graph, values)
-            self._table.append(ANCHOR, 0, start, np.diag(1.0 / PRIOR_SIGMAS))
+            self._table.append(ANCHOR, 0, start, np.diag(PRIOR_SIGMAS**2))
 
     @property
     def node_count(self) -> int:
@@ -118,7 +114,7 @@ class PoseGraph:
         graph = gtsam.NonlinearFactorGraph()
         for c in constraints:
             graph.add(c.factor)
-            self._table.append(c.i, c.j, c.T_i_j, c.whitening)
+            self._table.append(c.i, c.j, c.T_i_j, c.covariance)
         return graph
 
     def _update(self, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values) -> None:

@@ -13,7 +13,7 @@ import pytest
 
 from core.config import EngineConfig
 from core.mapping.engine import Engine
-from core.mapping.linear_graph import ANCHOR, FactorTable, whitened_jacobian, whitening_of
+from core.mapping.linear_graph import ANCHOR, FactorTable, whitened_jacobian
 from core.mapping.marginal_kernels import marginals
 from core.mapping.pose_graph import Constraint, PoseGraph
 from core.tours.io import TourReader
@@ -22,7 +22,7 @@ from core.tours.samples import resolve_tour
 
 def _ours(poses: np.ndarray, i: int, T: np.ndarray, covariance: np.ndarray) -> np.ndarray:
     rows, cols, values = whitened_jacobian(
-        poses, np.array([[i, 1]]), T[None].copy(), whitening_of(covariance)[None].copy()
+        poses, np.array([[i, 1]]), T[None].copy(), covariance[None].copy()
     )
     A = np.zeros((3, 6))
     A[rows, cols] = values
