@@ -3,15 +3,9 @@
 Sensor processing shared by every particle (DESIGN.md "Front end"; the local SLAM of
 Cartographer, Hector and KISS-ICP). Odometry predicts each scan's pose; once the robot has
 moved ``min_travel_m`` or turned ``min_turn_rad`` since the last matched scan (a motion
-filter), the scan is matched against a local map of the last ``submap_scans`` matched
-scans: first by a local fit from the prediction (``core.mapping.local_fit``: Gauss-Newton,
-then a climb of the correlative search's own objective on its grid, as Cartographer's local
-SLAM refines from the prediction and searches only on request), kept when its score passes,
-it lies inside the window and no pose of its covariance surface scores more; else (on intel
-28 of 7,187 matches, MIT CSAIL 123 of 1,824) the project's correlative matcher searches a
-small window around the prediction. The fit's pose is the search's in 99.8 % of the matches
-it keeps on intel, 99.5 % on MIT CSAIL, every one on stata_floor8. The match, fused with
-the odometry prediction by their covariances (so a corridor's unconstrained axis keeps the
+filter), the project's correlative matcher searches a small window around the prediction
+against a local map of the last ``submap_scans`` matched scans. The match, fused with the
+odometry prediction by their covariances (so a corridor's unconstrained axis keeps the
 odometry), replaces the prediction and the scan joins the submap. Nodes take their poses and
 local maps from this corrected trajectory. A best pose on the window's edge says the optimum
 may lie outside it (on MIT CSAIL, whose odometry loses up to a third of a turn, 49 of 1,824
@@ -40,9 +34,7 @@ import numpy as np
 
 from core.config import FrontEndSettings, MatcherSettings, OdometryModel
 from core.mapping.covariances import chained, odometry_covariance, to_tangent
-from core.mapping.local_fit import angle_cells, angular_step, climb, warm_climb
 from core.mapping.local_maps import LocalMap, voxel_keys, voxel_union
-from core.mapping.match_covariance import surface_covariance
 from core.mapping.scan_matching import MatchResult, ScanMatcher
 from core.mapping.warmup import warm
 from core.se2 import between, compose, transform_points, wrap_angle
@@ -103,7 +95,6 @@ class FrontEnd:
             memo_size=2,
         )
         warm(self.matcher.config)  # compiled kernels ready before the first node
-        warm_climb()
         # the submap's scans in the front end's frame, each with its voxels (kept: each scan
         # is in ``submap_scans`` unions)
         self._submap: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=settings.submap_scans)
@@ -117,7 +108,6 @@ class FrontEnd:
         self.rejected = 0
         self._rejected_run = 0  # consecutive rejected matches
         self.widened = 0
-        self.searched = 0  # matches the local fit left to the window's search
 
     def correct(self, odom: np.ndarray, points_base: np.ndarray) -> np.ndarray:
         """The corrected pose of one scan (x, y, theta) from its odometry pose and returns."""
@@ -162,20 +152,18 @@ class FrontEnd:
             return
         s = self.settings
         window = (s.window_m, s.window_m, s.window_rad)
-        result = self._fit(query, window)
-        if result is None:  # no local optimum that passes: the window's search
-            self.searched += 1
-            # covariances only for the match kept: not for a rejected one, nor one widened
-            result = self._search(query, window)
-            if s.widen_factor > 1.0 and _on_edge(between(self._pose, result.pose), window):
-                k = s.widen_factor
-                result = self._search(query, (window[0] * k, window[1] * k, window[2] * k))
-                self.widened += 1
-            if result.score < s.min_score:
-                self._reject(points_base, predicted_cov)
-                return
-            result = self.matcher.with_covariance(self._reference, query, result)
+        # covariances only for the match kept: not for a rejected one, nor one widened
+        result = self._search(query, window)
         innovation = between(self._pose, result.pose)
+        if s.widen_factor > 1.0 and _on_edge(innovation, window):
+            k = s.widen_factor
+            result = self._search(query, (window[0] * k, window[1] * k, window[2] * k))
+            innovation = between(self._pose, result.pose)
+            self.widened += 1
+        if result.score < s.min_score:
+            self._reject(points_base, predicted_cov)
+            return
+        result = self.matcher.with_covariance(self._reference, query, result)
         self.matched += 1
         self._rejected_run = 0
         # the match in the predicted pose's tangent space, fused with the odometry prior
@@ -185,30 +173,6 @@ class FrontEnd:
         step = gain @ innovation
         step[2] = wrap_angle(step[2])
         self._accept(compose(self._pose, step), points_base, fused_cov)
-
-    def _fit(self, query: LocalMap, window: tuple[float, float, float]) -> MatchResult | None:
-        """The local optimum of the search's objective from the prediction
-        (``core.mapping.local_fit``) with its covariance, when it passes the front end's
-        score, lies off the window's edge and tops its covariance surface; else None."""
-        assert self._pose is not None and self._reference is not None
-        config, sigma = self.matcher.config, self.settings.heading_sigma_rad
-        field, points = self.matcher.memo.field(self._reference), self.matcher.memo.points(query)
-        step = angular_step(config, query.max_range_m)
-        cells = int(window[0] / config.resolution_m + 1e-9)
-        prior = None if sigma is None else (config.covariance_temperature, sigma)
-        found = climb(
-            field, points, self._pose, (cells, cells, angle_cells(window[2], step)), step, prior
-        )
-        if found is None or found[1] < self.settings.min_score:
-            return None
-        pose, score, evaluated = found
-        if _on_edge(between(self._pose, pose), window):
-            return None
-        covariance, peaked = surface_covariance(field, points, pose, step, config)
-        if not peaked:
-            return None
-        pose.flags.writeable = covariance.flags.writeable = False
-        return MatchResult(pose, score, covariance, evaluated, True, step)
 
     def _search(self, query: LocalMap, window: tuple[float, float, float]) -> MatchResult:
         assert self._pose is not None and self._reference is not None

@@ -25,18 +25,6 @@ def match_covariance(
 ) -> np.ndarray:
     """Olson-style moments (3, 3) of exp((score - best) / T) over a grid of poses around
     ``pose`` (x, y, theta) of query points (n, 2) on the reference's ``field``."""
-    return surface_covariance(field, points_query, pose, angle_step, config)[0]
-
-
-def surface_covariance(
-    field: LikelihoodField,
-    points_query: np.ndarray,
-    pose: np.ndarray,
-    angle_step: float,
-    config: MatcherSettings,
-) -> tuple[np.ndarray, bool]:
-    """``match_covariance``, and whether ``pose`` itself scores best on its grid (no pose
-    around it scores more): the front end's test that a local fit found the peak."""
     res = config.resolution_m
     stride_t = max(1, round(config.covariance_half_m / res / 4))
     stride_a = max(1, round(config.covariance_half_rad / angle_step / 3))
@@ -55,8 +43,7 @@ def surface_covariance(
     centred = samples - mean
     spread = (centred * weights[:, None]).T @ centred / total
     floor = np.diag([res**2 / 12.0, res**2 / 12.0, angle_step**2 / 12.0])
-    centre = scores[len(d_theta) // 2, len(offsets_rc) // 2]  # offset (0, 0), angle 0
-    return spread + floor, bool(centre >= scores.max())
+    return spread + floor
 
 
 _COVARIANCE_ANGLES = np.arange(-3, 4)

@@ -31,7 +31,6 @@ import numpy as np
 from core.config import MatcherSettings
 from core.errors import SemanticMapsError
 from core.mapping.branch_and_bound import Optimum, branch_and_bound
-from core.mapping.local_fit import angular_step
 from core.mapping.local_maps import LocalMap
 from core.mapping.match_covariance import match_covariance
 from core.mapping.match_grids import FIELD_SCALE, LikelihoodField, all_field_sums, point_cells
@@ -115,11 +114,6 @@ class ScanMatcher:
         )
         found = found._replace(best_sum=found.best_sum + int(penalty[found.angle]))
         return _result(field, points, search, found, self.config, with_covariance)
-
-    @property
-    def memo(self) -> MapMemo:
-        """The fields and scored point sets of the maps matched recently (``match_memo``)."""
-        return self._memo
 
     def refine(self, reference: LocalMap, query: LocalMap, result: MatchResult) -> MatchResult:
         """``result`` with its pose polished between grid cells (``core.mapping.refinement``):
@@ -223,7 +217,9 @@ def _prepare(
     if config.angular_step_rad is None and query.max_range_m <= 0.0:
         raise ScanMatchingError("query points all lie at the origin: no angular resolution")
     prior_pose = as_pose(prior)
-    step = angular_step(config, query.max_range_m)
+    step = config.angular_step_rad or max(
+        config.min_angular_step_rad, math.atan(config.resolution_m / query.max_range_m)
+    )
     memo = memo or MapMemo(config)
     field = memo.field(reference)
     half_cells = (
