@@ -30,15 +30,21 @@ def wrap(theta: float) -> float:
     return scalar - _TWO_PI if scalar >= math.pi else scalar
 
 
+@numba.njit("boolean" + _SIX, cache=True, nogil=True)
+def _finite(ax: float, ay: float, a_theta: float, bx: float, by: float, b_theta: float) -> bool:
+    """Whether the two poses' six numbers are all finite."""
+    finite = True
+    for v in (ax, ay, a_theta, bx, by, b_theta):
+        finite = finite and math.isfinite(v)
+    return finite
+
+
 @numba.njit(_POSE + _SIX, cache=True, nogil=True)
 def between_pose(
     ax: float, ay: float, a_raw: float, bx: float, by: float, b_raw: float
 ) -> tuple[float, float, float, bool]:
     """``se2.between(a, b)`` as (x, y, theta, finite): a and b as read, angles unwrapped."""
-    finite = True
-    for v in (ax, ay, a_raw, bx, by, b_raw):
-        finite = finite and math.isfinite(v)
-    if not finite:
+    if not _finite(ax, ay, a_raw, bx, by, b_raw):
         return math.nan, math.nan, math.nan, False
     a_theta, b_theta = wrap(a_raw), wrap(b_raw)
     ix, iy = inverse_xy(ax, ay, a_theta)
@@ -52,10 +58,7 @@ def compose_pose(
     ax: float, ay: float, a_raw: float, bx: float, by: float, b_raw: float
 ) -> tuple[float, float, float, bool]:
     """``se2.compose(a, b)`` as (x, y, theta, finite): a and b as read, angles unwrapped."""
-    finite = True
-    for v in (ax, ay, a_raw, bx, by, b_raw):
-        finite = finite and math.isfinite(v)
-    if not finite:
+    if not _finite(ax, ay, a_raw, bx, by, b_raw):
         return math.nan, math.nan, math.nan, False
     a_theta, b_theta = wrap(a_raw), wrap(b_raw)
     x, y = compose_xy(ax, ay, a_theta, bx, by)

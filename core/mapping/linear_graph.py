@@ -97,6 +97,17 @@ def _log_derivative(
         out[1, 1], out[1, 2] = 1.0, -0.5 * v1
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _product_into(out: np.ndarray, a: np.ndarray, b: np.ndarray) -> None:
+    """out = a @ b for 3x3 blocks, each entry summed in index order from 0.0."""
+    for r in range(3):
+        for q in range(3):
+            t = 0.0
+            for k in range(3):
+                t += a[r, k] * b[k, q]
+            out[r, q] = t
+
+
 # an explicit signature: compiled (or loaded from the cache beside this module) at import
 @numba.njit(
     "Tuple((int64[::1], int64[::1], float64[::1]))"
@@ -132,19 +143,9 @@ def whitened_jacobian(
             H[1, 0], H[1, 1], H[1, 2] = s, -c, -c2 * x - s2 * y
         _log_derivative(measured[f], c, s, tx, ty, local)
         R = _inverse_lower(_chol3(covariance[f]))  # the whitening
-        for r in range(3):
-            for q in range(3):
-                t = 0.0
-                for k in range(3):
-                    t += R[r, k] * local[k, q]
-                A_j[r, q] = t
+        _product_into(A_j, R, local)
         if i != ANCHOR:
-            for r in range(3):
-                for q in range(3):
-                    t = 0.0
-                    for k in range(3):
-                        t += A_j[r, k] * H[k, q]
-                    A_i[r, q] = t
+            _product_into(A_i, A_j, H)
         for r in range(3):
             row = 3 * f + r
             if i != ANCHOR:
