@@ -131,9 +131,8 @@ def closed(
 def topology_mass(snapshot: Snapshot, truth: GroundTruth, min_gap: int) -> float:
     events = true_revisits(truth.node_xy, truth.matchable, min_gap)
     answers: dict[tuple, bool] = {}  # consistent's, by all it reads: loop edges and poses
-    pairs: dict[
-        tuple[int, int], np.ndarray | None
-    ] = {}  # the truth's side of each loop edge, shared by the particles with it
+    # the truth's side of each loop edge, shared by the particles with it
+    pairs: dict[tuple[int, int], np.ndarray | None] = {}
     mass = 0.0
     for p in snapshot.particles:
         loops = (e for e in p.edges if e.kind != "temporal")

@@ -19,7 +19,7 @@ import math
 import numba
 import numpy as np
 
-from core.mapping.marginal_kernels import _chol3, _inverse_lower
+from core.mapping.marginal_kernels import chol3, inverse_lower
 
 ANCHOR = -1  # ``i`` of the anchor's unary prior
 
@@ -142,7 +142,7 @@ def whitened_jacobian(
             H[0, 0], H[0, 1], H[0, 2] = -c, -s, -s2 * x + c2 * y
             H[1, 0], H[1, 1], H[1, 2] = s, -c, -c2 * x - s2 * y
         _log_derivative(measured[f], c, s, tx, ty, local)
-        R = _inverse_lower(_chol3(covariance[f]))  # the whitening
+        R = inverse_lower(chol3(covariance[f]))  # the whitening
         _product_into(A_j, R, local)
         if i != ANCHOR:
             _product_into(A_i, A_j, H)

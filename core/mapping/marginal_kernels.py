@@ -65,7 +65,7 @@ def _row_end(rows: np.ndarray, start: int) -> int:
 
 
 @numba.njit(cache=True, nogil=True)
-def _chol3(block: np.ndarray) -> np.ndarray:
+def chol3(block: np.ndarray) -> np.ndarray:
     """Lower Cholesky factor of a 3x3 symmetric positive definite block."""
     out = np.zeros((3, 3))
     for j in range(3):
@@ -82,7 +82,7 @@ def _chol3(block: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True, nogil=True)
-def _inverse_lower(L: np.ndarray) -> np.ndarray:
+def inverse_lower(L: np.ndarray) -> np.ndarray:
     """Inverse of a 3x3 lower-triangular block (numba's np.linalg needs scipy)."""
     out = np.zeros((3, 3))
     for j in range(3):
@@ -151,8 +151,8 @@ def marginals(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int) ->
     block = np.empty((3, 3))  # scratch
     for step in range(n):
         v = order[step]
-        L[slot[v, v]] = _chol3(L[slot[v, v]])
-        inverses[v] = _inverse_lower(L[slot[v, v]])
+        L[slot[v, v]] = chol3(L[slot[v, v]])
+        inverses[v] = inverse_lower(L[slot[v, v]])
         for u in later[step, : sizes[step]]:
             block[:] = L[slot[u, v]]
             L[slot[u, v]] = 0.0

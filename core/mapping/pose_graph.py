@@ -44,7 +44,7 @@ class Constraint:
     @cached_property
     def field_bytes(self) -> bytes:
         fields = [self.i, self.j, *self.T_i_j, *np.ravel(self.covariance)]
-        return np.asarray(np.array(fields), dtype=float).tobytes()
+        return np.array(fields, dtype=float).tobytes()
 
 
 def _pose(T: Sequence[float] | np.ndarray) -> gtsam.Pose2:
@@ -111,6 +111,8 @@ class PoseGraph:
             self._mark_stale()
 
     def _factors(self, constraints: Sequence[Constraint]) -> gtsam.NonlinearFactorGraph:
+        """GTSAM's factors of ``constraints``, each also recorded in the factor table (the
+        refreshes' Jacobian): every caller hands them to iSAM2."""
         graph = gtsam.NonlinearFactorGraph()
         for c in constraints:
             graph.add(c.factor)
