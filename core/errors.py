@@ -22,10 +22,15 @@ class TourFormatError(SemanticMapsError):
         self.path = str(path) if path is not None else "<stream>"
         self.location = location
         self.reason = reason
+        self.unit = unit
         where = self.path if location is None else f"{self.path}:{location}"
         if unit != "line" and location is not None:
             where = f"{self.path}: {unit} {location}"
         super().__init__(f"{where}: {reason}")
+
+    def __reduce__(self) -> tuple:
+        """Rebuilt from its parts when unpickled (a replay's worker process sends it)."""
+        return (type(self), (self.path, self.location, self.reason, self.unit))
 
 
 class ConfigError(SemanticMapsError):

@@ -116,7 +116,7 @@ def run_mode(
 
     config = EngineConfig(particles=particles, seed=seed).for_mode(mode)
     started = time.perf_counter()
-    result = replay(path, config, name=tour)
+    result = replay(path, config, name=tour, fork=False)  # the jobs at a time fill the cores
     wall_s = time.perf_counter() - started
     latencies = [t.latency_ms for t in result.engine.timings]
     due = {node.id: node.t_due for node in result.engine.nodes}

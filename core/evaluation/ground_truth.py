@@ -77,6 +77,12 @@ class TruthRecorder:
                 (message.t1, message.t2, np.array([message.dx, message.dy, message.dtheta]))
             )
 
+    def merge(self, other: TruthRecorder) -> None:
+        """Take in what ``other`` collected (a replay's worker process read the file)."""
+        self.times.extend(other.times)
+        self.poses.extend(other.poses)
+        self.relations.extend(other.relations)
+
     def ground_truth(self, header: TourHeader, nodes: list[Node], reach_m: float) -> GroundTruth:
         """Ground truth for these nodes (true poses may be absent).
 

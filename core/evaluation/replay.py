@@ -9,7 +9,8 @@ into text (``app.cli.replay``).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -27,11 +28,11 @@ from core.evaluation.metrics import (
     semantic_accuracy,
     topology_mass,
 )
+from core.evaluation.node_stream import tour_nodes
 from core.evaluation.regions import region_accuracy, region_scores
 from core.mapping.engine import Engine
 from core.mapping.snapshot import Snapshot
 from core.se2 import compose
-from core.tours.format import Message
 from core.tours.io import TourReader
 
 Progress = Callable[[float], None]
@@ -90,32 +91,29 @@ def replay(
     config: EngineConfig,
     progress: Progress | None = None,
     name: str | None = None,
+    fork: bool = True,
 ) -> ReplayResult:
     """Run a whole tour through a fresh engine; ``progress`` gets the fraction of the file
-    read (``TourReader.fraction_read``), every 500 messages and 1.0 at the end."""
+    read by the node being mapped (``TourReader.fraction_read``), and 1.0 at the end.
+
+    ``fork``: build the nodes in a worker process beside the particles where that is safe
+    (``core.evaluation.node_stream``): the same result, sooner on two cores. The engine's
+    own node builder then stays unused (its front end's counters stay 0).
+    """
     recorder = TruthRecorder()
     with TourReader(path) as reader:
-        engine = Engine(reader.header, config)
-        for message in _with_progress(reader, progress):
-            engine.feed(message)
-            recorder.feed(message)
-        engine.finish()
         header = reader.header
+    engine = Engine(header, config)
+    for built in tour_nodes(path, config, recorder, fork):
+        engine.add_node(built.node, time.perf_counter() - built.front_end_s)
+        if progress is not None:
+            progress(built.fraction_read)
+    if progress is not None:
+        progress(1.0)
     snapshot = engine.snapshot()
     truth = recorder.ground_truth(header, engine.nodes, 2 * config.local_map_max_range_m)
     metrics = evaluate(engine, snapshot, truth)
     return ReplayResult(name or Path(path).name, config, engine, snapshot, truth, metrics)
-
-
-def _with_progress(reader: TourReader, progress: Progress | None) -> Iterator[Message]:
-    if progress is None:
-        yield from reader
-        return
-    for k, message in enumerate(reader):
-        if k % 500 == 0:
-            progress(reader.fraction_read())
-        yield message
-    progress(1.0)
 
 
 def evaluate(engine: Engine, snapshot: Snapshot, truth: GroundTruth) -> dict:

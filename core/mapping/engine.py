@@ -15,12 +15,11 @@ import numpy as np
 
 from core.config import EngineConfig
 from core.mapping.allocentric import QueuedDescription, grounder_for
-from core.mapping.front_end import FrontEnd, NoFrontEnd
 from core.mapping.grounding_warmup import warm as warm_grounding
 from core.mapping.hearing import Heard, LanguageEvent, hear
 from core.mapping.labels import NodeLabels, Vocabulary
 from core.mapping.loop_closure import LoopClosureVerifier, Measurement, log_likelihood
-from core.mapping.nodes import Node, NodeBuilder
+from core.mapping.nodes import Node, node_builder
 from core.mapping.particles import (
     Edge,
     Particle,
@@ -48,8 +47,6 @@ from core.mapping.stepping import distinct, edge_key, one_per_pair, plan_priors,
 from core.mapping.temporal import temporal_measurement
 from core.tours.format import Message, TourHeader, UtteranceMessage
 
-DEFAULT_SPACING_M = 2.0
-
 
 @dataclass(frozen=True)
 class NodeTiming:
@@ -64,15 +61,9 @@ class Engine:
 
     def __init__(self, header: TourHeader, config: EngineConfig) -> None:
         self.config = config
-        self.spacing_m = config.node_spacing_m or header.node_spacing_m or DEFAULT_SPACING_M
-        self.front_end = (
-            FrontEnd(config.front_end, config.matcher, config.odometry)
-            if config.front_end.enabled
-            else NoFrontEnd()
-        )
-        self.builder = NodeBuilder(
-            header.laser, self.spacing_m, config.local_map_max_range_m, self.front_end
-        )
+        self.builder = node_builder(header, config)
+        self.spacing_m = self.builder.spacing_m
+        self.front_end = self.builder.poses
         self.matcher = ScanMatcher(config.matcher)
         self.verifier = LoopClosureVerifier(
             self.matcher, config.matcher, config.proposals.mahalanobis_gate

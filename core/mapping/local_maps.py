@@ -61,6 +61,10 @@ class LocalMap:
         object.__setattr__(self, "points_node", points)
         object.__setattr__(self, "_max_range_m", math.sqrt(squared))
 
+    def __reduce__(self) -> tuple:
+        """Unpickled through the constructor, so the copy's points are read-only too."""
+        return (type(self), (self.points_node,))
+
     def __len__(self) -> int:
         return int(self.points_node.shape[0])
 

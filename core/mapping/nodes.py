@@ -18,7 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.mapping.front_end import NoFrontEnd, PoseSource
+from core.config import EngineConfig
+from core.mapping.front_end import FrontEnd, NoFrontEnd, PoseSource
 from core.mapping.local_maps import (
     LocalMap,
     beam_directions,
@@ -31,8 +32,11 @@ from core.tours.format import (
     Message,
     OdometryMessage,
     ScanMessage,
+    TourHeader,
     UtteranceMessage,
 )
+
+DEFAULT_SPACING_M = 2.0  # when neither the config nor the tour's header sets a spacing
 
 _Directions = tuple[np.ndarray, np.ndarray]  # a laser's beams: (cos, sin), each (beams,)
 
@@ -168,3 +172,15 @@ class NodeBuilder:
     def finish(self) -> Node | None:
         """The node open at the end of the tour, finished now."""
         return self._close(t_due=math.inf)
+
+
+def node_builder(header: TourHeader, config: EngineConfig) -> NodeBuilder:
+    """The node builder an engine with ``config`` uses on this tour, front end included:
+    the engine's own, or a replay's worker process (``core.evaluation.node_stream``)."""
+    poses: PoseSource = (
+        FrontEnd(config.front_end, config.matcher, config.odometry)
+        if config.front_end.enabled
+        else NoFrontEnd()
+    )
+    spacing_m = config.node_spacing_m or header.node_spacing_m or DEFAULT_SPACING_M
+    return NodeBuilder(header.laser, spacing_m, config.local_map_max_range_m, poses)

@@ -2,11 +2,13 @@
 
 Each tour is replayed once per variant, the variants back to back so they share the
 machine's load: ``before`` is the reference path (numpy matcher kernels, deep particle
-copies: ``matcher.kernels = "numpy"``, ``share_particle_work = False``), ``after`` the
-default config (compiled kernels, copy-on-write particles); ``kernels`` is the compiled
-kernels alone. Per tour and variant it prints the node latency (mean, p50, p95, p99, max,
-wall clock, ms), the worst node, the replay speed against the tour's own duration (wall
-clock and process CPU time, which a loaded machine inflates less) and the metrics, so an
+copies: ``matcher.kernels = "numpy"``, ``share_particle_work = False``, in one process),
+``after`` the default config (compiled kernels, copy-on-write particles) with the nodes
+built in a worker process beside the particles (``core.evaluation.node_stream``);
+``serial`` is ``after`` in one process, ``kernels`` the compiled kernels alone. Per tour
+and variant it prints the node latency (mean, p50, p95, p99, max, wall clock, ms), the
+worst node, the replay speed against the tour's own duration (wall clock, and CPU time of
+the process and its worker, which a loaded machine inflates less) and the metrics, so an
 unchanged map is visible beside the timing. ``--scaling 10,30,100`` adds, per tour, the
 largest particle count that keeps up with real time (replay speed >= 1), after only.
 
@@ -18,6 +20,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import os
+import resource
 import sys
 import tempfile
 import time
@@ -26,22 +29,32 @@ from pathlib import Path
 
 import numpy as np
 
-VARIANTS = {
-    "before": {"share_particle_work": False, "matcher": {"kernels": "numpy"}},
-    "kernels": {"share_particle_work": False},
-    "after": {},
+VARIANTS = {  # engine config, and whether the replay forks its node building
+    "before": ({"share_particle_work": False, "matcher": {"kernels": "numpy"}}, False),
+    "kernels": ({"share_particle_work": False}, False),
+    "serial": ({}, False),
+    "after": ({}, True),
 }
 
 
-def replay_once(path: Path, duration_s: float, particles: int, seed: int, variant: dict) -> dict:
+def _cpu_s() -> float:
+    """CPU time of this process and of its finished children (a replay's node worker)."""
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
+def replay_once(
+    path: Path, duration_s: float, particles: int, seed: int, variant: tuple[dict, bool]
+) -> dict:
     """One semantic replay: per-node latencies, speeds and the metrics."""
     from core.config import EngineConfig
     from core.evaluation.replay import replay
 
-    config = EngineConfig.model_validate({"particles": particles, "seed": seed, **variant})
-    wall, cpu = time.perf_counter(), time.process_time()
-    result = replay(path, config)
-    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    settings, fork = variant
+    config = EngineConfig.model_validate({"particles": particles, "seed": seed, **settings})
+    wall, cpu = time.perf_counter(), _cpu_s()
+    result = replay(path, config, fork=fork)
+    wall, cpu = time.perf_counter() - wall, _cpu_s() - cpu
     latencies = np.array([t.latency_ms for t in result.engine.timings])
     worst = int(np.argmax(latencies))
     metrics = result.metrics
@@ -125,7 +138,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(row(f"{tour} s{seed}", variant, run), flush=True)
             counts = [int(n) for n in args.scaling.split(",") if n]
             if counts:
-                speeds = {n: replay_once(path, duration_s, n, 0, {})["speed"] for n in counts}
+                after = VARIANTS["after"]
+                speeds = {n: replay_once(path, duration_s, n, 0, after)["speed"] for n in counts}
                 keeping = [n for n, speed in speeds.items() if speed >= 1.0]
                 print(
                     f"| {tour} | scaling | "

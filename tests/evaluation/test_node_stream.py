@@ -1,0 +1,120 @@
+"""A replay's nodes built in a forked worker: the same nodes, truth and result as in-process,
+a malformed line's error as it is in-process, and no worker left behind."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import multiprocessing
+import os
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from core.config import EngineConfig
+from core.errors import TourFormatError
+from core.evaluation import node_stream
+from core.evaluation.ground_truth import TruthRecorder
+from core.evaluation.node_stream import NodeWorkerError, can_fork, tour_nodes
+from core.evaluation.replay import replay
+from core.tours.io import TourReader, write_tour
+from core.tours.samples import resolve_tour
+
+pytestmark = pytest.mark.skipif(not can_fork(), reason="needs a process that may fork")
+
+
+@pytest.fixture(scope="module")
+def prefix(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The first 2,500 messages of stata_floor1: about 30 nodes, utterances and truth."""
+    out = tmp_path_factory.mktemp("node-stream") / "stata_floor1.jsonl"
+    with TourReader(resolve_tour("stata_floor1")) as reader:
+        write_tour(out, reader.header, itertools.islice(reader, 2500))
+    return out
+
+
+def _nodes(path: Path, fork: bool) -> tuple[list, TruthRecorder]:
+    recorder = TruthRecorder()
+    built = list(tour_nodes(path, EngineConfig(particles=3), recorder, fork))
+    return built, recorder
+
+
+def test_forked_nodes_and_truth_equal_the_in_process_ones(prefix: Path) -> None:
+    (forked, forked_truth), (here, here_truth) = _nodes(prefix, True), _nodes(prefix, False)
+    assert len(forked) == len(here) > 20
+    for a, b in zip(forked, here):
+        assert (a.node.id, a.node.t, a.node.utterances, a.node.scan_t) == (
+            b.node.id,
+            b.node.t,
+            b.node.utterances,
+            b.node.scan_t,
+        )
+        assert np.array_equal(a.node.T_odom_node, b.node.T_odom_node)
+        assert np.array_equal(a.node.local_map.points_node, b.node.local_map.points_node)
+        assert not a.node.local_map.points_node.flags.writeable  # values stay immutable
+        assert np.array_equal(a.node.T_node_scans, b.node.T_node_scans)
+        assert a.fraction_read == b.fraction_read and a.front_end_s >= 0.0
+    assert forked[-1].fraction_read == 1.0 and forked[-1].front_end_s == 0.0
+    assert any(b.node.utterances for b in forked)
+    assert forked_truth.poses == here_truth.poses and len(forked_truth.poses) > 100
+    assert forked_truth.times == here_truth.times
+
+
+def test_a_forked_replay_gives_the_in_process_result(prefix: Path) -> None:
+    config = EngineConfig(particles=5)
+    forked, here = replay(prefix, config, fork=True), replay(prefix, config, fork=False)
+    assert json.dumps(forked.snapshot.to_dict()) == json.dumps(here.snapshot.to_dict())
+    assert json.dumps(forked.metrics) == json.dumps(here.metrics)
+    assert len(forked.engine.timings) == len(here.engine.timings) > 20
+    assert not multiprocessing.active_children()  # the worker was joined
+
+
+def test_a_malformed_line_raises_in_the_replay_as_it_does_in_process(
+    prefix: Path, tmp_path: Path
+) -> None:
+    lines = prefix.read_text().splitlines()
+    lines[1200] = lines[1200].replace('"t":', '"t": "soon", "x":', 1)
+    broken = tmp_path / "broken.jsonl"
+    broken.write_text("\n".join(lines) + "\n")
+    errors = []
+    for fork in (True, False):
+        with pytest.raises(TourFormatError) as raised:
+            replay(broken, EngineConfig(particles=2), fork=fork)
+        errors.append((str(raised.value), raised.value.location))
+    assert errors[0] == errors[1] and errors[0][1] == 1201
+    assert not multiprocessing.active_children()
+
+
+def test_a_worker_that_dies_is_an_error_not_a_hang(
+    prefix: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def dies(*_: object) -> None:
+        os._exit(3)  # the forked worker runs this module as patched here
+
+    monkeypatch.setattr(node_stream, "_built", dies)
+    with pytest.raises(NodeWorkerError, match="exit code 3"):
+        list(tour_nodes(prefix, EngineConfig(particles=2), TruthRecorder(), fork=True))
+
+
+def test_a_consumer_that_stops_early_leaves_no_worker(prefix: Path) -> None:
+    nodes = tour_nodes(prefix, EngineConfig(particles=2), TruthRecorder(), fork=True)
+    assert next(nodes).node.id == 0
+    assert multiprocessing.active_children()
+    nodes.close()
+    assert not multiprocessing.active_children()
+
+
+def test_with_other_threads_running_the_nodes_are_built_here(prefix: Path) -> None:
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    try:
+        assert not can_fork()
+        nodes = tour_nodes(prefix, EngineConfig(particles=2), TruthRecorder(), fork=True)
+        assert next(nodes).node.id == 0
+        assert not multiprocessing.active_children()
+        nodes.close()
+    finally:
+        stop.set()
+        other.join()
