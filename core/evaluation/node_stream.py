@@ -6,7 +6,8 @@ process while this process runs Algorithm 1 on the nodes already built: on two c
 replay then takes about the longer of the two parts instead of their sum (the pipeline of
 Cartographer's local and global SLAM, here across processes because both parts hold
 Python's GIL). The worker is forked, so it starts with this process's modules and compiled
-kernels loaded; it runs the same ``node_builder`` an engine runs in-process and sends each
+kernels loaded; it runs the same ``node_builder`` an engine runs in-process, measures each
+node's temporal edge as the engine would (it depends on the two nodes alone) and sends the
 node as it finishes, so the engine gets the same values and gives the same results.
 
 Each node comes with the worker's time on the scan that finished it, which counts in that
@@ -24,13 +25,16 @@ import queue
 import threading
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from core.config import EngineConfig
 from core.errors import SemanticMapsError
 from core.evaluation.ground_truth import TruthRecorder
 from core.mapping.nodes import Node, node_builder
+from core.mapping.pose_graph import Constraint
+from core.mapping.scan_matching import ScanMatcher
+from core.mapping.temporal import temporal_measurement
 from core.tours.io import TourReader
 
 _POLL_S = 0.5  # how often a waiting replay checks that its worker is still alive
@@ -38,12 +42,14 @@ _POLL_S = 0.5  # how often a waiting replay checks that its worker is still aliv
 
 @dataclass(frozen=True)
 class BuiltNode:
-    """A finished node; ``front_end_s``: the builder's time on the scan that finished it
-    (0 for the tour's last node, finished by the end of the file)."""
+    """A finished node; ``front_end_s``: the worker's time on the scan that finished it
+    (0 for the tour's last node, finished by the end of the file) and on ``temporal``, the
+    node's edge to the previous one (None: the engine measures it)."""
 
     node: Node
     front_end_s: float
     fraction_read: float
+    temporal: Constraint | None = None
 
 
 class NodeWorkerError(SemanticMapsError):
@@ -122,13 +128,32 @@ def _work(path: str | Path, config: EngineConfig, results: multiprocessing.Queue
     """The worker: every node, then ("truth", recorder); or ("error", what went wrong)."""
     recorder = TruthRecorder()
     try:
-        for built in _built(path, config, recorder):
+        for built in _with_temporal(_built(path, config, recorder), config):
             results.put(("node", built))
         results.put(("truth", recorder))
     except BaseException as error:  # noqa: BLE001 - every failure goes back to the replay
         results.put(("error", _sendable(error)))
     results.close()
     results.join_thread()  # everything queued is written before the process exits
+
+
+def _with_temporal(nodes: Iterator[BuiltNode], config: EngineConfig) -> Iterator[BuiltNode]:
+    """Each node with its temporal edge, measured as the engine would (its own matcher:
+    the matcher's memo holds derived grids, never results)."""
+    matcher = ScanMatcher(config.matcher)
+    previous: Node | None = None
+    for built in nodes:
+        started = time.perf_counter()
+        temporal = (
+            None
+            if previous is None
+            else temporal_measurement(
+                previous, built.node, matcher, config.matcher, config.odometry
+            )
+        )
+        previous = built.node
+        spent_s = built.front_end_s + time.perf_counter() - started
+        yield replace(built, front_end_s=spent_s, temporal=temporal)
 
 
 def _sendable(error: BaseException) -> BaseException:

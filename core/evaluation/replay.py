@@ -105,7 +105,7 @@ def replay(
         header = reader.header
     engine = Engine(header, config)
     for built in tour_nodes(path, config, recorder, fork):
-        engine.add_node(built.node, time.perf_counter() - built.front_end_s)
+        engine.add_node(built.node, time.perf_counter() - built.front_end_s, built.temporal)
         if progress is not None:
             progress(built.fraction_read)
     if progress is not None:

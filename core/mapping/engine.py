@@ -96,9 +96,13 @@ class Engine:
         if last is not None:
             self.add_node(last)
 
-    def add_node(self, node: Node, due: float | None = None) -> None:
+    def add_node(
+        self, node: Node, due: float | None = None, temporal: Constraint | None = None
+    ) -> None:
         """Algorithm 1 for one new node, over all particles; latency counts from ``due``
-        (a ``time.perf_counter()`` reading), else from now."""
+        (a ``time.perf_counter()`` reading), else from now. ``temporal``: the node's edge to
+        the previous one, if already measured (``temporal_measurement``, which depends on
+        the two nodes alone: a replay's worker process measures it)."""
         started = time.perf_counter() if due is None else due
         self.nodes.append(node)
         self._step_memo, self._verified = {}, {}
@@ -108,13 +112,10 @@ class Engine:
             self._start(node, heard)
             self._record(node, started, 0, False)
             return
-        temporal = temporal_measurement(
-            self.nodes[-2],
-            node,
-            self.matcher,
-            self.config.matcher,
-            self.config.odometry,
-        )
+        if temporal is None:
+            temporal = temporal_measurement(
+                self.nodes[-2], node, self.matcher, self.config.matcher, self.config.odometry
+            )
         if self.config.share_particle_work:
             merge_states(self.particles)  # one object per graph state: each updated once
         candidates = []

@@ -19,6 +19,8 @@ from core.evaluation import node_stream
 from core.evaluation.ground_truth import TruthRecorder
 from core.evaluation.node_stream import NodeWorkerError, can_fork, tour_nodes
 from core.evaluation.replay import replay
+from core.mapping.scan_matching import ScanMatcher
+from core.mapping.temporal import temporal_measurement
 from core.tours.io import TourReader, write_tour
 from core.tours.samples import resolve_tour
 
@@ -55,10 +57,25 @@ def test_forked_nodes_and_truth_equal_the_in_process_ones(prefix: Path) -> None:
         assert not a.node.local_map.points_node.flags.writeable  # values stay immutable
         assert np.array_equal(a.node.T_node_scans, b.node.T_node_scans)
         assert a.fraction_read == b.fraction_read and a.front_end_s >= 0.0
-    assert forked[-1].fraction_read == 1.0 and forked[-1].front_end_s == 0.0
+    assert forked[-1].fraction_read == 1.0
     assert any(b.node.utterances for b in forked)
     assert forked_truth.poses == here_truth.poses and len(forked_truth.poses) > 100
     assert forked_truth.times == here_truth.times
+
+
+def test_the_worker_measures_temporal_edges_as_the_engine_does(prefix: Path) -> None:
+    config = EngineConfig(particles=3)
+    (forked, _), (here, _) = _nodes(prefix, True), _nodes(prefix, False)
+    assert forked[0].temporal is None and all(b.temporal is None for b in here)
+    matcher = ScanMatcher(config.matcher)
+    for previous, built in zip(here, forked[1:]):
+        expected = temporal_measurement(
+            previous.node, built.node, matcher, config.matcher, config.odometry
+        )
+        assert built.temporal is not None
+        assert (built.temporal.i, built.temporal.j) == (previous.node.id, built.node.id)
+        assert np.array_equal(built.temporal.T_i_j, expected.T_i_j)
+        assert np.array_equal(built.temporal.covariance, expected.covariance)
 
 
 def test_a_forked_replay_gives_the_in_process_result(prefix: Path) -> None:
