@@ -27,7 +27,9 @@ def format_result(result: ReplayResult) -> str:
         f"{snapshot.topology_groups[0].mass:.2f}"
         if top.nodes
         else "no nodes",
-        "node latency ms: " + ", ".join(f"{k} {v:.1f}" for k, v in result.latency_ms().items()),
+        "node latency ms: "
+        + ", ".join(f"{k} {v:.1f}" for k, v in result.latency_ms().items())
+        + f"; nodes built in {'a worker process' if result.node_worker else 'this process'}",
     ]
     lines += [
         loop_closure_text(value)
@@ -102,6 +104,7 @@ def _replay(args: argparse.Namespace) -> int:
     path = resolve_tour(args.tour)
     config = EngineConfig(particles=args.particles, seed=args.seed)
     config = config.for_mode("baseline" if args.baseline else args.mode)
+    tqdm.monitor_interval = 0  # no monitor thread: the replay may fork its node worker
     with tqdm(
         total=100,
         desc=f"replay {args.tour}",

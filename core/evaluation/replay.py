@@ -28,7 +28,7 @@ from core.evaluation.metrics import (
     semantic_accuracy,
     topology_mass,
 )
-from core.evaluation.node_stream import tour_nodes
+from core.evaluation.node_stream import can_fork, tour_nodes
 from core.evaluation.regions import region_accuracy, region_scores
 from core.mapping.engine import Engine
 from core.mapping.snapshot import Snapshot
@@ -48,6 +48,7 @@ class ReplayResult:
     snapshot: Snapshot
     truth: GroundTruth
     metrics: dict
+    node_worker: bool = False  # whether the nodes were built in a worker process
 
     def latency_ms(self) -> dict[str, float]:
         """Per-node processing time: mean and percentiles (ms)."""
@@ -78,6 +79,7 @@ class ReplayResult:
             "timing": {
                 "node_latency_ms": self.latency_ms(),
                 "nodes": len(self.engine.nodes),
+                "node_worker": self.node_worker,
                 "scan_matches": self.engine.verifier.matches_run,
             },
             "metrics": self.metrics,
@@ -104,7 +106,8 @@ def replay(
     with TourReader(path) as reader:
         header = reader.header
     engine = Engine(header, config)
-    for built in tour_nodes(path, config, recorder, fork):
+    forked = fork and can_fork()
+    for built in tour_nodes(path, config, recorder, forked):
         engine.add_node(built.node, time.perf_counter() - built.front_end_s, built.temporal)
         if progress is not None:
             progress(built.fraction_read)
@@ -113,7 +116,7 @@ def replay(
     snapshot = engine.snapshot()
     truth = recorder.ground_truth(header, engine.nodes, 2 * config.local_map_max_range_m)
     metrics = evaluate(engine, snapshot, truth)
-    return ReplayResult(name or Path(path).name, config, engine, snapshot, truth, metrics)
+    return ReplayResult(name or Path(path).name, config, engine, snapshot, truth, metrics, forked)
 
 
 def evaluate(engine: Engine, snapshot: Snapshot, truth: GroundTruth) -> dict:

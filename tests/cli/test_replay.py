@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import itertools
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -41,6 +43,8 @@ def test_result_text_names_size_closures_and_every_metric(result: ReplayResult) 
     groups = result.snapshot.topology_groups
     assert lines[1] == f"topologies: {len(groups)}, heaviest holds {groups[0].mass:.2f}"
     assert lines[2].startswith("node latency ms: mean ")
+    built = "a worker process" if result.node_worker else "this process"
+    assert lines[2].endswith(f"; nodes built in {built}")
     metrics = result.metrics
     accuracy = ", ".join(f"{k} {v:.3g}" for k, v in metrics["semantic_accuracy"].items())
     regions = metrics["region_accuracy"]
@@ -132,3 +136,12 @@ def test_describe_adds_the_meant_region_and_the_share_there() -> None:
     assert describe(applied).endswith(
         "(region carrie); meant conf32, first reached at node never, 0% of the update there"
     )
+
+
+def test_the_command_builds_nodes_in_a_worker_process(short_tour: Path) -> None:
+    """In a fresh interpreter (no other threads, so it may fork), progress bar and all."""
+    script = "import sys; from app.cli.main import main; sys.exit(main())"
+    command = [sys.executable, "-c", script, "replay", str(short_tour), "--particles", "2"]
+    out = subprocess.run(command, capture_output=True, text=True, check=True, timeout=600)
+    latency = next(line for line in out.stdout.splitlines() if line.startswith("node latency"))
+    assert latency.endswith("; nodes built in a worker process")
