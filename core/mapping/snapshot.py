@@ -76,16 +76,66 @@ class Snapshot:
         return self.particles[self.top_particle]
 
     def to_dict(self) -> dict:
-        """Plain JSON-ready data (tuples become lists)."""
-        return asdict(self)
+        """Plain JSON-ready data (tuples become lists in JSON): ``dataclasses.asdict``'s
+        result, built field by field (asdict's generic copy took 4.1 s at 100 particles)."""
+        return {
+            "node_count": self.node_count,
+            "vocabulary": self.vocabulary,
+            "particles": tuple(_particle_dict(p) for p in self.particles),
+            "top_particle": self.top_particle,
+            "topology_groups": tuple(asdict(group) for group in self.topology_groups),
+        }
+
+
+def _particle_dict(particle: ParticleSnapshot) -> dict:
+    return {
+        "index": particle.index,
+        "weight": particle.weight,
+        "nodes": tuple(
+            {  # the tuples are immutable and shared; the dicts are the caller's own
+                "id": node.id,
+                "t": node.t,
+                "pose": node.pose,
+                "covariance": node.covariance,
+                "labels": dict(node.labels),
+                "label_counts": dict(node.label_counts),
+            }
+            for node in particle.nodes
+        ),
+        "edges": tuple({"i": e.i, "j": e.j, "kind": e.kind} for e in particle.edges),
+        "queued": particle.queued,
+    }
+
+
+_SharedNodes = dict[tuple, tuple[NodeSnapshot, ...]]
+
+
+def _shared_node_snapshots(
+    particle: Particle,
+    times: list[float],
+    vocabulary: tuple[str, ...],
+    with_covariance: bool,
+    shared: _SharedNodes,
+) -> tuple[NodeSnapshot, ...]:
+    """One tuple per pose graph object and label counts: copies of a particle share their
+    graph (``share_particle_work``), and a graph object reads the same poses and
+    marginals for each (a state key would not do: copies' marginal caches may differ)."""
+    evidence = particle.labels.evidence(len(vocabulary))
+    key = (id(particle.pose_graph), particle.labels.alpha0, evidence.shape, evidence.tobytes())
+    if key not in shared:
+        shared[key] = _node_snapshots(particle, times, vocabulary, with_covariance, evidence)
+    return shared[key]
 
 
 def _node_snapshots(
-    particle: Particle, times: list[float], vocabulary: tuple[str, ...], with_covariance: bool
+    particle: Particle,
+    times: list[float],
+    vocabulary: tuple[str, ...],
+    with_covariance: bool,
+    evidence: np.ndarray,
 ) -> tuple[NodeSnapshot, ...]:
     poses = particle.pose_graph.poses()
     distributions = particle.labels.distributions(len(vocabulary))
-    evidence = particle.labels.evidence(len(vocabulary))
     covariances = (
         particle.pose_graph.current_marginals()
         if with_covariance
@@ -114,11 +164,12 @@ def take_snapshot(
 ) -> Snapshot:
     """Freeze the particle set; covariances are every node's marginal now (the cache unchanged)."""
     weights = normalized_weights(np.array([p.log_weight for p in particles]))
+    shared: _SharedNodes = {}
     snapshots = tuple(
         ParticleSnapshot(
             index=i,
             weight=float(weights[i]),
-            nodes=_node_snapshots(p, times, vocabulary, with_covariance),
+            nodes=_shared_node_snapshots(p, times, vocabulary, with_covariance, shared),
             edges=tuple(EdgeSnapshot(e.i, e.j, e.kind) for e in p.edges),
             queued=tuple(str(item) for item in p.queue),
         )
