@@ -12,9 +12,10 @@ node as it finishes, so the engine gets the same values and gives the same resul
 
 Each node comes with the worker's time on the scan that finished it, which counts in that
 node's latency as it does in ``Engine.feed``, and with the fraction of the file read by then.
-Where forking is unsafe or impossible (no ``fork`` start method; a daemonic process, such as
-a process pool's worker, which may not have children; other Python threads running, which a
-fork would copy mid-step) ``tour_nodes`` builds in this process: the same nodes, one core.
+Where forking is unsafe or impossible (not Linux, whose fork the others' system libraries
+do not survive; no ``fork`` start method; a daemonic process, such as a process pool's
+worker, which may not have children; other Python threads running, which a fork would copy
+mid-step) ``tour_nodes`` builds in this process: the same nodes, on one core.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from __future__ import annotations
 import multiprocessing
 import pickle
 import queue
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -59,7 +61,8 @@ class NodeWorkerError(SemanticMapsError):
 def can_fork() -> bool:
     """Whether a worker process may be forked from here (see the module docstring)."""
     return (
-        "fork" in multiprocessing.get_all_start_methods()
+        sys.platform.startswith("linux")  # macOS's system libraries are not fork-safe
+        and "fork" in multiprocessing.get_all_start_methods()
         and not multiprocessing.current_process().daemon
         and threading.active_count() == 1
     )
