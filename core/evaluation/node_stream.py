@@ -12,8 +12,8 @@ node as it finishes, so the engine gets the same values and gives the same resul
 
 Each node comes with the worker's time on the scan that finished it, which counts in that
 node's latency as it does in ``Engine.feed``, and with the fraction of the file read by then.
-Where forking is unsafe or impossible (not Linux, whose fork the others' system libraries
-do not survive; no ``fork`` start method; a daemonic process, such as a process pool's
+Where forking is unsafe or impossible (not Linux: macOS's system libraries are not
+fork-safe; no ``fork`` start method; a daemonic process, such as a process pool's
 worker, which may not have children; other Python threads running, which a fork would copy
 mid-step) ``tour_nodes`` builds in this process: the same nodes, on one core.
 """
