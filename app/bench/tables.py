@@ -48,7 +48,10 @@ def speed_section(tours: dict) -> list[str]:
     return [
         "## Replay speed",
         "",
-        f"Replay speed = tour duration / replay wall time; target ≥ {SPEED_TARGET:.0f}×.",
+        f"Replay speed = tour duration / replay wall time; target ≥ {SPEED_TARGET:.0f}×. "
+        "Each job replays in one process, its nodes built in-process, while the other jobs "
+        "run beside it; `semantic-maps replay` and `python -m tests.benchmarks.speed` build "
+        "them in a worker process beside the particles (two cores for one replay).",
         "",
         *table(["tour", "mode", "tour s", "wall s", "speed ×", "≥ target"], rows),
         "",
