@@ -10,8 +10,10 @@ import os
 import threading
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
+from threadpoolctl import threadpool_info
 
 from core.config import EngineConfig
 from core.errors import TourFormatError
@@ -120,6 +122,18 @@ def test_a_consumer_that_stops_early_leaves_no_worker(prefix: Path) -> None:
     assert multiprocessing.active_children()
     nodes.close()
     assert not multiprocessing.active_children()
+
+
+def test_while_nodes_stream_in_blas_and_opencv_keep_one_thread(prefix: Path) -> None:
+    def blas_threads() -> set[int]:
+        return {pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"}
+
+    before, opencv_before = blas_threads(), cv2.getNumThreads()
+    nodes = tour_nodes(prefix, EngineConfig(particles=2), TruthRecorder(), fork=True)
+    next(nodes)
+    assert blas_threads() == {1} and cv2.getNumThreads() == 1  # the worker has the other core
+    list(nodes)
+    assert blas_threads() == before and cv2.getNumThreads() == opencv_before
 
 
 def test_with_other_threads_running_the_nodes_are_built_here(prefix: Path) -> None:
