@@ -1,7 +1,8 @@
 """compose, inverse and between on Python floats (``core.se2_kernels``) are the numpy
 expressions they replace, bit for bit: each rotated coordinate is one correctly rounded fused
 multiply-add (checked against exact rational arithmetic), which is what this machine's
-OpenBLAS gemv computes for ``rotation(theta) @ xy``; signed zeros included."""
+OpenBLAS gemv computes for ``rotation(theta) @ xy`` (where it fuses: kernels differ by
+CPU); signed zeros included."""
 
 from __future__ import annotations
 
@@ -56,21 +57,31 @@ def test_inverse_and_between_round_each_coordinate_once(a: tuple, b: tuple) -> N
     assert same(between(a, b), compose(inverse(a), b).tolist())
 
 
-def _blas_fuses() -> bool:
-    """Whether numpy's 2x2 gemv fuses here (a case where fused and plain sums differ)."""
+def _blas_fuses(transposed: bool) -> bool:
+    """Whether numpy's 2x2 gemv (``rotation.T @ xy`` when ``transposed``) fuses here, in a
+    case where fused and plain sums differ: OpenBLAS's kernels differ by CPU (on an AMD
+    EPYC the plain gemv fuses and the transposed one does not)."""
     theta, xy = 0.1, np.array([1.0 / 3.0, 2.0 / 7.0])
     c, s = math.cos(theta), math.sin(theta)
-    return (
-        float((rotation(theta) @ xy)[0]) == fused(c, xy[0], (-s) * xy[1]) != c * xy[0] - s * xy[1]
-    )
+    if transposed:
+        got = float((rotation(theta).T @ xy)[0])
+        return got == fused(c, xy[0], s * xy[1]) != c * xy[0] + s * xy[1]
+    got = float((rotation(theta) @ xy)[0])
+    return got == fused(c, xy[0], (-s) * xy[1]) != c * xy[0] - s * xy[1]
 
 
-@pytest.mark.skipif(not _blas_fuses(), reason="this machine's BLAS does not fuse the gemv")
+@pytest.mark.skipif(not _blas_fuses(False), reason="this machine's BLAS does not fuse the gemv")
 @given(poses, poses)
-def test_the_same_floats_as_the_numpy_expressions(a: tuple, b: tuple) -> None:
+def test_compose_is_the_numpy_expression_where_blas_fuses(a: tuple, b: tuple) -> None:
     a_b, b_c = as_pose(a), as_pose(b)
     xy = a_b[:2] + rotation(a_b[2]) @ b_c[:2]
     assert same(compose(a, b), [xy[0], xy[1], wrap_angle(a_b[2] + b_c[2])])
+
+
+@pytest.mark.skipif(not _blas_fuses(True), reason="this machine's BLAS does not fuse gemv_t")
+@given(poses)
+def test_inverse_is_the_numpy_expression_where_blas_fuses(a: tuple) -> None:
+    a_b = as_pose(a)
     back = -(rotation(a_b[2]).T @ a_b[:2])
     assert same(inverse(a), [back[0], back[1], wrap_angle(-a_b[2])])
 
