@@ -13,7 +13,7 @@ from typing import TypeGuard, overload
 
 import numpy as np
 
-from core.se2_kernels import compose_xy, inverse_xy
+from core.se2_kernels import compose_xy, inverse_xy, transform_xy
 from core.se2_poses import between_pose, compose_pose
 
 PoseLike = Sequence[float] | np.ndarray
@@ -114,4 +114,6 @@ def transform_points(points_b: np.ndarray, T_a_b: PoseLike) -> np.ndarray:
     """Points (n, 2) in frame b mapped into frame a, shape (n, 2)."""
     x, y, theta = _parts(T_a_b)
     points = np.asarray(points_b, dtype=np.float64).reshape(-1, 2)
+    if points.flags.c_contiguous:  # one compiled pass, numpy's floats (``se2_kernels``)
+        return transform_xy(points, x, y, float(np.cos(theta)), float(np.sin(theta)))
     return points @ rotation(theta).T + np.array([x, y])

@@ -19,11 +19,14 @@ import math
 from collections.abc import Callable
 
 import numba
+import numpy as np
 from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
 _XY = "UniTuple(float64, 2)"
+_POINTS = types.Array(types.float64, 2, "C")
+_FROZEN_POINTS = types.Array(types.float64, 2, "C", readonly=True)  # frozen views
 
 
 @intrinsic
@@ -58,3 +61,27 @@ def inverse_xy(x: float, y: float, theta: float) -> tuple[float, float]:
     """The position of inverse(a): -(rotation(theta).T @ (x, y))."""
     c, s = math.cos(theta), math.sin(theta)
     return -fma(s, y, c * x + 0.0), -fma(c, y, (-s) * x + 0.0)
+
+
+@numba.njit(
+    [_POINTS(points, *(types.float64,) * 4) for points in (_POINTS, _FROZEN_POINTS)],
+    cache=True,
+    nogil=True,
+)
+def transform_xy(points: np.ndarray, x: float, y: float, c: float, s: float) -> np.ndarray:
+    """``points @ R.T + (x, y)`` for C-contiguous points (n, 2), R = [[c, -s], [s, c]].
+
+    numpy's matmul is OpenBLAS's: gemm rounds each entry as fma(p1, R.T[1, j], p0 *
+    R.T[0, j]) from 0.0, a single row (gemv) as fma(p0, R.T[0, j], p1 * R.T[1, j]); the
+    translation is a second rounding, as numpy's add."""
+    out = np.empty((points.shape[0], 2))
+    if points.shape[0] == 1:
+        p0, p1 = points[0, 0], points[0, 1]
+        out[0, 0] = fma(p0, c, p1 * -s + 0.0) + x
+        out[0, 1] = fma(p0, s, p1 * c + 0.0) + y
+        return out
+    for i in range(points.shape[0]):
+        p0, p1 = points[i, 0], points[i, 1]
+        out[i, 0] = fma(p1, -s, p0 * c + 0.0) + x
+        out[i, 1] = fma(p1, c, p0 * s + 0.0) + y
+    return out

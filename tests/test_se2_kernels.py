@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from core.se2 import as_pose, between, compose, inverse, rotation, wrap_angle
+from core.se2 import as_pose, between, compose, inverse, rotation, transform_points, wrap_angle
 
 ZEROS_AND_EDGES = [0.0, -0.0, math.pi, -math.pi, math.nextafter(-math.pi, -4.0), 1e-300]
 value = st.one_of(
@@ -82,3 +82,51 @@ def test_a_pose_of_any_sequence_or_dtype_reads_as_the_float64_array() -> None:
     for bad in ([1.0, 2.0], [math.nan, 0.0, 0.0], [0.0, math.inf, 0.0], np.zeros((2, 3))):
         with pytest.raises(ValueError):
             between(bad, reference)
+
+
+points_rows = st.lists(st.tuples(value, value), min_size=0, max_size=40)
+
+
+def _numpy_transform(points: np.ndarray, pose: tuple) -> np.ndarray:
+    """``transform_points``'s numpy expression, which the compiled pass replaces."""
+    x, y, theta = as_pose(pose).tolist()
+    return points @ rotation(theta).T + np.array([x, y])
+
+
+@given(points_rows, poses)
+def test_transform_points_rounds_each_coordinate_as_fused_then_translated(
+    rows: list, pose: tuple
+) -> None:
+    points = np.array(rows, dtype=np.float64).reshape(-1, 2)
+    x, y, theta = as_pose(pose).tolist()
+    c, s = math.cos(theta), math.sin(theta)
+    one = len(rows) == 1  # a single row is numpy's gemv, more rows its gemm
+    expected = [
+        [
+            (fused(p0, c, p1 * -s + 0.0) if one else fused(p1, -s, p0 * c + 0.0)) + x,
+            (fused(p0, s, p1 * c + 0.0) if one else fused(p1, c, p0 * s + 0.0)) + y,
+        ]
+        for p0, p1 in points.tolist()
+    ]
+    assert same(transform_points(points, pose), expected or np.zeros((0, 2)).tolist())
+
+
+@pytest.mark.skipif(not _blas_fuses(), reason="this machine's BLAS does not fuse the gemv")
+@given(points_rows, poses)
+def test_transform_points_gives_the_numpy_expressions_floats(rows: list, pose: tuple) -> None:
+    points = np.array(rows, dtype=np.float64).reshape(-1, 2)
+    moved = transform_points(points, pose)
+    assert moved.shape == points.shape
+    assert moved.tobytes() == _numpy_transform(points, pose).tobytes()
+
+
+def test_transform_points_of_any_layout_or_dtype_is_the_numpy_expressions() -> None:
+    rng = np.random.default_rng(3)
+    pose = (0.5, -1.25, 2.0)
+    wide = rng.normal(size=(300, 4)) * 30.0
+    frozen = wide[:, :2].copy()
+    frozen.flags.writeable = False  # the node builder's frozen views
+    for points in (wide[:, 1:3], wide[::3, :2], frozen, frozen.astype(np.float32), wide[:1, :2]):
+        expected = _numpy_transform(np.asarray(points, dtype=np.float64).reshape(-1, 2), pose)
+        assert transform_points(points, pose).tobytes() == expected.tobytes()
+    assert transform_points([1.0, 2.0], pose).shape == (1, 2)
