@@ -10,11 +10,19 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
+from numba import types
 
 from core.config import OdometryModel
 from core.mapping.gaussian_kernels import rotated_covariance
-from core.se2 import PoseLike, as_pose, inverse
+from core.se2 import PoseLike, as_pose, inverse, wrap_angle
+from core.se2_kernels import fma, inverse_xy
+
+# an explicit signature: compiled (or loaded from the cache beside this module) at import;
+# a read-only array type takes writable covariances too (the matcher hands out read-only ones)
+_MATRIX = types.Array(types.float64, 2, "A", readonly=True)
+_MOVED = types.float64[:, ::1](_MATRIX, *(types.float64,) * 4, _MATRIX)
 
 
 def to_reference(covariance: np.ndarray, theta: float) -> np.ndarray:
@@ -45,6 +53,39 @@ def adjoint(T: PoseLike) -> np.ndarray:
 
 
 def chained(covariance_ab: np.ndarray, T_b_c: PoseLike, covariance_bc: np.ndarray) -> np.ndarray:
-    """Tangent covariance of T_a_c = T_a_b * T_b_c from independent tangent covariances."""
-    moved = adjoint(inverse(T_b_c))
-    return moved @ covariance_ab @ moved.T + covariance_bc
+    """Tangent covariance of T_a_c = T_a_b * T_b_c from independent tangent covariances:
+    ``M @ covariance_ab @ M.T + covariance_bc``, M = adjoint(inverse(T_b_c)). The front end
+    chains every matched scan; one compiled pass (``_moved``) instead of a dozen numpy calls
+    on 3x3 arrays, the same floats."""
+    x, y, theta = as_pose(T_b_c).tolist()
+    ix, iy = inverse_xy(x, y, theta)
+    ab = np.asarray(covariance_ab, dtype=np.float64)
+    bc = np.asarray(covariance_bc, dtype=np.float64)
+    if not (ab.shape == bc.shape == (3, 3) and math.isfinite(ix) and math.isfinite(iy)):
+        moved = adjoint(inverse(T_b_c))  # numpy's path: it raises or broadcasts as before
+        return moved @ covariance_ab @ moved.T + covariance_bc
+    back = wrap_angle(wrap_angle(-theta))  # inverse's angle, wrapped again by adjoint's read
+    return _moved(ab, ix, iy, math.cos(back), math.sin(back), bc)
+
+
+@numba.njit(_MOVED, cache=True, nogil=True)
+def _moved(ab: np.ndarray, x: float, y: float, c: float, s: float, bc: np.ndarray) -> np.ndarray:
+    """``M @ ab @ M.T + bc`` for M = [[c, -s, y], [s, c, -x], [0, 0, 1]]: each product entry
+    a chain of fused multiply-adds from 0.0 over k = 0, 1, 2, as OpenBLAS's 3x3 gemm rounds
+    it (``gaussian_kernels``), then numpy's add."""
+    moved = np.array([[c, -s, y], [s, c, -x], [0.0, 0.0, 1.0]])
+    left = np.empty((3, 3))
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc = fma(moved[i, k], ab[k, j], acc)
+            left[i, j] = acc
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc = fma(left[i, k], moved[j, k], acc)
+            out[i, j] = acc + bc[i, j]
+    return out
