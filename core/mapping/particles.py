@@ -76,7 +76,8 @@ class Particle:
         """Mask (count,) of the nodes 0..count-1 that have no edge to ``node``."""
         mask = np.ones(count, dtype=bool)
         neighbours = [j for j in self._adjacent.get(node, ()) if j < count]
-        mask[neighbours] = False
+        if neighbours:  # a new node's only edge is to its predecessor, beyond ``count``
+            mask[neighbours] = False
         return mask
 
     def copy(self, share_pose_graph: bool = False) -> Particle:

@@ -123,3 +123,11 @@ def test_graphs_in_one_state_merge_into_one_object() -> None:
     particles[2].pose_graph.add_constraints([edge])
     assert 2 in writers and particles[2].pose_graph is not particles[0].pose_graph
     assert particles[0].pose_graph.state_key != particles[2].pose_graph.state_key
+
+
+def test_unconnected_masks_only_neighbours_below_the_count() -> None:
+    particle = make_particle()  # edges (0, 1), (1, 2)
+    assert particle.unconnected(2, 1).tolist() == [True]  # its neighbour 1 is not counted
+    assert particle.unconnected(2, 2).tolist() == [True, False]
+    assert particle.unconnected(7, 3).tolist() == [True, True, True]  # no edges at all
+    assert particle.unconnected(1, 0).tolist() == []
