@@ -1,4 +1,4 @@
-"""The scalar arithmetic of ``core.se2``'s compose and inverse, compiled (numba).
+"""The arithmetic of ``core.se2``'s compose, inverse and transform_points, compiled (numba).
 
 A pose's planar rotation is two products summed per coordinate. The numpy path this
 replaces (``rotation(theta) @ xy``, a BLAS gemv) rounds each of those sums as one fused
