@@ -122,7 +122,24 @@ def test_transform_points_rounds_each_coordinate_as_fused_then_translated(
     assert same(transform_points(points, pose), expected or np.zeros((0, 2)).tolist())
 
 
-@pytest.mark.skipif(not _blas_fuses(), reason="this machine's BLAS does not fuse the gemv")
+def _transform_fuses() -> bool:
+    """Whether numpy's ``points @ rotation.T`` rounds here as the compiled pass does, for
+    several rows (gemm) and for one (gemv), on rows where fused and plain sums differ."""
+    theta = 0.1
+    c, s = math.cos(theta), math.sin(theta)
+    rows = np.random.default_rng(0).normal(size=(64, 2)).tolist()
+    many = (np.array(rows) @ rotation(theta).T)[:, 0].tolist()
+    one = [float((np.array([row]) @ rotation(theta).T)[0, 0]) for row in rows]
+    gemm = [fused(p1, -s, p0 * c + 0.0) for p0, p1 in rows]
+    gemv = [fused(p0, c, p1 * -s + 0.0) for p0, p1 in rows]
+    plain = [p0 * c + p1 * -s for p0, p1 in rows]
+    return many == gemm != plain and one == gemv != plain
+
+
+NOT_FUSED = "this machine's BLAS rounds points @ rotation.T otherwise"
+
+
+@pytest.mark.skipif(not _transform_fuses(), reason=NOT_FUSED)
 @given(points_rows, poses)
 def test_transform_points_gives_the_numpy_expressions_floats(rows: list, pose: tuple) -> None:
     points = np.array(rows, dtype=np.float64).reshape(-1, 2)
@@ -131,6 +148,7 @@ def test_transform_points_gives_the_numpy_expressions_floats(rows: list, pose: t
     assert moved.tobytes() == _numpy_transform(points, pose).tobytes()
 
 
+@pytest.mark.skipif(not _transform_fuses(), reason=NOT_FUSED)
 def test_transform_points_of_any_layout_or_dtype_is_the_numpy_expressions() -> None:
     rng = np.random.default_rng(3)
     pose = (0.5, -1.25, 2.0)
