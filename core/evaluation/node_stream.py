@@ -27,12 +27,8 @@ import sys
 import threading
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
-
-import cv2
-from threadpoolctl import threadpool_limits
 
 from core.config import EngineConfig
 from core.errors import SemanticMapsError
@@ -41,6 +37,7 @@ from core.mapping.nodes import Node, node_builder
 from core.mapping.pose_graph import Constraint
 from core.mapping.scan_matching import ScanMatcher
 from core.mapping.temporal import temporal_measurement
+from core.threads import one_thread_each
 from core.tours.io import TourReader
 
 _POLL_S = 0.5  # how often a waiting replay checks that its worker is still alive
@@ -98,28 +95,13 @@ def _built(path: str | Path, config: EngineConfig, recorder: TruthRecorder) -> I
             yield BuiltNode(last, 0.0, 1.0)
 
 
-@contextmanager
-def _one_thread_each() -> Iterator[None]:
-    """BLAS and OpenCV on one thread while it lasts: the replay's two processes take a
-    core each, and a library's second thread would only contend with the other process
-    (OpenBLAS's idle threads spin). The same floats (the 11 sample tours' hashes are
-    those of two threads)."""
-    threads = cv2.getNumThreads()
-    cv2.setNumThreads(1)
-    try:
-        with threadpool_limits(limits=1, user_api="blas"):
-            yield
-    finally:
-        cv2.setNumThreads(threads)
-
-
 def _forked(path: str | Path, config: EngineConfig, recorder: TruthRecorder) -> Iterator[BuiltNode]:
     context = multiprocessing.get_context("fork")
     results: multiprocessing.Queue = context.Queue()
     worker = context.Process(target=_work, args=(path, config, results), daemon=True)
     worker.start()
     try:
-        with _one_thread_each():  # here, while the caller maps the nodes taken
+        with one_thread_each():  # here, while the caller maps the nodes taken
             yield from _received(results, worker, recorder)
     finally:
         if worker.is_alive():  # the replay stopped early (an error, or a consumer that quit)
@@ -159,7 +141,7 @@ def _work(path: str | Path, config: EngineConfig, results: multiprocessing.Queue
     """The worker: every node, then ("truth", recorder); or ("error", what went wrong)."""
     recorder = TruthRecorder()
     try:
-        with _one_thread_each():
+        with one_thread_each():
             for built in _with_temporal(_built(path, config, recorder), config):
                 results.put(("node", built))
         results.put(("truth", recorder))

@@ -45,6 +45,7 @@ from core.mapping.scan_matching import ScanMatcher
 from core.mapping.snapshot import Snapshot, take_snapshot
 from core.mapping.stepping import distinct, edge_key, one_per_pair, plan_priors, plan_weights
 from core.mapping.temporal import temporal_measurement
+from core.threads import single_threaded_blas
 from core.tours.format import Message, TourHeader, UtteranceMessage
 
 
@@ -60,6 +61,7 @@ class Engine:
     """A Rao-Blackwellized particle filter over semantic graphs (one tour session)."""
 
     def __init__(self, header: TourHeader, config: EngineConfig) -> None:
+        single_threaded_blas()  # results that do not depend on the core count
         self.config = config
         self.builder = node_builder(header, config)
         self.spacing_m = self.builder.spacing_m

@@ -124,16 +124,16 @@ def test_a_consumer_that_stops_early_leaves_no_worker(prefix: Path) -> None:
     assert not multiprocessing.active_children()
 
 
-def test_while_nodes_stream_in_blas_and_opencv_keep_one_thread(prefix: Path) -> None:
+def test_while_nodes_stream_in_opencv_keeps_one_thread_and_blas_one_always(prefix: Path) -> None:
     def blas_threads() -> set[int]:
         return {pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"}
 
-    before, opencv_before = blas_threads(), cv2.getNumThreads()
+    opencv_before = cv2.getNumThreads()
     nodes = tour_nodes(prefix, EngineConfig(particles=2), TruthRecorder(), fork=True)
     next(nodes)
     assert blas_threads() == {1} and cv2.getNumThreads() == 1  # the worker has the other core
     list(nodes)
-    assert blas_threads() == before and cv2.getNumThreads() == opencv_before
+    assert blas_threads() == {1} and cv2.getNumThreads() == opencv_before
 
 
 def test_with_other_threads_running_the_nodes_are_built_here(prefix: Path) -> None:
