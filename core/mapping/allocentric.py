@@ -242,7 +242,7 @@ class AllocentricGrounder:
         graph, copies = via_frontier(graph, unreached)
         p_landmark = np.concatenate([p_landmark, np.zeros(len(copies))])
         if settling is not None:  # surely not settling here? its few nodes scored (settle_bound)
-            bound = Settling(self.threshold, settling - SETTLE_NODES + 1, n, bool(named.any()))
+            bound = Settling(self.threshold, settling - SETTLE_NODES + 1, n, named)
             args = (relation, graph, (said, float(poses[said, 2])), p_landmark, copies, left)
             if surely_unsettled(self.model, *args, (unlike, p_label), bound):
                 return None

@@ -14,7 +14,9 @@ The bounds follow the grounder's arithmetic: score v = likelihood × ``unlike``;
 factor p(label) / reference, the reference the largest p(label) among the nodes with
 v ≥ ``MIN_DELTA`` and the frontier's; then the rule of a named instance, which only clears
 nodes other than the best one and the frontier (so the best and the frontier's score stand;
-the newest nodes' may not, and are bounded only when no node heard the figure's label).
+the newest nodes' may not). A newest node counts against settling only where it surely
+stands: no node heard the figure's label, or the rule keeps it whichever node may be the
+best (``_surely_kept``: each node whose upper bound reaches the largest lower bound).
 """
 
 from __future__ import annotations
@@ -32,9 +34,10 @@ from core.language.grounding_graph import (
     GroundingGraph,
     shortest_path_forest,
     shortest_path_tree,
+    within,
 )
 from core.mapping.descriptions import MIN_DELTA, RELATIVE_FLOOR
-from core.mapping.figure_places import with_frontier
+from core.mapping.figure_places import NAMED_PLACE_M, with_frontier
 
 SLACK = 1e-9  # on each approximate likelihood in [0, 1]; rounding differences are ~1e-15
 RELATIVE_SLACK = 1e-12  # on the product and quotient that make a score (a few roundings)
@@ -43,12 +46,12 @@ RELATIVE_SLACK = 1e-12  # on the product and quotient that make a score (a few r
 class Settling(NamedTuple):
     """What the settling test needs besides the scores: the threshold, the first of the
     newest ``SETTLE_NODES`` nodes, the map's node count n (the frontier is node n) and
-    whether any node heard the figure's label (the named-instance rule may apply)."""
+    the nodes (n + 1,) bool that heard the figure's label (the named-instance rule)."""
 
     threshold: float
     newest: int
     n: int
-    named: bool
+    named: np.ndarray
 
 
 def surely_unsettled(
@@ -86,8 +89,39 @@ def surely_unsettled(
     best = upper[mapped].max(initial=0.0)
     if best < threshold or lower[~mapped].max(initial=0.0) > best:  # ~mapped: the frontier
         return True
-    newest_low = lower[mapped & (nodes >= newest)].max(initial=0.0)
-    return bool(not named and newest_low >= RELATIVE_FLOOR * best)
+    newest_nodes = mapped & (nodes >= newest)
+    if lower[newest_nodes].max(initial=0.0) < RELATIVE_FLOOR * best:
+        return False
+    if named.any():  # the named-instance rule may clear them: only those surely kept
+        xy = graph.xy_m[: n + 1]
+        newest_nodes &= _surely_kept(xy, named, nodes, (lower, upper), mapped)
+    return bool(lower[newest_nodes].max(initial=0.0) >= RELATIVE_FLOOR * best)
+
+
+def _surely_kept(
+    xy: np.ndarray,
+    named: np.ndarray,
+    nodes: np.ndarray,
+    bounds: tuple[np.ndarray, np.ndarray],
+    mapped: np.ndarray,
+) -> np.ndarray:
+    """Which of ``nodes`` (len(nodes),) bool the named-instance rule surely keeps: those
+    within ``NAMED_PLACE_M`` of an instance (a node of ``named (n + 1,)`` that near the
+    best), for every node that may be the best (its upper bound at least the largest lower
+    bound: the best's score is at least every lower bound); ``xy (n + 1, 2)`` the map's
+    nodes and the frontier, ``bounds`` the scores' (lower, upper) of ``nodes``."""
+    lower, upper = bounds
+    top = lower[mapped].max(initial=0.0)
+    if top <= 0.0:  # the best may be a node the rules left out (all scores 0)
+        return np.zeros(len(nodes), dtype=bool)
+    kept = np.ones(len(nodes), dtype=bool)
+    for node in nodes[mapped & (upper >= top)]:
+        best = np.zeros(len(xy), dtype=bool)
+        best[node] = True
+        instance = named & within(xy, best, NAMED_PLACE_M)
+        if instance.any():
+            kept &= within(xy, instance, NAMED_PLACE_M)[nodes]
+    return kept
 
 
 def _likelihoods(

@@ -8,12 +8,14 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import core.mapping.settle_bound as settle_bound
 from core.language.grounding import load_default
-from core.language.grounding_graph import GroundingGraph
+from core.language.grounding_graph import GroundingGraph, within
 from core.mapping.allocentric import AllocentricGrounder, QueuedDescription, _Fit
-from core.mapping.figure_places import fold_copies, via_frontier, with_frontier
+from core.mapping.figure_places import NAMED_PLACE_M, fold_copies, via_frontier, with_frontier
 from core.mapping.labels import Vocabulary
 from core.mapping.particles import Particle
 from tests.mapping.test_allocentric_retry import tour
@@ -111,3 +113,48 @@ def test_a_fresh_process_has_the_bound_compiled_before_the_first_node() -> None:
     run = json.loads(out.stdout.strip().splitlines()[-1])
     assert run["stopped"] > 0  # the bound decided retries of a real tour
     assert run["warmed"] and run["after"] == run["warmed"]  # and compiled nothing then
+
+
+def test_early_stops_where_the_figure_was_named_are_retries_that_would_not_settle(
+    monkeypatch,  # type: ignore[no-untyped-def]
+) -> None:
+    """The named-instance rule (``_surely_kept``) lets the bound stop retries of a description
+    whose figure some node heard; each stop is checked against scoring in full (``Checked``)."""
+    bound, named_stops = settle_bound.surely_unsettled, []
+
+    def counted(*args, **kwargs):  # type: ignore[no-untyped-def]
+        unsettled = bound(*args, **kwargs)
+        settling = args[-1]
+        named_stops.append(unsettled and bool(settling.named.any()))
+        return unsettled
+
+    monkeypatch.setattr("core.mapping.allocentric.surely_unsettled", counted)
+    vocabulary = Vocabulary()
+    _, applied = tour(Checked(load_default(), vocabulary), vocabulary)
+    assert applied and any(named_stops)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(3, 14))
+def test_a_node_surely_kept_is_kept_whichever_scores_lie_within_the_bounds(
+    seed: int, count: int
+) -> None:
+    """``_surely_kept``: for scores drawn between the bounds, the grounder's rule (the best
+    node's instance: named nodes within ``NAMED_PLACE_M`` of it; kept: nodes within that of
+    one) keeps every node said to be surely kept."""
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform(0.0, 8.0, size=(count + 1, 2))  # the last one the frontier
+    named = np.append(rng.random(count) < 0.3, False)
+    nodes = np.flatnonzero(rng.random(count + 1) < 0.7)
+    mapped = nodes < count
+    lower = rng.random(len(nodes)) * (rng.random(len(nodes)) < 0.8)
+    upper = lower + rng.random(len(nodes)) * 0.3
+    kept = settle_bound._surely_kept(xy, named, nodes, (lower, upper), mapped)
+    for _ in range(20):
+        scores = np.zeros(count + 1)
+        scores[nodes] = lower + rng.random(len(nodes)) * (upper - lower)
+        best = np.zeros(count + 1, dtype=bool)
+        best[np.argmax(scores[:count])] = True
+        instance = named & within(xy, best, NAMED_PLACE_M)
+        rule = within(xy, instance, NAMED_PLACE_M) if instance.any() else np.ones(count + 1, bool)
+        assert not np.any(kept & ~rule[nodes])
