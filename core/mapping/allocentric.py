@@ -38,11 +38,12 @@ A description names a figure by its relation to a landmark. For one particle:
   lies in the figure's place (``place_posterior``: one place, one unit of belief shared with
   the frontier): a description that fits a whole hallway writes a place's worth over it.
 
-Results are cached by graph state (``state_key``), edges, the label columns used, each
-node's total evidence and the labels heard: particles that share them share the work. A
-retry scores only what could settle: not one said fewer than ``SETTLE_NODES`` ago, nor one
-whose robot still stands where it was said, nor one whose every node the rules above rule
-out, nor one whose few nodes left surely do not settle it (``settle_bound``).
+Results are cached by graph state (``state_key``), edges, every node's evidence (all of it:
+the figure prior's denominator Σα sums every column, so equal totals are not equal floats)
+and the labels heard: particles that share them share the work. A retry scores only what
+could settle: not one said fewer than ``SETTLE_NODES`` ago, nor one whose robot still
+stands where it was said, nor one whose every node the rules above rule out, nor one whose
+few nodes left surely do not settle it (``settle_bound``).
 """
 
 from __future__ import annotations
@@ -161,22 +162,20 @@ class AllocentricGrounder:
         ``SETTLE_NODES`` nodes before it (``_settled``), or as ``_ground`` finds."""
         if settling is not None and settling - description.robot_node < SETTLE_NODES:
             return None
-        size = len(self.vocabulary)
-        words = (description.clause.landmark or "", description.clause.figure)
-        columns = [k for k in map(self.vocabulary.find, words) if k is not None]
-        evidence = particle.labels.evidence(size)
-        key = (  # the figure prior p(label) = α_label / Σα: the columns used and the totals
+        evidence = particle.labels.evidence(len(self.vocabulary))
+        key = (
             description,
             particle.pose_graph.state_key,  # equal keys: the same poses, to the last bit
-            evidence[:, columns].tobytes(),
-            evidence.sum(axis=1).tobytes(),
+            evidence.tobytes(),  # all of it: Σα, p(label)'s denominator, sums every column
             particle.labels.direct_labels(),
             particle.edge_pairs(),  # in order: the order of the grounding graph's edges
             settling,
         )
-        if key not in self._cache:
-            self._cache[key] = self._ground(particle, description, evidence, settling)
-        return self._cache[key]
+        try:  # one look-up on a hit: hashing the key walks every edge and node
+            return self._cache[key]
+        except KeyError:
+            fit = self._cache[key] = self._ground(particle, description, evidence, settling)
+            return fit
 
     def _ground(
         self,

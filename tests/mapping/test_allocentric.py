@@ -145,6 +145,23 @@ def test_equal_particles_share_the_grounding_work() -> None:
     assert a[10] > 0.2 and np.all(a[:8] == 0)
 
 
+def test_particles_whose_evidence_differs_anywhere_do_not_share_the_work() -> None:
+    """Equal columns of the description's labels and equal totals are not enough: Σα sums
+    every column, and the same total from other parts need not be the same float."""
+    vocabulary = Vocabulary()
+    grounder = AllocentricGrounder(load_default(), vocabulary)
+    first = corridor_then_room(vocabulary, "The gym is down the hall")
+    second, third = first.copy(), first.copy()
+    kitchen, office = vocabulary.index("kitchen"), vocabulary.index("office")
+    for particle, label in ((second, kitchen), (third, office)):  # the same totals, row 5
+        particle.labels.observe(5, label, 0.5, direct=False)
+    for particle in (first, second, third):
+        fit = grounder._fit(particle, particle.queue[0])
+        assert fit is not None and fit.likelihoods[10] > 0.2
+    assert len(grounder._cache) == 3
+    assert grounder._fit(third.copy(), third.queue[0]) is grounder._fit(third, third.queue[0])
+
+
 def test_baseline_drops_allocentric_language() -> None:
     particle = corridor_particle(3)
     particle.queue.append(describe("The gym is down the hall", node=1))
