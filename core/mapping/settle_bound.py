@@ -93,7 +93,7 @@ def surely_unsettled(
     if lower[newest_nodes].max(initial=0.0) < RELATIVE_FLOOR * best:
         return False
     if named.any():  # the named-instance rule may clear them: only those surely kept
-        xy = graph.xy_m[: n + 1]
+        xy = np.array(graph.xy_m[: n + 1])  # writable: the kernels' warmed signature
         newest_nodes &= _surely_kept(xy, named, nodes, (lower, upper), mapped)
     return bool(lower[newest_nodes].max(initial=0.0) >= RELATIVE_FLOOR * best)
 
