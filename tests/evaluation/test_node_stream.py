@@ -26,7 +26,14 @@ from core.mapping.temporal import temporal_measurement
 from core.tours.io import TourReader, write_tour
 from core.tours.samples import resolve_tour
 
-pytestmark = pytest.mark.skipif(not can_fork(), reason="needs a process that may fork")
+
+@pytest.fixture(autouse=True)
+def may_fork(request: pytest.FixtureRequest) -> None:
+    """Forking needs this process without other threads: checked when each test runs (an
+    earlier test's thread would turn the worker off), naming the threads."""
+    if request.node.name.startswith("test_with_other_threads") or can_fork():
+        return
+    pytest.skip(f"this process may not fork now: threads {threading.enumerate()}")
 
 
 @pytest.fixture(scope="module")
