@@ -76,8 +76,8 @@ def _sorted_score(
     bases, n_in, edge_rc, n_edge = sorted_points
     n_rows, n_cols = grid.shape
     offset, total = dr * n_cols + dc, 0
-    for p in range(n_in[a]):
-        total += flat[bases[a, p] + offset]
+    for p in range(n_in[a]):  # an unsigned index (never negative): no wraparound arithmetic
+        total += flat[np.uint64(bases[a, p] + offset)]
     for p in range(n_edge[a]):
         r, c = edge_rc[0, a, p] + dr, edge_rc[1, a, p] + dc
         if 0 <= r < n_rows and 0 <= c < n_cols:

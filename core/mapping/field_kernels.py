@@ -45,8 +45,9 @@ def stamp_points(
         if reach <= r0 < n_rows - reach and reach <= c0 < n_cols - reach:
             base = r0 * n_cols + c0  # the whole stencil on the grid: flat offsets
             for k in range(n_stencil):
-                if flat[base + shifts[k]] < values[k]:
-                    flat[base + shifts[k]] = values[k]
+                cell = np.uint64(base + shifts[k])  # unsigned (never negative): no wraparound
+                if flat[cell] < values[k]:
+                    flat[cell] = values[k]
             continue
         for k in range(n_stencil):
             r, c, value = r0 + stencil[k, 0], c0 + stencil[k, 1], stencil[k, 2]

@@ -18,8 +18,6 @@ read-only (``NUMBA_CACHE_DIR`` overrides both).
 
 from __future__ import annotations
 
-import heapq
-
 import numba
 import numpy as np
 
@@ -44,7 +42,7 @@ def _score(level: np.ndarray, rows: np.ndarray, cols: np.ndarray, a: int, dr: in
     for p in range(rows.shape[1]):
         r, c = rows[a, p] + dr, cols[a, p] + dc
         inside = (r >= 0) & (r < n_rows) & (c >= 0) & (c < n_cols)
-        value = flat[r * n_cols + c if inside else 0]
+        value = flat[np.uint64(r * n_cols + c if inside else 0)]  # unsigned: no wraparound
         total += value if inside else 0
     return total
 
@@ -84,17 +82,24 @@ def bnb_search(
     flat = levels.reshape((levels.shape[0], grid[0] * grid[1]))
     far = (shape_r - 1 + shift_r, shape_c - 1 + shift_c)
     points = unsorted_points(n_angles, rows.shape[1])
-    heap = [(0, 0, 0, 0, 0)]  # (rank, level, angle, row, col): typed by this first entry
-    heap.pop()
+    n_roots = n_angles * ((shape_r + size - 1) // size) * ((shape_c + size - 1) // size)
+    heap, n_open = np.empty(max(4 * n_roots, 64), dtype=np.int64), 0
     for a in range(n_angles):
         for r in range(0, shape_r, size):
             for c in range(0, shape_c, size):
                 bound = _score(levels[top], rows, cols, a, r + shift_r, c + shift_c) - penalty[a]
-                heap.append((_rank(bound, a, r, c, shape_r, shape_c, span), top, a, r, c))
-    evaluated = len(heap)
-    heapq.heapify(heap)
+                heap[n_open] = _entry(_rank(bound, a, r, c, shape_r, shape_c, span), top)
+                n_open += 1
+    evaluated = n_open
+    for k in range(n_open // 2 - 1, -1, -1):
+        _sift_down(heap, n_open, k)
     while True:
-        rank, level, a, r, c = heapq.heappop(heap)
+        rank, level = heap[0] >> _LEVEL_BITS, heap[0] & _LEVEL_MASK
+        n_open -= 1
+        heap[0] = heap[n_open]
+        _sift_down(heap, n_open, 0)
+        key = span - 1 - (-rank) % span
+        a, r, c = key // (shape_r * shape_c), (key // shape_c) % shape_r, key % shape_c
         if level == 0:
             best_sum = (-rank) // span
             return a, r, c, best_sum, evaluated
@@ -108,12 +113,59 @@ def bnb_search(
         below, right = r + half < shape_r, c + half < shape_c
         grids = (levels[level - 1], flat[level - 1])
         kids = _children(grids, points, a, (r + shift_r, c + shift_c, half), below, right)
+        if n_open + 4 > heap.shape[0]:
+            heap = np.concatenate((heap, np.empty(heap.shape[0], dtype=np.int64)))
         for k in range(4):
             if (k < 2 or below) and (k % 2 == 0 or right):
                 rr, cc = r + (k >> 1) * half, c + (k & 1) * half
                 rank_kid = _rank(kids[k] - penalty[a], a, rr, cc, shape_r, shape_c, span)
-                heapq.heappush(heap, (rank_kid, level - 1, a, rr, cc))
+                heap[n_open] = _entry(rank_kid, level - 1)
+                _sift_up(heap, n_open)
+                n_open += 1
                 evaluated += 1
+
+
+# A heap entry is one int64, rank * 2^_LEVEL_BITS + level: ordered as the pair (rank,
+# level) (levels are below 2^_LEVEL_BITS, ranks at most about 2^40), so the pops are those
+# of heapq over (rank, level, angle, row, col) tuples (the rank holds the key, entries are
+# distinct), without a list of tuples: about 15 % of a search's time on intel.
+_LEVEL_BITS = 6
+_LEVEL_MASK = (1 << _LEVEL_BITS) - 1
+
+
+@numba.njit(nogil=True, cache=True, inline="always")
+def _entry(rank: int, level: int) -> int:
+    return (rank << _LEVEL_BITS) | level
+
+
+@numba.njit(nogil=True, cache=True)
+def _sift_up(heap: np.ndarray, k: int) -> None:
+    """Move the entry at k up to its place in the min-heap heap[:k + 1]."""
+    item = heap[k]
+    while k > 0:
+        parent = (k - 1) >> 1
+        if heap[parent] <= item:
+            break
+        heap[k] = heap[parent]
+        k = parent
+    heap[k] = item
+
+
+@numba.njit(nogil=True, cache=True)
+def _sift_down(heap: np.ndarray, n: int, k: int) -> None:
+    """Move the entry at k down to its place in the min-heap heap[:n]."""
+    item = heap[k]
+    while True:
+        child = 2 * k + 1
+        if child >= n:
+            break
+        if child + 1 < n and heap[child + 1] < heap[child]:
+            child += 1
+        if item <= heap[child]:
+            break
+        heap[k] = heap[child]
+        k = child
+    heap[k] = item
 
 
 @numba.njit(nogil=True, cache=True, inline="always")
@@ -133,16 +185,18 @@ def _children(
     (grid, flat), (bases, n_in, edge_rc, n_edge) = grids, sorted_points
     (r0, c0, half), (n_rows, n_cols) = cell, grid.shape
     base, down = r0 * n_cols + c0, half * n_cols
+    # unsigned indices (never negative here): numba then skips its wraparound arithmetic
+    u_right, u_down, u_both = np.uint64(half), np.uint64(down), np.uint64(down + half)
     s00, s01, s10, s11 = 0, 0, 0, 0
     for p in range(n_in[a]):
-        i = bases[a, p] + base
+        i = np.uint64(bases[a, p] + base)
         s00 += flat[i]
         if right:
-            s01 += flat[i + half]
+            s01 += flat[i + u_right]
         if below:
-            s10 += flat[i + down]
+            s10 += flat[i + u_down]
             if right:
-                s11 += flat[i + down + half]
+                s11 += flat[i + u_both]
     for p in range(n_edge[a]):
         er, ec = edge_rc[0, a, p] + r0, edge_rc[1, a, p] + c0
         for k in range(4):

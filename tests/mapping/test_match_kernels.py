@@ -3,6 +3,7 @@ likelihood field, the pyramid, branch and bound, the covariance surface, and a w
 
 from __future__ import annotations
 
+import heapq
 import itertools
 import math
 
@@ -21,6 +22,7 @@ from core.mapping.match_grids import (
     point_cells,
     pooled_levels,
 )
+from core.mapping.match_kernels import _LEVEL_BITS, _LEVEL_MASK, _entry, _sift_down, _sift_up
 from core.mapping.scan_matching import ScanMatcher, exhaustive_match
 from core.tours.io import TourReader
 from core.tours.samples import resolve_tour
@@ -137,3 +139,49 @@ def test_a_real_tour_maps_identically_on_both_paths() -> None:
         assert engine.verifier.matches_run > 0
         snapshots.append(engine.snapshot().to_dict())
     assert snapshots[0] == snapshots[1]
+
+
+@pytest.mark.parametrize(
+    ("seed", "half_rc", "budget", "floor", "expected"),
+    [  # the heapq-of-tuples kernel's answers (6d938e8), nodes scored included
+        (0, (6, 6), 50_000, None, (15, 8, 2, 33001, 267)),
+        (1, (12, 9), 50_000, None, (15, 14, 5, 33336, 559)),
+        (2, (20, 20), 400, None, (3, 21, 10, 10012, 427)),
+        (3, (12, 12), 50_000, 20_000, (15, 14, 8, 32179, 975)),
+        (5, (10, 10), 50_000, 40_000, (19, 12, 7, 19816, 51)),
+        (6, (30, 30), 2_000, None, (15, 32, 26, 33894, 1063)),
+    ],
+)
+def test_the_array_heap_search_scores_the_nodes_the_tuple_heap_did(
+    seed: int, half_rc, budget: int, floor: int | None, expected: tuple
+) -> None:
+    rng = np.random.default_rng(seed)
+    reference = rng.uniform(-3.0, 3.0, (250, 2))
+    query = reference[:150] + rng.normal(0.0, 0.03, (150, 2)) + [0.2, -0.1]
+    field = likelihood_field(reference, 0.05, 0.1)
+    rows, cols = point_cells(field, query, np.linspace(-0.25, 0.25, 31), np.zeros(2))
+    penalty = rng.integers(0, 3000, 31)
+    found = branch_and_bound(field, rows, cols, half_rc, 6, penalty, True, None, budget, floor)
+    assert tuple(found) == expected
+
+
+entries = st.tuples(st.integers(-(1 << 50), 1 << 50), st.integers(0, _LEVEL_MASK))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(entries, st.booleans()), max_size=120))
+def test_the_array_heap_pops_what_heapq_pops_over_rank_level_pairs(steps) -> None:
+    # an entry is one int64 ordered as its (rank, level) pair; pushes and pops interleaved
+    heap, n_open, reference = np.empty(len(steps) + 1, dtype=np.int64), 0, []
+    for (rank, level), pop in steps:
+        heap[n_open] = _entry(rank, level)
+        _sift_up(heap, n_open)
+        n_open += 1
+        heapq.heappush(reference, (rank, level))
+        if pop:
+            top = int(heap[0])
+            n_open -= 1
+            heap[0] = heap[n_open]
+            _sift_down(heap, n_open, 0)
+            assert (top >> _LEVEL_BITS, top & _LEVEL_MASK) == heapq.heappop(reference)
+    assert n_open == len(reference)
