@@ -22,6 +22,7 @@ from core.mapping.voxel_kernels import (
     largest_squared_norm,
     voxel_cells,
     voxel_centroids,
+    voxel_count,
 )
 from core.se2 import PoseLike, transform_points
 
@@ -114,6 +115,15 @@ def voxel_downsample(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:
     if len(points) == 0:
         return points
     return voxel_centroids(frozen_view(points), float(voxel_m))
+
+
+def occupied_voxels(points_xy: np.ndarray, voxel_m: float) -> int:
+    """``len(voxel_downsample(points_xy, voxel_m))`` without the centroids: a caller that
+    searches for a voxel size (``match_memo.matching_points``) downsamples only once."""
+    if voxel_m <= 0.0:
+        raise LocalMapError(f"voxel size must be positive, got {voxel_m}")
+    points = np.ascontiguousarray(points_xy, dtype=np.float64).reshape(-1, 2)
+    return voxel_count(frozen_view(points), float(voxel_m)) if len(points) else 0
 
 
 def voxel_keys(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:

@@ -20,7 +20,7 @@ from typing import TypeVar
 import numpy as np
 
 from core.config import MatcherSettings
-from core.mapping.local_maps import LocalMap, voxel_downsample
+from core.mapping.local_maps import LocalMap, occupied_voxels, voxel_downsample
 from core.mapping.match_grids import LikelihoodField, likelihood_field, pooled_levels
 
 LEVELS_BYTES = 32 << 20  # pyramids kept: at most this many bytes (a few hundred kB each)
@@ -99,9 +99,12 @@ class MapMemo:
 
 def matching_points(points_query: np.ndarray, config: MatcherSettings) -> np.ndarray:
     """At most max_query_points query points: voxel-downsample with growing voxels
-    (an adaptive voxel filter, as Hess et al. use), so far walls are not favoured."""
-    points, voxel_m = points_query, config.resolution_m
-    while config.max_query_points is not None and len(points) > config.max_query_points:
-        points = voxel_downsample(points_query, voxel_m)
+    (an adaptive voxel filter, as Hess et al. use), so far walls are not favoured. The
+    first voxel of resolution * 1.25^k that leaves few enough is found by counting the
+    occupied voxels (about five sizes a map), and only its centroids are computed."""
+    limit, voxel_m = config.max_query_points, config.resolution_m
+    if limit is None or len(points_query) <= limit:
+        return points_query
+    while occupied_voxels(points_query, voxel_m) > limit:
         voxel_m *= 1.25
-    return points
+    return voxel_downsample(points_query, voxel_m)

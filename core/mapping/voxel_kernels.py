@@ -64,6 +64,18 @@ def voxel_cells(points: np.ndarray, voxel_m: float) -> np.ndarray:
 
 
 @numba.njit(nogil=True, cache=True)
+def voxel_count(points: np.ndarray, voxel_m: float) -> int:
+    """How many voxels points (n, 2) float64, n > 0, occupy: the length of
+    ``voxel_centroids(points, voxel_m)``, without its sums and sort."""
+    cells = voxel_cells(points, voxel_m)
+    low_x, low_y, high_y = cells[0, 0], cells[0, 1], cells[0, 1]
+    for i in range(cells.shape[0]):
+        low_x, low_y = min(low_x, cells[i, 0]), min(low_y, cells[i, 1])
+        high_y = max(high_y, cells[i, 1])
+    return _group(cells, low_x, low_y, high_y - low_y + 1)[1].shape[0]
+
+
+@numba.njit(nogil=True, cache=True)
 def cell_centroids(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
     """``voxel_centroids`` of points (n, 2), n > 0, whose voxels ``voxel_cells`` gave."""
     n = points.shape[0]
@@ -76,7 +88,7 @@ def cell_centroids(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
     m = keys.shape[0]
     sums, counts = np.zeros((m, 2)), np.zeros(m, dtype=np.int64)
     for i in range(n):
-        g = groups[i]
+        g = np.uint64(groups[i])  # unsigned (never negative): no wraparound arithmetic
         sums[g, 0] += points[i, 0]
         sums[g, 1] += points[i, 1]
         counts[g] += 1
@@ -119,16 +131,16 @@ def _group(cells: np.ndarray, low_x: int, low_y: int, span_y: int) -> tuple[np.n
     bits = 1
     while (1 << bits) < 2 * n:
         bits += 1
-    mask, shift = (1 << bits) - 1, np.uint64(64 - bits)
+    mask, shift = np.uint64((1 << bits) - 1), np.uint64(64 - bits)
     slot_key = np.empty(1 << bits, dtype=np.int64)
     slot_group = np.full(1 << bits, _EMPTY, dtype=np.int64)
     groups, keys = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
     m = 0
     for i in range(n):
         key = (cells[i, 0] - low_x) * span_y + (cells[i, 1] - low_y)
-        slot = np.int64((np.uint64(key) * _HASH_MULTIPLIER) >> shift)
+        slot = (np.uint64(key) * _HASH_MULTIPLIER) >> shift  # unsigned: no wraparound
         while slot_group[slot] != _EMPTY and slot_key[slot] != key:
-            slot = (slot + 1) & mask
+            slot = (slot + np.uint64(1)) & mask
         if slot_group[slot] == _EMPTY:
             slot_key[slot], slot_group[slot] = key, m
             keys[m] = key

@@ -4,11 +4,12 @@ every answer equal to the pyramid computed afresh."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from core.config import MatcherSettings
-from core.mapping.local_maps import LocalMap
+from core.mapping.local_maps import LocalMap, voxel_downsample
 from core.mapping.match_grids import pooled_levels
-from core.mapping.match_memo import MapMemo
+from core.mapping.match_memo import MapMemo, matching_points
 
 
 def _maps(count: int) -> list[LocalMap]:
@@ -51,3 +52,23 @@ def test_a_pyramid_larger_than_the_bound_is_still_answered() -> None:
     levels = memo.levels(local_map, 3)
     assert np.array_equal(levels, pooled_levels(memo.field(local_map), 3))
     assert len(memo._levels) == 1  # only the newest, whatever its size
+
+
+def _growing_voxels(points: np.ndarray, config: MatcherSettings) -> np.ndarray:
+    """matching_points as it was: downsample at every voxel size until few enough."""
+    found, voxel_m = points, config.resolution_m
+    while config.max_query_points is not None and len(found) > config.max_query_points:
+        found = voxel_downsample(points, voxel_m)
+        voxel_m *= 1.25
+    return found
+
+
+@pytest.mark.parametrize("limit", [None, 1, 40, 300, 5000])
+def test_matching_points_are_the_growing_voxel_filters(limit: int | None) -> None:
+    rng = np.random.default_rng(11)
+    config = MatcherSettings(max_query_points=limit, min_points=1)
+    for n, spread in ((10, 1.0), (800, 3.0), (3000, 12.0), (3000, 0.2)):
+        points = rng.uniform(-spread, spread, size=(n, 2))
+        found = matching_points(points, config)
+        assert np.array_equal(found, _growing_voxels(points, config))
+        assert limit is None or len(found) <= limit or len(found) == len(points) <= limit

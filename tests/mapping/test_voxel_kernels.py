@@ -14,6 +14,7 @@ from core.config import EngineConfig
 from core.mapping.local_maps import (
     LocalMap,
     LocalMapError,
+    occupied_voxels,
     reference_voxel_downsample,
     voxel_downsample,
     voxel_keys,
@@ -110,3 +111,15 @@ def test_a_local_map_with_a_point_not_finite_is_refused(bad: float) -> None:
     assert largest_squared_norm(frozen_view(points)) == -1.0
     with pytest.raises(LocalMapError, match="finite"):
         LocalMap(points)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.tuples(coordinates, coordinates), min_size=1, max_size=300),
+    st.sampled_from([0.01, 0.05, 0.0625, 0.3, 7.0]),
+    st.integers(0, 4),
+)
+def test_the_occupied_voxel_count_is_the_downsamples_length(points, voxel_m, repeats) -> None:
+    array = np.array(points * (1 + repeats), dtype=np.float64)
+    assert occupied_voxels(array, voxel_m) == len(voxel_downsample(array, voxel_m))
+    assert occupied_voxels(np.zeros((0, 2)), voxel_m) == 0
