@@ -18,6 +18,7 @@ import numpy as np
 from core.config import MatcherSettings
 from core.mapping.local_maps import (
     LocalMap,
+    occupied_voxels,
     scan_points_base,
     voxel_downsample,
     voxel_keys,
@@ -39,6 +40,7 @@ def _warm_once(config: MatcherSettings) -> None:
     walls = _room_points()
     matcher = ScanMatcher(config, memo_size=2)
     reference = LocalMap(voxel_downsample(walls, config.resolution_m))
+    occupied_voxels(walls, config.resolution_m)  # the adaptive filter of larger query maps
     voxel_union([(walls, voxel_keys(walls, config.resolution_m))])  # the front end's submap
     scan_points_base(np.hypot(walls[:, 0], walls[:, 1]), np.arange(len(walls)), np.zeros(3), 9.0)
     query = LocalMap(walls[::2] + [0.02, -0.01])

@@ -13,14 +13,15 @@ SCRIPT = """
 import itertools, json
 from core.config import EngineConfig
 from core.mapping import cell_kernels, field_kernels, match_kernels, refinement_kernels
-from core.mapping import beam_kernels, voxel_kernels
+from core.mapping import beam_kernels, moment_kernels, voxel_kernels
 from core.mapping.engine import Engine
 from core.tours.io import TourReader
 from core.tours.samples import resolve_tour
 kernels = (voxel_kernels.voxel_centroids, voxel_kernels.voxel_cells, voxel_kernels.cell_centroids,
-           voxel_kernels.largest_squared_norm,
+           voxel_kernels.largest_squared_norm, voxel_kernels.voxel_count,
            beam_kernels.beam_points, field_kernels.stamp_points,
-           cell_kernels.cells_of_points, match_kernels.bnb_search, cell_kernels.window_sums,
+           cell_kernels.cells_of_points, match_kernels.bnb_search,
+           moment_kernels.covariance_surface, moment_kernels.centred_weighted,
            refinement_kernels.gauss_newton)
 signatures = lambda: [[str(s) for s in kernel.signatures] for kernel in kernels]
 with TourReader(resolve_tour("stata_floor1")) as reader:
