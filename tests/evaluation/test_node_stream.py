@@ -7,6 +7,8 @@ import itertools
 import json
 import multiprocessing
 import os
+import subprocess
+import sys
 import threading
 from pathlib import Path
 
@@ -29,11 +31,23 @@ from core.tours.samples import resolve_tour
 
 @pytest.fixture(autouse=True)
 def may_fork(request: pytest.FixtureRequest) -> None:
-    """Forking needs this process without other threads: checked when each test runs (an
-    earlier test's thread would turn the worker off), naming the threads."""
+    """Forking needs this process without other threads. Where an earlier test left one
+    running (the suite's server tests leave anyio's portal), the test runs in a fresh
+    interpreter instead, and must pass there."""
     if request.node.name.startswith("test_with_other_threads") or can_fork():
         return
-    pytest.skip(f"this process may not fork now: threads {threading.enumerate()}")
+    if os.environ.get(FRESH):  # already the fresh interpreter: nothing more to try
+        pytest.skip(f"this process may not fork: threads {threading.enumerate()}")
+    command = [sys.executable, "-m", "pytest", f"{__file__}::{request.node.name}", "-q"]
+    command += ["-p", "no:cacheprovider"]
+    fresh = subprocess.run(
+        command, capture_output=True, text=True, timeout=600, env={**os.environ, FRESH: "1"}
+    )
+    assert fresh.returncode == 0, fresh.stdout[-3000:] + fresh.stderr[-2000:]
+    pytest.skip("passed in a fresh interpreter (this one runs other threads)")
+
+
+FRESH = "SEMANTIC_MAPS_NODE_STREAM_TEST_CHILD"
 
 
 @pytest.fixture(scope="module")
