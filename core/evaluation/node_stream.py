@@ -45,9 +45,9 @@ _POLL_S = 0.5  # how often a waiting replay checks that its worker is still aliv
 
 @dataclass(frozen=True)
 class BuiltNode:
-    """A finished node; ``front_end_s``: the worker's time on the scan that finished it
-    (0 for the tour's last node, finished by the end of the file) and on ``temporal``, the
-    node's edge to the previous one (None: the engine measures it)."""
+    """A finished node; ``front_end_s``: the time spent on the scan that finished it (no
+    scan for the tour's last node: the end of the file did) and on ``temporal``, the node's
+    edge to the previous one when the worker measured it (None: the engine measures it)."""
 
     node: Node
     front_end_s: float
