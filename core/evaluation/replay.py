@@ -98,9 +98,9 @@ def replay(
     """Run a whole tour through a fresh engine; ``progress`` gets the fraction of the file
     read by the node being mapped (``TourReader.fraction_read``), and 1.0 at the end.
 
-    ``fork``: build the nodes in a worker process beside the particles where that is safe
-    (``core.evaluation.node_stream``): the same result, sooner on two cores. The engine's
-    own node builder then stays unused (its front end's counters stay 0).
+    The nodes come from ``node_stream.tour_nodes``, in a worker process beside the
+    particles when ``fork`` and that is safe: the same result, sooner on two cores. The
+    engine's own node builder (``Engine.feed``'s) stays unused, its front end's counters 0.
     """
     recorder = TruthRecorder()
     with TourReader(path) as reader:
