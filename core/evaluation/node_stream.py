@@ -21,6 +21,7 @@ mid-step) ``tour_nodes`` builds in this process: the same nodes, on one core.
 from __future__ import annotations
 
 import multiprocessing
+import os
 import pickle
 import queue
 import sys
@@ -138,11 +139,15 @@ def _next(results: multiprocessing.Queue, worker: multiprocessing.process.BasePr
 
 
 def _work(path: str | Path, config: EngineConfig, results: multiprocessing.Queue) -> None:
-    """The worker: every node, then ("truth", recorder); or ("error", what went wrong)."""
-    recorder = TruthRecorder()
+    """The worker: every node, then ("truth", recorder); or ("error", what went wrong).
+    It stops at the next node once the replay's process is gone (killed, say), instead of
+    reading the rest of the tour for nobody."""
+    recorder, replaying = TruthRecorder(), os.getppid()
     try:
         with one_thread_each():
             for built in _with_temporal(_built(path, config, recorder), config):
+                if os.getppid() != replaying:
+                    return
                 results.put(("node", built))
         results.put(("truth", recorder))
     except BaseException as error:  # noqa: BLE001 - every failure goes back to the replay

@@ -10,6 +10,7 @@ import os
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import cv2
@@ -135,6 +136,44 @@ def test_a_worker_that_dies_is_an_error_not_a_hang(
     monkeypatch.setattr(node_stream, "_built", dies)
     with pytest.raises(NodeWorkerError, match="exit code 3"):
         list(tour_nodes(prefix, EngineConfig(particles=2), TruthRecorder(), fork=True))
+
+
+ORPHAN = """
+import multiprocessing, sys, time
+from core.config import EngineConfig
+from core.evaluation.ground_truth import TruthRecorder
+from core.evaluation.node_stream import tour_nodes
+from core.tours.samples import resolve_tour
+nodes = tour_nodes(resolve_tour("intel"), EngineConfig(), TruthRecorder(), fork=True)
+next(nodes)
+print(multiprocessing.active_children()[0].pid, flush=True)
+time.sleep(600)
+"""
+
+
+def test_a_worker_whose_replay_is_killed_stops_soon() -> None:
+    """intel's front end takes seconds more after its first node; killed, the replay's
+    process cannot stop its worker, which must notice by itself."""
+    replay_process = subprocess.Popen(
+        [sys.executable, "-c", ORPHAN], stdout=subprocess.PIPE, text=True
+    )
+    assert replay_process.stdout is not None
+    worker = int(replay_process.stdout.readline())
+    replay_process.kill()
+    replay_process.wait()
+    deadline = time.monotonic() + 3.0
+    while _running(worker) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _running(worker)
+
+
+def _running(pid: int) -> bool:
+    """Whether ``pid`` is a live process (a zombie, exited but not yet reaped, is not)."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
 
 
 def test_a_consumer_that_stops_early_leaves_no_worker(prefix: Path) -> None:
