@@ -29,6 +29,8 @@ from core.mapping.temporal import temporal_measurement
 from core.tours.io import TourReader, write_tour
 from core.tours.samples import resolve_tour
 
+FRESH = "SEMANTIC_MAPS_NODE_STREAM_TEST_CHILD"  # set in the fresh interpreter a test reruns in
+
 
 @pytest.fixture(autouse=True)
 def may_fork(request: pytest.FixtureRequest) -> None:
@@ -46,9 +48,6 @@ def may_fork(request: pytest.FixtureRequest) -> None:
     )
     assert fresh.returncode == 0, fresh.stdout[-3000:] + fresh.stderr[-2000:]
     pytest.skip("passed in a fresh interpreter (this one runs other threads)")
-
-
-FRESH = "SEMANTIC_MAPS_NODE_STREAM_TEST_CHILD"
 
 
 @pytest.fixture(scope="module")
