@@ -8,6 +8,7 @@ dropped, so a test's own ``data_dir``/``sessions_dir`` always wins.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import tempfile
@@ -26,7 +27,8 @@ from core.tours.format import (
     UtteranceMeaning,
     UtteranceMessage,
 )
-from core.tours.io import write_tour
+from core.tours.io import TourReader, write_tour
+from core.tours.samples import resolve_tour
 
 os.environ.pop("SEMANTIC_MAPS_DATA_DIR", None)
 os.environ.pop("SEMANTIC_MAPS_SESSIONS_DIR", None)
@@ -86,4 +88,14 @@ def square_tour(tmp_path: Path) -> Path:
     )
     path = tmp_path / "square.jsonl.gz"
     write_tour(path, header, square_walk_messages())
+    return path
+
+
+@pytest.fixture(scope="session")
+def stata_floor1_start(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The first 2,500 messages of stata_floor1 as a tour file: about 30 nodes, utterances,
+    truth and a few loop closures."""
+    path = tmp_path_factory.mktemp("stata-floor1-start") / "stata_floor1.jsonl"
+    with TourReader(resolve_tour("stata_floor1")) as reader:
+        write_tour(path, reader.header, itertools.islice(reader, 2500))
     return path

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import json
 import subprocess
 import sys
@@ -15,21 +14,11 @@ from app.cli.replay import describe, format_result, loop_closure_text
 from core.config import EngineConfig
 from core.evaluation.groundings import GroundingEntry
 from core.evaluation.replay import ReplayResult, replay
-from core.tours.io import TourReader, write_tour
-from core.tours.samples import resolve_tour
 
 
 @pytest.fixture(scope="module")
-def short_tour(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    path = tmp_path_factory.mktemp("tour") / "stata_floor1.jsonl"
-    with TourReader(resolve_tour("stata_floor1")) as reader:
-        write_tour(path, reader.header, itertools.islice(reader, 2500))
-    return path
-
-
-@pytest.fixture(scope="module")
-def result(short_tour: Path) -> ReplayResult:
-    return replay(short_tour, EngineConfig(particles=3, seed=0), name="stata_floor1")
+def result(stata_floor1_start: Path) -> ReplayResult:
+    return replay(stata_floor1_start, EngineConfig(particles=3, seed=0), name="stata_floor1")
 
 
 def test_result_text_names_size_closures_and_every_metric(result: ReplayResult) -> None:
@@ -66,30 +55,39 @@ def test_result_text_names_size_closures_and_every_metric(result: ReplayResult) 
 
 
 def test_replay_command_prints_the_result_and_writes_its_json(
-    short_tour: Path, result: ReplayResult, tmp_path: Path, capsys: pytest.CaptureFixture
+    stata_floor1_start: Path, result: ReplayResult, tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
     out = tmp_path / "r.json"
-    argv = ["replay", str(short_tour), "--particles", "3", "--seed", "0", "--out", str(out)]
+    argv = ["replay", str(stata_floor1_start), "--particles", "3", "--seed", "0", "--out", str(out)]
     assert main(argv) == 0
     printed = capsys.readouterr().out.splitlines()
-    expected = format_result(result).replace("stata_floor1 (", f"{short_tour} (", 1)
+    expected = format_result(result).replace("stata_floor1 (", f"{stata_floor1_start} (", 1)
     assert [line for line in printed if "latency" not in line] == [
         line for line in expected.splitlines() if "latency" not in line
     ] + [f"wrote {out}"]
     written, same = json.loads(out.read_text()), json.loads(json.dumps(result.to_dict()))
-    assert written["tour"] == str(short_tour)
+    assert written["tour"] == str(stata_floor1_start)
     for document in (written, same):
         del document["timing"], document["tour"]
     assert written == same
 
 
 def test_replay_command_runs_the_labels_only_mode(
-    short_tour: Path, tmp_path: Path, capsys: pytest.CaptureFixture
+    stata_floor1_start: Path, tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
     out = tmp_path / "labels.json"
-    argv = ["replay", str(short_tour), "--particles", "2", "--mode", "labels", "--out", str(out)]
+    argv = [
+        "replay",
+        str(stata_floor1_start),
+        "--particles",
+        "2",
+        "--mode",
+        "labels",
+        "--out",
+        str(out),
+    ]
     assert main(argv) == 0
-    assert f"{short_tour} (labels, 2 particles, seed 0)" in capsys.readouterr().out
+    assert f"{stata_floor1_start} (labels, 2 particles, seed 0)" in capsys.readouterr().out
     written = json.loads(out.read_text())
     assert written["mode"] == "labels"
     assert written["config"]["proposals"]["semantic"] is False
@@ -97,7 +95,7 @@ def test_replay_command_runs_the_labels_only_mode(
     edges = [e for p in written["snapshot"]["particles"] for e in p["edges"]]
     assert edges and not any(e["kind"] == "semantic" for e in edges)
     with pytest.raises(SystemExit):  # one mode: --baseline is --mode baseline
-        main(["replay", str(short_tour), "--baseline", "--mode", "labels"])
+        main(["replay", str(stata_floor1_start), "--baseline", "--mode", "labels"])
 
 
 WAITING: GroundingEntry = {
@@ -138,10 +136,10 @@ def test_describe_adds_the_meant_region_and_the_share_there() -> None:
     )
 
 
-def test_the_command_builds_nodes_in_a_worker_process(short_tour: Path) -> None:
+def test_the_command_builds_nodes_in_a_worker_process(stata_floor1_start: Path) -> None:
     """In a fresh interpreter (no other threads, so it may fork), progress bar and all."""
     script = "import sys; from app.cli.main import main; sys.exit(main())"
-    command = [sys.executable, "-c", script, "replay", str(short_tour), "--particles", "2"]
+    command = [sys.executable, "-c", script, "replay", str(stata_floor1_start), "--particles", "2"]
     out = subprocess.run(command, capture_output=True, text=True, check=True, timeout=600)
     latency = next(line for line in out.stdout.splitlines() if line.startswith("node latency"))
     assert latency.endswith("; nodes built in a worker process")

@@ -3,7 +3,6 @@ a malformed line's error as it is in-process, and no worker left behind."""
 
 from __future__ import annotations
 
-import itertools
 import json
 import multiprocessing
 import os
@@ -26,8 +25,6 @@ from core.evaluation.node_stream import NodeWorkerError, can_fork, tour_nodes
 from core.evaluation.replay import replay
 from core.mapping.scan_matching import ScanMatcher
 from core.mapping.temporal import temporal_measurement
-from core.tours.io import TourReader, write_tour
-from core.tours.samples import resolve_tour
 
 FRESH = "SEMANTIC_MAPS_NODE_STREAM_TEST_CHILD"  # set in the fresh interpreter a test reruns in
 
@@ -50,23 +47,17 @@ def may_fork(request: pytest.FixtureRequest) -> None:
     pytest.skip("passed in a fresh interpreter (this one runs other threads)")
 
 
-@pytest.fixture(scope="module")
-def prefix(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The first 2,500 messages of stata_floor1: about 30 nodes, utterances and truth."""
-    out = tmp_path_factory.mktemp("node-stream") / "stata_floor1.jsonl"
-    with TourReader(resolve_tour("stata_floor1")) as reader:
-        write_tour(out, reader.header, itertools.islice(reader, 2500))
-    return out
-
-
 def _nodes(path: Path, fork: bool) -> tuple[list, TruthRecorder]:
     recorder = TruthRecorder()
     built = list(tour_nodes(path, EngineConfig(particles=3), recorder, fork))
     return built, recorder
 
 
-def test_forked_nodes_and_truth_equal_the_in_process_ones(prefix: Path) -> None:
-    (forked, forked_truth), (here, here_truth) = _nodes(prefix, True), _nodes(prefix, False)
+def test_forked_nodes_and_truth_equal_the_in_process_ones(stata_floor1_start: Path) -> None:
+    (forked, forked_truth), (here, here_truth) = (
+        _nodes(stata_floor1_start, True),
+        _nodes(stata_floor1_start, False),
+    )
     assert len(forked) == len(here) > 20
     for a, b in zip(forked, here):
         assert (a.node.id, a.node.t, a.node.utterances, a.node.scan_t) == (
@@ -86,9 +77,9 @@ def test_forked_nodes_and_truth_equal_the_in_process_ones(prefix: Path) -> None:
     assert forked_truth.times == here_truth.times
 
 
-def test_the_worker_measures_temporal_edges_as_the_engine_does(prefix: Path) -> None:
+def test_the_worker_measures_temporal_edges_as_the_engine_does(stata_floor1_start: Path) -> None:
     config = EngineConfig(particles=3)
-    (forked, _), (here, _) = _nodes(prefix, True), _nodes(prefix, False)
+    (forked, _), (here, _) = _nodes(stata_floor1_start, True), _nodes(stata_floor1_start, False)
     assert forked[0].temporal is None and all(b.temporal is None for b in here)
     matcher = ScanMatcher(config.matcher)
     for previous, built in zip(here, forked[1:]):
@@ -101,9 +92,12 @@ def test_the_worker_measures_temporal_edges_as_the_engine_does(prefix: Path) -> 
         assert np.array_equal(built.temporal.covariance, expected.covariance)
 
 
-def test_a_forked_replay_gives_the_in_process_result(prefix: Path) -> None:
+def test_a_forked_replay_gives_the_in_process_result(stata_floor1_start: Path) -> None:
     config = EngineConfig(particles=5)
-    forked, here = replay(prefix, config, fork=True), replay(prefix, config, fork=False)
+    forked, here = (
+        replay(stata_floor1_start, config, fork=True),
+        replay(stata_floor1_start, config, fork=False),
+    )
     assert json.dumps(forked.snapshot.to_dict()) == json.dumps(here.snapshot.to_dict())
     assert json.dumps(forked.metrics) == json.dumps(here.metrics)
     assert len(forked.engine.timings) == len(here.engine.timings) > 20
@@ -111,9 +105,9 @@ def test_a_forked_replay_gives_the_in_process_result(prefix: Path) -> None:
 
 
 def test_a_malformed_line_raises_in_the_replay_as_it_does_in_process(
-    prefix: Path, tmp_path: Path
+    stata_floor1_start: Path, tmp_path: Path
 ) -> None:
-    lines = prefix.read_text().splitlines()
+    lines = stata_floor1_start.read_text().splitlines()
     lines[1200] = lines[1200].replace('"t":', '"t": "soon", "x":', 1)
     broken = tmp_path / "broken.jsonl"
     broken.write_text("\n".join(lines) + "\n")
@@ -127,14 +121,14 @@ def test_a_malformed_line_raises_in_the_replay_as_it_does_in_process(
 
 
 def test_a_worker_that_dies_is_an_error_not_a_hang(
-    prefix: Path, monkeypatch: pytest.MonkeyPatch
+    stata_floor1_start: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     def dies(*_: object) -> None:
         os._exit(3)  # the forked worker runs this module as patched here
 
     monkeypatch.setattr(node_stream, "_built", dies)
     with pytest.raises(NodeWorkerError, match="exit code 3"):
-        list(tour_nodes(prefix, EngineConfig(particles=2), TruthRecorder(), fork=True))
+        list(tour_nodes(stata_floor1_start, EngineConfig(particles=2), TruthRecorder(), fork=True))
 
 
 ORPHAN = """
@@ -175,33 +169,37 @@ def _running(pid: int) -> bool:
         return False
 
 
-def test_a_consumer_that_stops_early_leaves_no_worker(prefix: Path) -> None:
-    nodes = tour_nodes(prefix, EngineConfig(particles=2), TruthRecorder(), fork=True)
+def test_a_consumer_that_stops_early_leaves_no_worker(stata_floor1_start: Path) -> None:
+    nodes = tour_nodes(stata_floor1_start, EngineConfig(particles=2), TruthRecorder(), fork=True)
     assert next(nodes).node.id == 0
     assert multiprocessing.active_children()
     nodes.close()
     assert not multiprocessing.active_children()
 
 
-def test_while_nodes_stream_in_opencv_keeps_one_thread_and_blas_one_always(prefix: Path) -> None:
+def test_while_nodes_stream_in_opencv_keeps_one_thread_and_blas_one_always(
+    stata_floor1_start: Path,
+) -> None:
     def blas_threads() -> set[int]:
         return {pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"}
 
     opencv_before = cv2.getNumThreads()
-    nodes = tour_nodes(prefix, EngineConfig(particles=2), TruthRecorder(), fork=True)
+    nodes = tour_nodes(stata_floor1_start, EngineConfig(particles=2), TruthRecorder(), fork=True)
     next(nodes)
     assert blas_threads() == {1} and cv2.getNumThreads() == 1  # the worker has the other core
     list(nodes)
     assert blas_threads() == {1} and cv2.getNumThreads() == opencv_before
 
 
-def test_with_other_threads_running_the_nodes_are_built_here(prefix: Path) -> None:
+def test_with_other_threads_running_the_nodes_are_built_here(stata_floor1_start: Path) -> None:
     stop = threading.Event()
     other = threading.Thread(target=stop.wait)
     other.start()
     try:
         assert not can_fork()
-        nodes = tour_nodes(prefix, EngineConfig(particles=2), TruthRecorder(), fork=True)
+        nodes = tour_nodes(
+            stata_floor1_start, EngineConfig(particles=2), TruthRecorder(), fork=True
+        )
         assert next(nodes).node.id == 0
         assert not multiprocessing.active_children()
         nodes.close()
