@@ -33,7 +33,10 @@ _pinned = False
 @contextmanager
 def one_thread_each() -> Iterator[None]:
     """BLAS and OpenCV on one thread while it lasts: for a process that shares the cores
-    with another busy one (a replay's node worker), where a second thread only contends."""
+    with another busy one (a replay's node worker), where a second thread only contends.
+    Enter it before forking that process, which inherits it: a forked child must not resize
+    OpenCV's pool, whose threads stayed in the parent (cv2.setNumThreads waits for them for
+    ever)."""
     single_threaded_blas()
     threads = cv2.getNumThreads()
     cv2.setNumThreads(1)

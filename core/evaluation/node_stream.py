@@ -99,16 +99,20 @@ def _built(path: str | Path, config: EngineConfig, recorder: TruthRecorder) -> I
 def _forked(path: str | Path, config: EngineConfig, recorder: TruthRecorder) -> Iterator[BuiltNode]:
     context = multiprocessing.get_context("fork")
     results: multiprocessing.Queue = context.Queue()
-    worker = context.Process(target=_work, args=(path, config, results), daemon=True)
-    worker.start()
-    try:
-        with one_thread_each():  # here, while the caller maps the nodes taken
+    # One thread each from before the fork, for both processes: the worker inherits it. A
+    # forked child must not resize OpenCV's pool itself: the pool's threads stayed behind
+    # in this process, and cv2.setNumThreads waits for them for ever (it hung in the test
+    # suite once an earlier test had run OpenCV on several threads).
+    with one_thread_each():
+        worker = context.Process(target=_work, args=(path, config, results), daemon=True)
+        worker.start()
+        try:
             yield from _received(results, worker, recorder)
-    finally:
-        if worker.is_alive():  # the replay stopped early (an error, or a consumer that quit)
-            worker.terminate()
-        worker.join()
-        results.close()
+        finally:
+            if worker.is_alive():  # the replay stopped early (an error, or a consumer that quit)
+                worker.terminate()
+            worker.join()
+            results.close()
 
 
 def _received(
@@ -143,12 +147,11 @@ def _work(path: str | Path, config: EngineConfig, results: multiprocessing.Queue
     It stops at the next node once the replay's process is gone (killed, say), instead of
     reading the rest of the tour for nobody."""
     recorder, replaying = TruthRecorder(), os.getppid()
-    try:
-        with one_thread_each():
-            for built in _with_temporal(_built(path, config, recorder), config):
-                if os.getppid() != replaying:
-                    return
-                results.put(("node", built))
+    try:  # on one BLAS and one OpenCV thread, set before the fork (``_forked``)
+        for built in _with_temporal(_built(path, config, recorder), config):
+            if os.getppid() != replaying:
+                return
+            results.put(("node", built))
         results.put(("truth", recorder))
     except BaseException as error:  # noqa: BLE001 - every failure goes back to the replay
         results.put(("error", _sendable(error)))

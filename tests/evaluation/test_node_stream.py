@@ -191,6 +191,37 @@ def test_while_nodes_stream_in_opencv_keeps_one_thread_and_blas_one_always(
     assert blas_threads() == {1} and cv2.getNumThreads() == opencv_before
 
 
+AFTER_OPENCV_THREADS = """
+import sys
+import cv2
+import numpy as np
+from core.config import EngineConfig
+from core.evaluation.ground_truth import TruthRecorder
+from core.evaluation.node_stream import tour_nodes
+cv2.setNumThreads(2)
+image = np.random.default_rng(0).random((1500, 1500), dtype=np.float32)
+for _ in range(3):  # OpenCV's pool now has its threads
+    cv2.GaussianBlur(image, (31, 31), 5)
+nodes = list(tour_nodes(sys.argv[1], EngineConfig(particles=2), TruthRecorder(), fork=True))
+print(len(nodes), cv2.getNumThreads())
+"""
+
+
+def test_a_replay_forks_after_opencv_ran_on_several_threads(stata_floor1_start: Path) -> None:
+    """A forked child that resized OpenCV's pool, whose threads stayed in the parent, waited
+    for them for ever: the node worker hung in the suite once an earlier test had run
+    OpenCV on two threads. The worker must start, finish and leave the pool as it was."""
+    done = subprocess.run(
+        [sys.executable, "-c", AFTER_OPENCV_THREADS, str(stata_floor1_start)],
+        capture_output=True,
+        text=True,
+        timeout=120,  # about 5 s when it works
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    count, threads = done.stdout.split()
+    assert int(count) > 20 and int(threads) == 2
+
+
 def test_with_other_threads_running_the_nodes_are_built_here(stata_floor1_start: Path) -> None:
     stop = threading.Event()
     other = threading.Thread(target=stop.wait)
