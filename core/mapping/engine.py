@@ -40,6 +40,7 @@ from core.mapping.proposals import (
     semantic_probabilities,
     world_position_covariances,
 )
+from core.mapping.random_streams import RandomStreams
 from core.mapping.retraction import Retraction, retract
 from core.mapping.scan_matching import ScanMatcher
 from core.mapping.snapshot import Snapshot, take_snapshot
@@ -70,7 +71,7 @@ class Engine:
         self.verifier = LoopClosureVerifier(
             self.matcher, config.matcher, config.proposals.mahalanobis_gate
         )
-        self.rng = np.random.default_rng(config.seed)
+        self.random = RandomStreams.from_seed(config.seed)  # a stream per use: all modes alike
         self.vocabulary = Vocabulary()
         # allocentric language into the labels in the semantic and labels-only runs
         self.grounder = grounder_for(config, self.vocabulary)
@@ -192,7 +193,7 @@ class Engine:
             return []
         p = self._distance_probabilities(particle.pose_graph, node, old)
         eligible = particle.unconnected(node.id, old)
-        chosen = sample_edges(p, eligible, settings.distance_samples, self.rng)
+        chosen = sample_edges(p, eligible, settings.distance_samples, self.random.distance)
         return [Candidate(node.id, int(j), "metric", float(p[j])) for j in chosen]
 
     def _distance_probabilities(self, graph: PoseGraph, node: Node, old: int) -> np.ndarray:
@@ -229,7 +230,7 @@ class Engine:
             p = semantic_probabilities(evidence, i, weights)
             far = np.abs(np.arange(len(p)) - i) > settings.min_node_gap
             eligible = informative & far & particle.unconnected(i, len(p))
-            for j in sample_edges(p, eligible, settings.semantic_samples, self.rng):
+            for j in sample_edges(p, eligible, settings.semantic_samples, self.random.semantic):
                 new, old = max(i, int(j)), min(i, int(j))
                 candidates.append(Candidate(new, old, "semantic", float(p[j])))
         # bound the exhaustive searches per step: the likeliest pairs first (paper 5.7)
@@ -262,9 +263,10 @@ class Engine:
         weights = normalized_weights(np.array([p.log_weight for p in self.particles]))
         for particle, weight in zip(self.particles, weights):
             particle.log_weight = float(np.log(weight)) if weight > 0 else -np.inf
+        offset = self.random.resampling.random()  # drawn at every node: modes read alike
         if effective_sample_size(weights) >= self.config.resample_threshold * len(weights):
             return False
-        keep = systematic_resample(weights, self.rng)
+        keep = systematic_resample(weights, offset)
         share = self.config.share_particle_work
         self.particles = [self.particles[k].copy(share) for k in keep]
         mark_shared(self.particles)

@@ -146,10 +146,11 @@ def effective_sample_size(weights: np.ndarray) -> float:
     return float(1.0 / np.sum(np.square(weights)))
 
 
-def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Indices of the particles to keep: one uniform draw, N evenly spaced pointers."""
+def systematic_resample(weights: np.ndarray, offset: float) -> np.ndarray:
+    """Indices of the particles to keep: N evenly spaced pointers from ``offset``, a
+    uniform draw in [0, 1)."""
     count = len(weights)
-    positions = (rng.random() + np.arange(count)) / count
+    positions = (offset + np.arange(count)) / count
     cumulative = np.cumsum(weights)
     cumulative[-1] = 1.0
     return np.searchsorted(cumulative, positions, side="right")

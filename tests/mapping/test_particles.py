@@ -36,11 +36,11 @@ def test_systematic_resampling_keeps_the_distribution() -> None:
     rng = np.random.default_rng(3)
     counts = np.zeros(4)
     for _ in range(2000):
-        counts += np.bincount(systematic_resample(weights, rng), minlength=4)
+        counts += np.bincount(systematic_resample(weights, rng.random()), minlength=4)
     np.testing.assert_allclose(counts / counts.sum(), weights, atol=0.005)
     # systematic: each particle is drawn floor(N w) or ceil(N w) times, never more
     for _ in range(50):
-        drawn = np.bincount(systematic_resample(weights, rng), minlength=4)
+        drawn = np.bincount(systematic_resample(weights, rng.random()), minlength=4)
         assert np.all(np.abs(drawn - 4 * weights) < 1.0)
 
 

@@ -13,6 +13,7 @@ from core.config import EngineConfig
 from core.mapping.engine import Engine
 from core.mapping.loop_closure import log_likelihood
 from core.mapping.proposals import Candidate
+from core.mapping.random_streams import RandomStreams
 from core.mapping.stepping import one_per_pair, prior_groups
 from core.tours.io import TourReader
 from core.tours.samples import resolve_tour
@@ -80,7 +81,10 @@ def test_verification_draws_no_random_numbers_and_graphs_in_one_state_plan_as_on
     monkeypatch.setattr(Engine, "_verified_of", guarded)
     with TourReader(resolve_tour("stata_floor1")) as reader:
         engine = Engine(reader.header, EngineConfig(particles=4))
-        engine.rng = Watched(engine.rng, verifying)  # type: ignore[assignment]
+        s = engine.random
+        engine.random = RandomStreams(  # type: ignore[arg-type]
+            *(Watched(g, verifying) for g in (s.distance, s.semantic, s.resampling))
+        )
         for message in itertools.islice(reader, 2500):
             engine.feed(message)
     assert engine.verifier.matches_run > 0
