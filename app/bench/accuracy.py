@@ -15,8 +15,9 @@ from app.bench.tables import RUN_NAMES, RUNS, pm, table
 
 
 def accuracy_section(tours: dict) -> list[str]:
-    """Table 3 per region (the paper's way, wrong-map rule applied) beside the paper's, then
-    the node-level and all-nodes figures, and how many regions each run's map got wrong."""
+    """Table 3 per true region and per place (wrong-map rule applied) beside the paper's,
+    then the node-level and all-nodes figures, and how many regions each run's map got
+    wrong."""
     paper_rows, other_rows, wrong_rows = [], [], []
     for tour, block in tours.items():
         regions = {mode: _metrics(block, mode).get("region_accuracy", {}) for mode in RUNS}
@@ -29,6 +30,7 @@ def accuracy_section(tours: dict) -> list[str]:
                     tour,
                     kind,
                     *(pm(regions[mode].get("region", {}).get(kind), 100, 0) for mode in RUNS),
+                    *(pm(regions[mode].get("places", {}).get(kind), 100, 0) for mode in RUNS),
                     "–" if base is None else f"{base}%",
                     "–" if sg is None else f"{sg}%",
                 ]
@@ -47,18 +49,36 @@ def accuracy_section(tours: dict) -> list[str]:
     return [
         "## Table 3: semantic accuracy per region type (%)",
         "",
-        "The paper's measure (5.8), comparable to its Table 3: over the true regions language "
-        "contributed to (a node in the region has label evidence), the cosine similarity "
-        "of the one-hot true label and the region's label distribution (the mean of those "
-        "nodes' distributions), averaged per type. The wrong-map rule: a region the map got "
-        "significantly wrong scores as a uniform multinomial (1/√K for K labels): its nodes, "
-        "after the map's rigid alignment onto the truth, lie a median of more than 3 m from "
-        "their true places (the radius within which the metrics count two nodes as one "
-        "place), or a true revisit into it was never closed (the map holds it twice). "
-        "Paper values where the tour mirrors a paper dataset and the type exists there; "
-        "the paper's SG is our semantic run.",
+        "The paper's measure (5.8): over the regions language contributed to, the cosine "
+        "similarity of the one-hot true label and the region's label distribution, averaged "
+        "per type, two ways. *Per region*: a true region (a polygon of the tour's region "
+        "map) that language contributed to (a node in it has label evidence), its label "
+        "distribution the mean of those nodes' distributions. *Per place*: each node "
+        "language contributed to, as the paper's own regions are its places (3.1: \"a set "
+        'of places, regions in the environment a fixed distance apart"; 6: its fixed '
+        'segmentation has "multiple regions being used to model the same area"), so this '
+        "is the figure to set beside the paper's columns. The wrong-map rule, in both: a "
+        "region the map got significantly wrong scores as a uniform multinomial (1/√K for K "
+        "labels), and so does each of its nodes: its nodes, after the map's rigid alignment "
+        "onto the truth, lie a median of more than 3 m from their true places (the radius "
+        "within which the metrics count two nodes as one place), or a true revisit into it "
+        "was never closed (the map holds it twice). Both are means over labelled nodes, so "
+        "a correct label copied along a loop closure (Δα 0.5, weaker than the heard 1.0) "
+        "can lower them; the all-nodes figure below rises then. Paper values where the tour "
+        "mirrors a paper dataset and the type exists there; the paper's SG is our semantic "
+        "run.",
         "",
-        *table(["tour", "type", *names, "paper baseline", "paper SG"], paper_rows),
+        *table(
+            [
+                "tour",
+                "type",
+                *(f"per region {n}" for n in names),
+                *(f"per place {n}" for n in names),
+                "paper baseline",
+                "paper SG",
+            ],
+            paper_rows,
+        ),
         "",
         "Regions scored uniform by the wrong-map rule (misplaced + duplicated, of the regions "
         "the robot visited):",
@@ -69,8 +89,8 @@ def accuracy_section(tours: dict) -> list[str]:
         "language contributed to, without the wrong-map rule: the earlier figure of this "
         "report) and over all nodes of each true region (an unlabelled node scores as the "
         "prior, so a region the map leaves mostly unlabelled counts against it; wrong-map "
-        "rule applied), averaged over the regions of each type. Only the per-region "
-        "figure above is comparable to the paper's.",
+        "rule applied), averaged over the regions of each type. The per-place figure above "
+        "is the one comparable to the paper's.",
         "",
         *table(
             ["tour", "type", *(f"per node {n}" for n in names), *(f"all nodes {n}" for n in names)],

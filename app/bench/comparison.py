@@ -3,7 +3,7 @@ what language does: semantic against labels only (language-proposed edges), labe
 against baseline (allocentric labels), and semantic against baseline (both).
 
 Compared on means over seeds, each metric in its own direction (``BETTER``); semantic
-accuracy is the paper's per-region figure (``region_accuracy.region``), for the region
+accuracy is Table 3's per-region figure (``region_accuracy.region``), for the region
 types both runs of a pair scored.
 """
 
@@ -73,7 +73,7 @@ def not_better_section(tours: dict) -> list[str]:
         "",
         "Compared on means over seeds (topology mass and accuracy: higher is better; ATE "
         "and relation error: lower; path length: closer to ground truth). Accuracy is the "
-        "paper's per-region figure of Table 3.",
+        "per-region figure of Table 3.",
         "",
     ]
     for run, other, effect in PAIRS:

@@ -55,11 +55,13 @@ def loop_closure_text(check: dict[str, int]) -> str:
 
 
 def region_accuracy_text(accuracy: dict) -> str:
-    """The ``region_accuracy`` metric in words: the paper's per-region figure, the one over
-    all nodes, and how many regions the wrong-map rule scored uniform."""
+    """The ``region_accuracy`` metric in words: Table 3's figure per true region and per
+    place, the one over all nodes, and how many regions the wrong-map rule scored uniform."""
     return (
         f"region_accuracy (Table 3, per region language labelled): "
         f"{_metric_text(accuracy['region'])}\n"
+        f"region_accuracy (Table 3, per place language labelled): "
+        f"{_metric_text(accuracy['places'])}\n"
         f"region_accuracy over all nodes of each region: {_metric_text(accuracy['all_nodes'])}"
         f"\nregions scored uniform (wrong map, paper 5.8): {accuracy['inaccurate']} of "
         f"{accuracy['regions']} ({accuracy['misplaced']} misplaced, "

@@ -8,8 +8,8 @@
 - ``loop_closures``: the top particle's accepted loop closures (metric, semantic) and how
   many disagree with the reference (``core.evaluation.loop_checks``).
 - ``semantic_accuracy``: per region type, the mean cosine similarity between the one-hot
-  true label and the distributions of nodes language contributed to; the paper's per-region
-  figures and its wrong-map rule are in ``core.evaluation.regions``.
+  true label and the distributions of nodes language contributed to; Table 3's figures per
+  true region and per place, with the paper's wrong-map rule, are in ``core.evaluation.regions``.
 - ``mean_path_length_m`` / ``true_mean_path_length_m``: shortest paths between 1,000
   random node pairs, through the estimated topology and through the true one (Table 4).
 - ``relation_error``: Kümmerle et al. 2009 on logs with Freiburg relations.

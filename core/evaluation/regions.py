@@ -1,16 +1,30 @@
-"""Semantic accuracy per true region, the way the paper's Table 3 measures it (5.8).
+"""Semantic accuracy per true region and per place, the way the paper's Table 3 measures it
+(5.8), with its rule for a wrong map.
 
-The node-level figure (``metrics.semantic_accuracy``) averages over labelled nodes; the
-paper scores *regions*. Here a region is a polygon of the tour's region map and its nodes
-are the top particle's nodes whose true position lies in it. Two figures per region type:
+Table 3 scores "the regions for which language contributed to their label distributions":
+the cosine similarity of each one's one-hot true label and its label distribution, averaged
+per type. What a region is can be read two ways, and both are measured. Here a true region
+is a polygon of the tour's region map and its nodes are the top particle's nodes whose true
+position lies in it. Three figures per region type:
 
-- ``region`` (the paper's, comparable to Table 3): over the regions language contributed
-  to (at least one node with label evidence), the cosine similarity between the one-hot
-  true label and the region's label distribution: the mean distribution of its nodes
-  language contributed to.
+- ``region`` (a true region, the reading the project's issue asked for): over the regions
+  language contributed to (at least one node with label evidence), the cosine between the
+  one-hot true label and the region's label distribution: the mean distribution of its
+  nodes language contributed to.
+- ``places`` (the paper's own word: its map is "a set of places, regions in the
+  environment a fixed distance apart", 3.1, and its fixed segmentation gives "multiple
+  regions being used to model the same area", 6): over the nodes language contributed to,
+  each node's cosine, a node in a region the map got wrong scoring uniform. Without that
+  rule it is the node-level figure (``metrics.semantic_accuracy``).
 - ``all_nodes``: over every region the robot visited, the mean cosine over *all* its
   nodes, an unlabelled node scoring as the uniform prior, so a gym the map leaves mostly
   unlabelled counts against it.
+
+A mean over labelled nodes (``region``, ``places``) can fall when a map gains a correct but
+weaker label: a loop closure's copy (Δα 0.5) of a label heard 1.0 adds a node less sure
+than the one that heard it (per place it falls whenever the copy is less sure than the
+region's labelled nodes are on average). ``all_nodes`` rises then: the node scored uniform
+before.
 
 The wrong-map rule (paper 5.8): a region the map got significantly wrong scores as a
 uniform multinomial over the labels (cosine 1/√K), whatever its labels say. A region is
@@ -49,14 +63,16 @@ class RegionScore:
     nodes: int
     labelled: int  # nodes language contributed to
     inaccurate: Inaccuracy | None
-    score: float | None  # the paper's: None when language contributed to none of its nodes
+    score: float | None  # per region: None when language contributed to none of its nodes
     all_nodes_score: float
+    place_scores: tuple[float, ...]  # per labelled node (uniform in a wrong region)
 
 
 class RegionAccuracy(TypedDict):
     """Per region type, the mean of its regions' scores; and how many regions were wrong."""
 
     region: dict[str, float]
+    places: dict[str, float]
     all_nodes: dict[str, float]
     regions: int
     inaccurate: int
@@ -91,9 +107,11 @@ def region_scores(
         spoken = mine[labelled[mine]]
         score = _cosine(distributions[spoken].mean(axis=0), column) if spoken.size else None
         all_nodes = float(np.where(labelled[mine], cosines, uniform).mean())
+        places = cosines[labelled[mine]]
         if region_id in wrong:
             score = None if score is None else float(uniform)
             all_nodes = float(uniform)
+            places = np.full(places.size, uniform)
         scores.append(
             RegionScore(
                 region_id,
@@ -103,22 +121,28 @@ def region_scores(
                 wrong.get(region_id),
                 score,
                 all_nodes,
+                tuple(float(c) for c in places),
             )
         )
     return scores
 
 
 def region_accuracy(scores: list[RegionScore]) -> RegionAccuracy:
-    """Per type, the mean of its regions' paper score and all-nodes score."""
+    """Per type, the mean of its regions' scores and all-nodes scores, and of its labelled
+    nodes' scores (``places``)."""
     paper: dict[str, list[float]] = {}
     every: dict[str, list[float]] = {}
+    places: dict[str, list[float]] = {}
     for s in scores:
         every.setdefault(s.type, []).append(s.all_nodes_score)
         if s.score is not None:
             paper.setdefault(s.type, []).append(s.score)
+        if s.place_scores:
+            places.setdefault(s.type, []).extend(s.place_scores)
     wrong = [s.inaccurate for s in scores if s.inaccurate is not None]
     return {
         "region": {kind: float(np.mean(v)) for kind, v in sorted(paper.items())},
+        "places": {kind: float(np.mean(v)) for kind, v in sorted(places.items())},
         "all_nodes": {kind: float(np.mean(v)) for kind, v in sorted(every.items())},
         "regions": len(scores),
         "inaccurate": len(wrong),

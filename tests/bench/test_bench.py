@@ -112,9 +112,8 @@ def test_metric_keys_match_replay_out(bench) -> None:
         )
     assert tours["stata_floor1"]["semantic"]["metrics"]["semantic_accuracy"]
     regions = tours["stata_floor1"]["semantic"]["metrics"]["region_accuracy"]
-    assert {"region", "all_nodes", "regions", "inaccurate", "misplaced", "duplicated"} == set(
-        regions
-    )
+    keys = {"region", "places", "all_nodes", "regions", "inaccurate", "misplaced", "duplicated"}
+    assert keys == set(regions)
     assert set(regions["region"]) <= set(regions["all_nodes"])
 
 
@@ -139,7 +138,11 @@ def test_report_has_the_tables_and_its_figures_exist(bench) -> None:
     assert "| corridors | labels only |" in allocentric and "| stata_floor1 |" not in allocentric
     assert "| corridors | semantic | The lobby is down the hallway | " in allocentric
     table3 = text.split("## Table 3")[1].split("\n## ")[0]
-    header = "| tour | type | baseline | labels only | semantic | paper baseline | paper SG |"
+    runs = ("baseline", "labels only", "semantic")
+    header = " | ".join(
+        ["| tour", "type", *(f"per {w} {r}" for w in ("region", "place") for r in runs)]
+        + ["paper baseline", "paper SG |"]
+    )
     assert header in table3
     assert "per node labels only" in table3 and "all nodes semantic" in table3
     for paper_value in ("0.682 / 2.726", "41.59 / 23.50", "0.044 m", "0.173 m"):

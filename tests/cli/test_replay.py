@@ -38,12 +38,14 @@ def test_result_text_names_size_closures_and_every_metric(result: ReplayResult) 
     accuracy = ", ".join(f"{k} {v:.3g}" for k, v in metrics["semantic_accuracy"].items())
     regions = metrics["region_accuracy"]
     per_region = ", ".join(f"{k} {v:.3g}" for k, v in regions["region"].items())
+    places = ", ".join(f"{k} {v:.3g}" for k, v in regions["places"].items())
     all_nodes = ", ".join(f"{k} {v:.3g}" for k, v in regions["all_nodes"].items())
     assert lines[3:] == [
         f"topology_mass: {metrics['topology_mass']:.3f}",
         f"ate_rmse_m: {metrics['ate_rmse_m']:.3f}",
         f"semantic_accuracy: {accuracy or 'none'}",
         f"region_accuracy (Table 3, per region language labelled): {per_region or 'none'}",
+        f"region_accuracy (Table 3, per place language labelled): {places or 'none'}",
         f"region_accuracy over all nodes of each region: {all_nodes or 'none'}",
         f"regions scored uniform (wrong map, paper 5.8): {regions['inaccurate']} of "
         f"{regions['regions']} ({regions['misplaced']} misplaced, {regions['duplicated']} "

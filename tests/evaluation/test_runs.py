@@ -1,5 +1,5 @@
-"""The three runs (semantic, labels only, baseline) and the paper's per-region accuracy with
-its wrong-map rule, on a real sample tour whose guide speaks allocentrically."""
+"""The three runs (semantic, labels only, baseline) and Table 3's accuracy per region and per
+place with its wrong-map rule, on a real sample tour whose guide speaks allocentrically."""
 
 from __future__ import annotations
 
@@ -72,9 +72,56 @@ def test_wrong_map_rule_scores_a_drifted_map_uniform(runs: dict) -> None:
     wrong = [s for s in _scores(runs["baseline"]) if s.inaccurate is not None]
     assert all(s.all_nodes_score == pytest.approx(uniform) for s in wrong)
     assert all(s.score is None or s.score == pytest.approx(uniform) for s in wrong)
+    assert all(c == pytest.approx(uniform) for s in wrong for c in s.place_scores)
+    assert any(s.place_scores for s in wrong)
+    # per place, the node-level figure with the rule: below it where the rule struck
+    nodes = baseline["semantic_accuracy"]
+    assert any(accuracy["places"][k] < nodes[k] - 1e-9 for k in accuracy["places"])
     # the semantic map closes its loops: none of its regions is scored uniform
     assert semantic["region_accuracy"]["inaccurate"] == 0
     assert semantic["region_accuracy"]["region"]["gym"] > 0.8
+    # ... so per place it is the node-level figure
+    places = semantic["region_accuracy"]["places"]
+    assert places == pytest.approx(semantic["semantic_accuracy"]) and places
+
+
+def test_a_correct_copy_lowers_the_places_mean_and_raises_all_nodes(runs: dict) -> None:
+    """A node of a labelled region that gains a weaker correct label than its region's
+    labelled nodes hold (a loop closure's copy, Δα 0.5) lowers the mean over labelled
+    nodes, per place, and raises the all-nodes figure, where it scored as the prior."""
+    result = runs["semantic"]
+    top, truth, vocabulary = result.snapshot.top, result.truth, result.snapshot.vocabulary
+    gap, settings = result.config.proposals.min_node_gap, result.config.labels
+    counts = np.full(len(vocabulary), settings.alpha0)
+    counts[0] += settings.propagated_delta  # the true label's column, whichever it is
+    copy_cosine = counts[0] / np.linalg.norm(counts)
+    before = {s.region: s for s in region_scores(top, truth, vocabulary, gap)}
+    target = max(
+        (
+            s
+            for s in before.values()
+            if s.inaccurate is None and s.nodes > s.labelled and s.place_scores
+            if np.mean(s.place_scores) > copy_cosine
+        ),
+        key=lambda s: (s.labelled, s.region),
+    )
+    members = sorted(_members(truth, target.region))
+    bare = next(k for k in members if not top.nodes[k].informative)
+    true = truth.canonical_label(truth.node_regions[bare])
+    alpha = {label: settings.alpha0 for label in vocabulary}
+    alpha[true] += settings.propagated_delta
+    copy = dataclasses.replace(
+        top.nodes[bare],
+        labels={label: a / sum(alpha.values()) for label, a in alpha.items()},
+        label_counts={true: settings.propagated_delta},
+    )
+    after = {
+        s.region: s for s in region_scores(_with_nodes(top, {bare: copy}), truth, vocabulary, gap)
+    }[target.region]
+    assert after.labelled == target.labelled + 1
+    assert any(c == pytest.approx(copy_cosine) for c in after.place_scores)
+    assert np.mean(after.place_scores) < np.mean(target.place_scores)
+    assert after.all_nodes_score > target.all_nodes_score
 
 
 def test_a_region_moved_beyond_the_threshold_is_misplaced(runs: dict) -> None:
