@@ -3,6 +3,8 @@ numbers), so that a seed's semantic and labels-only runs differ by what their mo
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 import numpy as np
 
 from core.config import EngineConfig
@@ -11,7 +13,7 @@ from core.mapping.random_streams import RandomStreams
 from core.tours.io import TourReader
 from core.tours.samples import resolve_tour
 
-STREAMS = ("distance", "semantic", "resampling")
+STREAMS = tuple(f.name for f in fields(RandomStreams))  # distance, semantic, resampling
 
 
 class Recorded:

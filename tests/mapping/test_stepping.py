@@ -4,6 +4,7 @@ priors' groups drawn from all of them, the same for every graph."""
 from __future__ import annotations
 
 import itertools
+from dataclasses import fields
 
 import numpy as np
 import pytest
@@ -83,7 +84,7 @@ def test_verification_draws_no_random_numbers_and_graphs_in_one_state_plan_as_on
         engine = Engine(reader.header, EngineConfig(particles=4))
         s = engine.random
         engine.random = RandomStreams(  # type: ignore[arg-type]
-            *(Watched(g, verifying) for g in (s.distance, s.semantic, s.resampling))
+            **{f.name: Watched(getattr(s, f.name), verifying) for f in fields(s)}
         )
         for message in itertools.islice(reader, 2500):
             engine.feed(message)
