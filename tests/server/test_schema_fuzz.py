@@ -8,6 +8,7 @@ deadline) so that it stays well under a minute on a loaded machine.
 
 from __future__ import annotations
 
+import json
 import shutil
 import tempfile
 from collections.abc import Iterator
@@ -40,7 +41,11 @@ EXCLUDED = [
 
 
 # Built at import: schemathesis makes one test per operation from the schema when collecting.
-# Its lifespan (the session manager) starts with the first request; the fixture stops it.
+# The schema is the app's own document, the one it serves at /openapi.json (the test below
+# fetches it there too), read without a request: a request at import would start
+# schemathesis' event-loop thread while the suite collects, and a process running other
+# threads may not fork (the forked node-worker tests would run in fresh interpreters).
+# The lifespan (the session manager) starts with the first request; the fixture stops it.
 DATA = Path(tempfile.mkdtemp(prefix="semantic-maps-fuzz-"))
 APP = create_app(
     Settings(
@@ -52,7 +57,8 @@ APP = create_app(
         reviewer_token="r-secret",
     )
 )
-schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
+schema = schemathesis.openapi.from_dict(json.loads(json.dumps(APP.openapi())))
+schema.app, schema.location = APP, "/openapi.json"
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -80,3 +86,9 @@ def test_a_405_allows_every_method_of_the_path() -> None:
     assert response.status_code == 405
     assert response.headers["Allow"] == "DELETE, GET"
     assert response.json()["code"] == "method_not_allowed"
+
+
+def test_the_fuzzed_schema_is_the_one_served() -> None:
+    response = TestClient(APP).get("/openapi.json")
+    assert response.status_code == 200
+    assert response.json() == schema.raw_schema
