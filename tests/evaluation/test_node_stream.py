@@ -32,8 +32,8 @@ FRESH = "SEMANTIC_MAPS_NODE_STREAM_TEST_CHILD"  # set in the fresh interpreter a
 @pytest.fixture(autouse=True)
 def may_fork(request: pytest.FixtureRequest) -> None:
     """Forking needs this process without other threads. Where an earlier test left one
-    running (the suite's server tests leave anyio's portal), the test runs in a fresh
-    interpreter instead, and must pass there."""
+    running (schemathesis' event-loop thread outlives its test module), the test runs in a
+    fresh interpreter instead, and must pass there."""
     if request.node.name.startswith("test_with_other_threads") or can_fork():
         return
     if os.environ.get(FRESH):  # already the fresh interpreter: nothing more to try
