@@ -2,14 +2,16 @@
 
 numba compiles a kernel at its first call (or loads it from the cache beside its module):
 in a fresh install the grounder's kernels (``core.language.graph_kernels``' Dijkstra, its
-forest and edge arrays, ``feature_kernels.pair_features``) and the distance proposals'
-integrand (``proposals._closeness``) took about 5 s to compile at the first node that
-grounded a description or proposed an edge, and loading them from the cache still takes
-a fraction of a second per process. ``warm`` runs one small grounding of a synthetic
-hallway and one distance proposal, once per process, through the same functions and with
-the same argument types (dtypes, layouts, read-only flags) the engine's calls use
-(``allocentric.AllocentricGrounder`` and ``Engine._distance_probabilities``), so no later
-call compiles. Like ``core.mapping.warmup`` for the matcher.
+forest and edge arrays, ``feature_kernels.pair_features``, ``place_kernels``' runs and
+lanes of the path) and the distance proposals' integrand (``proposals._closeness``) took
+about 5 s to compile at the first node that grounded a description or proposed an edge
+(the place kernels alone: about 1 s at campus_large's node 8), and loading them from the
+cache still takes a fraction of a second per process. ``warm`` runs one small grounding
+of a synthetic hallway and one distance proposal, once per process, through the same
+functions and with the same argument types (dtypes, layouts, read-only flags) the
+engine's calls use (``allocentric.AllocentricGrounder`` and
+``Engine._distance_probabilities``), so no later call compiles. Like
+``core.mapping.warmup`` for the matcher.
 """
 
 from __future__ import annotations
@@ -20,7 +22,14 @@ import numpy as np
 
 from core.config import EngineConfig
 from core.language.grounding import load_default
-from core.language.grounding_graph import GroundingGraph, shortest_path_tree, within
+from core.language.grounding_graph import (
+    GroundingGraph,
+    lane,
+    path_run,
+    shortest_path_tree,
+    step_headings,
+    within,
+)
 from core.mapping.proposals import distance_probabilities, world_position_covariances
 
 _NODES = 12  # a hallway of 12 nodes 2 m apart, turning left into a side hallway at node 8
@@ -56,6 +65,8 @@ def _warm_grounding() -> None:
     named = np.zeros(len(poses), dtype=bool)
     named[10] = True  # a node in the side hallway heard the figure's label
     within(xy, named, 3.0)
+    run = path_run(xy, said, headings=step_headings(xy))  # the place the words were said in
+    lane(xy, said, run=run)
     graph = GroundingGraph(poses[:, :2], edges, poses[:, 2])
     shortest_path_tree(graph, said)
     p_landmark = np.zeros(len(poses))

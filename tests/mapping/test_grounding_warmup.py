@@ -13,12 +13,13 @@ import sys
 SCRIPT = """
 import itertools, json, numba
 from core.config import EngineConfig
-from core.language import feature_kernels, graph_kernels
+from core.language import column_kernels, feature_kernels, graph_kernels, place_kernels
 from core.mapping import proposals
 from core.mapping.engine import Engine
 from core.tours.io import TourReader
 from core.tours.samples import resolve_tour
-kernels = {m.__name__ + "." + name: kernel for m in (graph_kernels, feature_kernels, proposals)
+modules = (graph_kernels, feature_kernels, place_kernels, column_kernels, proposals)
+kernels = {m.__name__ + "." + name: kernel for m in modules
            for name, kernel in vars(m).items()
            if isinstance(kernel, numba.core.registry.CPUDispatcher)}
 signatures = lambda: {name: sorted(map(str, k.signatures)) for name, k in kernels.items()}
@@ -44,6 +45,7 @@ def test_a_warmed_process_compiles_nothing_while_grounding_a_real_tour() -> None
     assert run["messages"] > 3000 and run["grounded"] >= 3  # the grounder's kernels ran
     assert run["edges"] > run["nodes"] - 1  # and loop closures were proposed and added
     public = ("dijkstra", "dijkstra_many", "any_within", "_csr", "pair_features", "_closeness")
+    public += ("run_mask", "lane_mask")
     warmed = {name.rsplit(".", 1)[1]: sigs for name, sigs in run["warmed"].items()}
     assert all(warmed[name] for name in public)  # ready before the first message
     assert run["after"] == run["warmed"]
