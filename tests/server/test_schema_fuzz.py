@@ -57,7 +57,7 @@ APP = create_app(
         reviewer_token="r-secret",
     )
 )
-schema = schemathesis.openapi.from_dict(json.loads(json.dumps(APP.openapi())))
+schema = schemathesis.openapi.from_dict(json.loads(json.dumps(APP.openapi())))  # as served
 schema.app, schema.location = APP, "/openapi.json"
 
 
