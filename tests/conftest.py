@@ -1,4 +1,4 @@
-"""Shared fixtures: a small hand-made tour file.
+"""Shared fixtures: a small hand-made tour file, and the engine's kernels compiled first.
 
 A server a test starts without a data folder of its own (in process or as a subprocess)
 journals into a temporary default folder of this run ($XDG_DATA_HOME), never into the
@@ -16,6 +16,8 @@ from pathlib import Path
 
 import pytest
 
+from core.config import EngineConfig
+from core.mapping.engine import Engine
 from core.tours.format import (
     LaserGeometry,
     OdometryMessage,
@@ -33,6 +35,17 @@ from core.tours.samples import resolve_tour
 os.environ.pop("SEMANTIC_MAPS_DATA_DIR", None)
 os.environ.pop("SEMANTIC_MAPS_SESSIONS_DIR", None)
 os.environ["XDG_DATA_HOME"] = tempfile.mkdtemp(prefix="semantic-maps-tests-")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernels() -> None:
+    """The engine's numba kernels compiled, or loaded from their cache, before any test runs.
+    In a fresh clone compiling them took 72 s (29 s at import, 43 s building the first
+    engine); a test that waits a bounded time for a new session to answer spent its wait on
+    the compiler (test_viewer_wiring, under ``pytest -n 2``, whose two workers compile at
+    once). With the cache filled this is about 0.3 s."""
+    with TourReader(resolve_tour("corridors")) as reader:
+        Engine(reader.header, EngineConfig(particles=1))
 
 
 def square_walk_messages(side_m: float = 10.0, steps: int = 40) -> list:
