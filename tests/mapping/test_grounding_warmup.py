@@ -1,7 +1,9 @@
-"""Warming the grounder's and proposals' kernels compiles what a tour then calls: nothing later.
+"""Building an engine warms every kernel a tour then calls: nothing compiles inside a node.
 
 Run in a fresh interpreter: in this one, other tests may have compiled the kernels already.
-Every numba kernel of the modules is watched, the ones the entry points call included.
+Every numba kernel of every module under ``core`` is watched, not a list of modules: a list
+written by hand missed the place kernels once, and they compiled inside a node (about 1 s
+in a fresh install).
 """
 
 from __future__ import annotations
@@ -11,17 +13,17 @@ import subprocess
 import sys
 
 SCRIPT = """
-import itertools, json, numba
+import importlib, itertools, json, numba, pkgutil
+import core
 from core.config import EngineConfig
-from core.language import column_kernels, feature_kernels, graph_kernels, place_kernels
-from core.mapping import proposals
 from core.mapping.engine import Engine
 from core.tours.io import TourReader
 from core.tours.samples import resolve_tour
-modules = (graph_kernels, feature_kernels, place_kernels, column_kernels, proposals)
+modules = [importlib.import_module(m.name) for m in pkgutil.walk_packages(core.__path__, "core.")]
 kernels = {m.__name__ + "." + name: kernel for m in modules
            for name, kernel in vars(m).items()
-           if isinstance(kernel, numba.core.registry.CPUDispatcher)}
+           if isinstance(kernel, numba.core.registry.CPUDispatcher)
+           and kernel.py_func.__module__ == m.__name__}
 signatures = lambda: {name: sorted(map(str, k.signatures)) for name, k in kernels.items()}
 with TourReader(resolve_tour("offices")) as reader:
     engine = Engine(reader.header, EngineConfig(particles=3))  # it warms the grounder
@@ -37,15 +39,19 @@ print(json.dumps({"warmed": warmed, "after": signatures(), "nodes": len(engine.n
 """
 
 
-def test_a_warmed_process_compiles_nothing_while_grounding_a_real_tour() -> None:
+def test_a_warmed_process_compiles_nothing_while_mapping_and_grounding_a_real_tour() -> None:
     out = subprocess.run(
         [sys.executable, "-c", SCRIPT], capture_output=True, text=True, check=True, timeout=900
     )
     run = json.loads(out.stdout.strip().splitlines()[-1])
     assert run["messages"] > 3000 and run["grounded"] >= 3  # the grounder's kernels ran
     assert run["edges"] > run["nodes"] - 1  # and loop closures were proposed and added
-    public = ("dijkstra", "dijkstra_many", "any_within", "_csr", "pair_features", "_closeness")
-    public += ("run_mask", "lane_mask")
-    warmed = {name.rsplit(".", 1)[1]: sigs for name, sigs in run["warmed"].items()}
+    warmed = run["warmed"]
+    assert len(warmed) > 50  # the whole package's kernels, not a few modules
+    graphs, places = "core.language.graph_kernels.", "core.language.place_kernels."
+    public = [graphs + name for name in ("dijkstra", "dijkstra_many", "any_within", "_csr")]
+    public += [places + "run_mask", places + "lane_mask", "core.mapping.proposals._closeness"]
+    public += ["core.language.feature_kernels.pair_features"]
+    public += ["core.mapping.match_kernels.bnb_search"]
     assert all(warmed[name] for name in public)  # ready before the first message
     assert run["after"] == run["warmed"]
