@@ -25,6 +25,23 @@ from app.bench.tables import (
 )
 
 
+def _calibration_line(run: dict) -> list[str]:
+    """How fast this driver machine was before and after the jobs (``app.bench.calibration``);
+    none in a bench.json written before it was measured."""
+    speed = run.get("calibration_ms")
+    if not speed:
+        return []
+    when = "; ".join(
+        f"{moment} the jobs Python {ms['python_ms']:.1f}, numpy calls {ms['numpy_calls_ms']:.1f}, "
+        f"bulk numpy {ms['bulk_ms']:.1f}"
+        for moment, ms in speed.items()
+    )
+    return [
+        f"- machine speed (fixed workloads, `app/bench/calibration.py`, ms): {when}; compare "
+        "reports of different days by these"
+    ]
+
+
 def machine_section(bench: dict) -> list[str]:
     """Where and how the benchmark ran, with the effective engine config."""
     machine, run = bench["machine"], bench["bench"]
@@ -37,6 +54,7 @@ def machine_section(bench: dict) -> list[str]:
         f"run {machine['date']}; {machine['workers']} jobs at a time "
         f"({run.get('executor', 'process pool')})",
         f"- {versions}",
+        *_calibration_line(run),
         f"- {'quick' if run['quick'] else 'full'} run: {run['particles']} particles, "
         f"seeds 0..{run['seeds'] - 1}, {run['elapsed_s']:.0f} s in all; messages per tour "
         f"(None = whole tour): {run['tour_messages']}",

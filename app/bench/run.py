@@ -14,6 +14,7 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+from app.bench.calibration import calibration
 from app.bench.jobs import (
     MODES,
     QUICK_PARTICLES,
@@ -72,6 +73,7 @@ def main_bench(
         quick_tours = QUICK_TOURS if quick_tours is None else quick_tours
         tours = plan_tours(quick, Path(workdir), quick_tours)
         jobs = plan_jobs(tours, seeds, particles, figures) + plan_scaling_jobs(tours, scaling or [])
+        machine_speed = {"before": calibration()}  # before the jobs load the machine
         started = time.perf_counter()
         if ray_address is None:
             runs, workers = run_jobs(jobs, progress=progress), WORKERS
@@ -80,6 +82,7 @@ def main_bench(
 
             runs, workers = run_jobs_on_ray(jobs, ray_address, progress)
         elapsed_s = time.perf_counter() - started
+        machine_speed["after"] = calibration()  # it drifts: this machine minutes later
     run_info = {
         "quick": quick,
         "particles": particles,
@@ -88,6 +91,7 @@ def main_bench(
         "tour_messages": quick_tours if quick else {name: None for name in tours},
         "executor": "process pool" if ray_address is None else f"ray ({ray_address})",
         "scaling_particles": sorted(scaling or []),
+        "calibration_ms": machine_speed,
     }
     bench = bench_document(runs, particles, run_info, workers)
     lines = [

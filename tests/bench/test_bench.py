@@ -50,7 +50,10 @@ def test_machine_and_effective_config_are_recorded(bench) -> None:
     assert {"numpy", "gtsam", "opencv"} <= set(data["machine"]["versions"])
     assert data["machine"]["versions"]["numpy"] == np.__version__
     assert data["config"]["particles"] == QUICK_PARTICLES and data["config"]["mode"] == "semantic"
-    assert data["bench"] | {"elapsed_s": 0} == {
+    speed = data["bench"]["calibration_ms"]  # how fast the machine was (test_calibration)
+    assert set(speed) == {"before", "after"}
+    assert all(set(ms) == {"python_ms", "numpy_calls_ms", "bulk_ms"} for ms in speed.values())
+    assert data["bench"] | {"elapsed_s": 0, "calibration_ms": speed} == {
         "quick": True,
         "particles": QUICK_PARTICLES,
         "seeds": 1,
@@ -58,6 +61,7 @@ def test_machine_and_effective_config_are_recorded(bench) -> None:
         "tour_messages": QUICK_TOURS,
         "executor": "process pool",
         "scaling_particles": [],
+        "calibration_ms": speed,
     }
 
 

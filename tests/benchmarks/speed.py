@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from app.bench.calibration import calibration
+
 VARIANTS = {  # engine config, and whether the replay forks its node building
     "before": ({"share_particle_work": False, "matcher": {"kernels": "numpy"}}, False),
     "kernels": ({"share_particle_work": False}, False),
@@ -128,6 +130,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     variants = args.variants.split(",")
     print(f"load: {os.getloadavg()}, cpus: {os.cpu_count()}, particles: {args.particles}")
+    print(f"machine speed (app/bench/calibration.py, ms): {calibration()}")
     print(HEADER)
     with tempfile.TemporaryDirectory(prefix="speed-") as folder:
         for tour in args.tours or list_sample_tours():
