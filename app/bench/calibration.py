@@ -1,11 +1,12 @@
 """How fast the machine is now: three fixed workloads, timed around a benchmark's jobs.
 
-The 2-core machines these benchmarks run on differ from day to day: the same engine code
+The 2-core machines these benchmarks run on differ from day to day: stop 28's engine
 (0442711, in one process) gave campus_large 18.6 ms a node on one day and 31.8 ms on
-another, and within a day the same workload's time can drift by a third in a minute. A benchmark's
-before/after columns share a day and compare fairly; two reports of different days do not,
-unless each says how fast its machine was. These workloads never change with the project,
-so their times measure the machine alone, each in the kind of work the engine does:
+another; and within a day the Python workload below took from 22 to 43 ms in runs minutes
+apart. A benchmark's before/after columns share the machine and compare fairly; two
+reports of different days do not, unless each says how fast its machine was. These
+workloads never change with the project, so their times measure the machine alone, each in
+the kind of work the engine does:
 
 - ``python_ms``: interpreted code, a Dijkstra with ``heapq`` over a fixed grid graph (the
   engine's glue: dicts, tuples, floats, calls);
