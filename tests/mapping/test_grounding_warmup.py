@@ -48,10 +48,16 @@ def test_a_warmed_process_compiles_nothing_while_mapping_and_grounding_a_real_to
     assert run["edges"] > run["nodes"] - 1  # and loop closures were proposed and added
     warmed = run["warmed"]
     assert len(warmed) > 50  # the whole package's kernels, not a few modules
-    graphs, places = "core.language.graph_kernels.", "core.language.place_kernels."
-    public = [graphs + name for name in ("dijkstra", "dijkstra_many", "any_within", "_csr")]
-    public += [places + "run_mask", places + "lane_mask", "core.mapping.proposals._closeness"]
-    public += ["core.language.feature_kernels.pair_features"]
-    public += ["core.mapping.match_kernels.bnb_search"]
+    public = (
+        "core.language.graph_kernels.dijkstra",
+        "core.language.graph_kernels.dijkstra_many",
+        "core.language.graph_kernels.any_within",
+        "core.language.graph_kernels._csr",
+        "core.language.place_kernels.run_mask",
+        "core.language.place_kernels.lane_mask",
+        "core.language.feature_kernels.pair_features",
+        "core.mapping.proposals._closeness",
+        "core.mapping.match_kernels.bnb_search",
+    )
     assert all(warmed[name] for name in public)  # ready before the first message
     assert run["after"] == run["warmed"]
